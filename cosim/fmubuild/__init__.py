@@ -1,0 +1,1 @@
+"""Building the project's FMUs: variables, generated C, modelDescription.xml, the archive."""

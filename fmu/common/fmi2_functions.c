@@ -1,0 +1,546 @@
+/* The FMI 2.0 co-simulation API, shared by every FMU of the project.
+ *
+ * The state machine is a table: each function names the states in which it may be
+ * called, and one check at its top logs and refuses an illegal call. Any fmi2Error moves
+ * the instance to the error state, from which only fmi2SetFMUstate, fmi2Reset, getters
+ * and fmi2FreeInstance lead on (FMI 2.0, section 2.1.3). */
+#include <math.h>
+#include <string.h>
+
+#include "fmu_model.h"
+#include "fmu_state.h"
+
+#define ALL_BUT_START (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_STEP_COMPLETE | \
+                       STATE_STEP_FAILED | STATE_TERMINATED | STATE_ERROR)
+#define MASK_GET (STATE_INITIALIZATION | STATE_STEP_COMPLETE | STATE_STEP_FAILED | \
+                  STATE_TERMINATED | STATE_ERROR)
+#define MASK_SET (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_STEP_COMPLETE)
+#define MASK_STATUS (STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_TERMINATED)
+
+static const char *state_name(InstanceState s)
+{
+    switch (s) {
+    case STATE_START: return "start";
+    case STATE_INSTANTIATED: return "instantiated";
+    case STATE_INITIALIZATION: return "initialization mode";
+    case STATE_STEP_COMPLETE: return "step complete";
+    case STATE_STEP_FAILED: return "step failed";
+    case STATE_TERMINATED: return "terminated";
+    case STATE_ERROR: return "error";
+    }
+    return "unknown";
+}
+
+static fmi2Status finish(ModelInstance *inst, fmi2Status status)
+{
+    if (status == fmi2Error || status == fmi2Fatal) inst->state = STATE_ERROR;
+    return status;
+}
+
+static int allowed(ModelInstance *inst, const char *fn, int mask)
+{
+    if (!inst) return 0;
+    if (inst->state & mask) return 1;
+    log_error(inst, "%s: illegal call sequence in state '%s'", fn, state_name(inst->state));
+    inst->state = STATE_ERROR;
+    return 0;
+}
+
+#define BEGIN(fn_name, mask)                                      \
+    ModelInstance *inst = (ModelInstance *)c;                     \
+    const char *fn = fn_name;                                     \
+    (void)fn;                                                     \
+    if (!allowed(inst, fn, (mask))) return fmi2Error
+
+#define ASSERT_NOT_NULL(p)                                        \
+    do {                                                          \
+        if (!(p)) {                                               \
+            log_error(inst, "%s: argument %s is NULL", fn, #p);   \
+            return finish(inst, fmi2Error);                       \
+        }                                                         \
+    } while (0)
+
+#define ASSERT_ARRAY(vr, nvr, values)                             \
+    do {                                                          \
+        if ((nvr) > 0) {                                          \
+            ASSERT_NOT_NULL(vr);                                  \
+            ASSERT_NOT_NULL(values);                              \
+        }                                                         \
+    } while (0)
+
+/* ---- inquiry ---------------------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    BEGIN("fmi2SetDebugLogging", ALL_BUT_START);
+    if (nCategories > 0) ASSERT_NOT_NULL(categories);
+    for (size_t i = 0; i < nCategories; i++) {
+        if (!categories[i] || (strcmp(categories[i], "logAll") != 0 &&
+                               strcmp(categories[i], "logStatusError") != 0)) {
+            log_error(inst, "fmi2SetDebugLogging: categories[%zu] = '%s' is not a log category",
+                      i, categories[i] ? categories[i] : "(null)");
+            return finish(inst, fmi2Error);
+        }
+    }
+    inst->logging_on = loggingOn ? 1 : 0;
+    return fmi2OK;
+}
+
+/* ---- lifecycle -------------------------------------------------------------------- */
+
+static void set_start_values(ModelInstance *inst)
+{
+    for (size_t i = 0; i < model_info.n_real; i++) inst->r[i] = model_info.reals[i].start;
+    for (size_t i = 0; i < model_info.n_boolean; i++) inst->b[i] = model_info.booleans[i].start;
+    if (model_info.n_internal) memset(inst->internal, 0, model_info.n_internal * sizeof(double));
+    inst->start_time = 0;
+    inst->time = 0;
+    inst->outputs_dirty = 1;
+    inst->terminated_by_model = 0;
+    inst->state = STATE_INSTANTIATED;
+}
+
+static void free_instance(ModelInstance *inst)
+{
+    fmi2CallbackFreeMemory free_memory = inst->cb.freeMemory;
+    free_memory(inst->name);
+    free_memory(inst->r);
+    free_memory(inst->b);
+    free_memory(inst->internal);
+    free_memory(inst->scratch);
+    free_memory(inst);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                              fmi2Boolean loggingOn)
+{
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (!functions || !functions->allocateMemory || !functions->freeMemory) return NULL;
+    const char *name = instanceName ? instanceName : "";
+    const char *why = NULL;
+    if (!instanceName || !instanceName[0]) why = "instanceName is empty";
+    else if (fmuType != fmi2CoSimulation) why = "fmuType is not fmi2CoSimulation";
+    else if (!fmuGUID || strcmp(fmuGUID, model_info.guid) != 0) why = "fmuGUID does not match";
+    if (why) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: %s (this is %s, GUID %s)", why,
+                              model_info.identifier, model_info.guid);
+        return NULL;
+    }
+    ModelInstance *inst = functions->allocateMemory(1, sizeof(ModelInstance));
+    if (!inst) return NULL;
+    inst->cb = *functions;
+    inst->logging_on = loggingOn ? 1 : 0;
+    size_t name_len = strlen(instanceName) + 1;
+    inst->name = functions->allocateMemory(name_len, 1);
+    /* +1: a model may have no variables of a type, and calloc(0) may return NULL. */
+    inst->r = functions->allocateMemory(model_info.n_real + 1, sizeof(double));
+    inst->b = functions->allocateMemory(model_info.n_boolean + 1, sizeof(int));
+    inst->internal = functions->allocateMemory(model_info.n_internal + 1, sizeof(double));
+    inst->scratch = functions->allocateMemory(model_info.scratch_bytes + 1, 1);
+    if (!inst->name || !inst->r || !inst->b || !inst->internal || !inst->scratch) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error,
+                              "logStatusError", "fmi2Instantiate: out of memory");
+        free_instance(inst);
+        return NULL;
+    }
+    memcpy(inst->name, instanceName, name_len);
+    set_start_values(inst);
+    log_debug(inst, "fmi2Instantiate: %s instantiated", model_info.identifier);
+    return inst;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    ModelInstance *inst = (ModelInstance *)c;
+    if (!inst || !allowed(inst, "fmi2FreeInstance", ALL_BUT_START)) return;
+    free_instance(inst);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
+                               fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    BEGIN("fmi2SetupExperiment", STATE_INSTANTIATED);
+    (void)toleranceDefined;
+    (void)tolerance;
+    if (!isfinite(startTime)) {
+        log_error(inst, "fmi2SetupExperiment: startTime = %g is not finite", startTime);
+        return finish(inst, fmi2Error);
+    }
+    if (stopTimeDefined && !(stopTime >= startTime)) {
+        log_error(inst, "fmi2SetupExperiment: stopTime = %g is before startTime = %g", stopTime,
+                  startTime);
+        return finish(inst, fmi2Error);
+    }
+    inst->start_time = startTime;
+    inst->time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    BEGIN("fmi2EnterInitializationMode", STATE_INSTANTIATED);
+    inst->state = STATE_INITIALIZATION;
+    inst->outputs_dirty = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    BEGIN("fmi2ExitInitializationMode", STATE_INITIALIZATION);
+    fmi2Status status = model_info.initialize(inst);
+    if (status > fmi2Warning) return finish(inst, status);
+    inst->state = STATE_STEP_COMPLETE;
+    inst->outputs_dirty = 1;
+    return status;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    BEGIN("fmi2Terminate", STATE_STEP_COMPLETE | STATE_STEP_FAILED);
+    inst->state = STATE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    BEGIN("fmi2Reset", ALL_BUT_START);
+    set_start_values(inst);
+    return fmi2OK;
+}
+
+/* ---- get and set ------------------------------------------------------------------ */
+
+static fmi2Status refresh_outputs(ModelInstance *inst)
+{
+    if (!inst->outputs_dirty || inst->state == STATE_ERROR) return fmi2OK;
+    fmi2Status status = model_info.update_outputs(inst);
+    if (status <= fmi2Warning) inst->outputs_dirty = 0;
+    return status;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[])
+{
+    BEGIN("fmi2GetReal", MASK_GET);
+    ASSERT_ARRAY(vr, nvr, value);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= model_info.n_real) {
+            log_error(inst, "fmi2GetReal: value reference %u is not a Real variable", vr[i]);
+            return finish(inst, fmi2Error);
+        }
+    }
+    fmi2Status status = refresh_outputs(inst);
+    if (status > fmi2Warning) return finish(inst, status);
+    for (size_t i = 0; i < nvr; i++) value[i] = inst->r[vr[i]];
+    return status;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Boolean value[])
+{
+    BEGIN("fmi2GetBoolean", MASK_GET);
+    ASSERT_ARRAY(vr, nvr, value);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= model_info.n_boolean) {
+            log_error(inst, "fmi2GetBoolean: value reference %u is not a Boolean variable",
+                      vr[i]);
+            return finish(inst, fmi2Error);
+        }
+    }
+    for (size_t i = 0; i < nvr; i++) value[i] = inst->b[vr[i]] ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[])
+{
+    BEGIN("fmi2GetInteger", MASK_GET);
+    ASSERT_ARRAY(vr, nvr, value);
+    if (nvr > 0) {
+        log_error(inst, "fmi2GetInteger: value reference %u: this FMU has no Integer variable",
+                  vr[0]);
+        return finish(inst, fmi2Error);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         fmi2String value[])
+{
+    BEGIN("fmi2GetString", MASK_GET);
+    ASSERT_ARRAY(vr, nvr, value);
+    if (nvr > 0) {
+        log_error(inst, "fmi2GetString: value reference %u: this FMU has no String variable",
+                  vr[0]);
+        return finish(inst, fmi2Error);
+    }
+    return fmi2OK;
+}
+
+/* May a variable of this causality and variability be set in the current state? */
+static const char *why_not_settable(const ModelInstance *inst, Causality causality,
+                                    Variability variability)
+{
+    if (causality == CAUSALITY_OUTPUT) return "is an output";
+    if (causality == CAUSALITY_CALCULATED_PARAMETER) return "is a calculated parameter";
+    if (causality == CAUSALITY_PARAMETER && variability == VARIABILITY_FIXED &&
+        inst->state == STATE_STEP_COMPLETE)
+        return "is a fixed parameter and cannot change after initialization";
+    return NULL;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[])
+{
+    BEGIN("fmi2SetReal", MASK_SET);
+    ASSERT_ARRAY(vr, nvr, value);
+    /* Check every value before storing any, so a refused call changes nothing. */
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= model_info.n_real) {
+            log_error(inst, "fmi2SetReal: value reference %u is not a Real variable", vr[i]);
+            return finish(inst, fmi2Error);
+        }
+        const RealVariable *var = &model_info.reals[vr[i]];
+        const char *why = why_not_settable(inst, var->causality, var->variability);
+        double v = value[i];
+        if (why) {
+            log_error(inst, "fmi2SetReal: %s = %g refused: %s", var->name, v, why);
+            return finish(inst, fmi2Error);
+        }
+        if (!isfinite(v)) why = "not a finite number";
+        else if (var->positive && !(v > 0)) why = "must be positive";
+        else if (v < var->min) why = "below its minimum";
+        else if (v > var->max) why = "above its maximum";
+        if (why) {
+            log_error(inst, "fmi2SetReal: %s = %g refused: %s", var->name, v, why);
+            return finish(inst, fmi2Error);
+        }
+    }
+    for (size_t i = 0; i < nvr; i++) inst->r[vr[i]] = value[i];
+    if (nvr > 0) inst->outputs_dirty = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Boolean value[])
+{
+    BEGIN("fmi2SetBoolean", MASK_SET);
+    ASSERT_ARRAY(vr, nvr, value);
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] >= model_info.n_boolean) {
+            log_error(inst, "fmi2SetBoolean: value reference %u is not a Boolean variable",
+                      vr[i]);
+            return finish(inst, fmi2Error);
+        }
+        const BooleanVariable *var = &model_info.booleans[vr[i]];
+        const char *why = why_not_settable(inst, var->causality, var->variability);
+        if (why) {
+            log_error(inst, "fmi2SetBoolean: %s = %d refused: %s", var->name, value[i], why);
+            return finish(inst, fmi2Error);
+        }
+    }
+    for (size_t i = 0; i < nvr; i++) inst->b[vr[i]] = value[i] ? 1 : 0;
+    if (nvr > 0) inst->outputs_dirty = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[])
+{
+    BEGIN("fmi2SetInteger", MASK_SET);
+    ASSERT_ARRAY(vr, nvr, value);
+    if (nvr > 0) {
+        log_error(inst, "fmi2SetInteger: value reference %u: this FMU has no Integer variable",
+                  vr[0]);
+        return finish(inst, fmi2Error);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         const fmi2String value[])
+{
+    BEGIN("fmi2SetString", MASK_SET);
+    ASSERT_ARRAY(vr, nvr, value);
+    if (nvr > 0) {
+        log_error(inst, "fmi2SetString: value reference %u: this FMU has no String variable",
+                  vr[0]);
+        return finish(inst, fmi2Error);
+    }
+    return fmi2OK;
+}
+
+/* ---- FMU state -------------------------------------------------------------------- */
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2GetFMUstate", ALL_BUT_START);
+    ASSERT_NOT_NULL(FMUstate);
+    return finish(inst, fmu_state_get(inst, FMUstate));
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    BEGIN("fmi2SetFMUstate", ALL_BUT_START);
+    ASSERT_NOT_NULL(FMUstate);
+    return finish(inst, fmu_state_set(inst, FMUstate));
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2FreeFMUstate", ALL_BUT_START);
+    ASSERT_NOT_NULL(FMUstate);
+    fmu_state_free(inst, *FMUstate);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    BEGIN("fmi2SerializedFMUstateSize", ALL_BUT_START);
+    ASSERT_NOT_NULL(FMUstate);
+    ASSERT_NOT_NULL(size);
+    *size = fmu_state_size();
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte data[],
+                                 size_t size)
+{
+    BEGIN("fmi2SerializeFMUstate", ALL_BUT_START);
+    ASSERT_NOT_NULL(FMUstate);
+    ASSERT_NOT_NULL(data);
+    if (size < fmu_state_size()) {
+        log_error(inst, "fmi2SerializeFMUstate: size = %zu is less than the %zu bytes needed",
+                  size, fmu_state_size());
+        return finish(inst, fmi2Error);
+    }
+    memcpy(data, FMUstate, fmu_state_size());
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
+                                   size_t size, fmi2FMUstate *FMUstate)
+{
+    BEGIN("fmi2DeSerializeFMUstate", ALL_BUT_START);
+    ASSERT_NOT_NULL(serializedState);
+    ASSERT_NOT_NULL(FMUstate);
+    return finish(inst, fmu_state_deserialize(inst, serializedState, size, FMUstate));
+}
+
+/* ---- capabilities this FMU does not have ------------------------------------------- */
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                        size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[])
+{
+    BEGIN("fmi2GetDirectionalDerivative", MASK_GET);
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown;
+    (void)dvKnown; (void)dvUnknown;
+    log_error(inst, "fmi2GetDirectionalDerivative: not provided "
+                    "(providesDirectionalDerivative is false)");
+    return finish(inst, fmi2Error);
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
+{
+    BEGIN("fmi2SetRealInputDerivatives", MASK_SET);
+    (void)vr; (void)nvr; (void)order; (void)value;
+    log_error(inst, "fmi2SetRealInputDerivatives: not provided "
+                    "(canInterpolateInputs is false)");
+    return finish(inst, fmi2Error);
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[],
+                                        fmi2Real value[])
+{
+    BEGIN("fmi2GetRealOutputDerivatives", MASK_GET);
+    (void)vr; (void)nvr; (void)order; (void)value;
+    log_error(inst, "fmi2GetRealOutputDerivatives: not provided "
+                    "(maxOutputDerivativeOrder is 0)");
+    return finish(inst, fmi2Error);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    BEGIN("fmi2CancelStep", ALL_BUT_START);
+    log_error(inst, "fmi2CancelStep: no step is in progress (steps are synchronous)");
+    return finish(inst, fmi2Error);
+}
+
+/* ---- stepping --------------------------------------------------------------------- */
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    BEGIN("fmi2DoStep", STATE_STEP_COMPLETE);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    double t = currentCommunicationPoint, h = communicationStepSize;
+    if (!isfinite(h) || h <= 0) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g must be positive", h);
+        return finish(inst, fmi2Error);
+    }
+    if (!isfinite(t) || fabs(t - inst->time) > 1e-9 * fmax(1.0, fabs(inst->time))) {
+        log_error(inst, "fmi2DoStep: currentCommunicationPoint = %.17g is not the FMU's time "
+                        "%.17g", t, inst->time);
+        return finish(inst, fmi2Error);
+    }
+    fmi2Status status = model_info.do_step(inst, h);
+    if (status == fmi2Discard) inst->state = STATE_STEP_FAILED;
+    inst->outputs_dirty = 1;
+    return finish(inst, status);
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    BEGIN("fmi2GetStatus", MASK_STATUS);
+    (void)s; (void)value;
+    return fmi2Discard;  /* fmi2DoStepStatus exists only for asynchronous steps */
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    BEGIN("fmi2GetRealStatus", MASK_STATUS);
+    ASSERT_NOT_NULL(value);
+    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    *value = inst->time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    BEGIN("fmi2GetIntegerStatus", MASK_STATUS);
+    (void)s; (void)value;
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    BEGIN("fmi2GetBooleanStatus", MASK_STATUS);
+    ASSERT_NOT_NULL(value);
+    if (s != fmi2Terminated) return fmi2Discard;
+    *value = inst->terminated_by_model ? fmi2True : fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    BEGIN("fmi2GetStringStatus", MASK_STATUS);
+    (void)s; (void)value;
+    return fmi2Discard;
+}

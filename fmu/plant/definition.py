@@ -1,0 +1,59 @@
+"""The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 (spec model.md,
+interfaces.md). Declares the FMU's variables and the functions CasADi generates for it."""
+import casadi as ca
+
+from cosim import model
+from cosim.parameters import N_MODEL_PARAMETERS
+from cosim.fmubuild.model_parameters import (DELTA_UNITS, GAMMA_UNITS, Q_UNITS, QD_UNITS,
+                                             model_parameter_variables)
+from cosim.fmubuild.variables import Variable
+
+IDENTIFIER = "plant"
+DESCRIPTION = ("Quadrotor with a 3-joint arm (9 DOF), M q'' + C q' + G = B Gamma + delta, "
+               "fixed-step RK4 inside each communication step")
+STOP_TIME = 10.0
+STEP_SIZE = 1e-3
+C_SOURCES = ["plant_model.c"]
+N_INTERNAL = 1  # integration steps taken since the start time
+
+VARIABLES = [
+    Variable("Gamma", "input", "continuous", "control input: rotor forces f1..f4, joint torques tau1..tau3",
+             start=[0.0] * 7, unit=GAMMA_UNITS, size=7),
+    Variable("delta", "input", "continuous", "generalized disturbance, in the order of q",
+             start=[0.0] * 9, unit=DELTA_UNITS, size=9),
+    # q and qd are adjacent: together they are the state vector of the generated step.
+    Variable("q", "output", "continuous", "generalized coordinates phi, theta, psi, x, y, z, b1, b2, b3",
+             unit=Q_UNITS, size=9),
+    Variable("qd", "output", "continuous", "generalized velocities (rates of q)", unit=QD_UNITS, size=9),
+    Variable("p_ee", "output", "continuous", "end-effector position (origin of l3), inertial frame",
+             unit="m", size=3),
+    Variable("q0", "parameter", "fixed", "initial generalized coordinates", start=[0.0] * 9,
+             unit=Q_UNITS, size=9),
+    Variable("qd0", "parameter", "fixed", "initial generalized velocities", start=[0.0] * 9,
+             unit=QD_UNITS, size=9),
+    *model_parameter_variables(),
+    Variable("h_int", "parameter", "fixed", "internal RK4 step; a communication step must be a whole multiple",
+             start=[1e-3], unit="s", positive=True),
+    Variable("ground_contact", "parameter", "fixed", "compliant floor at z = 0 on (spring-damper on z)",
+             start=[True], type="Boolean"),
+    Variable("k_ground", "parameter", "fixed", "floor stiffness", start=[5000.0], unit="N/m", min=0.0),
+    Variable("c_ground", "parameter", "fixed", "floor damping", start=[200.0], unit="N.s/m", min=0.0),
+]
+
+
+def functions():
+    """plant_rk4_step(x, Gamma, delta, p, contact, h) -> x_next; plant_end_effector(q, p) -> p_ee."""
+    x = ca.SX.sym("x", model.N_STATE)
+    gamma = ca.SX.sym("Gamma", model.N_INPUTS)
+    delta = ca.SX.sym("delta", model.N_DOF)
+    p = ca.SX.sym("p", N_MODEL_PARAMETERS)
+    contact = ca.SX.sym("contact", 3)
+    h = ca.SX.sym("h")
+    q = ca.SX.sym("q", model.N_DOF)
+    return [
+        ca.Function("plant_rk4_step", [x, gamma, delta, p, contact, h],
+                    [model.rk4_state_step(x, gamma, delta, p, contact, h)],
+                    ["x", "Gamma", "delta", "p", "contact", "h"], ["x_next"], {"cse": True}),
+        ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
+                    ["q", "p"], ["p_ee"], {"cse": True}),
+    ]

@@ -1,0 +1,84 @@
+/* The plant FMU's model: state = (q, qd) outputs, stepped by the generated RK4. */
+#include <math.h>
+#include <string.h>
+
+#include "plant_variables.h"
+#include "plant_generated.h"
+
+#define STEP_COUNT 0  /* internal[0]: RK4 steps since the start time; time = start + n h_int */
+
+typedef struct {
+    const casadi_real *arg[SCRATCH_ARG];
+    casadi_real *res[SCRATCH_RES];
+    casadi_int iw[SCRATCH_IW];
+    casadi_real w[SCRATCH_W];
+    double x_next[2 * N_q];
+} Scratch;
+
+static fmi2Status compute_end_effector(ModelInstance *inst)
+{
+    Scratch *s = inst->scratch;
+    s->arg[0] = &inst->r[VR_q];
+    s->arg[1] = &inst->r[VR_m_q];
+    s->res[0] = &inst->r[VR_p_ee];
+    plant_end_effector(s->arg, s->res, s->iw, s->w, 0);
+    return fmi2OK;
+}
+
+static fmi2Status initialize(ModelInstance *inst)
+{
+    memcpy(&inst->r[VR_q], &inst->r[VR_q0], N_q * sizeof(double));
+    memcpy(&inst->r[VR_qd], &inst->r[VR_qd0], N_qd * sizeof(double));
+    inst->internal[STEP_COUNT] = 0;
+    return compute_end_effector(inst);
+}
+
+static fmi2Status update_outputs(ModelInstance *inst)
+{
+    /* Before the first step the state is the initial one; then it only changes in a step. */
+    if (inst->state == STATE_INITIALIZATION) return initialize(inst);
+    return fmi2OK;
+}
+
+static fmi2Status do_step(ModelInstance *inst, double h)
+{
+    Scratch *s = inst->scratch;
+    double h_int = inst->r[VR_h_int];
+    long n = whole_steps(inst, "fmi2DoStep", "communicationStepSize", h, "h_int", h_int);
+    if (n == 0) return fmi2Error;
+    if (!check_finite(inst, "fmi2DoStep", &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
+        !check_finite(inst, "fmi2DoStep", &inst->r[VR_delta], N_delta, VR_delta))
+        return fmi2Error;
+    double contact[3] = {inst->b[VR_ground_contact] ? 1.0 : 0.0, inst->r[VR_k_ground],
+                         inst->r[VR_c_ground]};
+    double *x = &inst->r[VR_q];  /* q and qd are adjacent */
+    s->arg[0] = x;
+    s->arg[1] = &inst->r[VR_Gamma];
+    s->arg[2] = &inst->r[VR_delta];
+    s->arg[3] = &inst->r[VR_m_q];
+    s->arg[4] = contact;
+    s->arg[5] = &h_int;
+    s->res[0] = s->x_next;
+    for (long k = 0; k < n; k++) {
+        plant_rk4_step(s->arg, s->res, s->iw, s->w, 0);
+        for (int i = 0; i < 2 * N_q; i++) {
+            if (!isfinite(s->x_next[i])) {
+                /* Keep the last finite state; the master may read it and the time. */
+                log_error(inst, "fmi2DoStep: state %s became %g at t = %.17g; step discarded",
+                          model_info.reals[VR_q + i].name, s->x_next[i],
+                          inst->start_time + (inst->internal[STEP_COUNT] + 1) * h_int);
+                compute_end_effector(inst);
+                return fmi2Discard;
+            }
+        }
+        memcpy(x, s->x_next, sizeof s->x_next);
+        inst->internal[STEP_COUNT] += 1;
+        inst->time = inst->start_time + inst->internal[STEP_COUNT] * h_int;
+    }
+    return compute_end_effector(inst);
+}
+
+const ModelInfo model_info = {
+    MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, 1, model_reals, model_booleans,
+    sizeof(Scratch), initialize, update_outputs, do_step,
+};
