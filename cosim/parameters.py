@@ -90,3 +90,13 @@ def parameter_vector(set_name="default", **overrides):
 def total_mass(set_name="default", **overrides):
     values = parameter_values(set_name, **overrides)
     return values["m_q"][0] + sum(values["m_l"])
+
+
+def parameter_slice(name):
+    """Where a named parameter sits in the parameter vector."""
+    k = 0
+    for p in MODEL_PARAMETERS:
+        if p.name == name:
+            return slice(k, k + p.size)
+        k += p.size
+    raise KeyError(name)

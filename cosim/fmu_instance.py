@@ -1,0 +1,190 @@
+"""One FMU instance on fmpy, addressed by variable name, with fast paths for the master.
+
+fmpy's convenience calls build new ctypes arrays on every call; `Port` pre-allocates the
+value-reference and value buffers once, so a set/get in the hot loop is one C call.
+"""
+import ctypes
+from pathlib import Path
+import shutil
+import tempfile
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import FMICallException
+
+_LIBC = ctypes.CDLL(None)
+_LIBC.calloc.restype = ctypes.c_void_p
+_LIBC.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_LIBC.free.argtypes = [ctypes.c_void_p]
+STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+
+class FmuError(RuntimeError):
+    """An FMI call failed; carries the status and the FMU's log lines of that call."""
+
+    def __init__(self, function, status, messages):
+        self.function, self.status, self.messages = function, status, list(messages)
+        detail = "; ".join(messages) if messages else "no log message"
+        super().__init__(f"{function} returned {STATUS[status] if 0 <= status < 6 else status}: {detail}")
+
+
+def _element_names(md):
+    return {v.name: v for v in md.modelVariables}
+
+
+class Port:
+    """A fixed list of Real variables set or read together through pre-allocated buffers."""
+
+    def __init__(self, instance, names):
+        self.instance = instance
+        self.names = list(names)
+        self.n = len(self.names)
+        self.vr = (ctypes.c_uint * self.n)(*[instance.variable(n).valueReference for n in self.names])
+        self.values = np.zeros(self.n)
+        self._ptr = self.values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def set(self, values=None):
+        if values is not None:
+            self.values[:] = values
+        status = self.instance._set_real(self.instance.component, self.vr, self.n, self._ptr)
+        if status > 1:
+            self.instance._raise("fmi2SetReal", status)
+
+    def get(self):
+        status = self.instance._get_real(self.instance.component, self.vr, self.n, self._ptr)
+        if status > 1:
+            self.instance._raise("fmi2GetReal", status)
+        return self.values
+
+
+class FmuInstance:
+    """Instantiate an FMU (co-simulation), collect its log, set and get by name."""
+
+    def __init__(self, fmu_path, instance_name=None, unzip_dir=None, logging_on=False, echo_log=False):
+        self.path = Path(fmu_path)
+        if not self.path.exists():
+            raise FileNotFoundError(f"FMU not found: {self.path} (run 'python build.py')")
+        self.model_description = read_model_description(str(self.path))
+        md = self.model_description
+        self._own_unzip = unzip_dir is None
+        self.unzip_dir = unzip_dir or extract(str(self.path))
+        self.variables = _element_names(md)
+        self.messages = []
+        self.echo_log = echo_log
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip_dir,
+                               modelIdentifier=md.coSimulation.modelIdentifier,
+                               instanceName=instance_name or md.coSimulation.modelIdentifier)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_LIBC.calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_LIBC.free)
+        try:
+            from fmpy.logging import addLoggerProxy  # formats the C varargs for Python
+            addLoggerProxy(ctypes.byref(self._callbacks))
+        except Exception:  # pragma: no cover - fmpy without its logging helper
+            pass
+        dll = self.slave.dll
+        self._set_real = dll.fmi2SetReal
+        self._get_real = dll.fmi2GetReal
+        self._do_step = dll.fmi2DoStep
+        self._set_real.argtypes = self._get_real.argtypes = [
+            ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(ctypes.c_double)]
+        self._do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        self._set_real.restype = self._get_real.restype = self._do_step.restype = ctypes.c_int
+        self.component = None
+        self.instantiate(logging_on)
+
+    # -- log ---------------------------------------------------------------------------
+    def _log(self, env, name, status, category, message):
+        text = message.decode("utf-8", "replace")
+        self.messages.append(text)
+        if self.echo_log:
+            print(f"[{STATUS[status]}] {name.decode()}: {text}")
+
+    def _raise(self, function, status):
+        raise FmuError(function, status, self.messages[-3:])
+
+    def _call(self, function, *args):
+        try:
+            return getattr(self.slave, function)(*args)
+        except FMICallException as e:
+            self._raise(e.function, e.status)
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def instantiate(self, logging_on=False):
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        self.component = self.slave.component
+
+    def setup(self, start_time=0.0, **values):
+        """setupExperiment, set values by name (arrays by base name), enter initialization."""
+        self._call("setupExperiment", None, start_time)
+        self.set(**values)
+        self._call("enterInitializationMode")
+
+    def initialize(self, start_time=0.0, **values):
+        self.setup(start_time, **values)
+        self._call("exitInitializationMode")
+
+    def do_step(self, t, h):
+        status = self._do_step(self.component, t, h, 1)
+        if status > 1:
+            self._raise("fmi2DoStep", status)
+        return status
+
+    def terminate(self):
+        self._call("terminate")
+
+    def free(self):
+        if self.component is not None:
+            self.slave.freeInstance()
+            self.component = None
+        if self._own_unzip:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.free()
+
+    # -- values by name ------------------------------------------------------------------
+    def variable(self, name):
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"{self.path.name} has no variable {name!r}") from None
+
+    def names(self, base):
+        """Element names of an array variable (or the scalar itself)."""
+        if base in self.variables:
+            return [base]
+        names = [n for n in self.variables if n.startswith(base + "[")]
+        if not names:
+            raise KeyError(f"{self.path.name} has no variable {base!r}")
+        return sorted(names, key=lambda n: int(n[len(base) + 1:-1]))
+
+    def set(self, **values):
+        for base, value in values.items():
+            names = self.names(base)
+            value = np.atleast_1d(value)
+            if len(value) != len(names):
+                raise ValueError(f"{base}: {len(names)} values expected, got {len(value)}")
+            v = self.variable(names[0])
+            vrs = [self.variable(n).valueReference for n in names]
+            if v.type == "Boolean":
+                self._call("setBoolean", vrs, [bool(x) for x in value])
+            else:
+                self._call("setReal", vrs, [float(x) for x in value])
+
+    def get(self, base):
+        names = self.names(base)
+        v = self.variable(names[0])
+        vrs = [self.variable(n).valueReference for n in names]
+        if v.type == "Boolean":
+            return np.array(self._call("getBoolean", vrs), dtype=bool)
+        return np.array(self._call("getReal", vrs))
+
+    def port(self, *bases):
+        return Port(self, [n for b in bases for n in self.names(b)])
