@@ -23,7 +23,6 @@ ROOT = Path(__file__).resolve().parents[2]
 FMU_DIR = ROOT / "fmu"
 COMMON_DIR = FMU_DIR / "common"
 COMMON_SOURCES = ["fmi2_functions.c", "instance.c", "fmu_state.c"]
-COMMON_HEADERS = ["fmu_model.h", "fmu_state.h"]
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 OWN_CFLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 # CasADi's generated code leaves some arguments unused; nothing else is relaxed.
@@ -81,7 +80,7 @@ def _inputs_digest(name):
 
 def _generate_c(definition, out_dir):
     functions = definition.functions()
-    cg = ca.CodeGenerator(f"{definition.IDENTIFIER}_generated.c", {"with_header": True})
+    cg = ca.CodeGenerator("model_generated.c", {"with_header": True})
     for f in functions:
         cg.add(f)
     cg.generate(str(out_dir) + os.sep)
@@ -132,17 +131,17 @@ def build_fmu(name, out_dir=None, force=False):
         shutil.rmtree(work)
     sources = work / "sources"
     sources.mkdir(parents=True)
-    for f in COMMON_SOURCES + COMMON_HEADERS:
-        shutil.copy2(COMMON_DIR / f, sources / f)
-    for f in definition.C_SOURCES:
-        shutil.copy2(FMU_DIR / name / f, sources / f)
+    # sources/ is flat, so the FMU rebuilds anywhere with one include path.
+    for f in [COMMON_DIR / s for s in COMMON_SOURCES] + sorted(COMMON_DIR.glob("*.h")) + \
+            [FMU_DIR / s for s in definition.C_SOURCES]:
+        shutil.copy2(f, sources / f.name)
     sizes = _generate_c(definition, sources)
-    generated = [f"{name}_generated.c"]
-    own = COMMON_SOURCES + list(definition.C_SOURCES)
+    generated = ["model_generated.c"]
+    own = COMMON_SOURCES + [Path(s).name for s in definition.C_SOURCES]
     xml, guid = model_description(definition, own + generated, f"uam-cosim {__version__} (CasADi {ca.__version__})")
     header = variables_header(definition, guid)
     header = header.replace("#endif\n", "".join(f"#define {k} {v}\n" for k, v in sizes.items()) + "#endif\n")
-    (sources / f"{name}_variables.h").write_text(header)
+    (sources / "model_variables.h").write_text(header)
     (work / "modelDescription.xml").write_text(xml)
     binary = work / "binaries" / "linux64" / f"{name}.so"
     binary.parent.mkdir(parents=True)

@@ -13,7 +13,7 @@ DESCRIPTION = ("Quadrotor with a 3-joint arm (9 DOF), M q'' + C q' + G = B Gamma
                "fixed-step RK4 inside each communication step")
 STOP_TIME = 10.0
 STEP_SIZE = 1e-3
-C_SOURCES = ["plant_model.c"]
+C_SOURCES = ["plant/plant_model.c"]
 N_INTERNAL = 1  # integration steps taken since the start time
 
 VARIABLES = [

@@ -2,22 +2,18 @@
 #include <math.h>
 #include <string.h>
 
-#include "plant_variables.h"
-#include "plant_generated.h"
+#include "generated_call.h"
 
 #define STEP_COUNT 0  /* internal[0]: RK4 steps since the start time; time = start + n h_int */
 
 typedef struct {
-    const casadi_real *arg[SCRATCH_ARG];
-    casadi_real *res[SCRATCH_RES];
-    casadi_int iw[SCRATCH_IW];
-    casadi_real w[SCRATCH_W];
+    Scratch call;
     double x_next[2 * N_q];
-} Scratch;
+} PlantScratch;
 
 static fmi2Status compute_end_effector(ModelInstance *inst)
 {
-    Scratch *s = inst->scratch;
+    Scratch *s = &((PlantScratch *)inst->scratch)->call;
     s->arg[0] = &inst->r[VR_q];
     s->arg[1] = &inst->r[VR_m_q];
     s->res[0] = &inst->r[VR_p_ee];
@@ -42,7 +38,8 @@ static fmi2Status update_outputs(ModelInstance *inst)
 
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
-    Scratch *s = inst->scratch;
+    PlantScratch *ps = inst->scratch;
+    Scratch *s = &ps->call;
     double h_int = inst->r[VR_h_int];
     long n = whole_steps(inst, "fmi2DoStep", "communicationStepSize", h, "h_int", h_int);
     if (n == 0) return fmi2Error;
@@ -58,20 +55,20 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     s->arg[3] = &inst->r[VR_m_q];
     s->arg[4] = contact;
     s->arg[5] = &h_int;
-    s->res[0] = s->x_next;
+    s->res[0] = ps->x_next;
     for (long k = 0; k < n; k++) {
         plant_rk4_step(s->arg, s->res, s->iw, s->w, 0);
         for (int i = 0; i < 2 * N_q; i++) {
-            if (!isfinite(s->x_next[i])) {
+            if (!isfinite(ps->x_next[i])) {
                 /* Keep the last finite state; the master may read it and the time. */
                 log_error(inst, "fmi2DoStep: state %s became %g at t = %.17g; step discarded",
-                          model_info.reals[VR_q + i].name, s->x_next[i],
+                          model_info.reals[VR_q + i].name, ps->x_next[i],
                           inst->start_time + (inst->internal[STEP_COUNT] + 1) * h_int);
                 compute_end_effector(inst);
                 return fmi2Discard;
             }
         }
-        memcpy(x, s->x_next, sizeof s->x_next);
+        memcpy(x, ps->x_next, sizeof ps->x_next);
         inst->internal[STEP_COUNT] += 1;
         inst->time = inst->start_time + inst->internal[STEP_COUNT] * h_int;
     }
@@ -80,5 +77,5 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 
 const ModelInfo model_info = {
     MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, 1, model_reals, model_booleans,
-    sizeof(Scratch), initialize, update_outputs, do_step,
+    sizeof(PlantScratch), initialize, update_outputs, do_step,
 };

@@ -1,0 +1,26 @@
+"""Variables every sampled controller FMU has (spec interfaces.md, "hinf and winf")."""
+from .model_parameters import (GAMMA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNITS, Q_UNITS, QD_UNITS,
+                               model_parameter_variables)
+from .variables import Variable
+
+MEASURED = ["q", "qd", "q_r", "qd_r", "qdd_r"]
+
+
+def controller_io_variables():
+    """Inputs (adjacent, in this order), outputs, Ts and the model copy; the law's tuning follows."""
+    return [
+        Variable("q", "input", "continuous", "measured generalized coordinates", start=[0.0] * 9, unit=Q_UNITS, size=9),
+        Variable("qd", "input", "continuous", "measured generalized velocities", start=[0.0] * 9, unit=QD_UNITS, size=9),
+        Variable("q_r", "input", "continuous", "reference of q_c = psi, x, y, z, b1, b2, b3", start=[0.0] * 7,
+                 unit=QC_UNITS, size=7),
+        Variable("qd_r", "input", "continuous", "reference rate of q_c", start=[0.0] * 7, unit=QC_RATE_UNITS, size=7),
+        Variable("qdd_r", "input", "continuous", "reference acceleration of q_c", start=[0.0] * 7,
+                 unit=QC_ACC_UNITS, size=7),
+        Variable("Gamma", "output", "discrete", "control input held between samples: f1..f4, tau1..tau3",
+                 unit=GAMMA_UNITS, size=7, depends_on=MEASURED),
+        Variable("e", "output", "discrete", "tracking error q_c - q_cr at the last sample (yaw wrapped)",
+                 unit=QC_UNITS, size=7, depends_on=["q", "q_r"]),
+        Variable("Ts", "parameter", "fixed", "sampling period; a whole multiple of the communication step",
+                 start=[0.004], unit="s", positive=True),
+        *model_parameter_variables(),
+    ]

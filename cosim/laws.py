@@ -1,0 +1,55 @@
+"""What both control laws share (spec controllers.md, "Common structure" and "Discrete-time
+realisation"): the tracking error with yaw wrap, the trapezoidal integral, and the
+computed-torque map Gamma = pinv(B) (M a + C q' + G)."""
+import math
+
+import casadi as ca
+
+from . import model
+
+S = list(model.STABILIZED)
+C = list(model.CONTROLLED)
+
+
+def wrap_angle(a):
+    """a wrapped to (-pi, pi]."""
+    return a - 2 * math.pi * ca.ceil((a - math.pi) / (2 * math.pi))
+
+
+def tracking_error(q, qd, q_r, qd_r):
+    """e = q_c - q_cr (yaw wrapped) and e' = q_c' - q_cr' (eq. 13)."""
+    e = q[C] - q_r
+    e = ca.vertcat(wrap_angle(e[0]), e[1:])
+    return e, qd[C] - qd_r
+
+
+def trapezoidal_integral(int_prev, e_prev, e, first, Ts):
+    """int_0 = 0 at the first sample, then int_k = int_{k-1} + Ts/2 (e_k + e_{k-1})."""
+    return ca.if_else(first, ca.DM.zeros(e.shape[0]), int_prev + Ts / 2 * (e + e_prev))
+
+
+def computed_torque(q, qd, a, p):
+    """Gamma = (B'B)^-1 B' (M a + C q' + G), by a linear solve (B has full column rank 7)."""
+    M = model.mass_matrix(q, p)
+    B = model.input_matrix(q, p)
+    generalized = ca.mtimes(M, a) + model.coriolis_times_qd_plus_gravity(q, qd, p)
+    return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, generalized))
+
+
+def sample_function(name, law, n_tuning):
+    """The sampled controller as one Function:
+    (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int)."""
+    from .parameters import N_MODEL_PARAMETERS
+    q, qd = ca.SX.sym("q", 9), ca.SX.sym("qd", 9)
+    q_r, qd_r, qdd_r = ca.SX.sym("q_r", 7), ca.SX.sym("qd_r", 7), ca.SX.sym("qdd_r", 7)
+    int_prev, e_prev = ca.SX.sym("int_prev", 7), ca.SX.sym("e_prev", 7)
+    first, Ts = ca.SX.sym("first"), ca.SX.sym("Ts")
+    p, tuning = ca.SX.sym("p", N_MODEL_PARAMETERS), ca.SX.sym("tuning", n_tuning)
+    e, e_dot = tracking_error(q, qd, q_r, qd_r)
+    integral = trapezoidal_integral(int_prev, e_prev, e, first, Ts)
+    a = law(q, qd, e, e_dot, integral, qdd_r, p, tuning)
+    gamma = computed_torque(q, qd, a, p)
+    return ca.Function(name, [q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning],
+                       [gamma, e, integral],
+                       ["q", "qd", "q_r", "qd_r", "qdd_r", "int_prev", "e_prev", "first", "Ts", "p", "tuning"],
+                       ["Gamma", "e", "int"], {"cse": True})

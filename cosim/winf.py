@@ -1,0 +1,81 @@
+"""The nonlinear W-infinity law (Neri et al. 2018; paper eqs. 29-43, as checked in spec
+controllers.md).
+
+a = [-U1 q_s'; q_cr'' - L3^-1 (Qw e' + Kw e + F int e)],  U1 = sqrt(Y0)/sqrt(Y1), F = sqrt(L0 L3)
+
+Qw, Kw solve per DOF the Riccati pair (eqs. 42-43), which is the CARE of a triple integrator
+(state [int e, e, e'], weights L0, L1, L2, input weight L3): Qw = P33, Kw = P23, F = P13.
+"""
+import casadi as ca
+import numpy as np
+
+from .laws import C as CTRL, S as STAB, sample_function
+
+N = 7
+TUNING_NAMES = ("Y0", "Y1", "L0", "L1", "L2", "L3")
+DEFAULT_TUNING = {
+    "Y0": [50.0, 50.0],
+    "Y1": [1.0, 1.0],
+    "L0": [0.35, 0.001, 0.001, 0.001, 0.05, 0.08, 0.08],
+    "L1": [1.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1],
+    # The printed list has six entries; b3's is taken equal to b2's (spec).
+    "L2": [0.1, 0.01, 0.01, 1.0, 0.1, 0.1, 0.1],
+    "L3": [0.01] * 7,
+}
+# What the sampled law reads: Y0, Y1, L3 and the Riccati solution Qw, Kw, F.
+LAW_TUNING = (("Y0", 2), ("Y1", 2), ("L3", N), ("Qw", N), ("Kw", N), ("F", N))
+
+
+def riccati_pair(L0, L1, L2, L3, fixed_point_iterations=60, newton_iterations=8):
+    """Qw, Kw, F per DOF, and the residuals of eqs. 42-43.
+
+    Eliminating Qw = sqrt(L3 (2 Kw + L2)) (eq. 43, positive root) leaves Kw = f(Kw) with
+    f(K) = sqrt(L3 (2 Qw(K) sqrt(L0/L3) + L1)), increasing and concave with f(0) > 0: one
+    positive fixed point, reached monotonically by iteration from 0; Newton on f(K) - K then
+    polishes it (from the iterate it converges monotonically, as f - K is concave)."""
+    F = ca.sqrt(L0 * L3)
+    c = ca.sqrt(L0 / L3)
+
+    def f(K):
+        return ca.sqrt(L3 * (2 * ca.sqrt(L3 * (2 * K + L2)) * c + L1))
+
+    K = 0 * L0
+    for _ in range(fixed_point_iterations):
+        K = f(K)
+    for _ in range(newton_iterations):
+        # d f / dK by hand is short: f' = L3^2 c / (f sqrt(L3 (2K + L2)))
+        g = f(K) - K
+        dg = L3 ** 2 * c / (f(K) * ca.sqrt(L3 * (2 * K + L2))) - 1
+        K = K - g / dg
+    Q = ca.sqrt(L3 * (2 * K + L2))
+    residual_42 = -K * K / L3 + 2 * Q * c + L1
+    residual_43 = -Q * Q / L3 + 2 * K + L2
+    return Q, K, F, ca.vertcat(residual_42, residual_43)
+
+
+def riccati_function():
+    L = [ca.SX.sym(n, N) for n in ("L0", "L1", "L2", "L3")]
+    Q, K, F, res = riccati_pair(*L)
+    return ca.Function("winf_riccati", L, [Q, K, F, res], ["L0", "L1", "L2", "L3"],
+                       ["Qw", "Kw", "F", "residual"], {"cse": True})
+
+
+def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
+    Y0, Y1, L3 = tuning[0:2], tuning[2:4], tuning[4:11]
+    Qw, Kw, F = tuning[11:18], tuning[18:25], tuning[25:32]
+    U1 = ca.sqrt(Y0) / ca.sqrt(Y1)
+    a_s = -U1 * qd[STAB]
+    a_c = qdd_r - (Qw * e_dot + Kw * e + F * integral) / L3
+    return ca.vertcat(a_s, a_c)
+
+
+def sample():
+    return sample_function("winf_sample", desired_acceleration, sum(n for _, n in LAW_TUNING))
+
+
+def law_tuning_vector(**overrides):
+    """The sampled law's tuning vector (Y0, Y1, L3, Qw, Kw, F) for given weights."""
+    t = {**DEFAULT_TUNING, **overrides}
+    Q, K, F, _ = riccati_function()(*(np.asarray(t[n], dtype=float) for n in ("L0", "L1", "L2", "L3")))
+    values = {**t, "Qw": np.array(Q).ravel(), "Kw": np.array(K).ravel(), "F": np.array(F).ravel()}
+    return np.concatenate([np.asarray(values[n], dtype=float) for n, _ in LAW_TUNING])

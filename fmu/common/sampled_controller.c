@@ -1,0 +1,102 @@
+#include <math.h>
+#include <string.h>
+
+#include "sampled_controller.h"
+
+#define N_MEASURED (N_q + N_qd + N_q_r + N_qd_r + N_qdd_r)
+
+static double sample_time(const ModelInstance *inst, double k)
+{
+    return inst->start_time + k * inst->r[VR_Ts];
+}
+
+static double time_tolerance(const ModelInstance *inst)
+{
+    return 1e-9 * fmax(1.0, fabs(inst->time));
+}
+
+/* Is the current time the next sample instant (one not yet committed)? */
+static int sample_due(const ModelInstance *inst)
+{
+    return fabs(inst->time - sample_time(inst, inst->internal[CTRL_N_SAMPLES])) <=
+           time_tolerance(inst);
+}
+
+static fmi2Status compute_sample(ModelInstance *inst, const char *function)
+{
+    Scratch *s = inst->scratch;
+    double first = inst->internal[CTRL_N_SAMPLES] == 0 ? 1.0 : 0.0;
+    double gamma[N_Gamma], e[N_e];
+    /* Inputs are checked when set; this guards a state restored from elsewhere. */
+    if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
+    s->arg[0] = &inst->r[VR_q];
+    s->arg[1] = &inst->r[VR_qd];
+    s->arg[2] = &inst->r[VR_q_r];
+    s->arg[3] = &inst->r[VR_qd_r];
+    s->arg[4] = &inst->r[VR_qdd_r];
+    s->arg[5] = &inst->internal[CTRL_INT];
+    s->arg[6] = &inst->internal[CTRL_E_PREV];
+    s->arg[7] = &first;
+    s->arg[8] = &inst->r[VR_Ts];
+    s->arg[9] = &inst->r[VR_m_q];
+    s->arg[10] = &inst->r[controller_law.tuning_vr];
+    s->res[0] = gamma;
+    s->res[1] = e;
+    s->res[2] = &inst->internal[CTRL_INT_NEXT];
+    controller_law.sample(s->arg, s->res, s->iw, s->w, 0);
+    for (int i = 0; i < N_Gamma; i++) {
+        if (!isfinite(gamma[i])) {
+            log_error(inst, "%s: the law gave %s = %g at t = %.17g (singular model or state); "
+                            "output held at %g", function, model_info.reals[VR_Gamma + i].name,
+                      gamma[i], inst->time, inst->r[VR_Gamma + i]);
+            return fmi2Error;
+        }
+    }
+    memcpy(&inst->r[VR_Gamma], gamma, sizeof gamma);
+    memcpy(&inst->r[VR_e], e, sizeof e);
+    return fmi2OK;
+}
+
+static fmi2Status initialize(ModelInstance *inst)
+{
+    memset(inst->internal, 0, CTRL_N_INTERNAL * sizeof(double));
+    return controller_law.prepare(inst, "fmi2ExitInitializationMode");
+}
+
+static fmi2Status update_outputs(ModelInstance *inst)
+{
+    if (inst->state == STATE_INITIALIZATION) {
+        fmi2Status status = controller_law.prepare(inst, "fmi2GetReal");
+        if (status > fmi2Warning) return status;
+    }
+    return sample_due(inst) ? compute_sample(inst, "fmi2GetReal") : fmi2OK;
+}
+
+static fmi2Status do_step(ModelInstance *inst, double h)
+{
+    int due = sample_due(inst);
+    double next = sample_time(inst, inst->internal[CTRL_N_SAMPLES] + (due ? 1 : 0));
+    if (inst->time + h > next + time_tolerance(inst)) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g steps over the sample at "
+                        "t = %.17g: Ts = %.17g must be a whole multiple of the communication step",
+                  h, next, inst->r[VR_Ts]);
+        return fmi2Error;
+    }
+    if (due) {
+        /* Commit the sample at this instant, computed from the inputs set for it. */
+        if (inst->outputs_dirty) {
+            fmi2Status status = compute_sample(inst, "fmi2DoStep");
+            if (status > fmi2Warning) return status;
+        }
+        memcpy(&inst->internal[CTRL_INT], &inst->internal[CTRL_INT_NEXT], N_e * sizeof(double));
+        memcpy(&inst->internal[CTRL_E_PREV], &inst->r[VR_e], N_e * sizeof(double));
+        inst->internal[CTRL_N_SAMPLES] += 1;
+    }
+    inst->time += h;
+    return fmi2OK;
+}
+
+const ModelInfo model_info = {
+    MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, CTRL_N_INTERNAL, model_reals,
+    model_booleans, sizeof(Scratch), initialize, update_outputs, do_step,
+};

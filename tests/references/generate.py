@@ -1,0 +1,27 @@
+"""Write the regression references from the current build: python tests/references/generate.py
+
+Review the change of a reference (git diff, and a plot if needed) before committing it."""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parents[1]))
+sys.path.insert(0, str(HERE.parent))
+
+from cosim.fmubuild.builder import build_all  # noqa: E402
+from plant_scenarios import OUTPUTS, SCENARIOS  # noqa: E402
+
+
+def main():
+    fmus = {r.name: r.path for r in build_all()}
+    for name, scenario in SCENARIOS.items():
+        data = scenario(fmus["plant"])
+        np.savetxt(HERE / f"{name}.csv", data, delimiter=",", header=",".join(["time"] + OUTPUTS),
+                   comments="", fmt="%.17g")
+        print(f"wrote {name}.csv ({len(data)} rows)")
+
+
+if __name__ == "__main__":
+    main()
