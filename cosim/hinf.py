@@ -33,12 +33,15 @@ def scalars(tuning):
 
 
 def coriolis_times(M, q, qd, w):
-    """C(q, q') w with the Christoffel C = 1/2 (Mdot + J - J'), J = d(M q')/dq, by AD."""
+    """C(q, q') w with the Christoffel C = 1/2 (Mdot + J - J'), J = d(M q')/dq, by AD.
+
+    w is held constant while differentiating (it may itself depend on q, through e)."""
+    u = ca.SX.sym("w", w.shape[0])
     Mqd = ca.mtimes(M, qd)
-    M_dot_w = ca.jtimes(ca.mtimes(M, w), q, qd)
-    J_w = ca.jtimes(Mqd, q, w)
-    Jt_w = ca.gradient(ca.dot(w, Mqd), q)
-    return 0.5 * (M_dot_w + J_w - Jt_w)
+    M_dot_u = ca.jtimes(ca.mtimes(M, u), q, qd)
+    J_u = ca.jtimes(Mqd, q, u)
+    Jt_u = ca.gradient(ca.dot(u, Mqd), q)
+    return ca.substitute(0.5 * (M_dot_u + J_u - Jt_u), u, w)
 
 
 def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
