@@ -2,15 +2,18 @@
 
 M(q) q'' + C(q, q') q' + G(q) = B(q) Gamma + delta
 
-Every function here builds symbolic expressions from symbols q, qd and the parameter vector p
-(layout: parameters.MODEL_PARAMETERS). The plant integrates them and the controllers evaluate
-them, so the FMUs share one model. Two formulations of the same physics exist: the fast one
-(body Jacobians, Newton-Euler projected on them) used by the FMUs, and the plain energy one
-(M as the Hessian of T, C q' by Lagrange) kept as its reference in the tests.
+Every function builds symbolic expressions of q, qd and the parameter vector p (layout:
+parameters.MODEL_PARAMETERS). The plant integrates them and the controllers evaluate them, so
+the FMUs share one model. Two formulations of the same physics exist: the fast one, in the
+quasi-velocities nu = S(q) q' = [omega_b; v_b; b'] where the mass matrix depends on the joint
+angles only, used by the FMUs; and the plain energy one (T with full rotation matrices, M as
+its Hessian, C q' by Lagrange), kept as the reference the tests hold the fast one to.
 """
+import math
+
 import casadi as ca
 
-from .parameters import MODEL_PARAMETERS, N_MODEL_PARAMETERS
+from .parameters import DH_ALPHA, DH_D, MODEL_PARAMETERS, N_MODEL_PARAMETERS
 
 N_DOF = 9
 N_INPUTS = 7
@@ -59,7 +62,11 @@ def euler_rate_matrix(phi, theta):
 
 def dh_transform(vartheta, d, a, alpha):
     """Rotation and translation of one standard DH row (paper eqs. 3-4)."""
-    ct, st, cal, sal = ca.cos(vartheta), ca.sin(vartheta), ca.cos(alpha), ca.sin(alpha)
+    ct, st = ca.cos(vartheta), ca.sin(vartheta)
+    if isinstance(alpha, float):  # a structural twist: exact zeros keep the generated code short
+        cal, sal = (0.0 if abs(v) < 1e-15 else v for v in (math.cos(alpha), math.sin(alpha)))
+    else:
+        cal, sal = ca.cos(alpha), ca.sin(alpha)
     R = ca.vertcat(
         ca.horzcat(ct, -st * cal, st * sal),
         ca.horzcat(st, ct * cal, -ct * sal),
@@ -68,14 +75,14 @@ def dh_transform(vartheta, d, a, alpha):
     return R, ca.vertcat(a * ct, a * st, d)
 
 
-def arm_frames(q, p):
-    """Frames l_0 (mount) .. l_3 in the body frame: lists of (R_li^delta, p_li^delta)."""
+def arm_frames(b, p):
+    """Frames l_0 (mount) .. l_3 in the body frame for joint angles b: (R_li^delta, p_li^delta)."""
     P = unpack(p)
     R = rpy_rotation(P["mount_rpy"][0], P["mount_rpy"][1], P["mount_rpy"][2])
     pos = P["mount_p"]
     frames = [(R, pos)]
     for i in range(3):
-        Ri, pi = dh_transform(P["dh_offset"][i] + q[6 + i], P["dh_d"][i], P["dh_a"][i], P["dh_alpha"][i])
+        Ri, pi = dh_transform(P["dh_offset"][i] + b[i], DH_D[i], P["dh_a"][i], DH_ALPHA[i])
         pos = pos + ca.mtimes(R, pi)
         R = ca.mtimes(R, Ri)
         frames.append((R, pos))
@@ -88,69 +95,107 @@ def body_rotation(q):
 
 def end_effector_position(q, p):
     """Origin of l_3 in the inertial frame."""
-    _, p_l3 = arm_frames(q, p)[3]
+    _, p_l3 = arm_frames(q[6:9], p)[3]
     return q[3:6] + ca.mtimes(body_rotation(q), p_l3)
 
 
-def bodies(q, p):
-    """Each rigid body as (mass, diagonal inertia, position of CoM in I, Jw).
-
-    Jw (3x9) maps q' to the body's angular velocity in its own (principal) frame;
-    the CoM linear velocity Jacobian is d(position)/dq.
-    """
+def body_jacobians(b, p):
+    """Each rigid body as (mass, principal inertias, CoM in the body frame, Jv, Jw), where the
+    Jacobians map the quasi-velocities nu = [omega_b; v_b; b'] (body angular velocity, body-frame
+    velocity of the UAV's CoM, joint rates) to the body's CoM velocity in the body frame (Jv) and
+    its angular velocity in its own principal frame (Jw). They depend on the joint angles only."""
     P = unpack(p)
-    W = euler_rate_matrix(q[0], q[1])
-    R = body_rotation(q)
-    zeros3 = ca.SX.zeros(3, 3) if isinstance(q, ca.SX) else ca.MX.zeros(3, 3)
-    out = [(P["m_q"], P["I_q"], q[3:6], ca.horzcat(W, zeros3, zeros3))]
-    frames = arm_frames(q, p)
-    joint_axes = []  # z axis of frame l_{j-1} in the body frame drives joint j
+    I3, Z3 = ca.DM.eye(3), ca.DM.zeros(3, 3)
+    out = [(P["m_q"], P["I_q"], ca.DM.zeros(3), ca.horzcat(Z3, I3, Z3), ca.horzcat(I3, Z3, Z3))]
+    frames = arm_frames(b, p)
+    axes = []  # the z axis of frame l_{j-1} is joint j's axis
     for i in range(3):
-        joint_axes.append(frames[i][0][:, 2])
-        R_li, p_li = frames[i + 1]
-        axes = ca.horzcat(*joint_axes, *([ca.DM.zeros(3, 1)] * (2 - i)))
-        Jw = ca.mtimes(R_li.T, ca.horzcat(W, zeros3, axes))
-        out.append((P["m_l"][i], P["I_l"], q[3:6] + ca.mtimes(R, p_li), Jw))
+        axes.append(frames[i][0][:, 2])
+        R_li, r = frames[i + 1]
+        Zi = ca.horzcat(*axes, *([ca.DM.zeros(3, 1)] * (2 - i)))
+        Jv = ca.horzcat(-skew(r), I3, ca.jacobian(r, b))
+        Jw = ca.mtimes(R_li.T, ca.horzcat(I3, Z3, Zi))
+        out.append((P["m_l"][i], P["I_l"], r, Jv, Jw))
     return out
 
 
-def mass_matrix(q, p):
-    """M(q) = sum over bodies of m Jv' Jv + Jw' I Jw (paper eq. 7, from T)."""
+def skew(v):
+    return ca.vertcat(ca.horzcat(0, -v[2], v[1]), ca.horzcat(v[2], 0, -v[0]), ca.horzcat(-v[1], v[0], 0))
+
+
+def quasi_mass_matrix(b, p):
+    """M_nu(b) = sum m Jv' Jv + Jw' I Jw: the kinetic energy is 1/2 nu' M_nu nu."""
     M = 0
-    for m, I, pos, Jw in bodies(q, p):
-        Jv = ca.jacobian(pos, q)
+    for m, I, _, Jv, Jw in body_jacobians(b, p):
         M = M + m * ca.mtimes(Jv.T, Jv) + ca.mtimes([Jw.T, ca.diag(I), Jw])
     return M
 
 
-def coriolis_times_qd_plus_gravity(q, qd, p):
-    """C(q, q') q' + G(q) by Newton-Euler projected on each body's Jacobians.
+def quasi_bias(b, nu, p):
+    """The velocity terms of the equations in quasi-velocities,
+        M_nu(b) nu' + bias(b, nu) + G_nu = Q_nu,
+    by Newton-Euler projected on each body's Jacobians (Kane): with nu' = 0 a body's CoM has
+    the inertial acceleration (body coordinates) w x v + w x (w x r) + 2 w x r' + (dr'/db) b',
+    and its principal-frame angular velocity Omega = Jw nu changes at (dOmega/db) b'."""
+    w, v, b_dot = nu[0:3], nu[3:6], nu[6:9]
+    bias = 0
+    for m, I, r, Jv, Jw in body_jacobians(b, p):
+        r_dot = ca.mtimes(Jv[:, 6:9], b_dot)
+        Omega = ca.mtimes(Jw, nu)
+        a = ca.cross(w, v) + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, r_dot) + ca.jtimes(r_dot, b, b_dot)
+        alpha = ca.jtimes(Omega, b, b_dot)
+        bias = bias + ca.mtimes(Jv.T, m * a) + ca.mtimes(Jw.T, I * alpha + ca.cross(Omega, I * Omega))
+    return bias
 
-    For each body: Jv' m (Jv' q') + Jw' (I (Jw' q') + w x I w) + Jv' m g e3, where the primed
-    Jacobian products are d/dt(J) q' (q'' = 0), taken by forward-mode AD along q'.
-    """
+
+def quasi_gravity(q, p):
+    """G_nu = sum m Jv' g_b, g_b = g R' e3 (z up, paper eq. 9 corrected)."""
     P = unpack(p)
-    h = 0
-    for m, I, pos, Jw in bodies(q, p):
-        Jv = ca.jacobian(pos, q)
-        v = ca.mtimes(Jv, qd)
-        w = ca.mtimes(Jw, qd)
-        a_bias = ca.jtimes(v, q, qd)
-        alpha_bias = ca.jtimes(w, q, qd)
-        Iw = I * w
-        force = m * (a_bias + ca.vertcat(0, 0, P["g"]))
-        torque = I * alpha_bias + ca.cross(w, Iw)
-        h = h + ca.mtimes(Jv.T, force) + ca.mtimes(Jw.T, torque)
-    return h
+    g_b = P["g"] * body_rotation(q)[2, :].T
+    G = 0
+    for m, _, _, Jv, _ in body_jacobians(q[6:9], p):
+        G = G + m * ca.mtimes(Jv.T, g_b)
+    return G
+
+
+def euler_rate_matrix_inverse(phi, theta):
+    """W_eta^-1 (singular at theta = +-pi/2, as the Euler angles are)."""
+    sp, cp, ct, tt = ca.sin(phi), ca.cos(phi), ca.cos(theta), ca.tan(theta)
+    return ca.vertcat(ca.horzcat(1, sp * tt, cp * tt), ca.horzcat(0, cp, -sp), ca.horzcat(0, sp / ct, cp / ct))
+
+
+def velocity_map(q):
+    """S(q) with nu = S q': blkdiag(W_eta, R', I3)."""
+    return ca.diagcat(euler_rate_matrix(q[0], q[1]), body_rotation(q).T, ca.DM.eye(3))
+
+
+def velocity_map_rate_times_qd(q, qd):
+    """S' q' (time derivative of S applied to q'): [W' eta'; -omega x v_b; 0]."""
+    u = ca.SX.sym("eta_dot", 3)
+    W_dot_eta = ca.substitute(ca.jtimes(ca.mtimes(euler_rate_matrix(q[0], q[1]), u), q[0:2], u[0:2]), u, qd[0:3])
+    omega = ca.mtimes(euler_rate_matrix(q[0], q[1]), qd[0:3])
+    v_b = ca.mtimes(body_rotation(q).T, qd[3:6])
+    return ca.vertcat(W_dot_eta, -ca.cross(omega, v_b), ca.DM.zeros(3))
+
+
+def mass_matrix(q, p):
+    """M(q) = S' M_nu(b) S (paper eq. 7)."""
+    S = velocity_map(q)
+    return ca.mtimes([S.T, quasi_mass_matrix(q[6:9], p), S])
+
+
+def coriolis_times_qd_plus_gravity(q, qd, p):
+    """C(q, q') q' + G(q) = S' (M_nu S' q' + bias_nu + G_nu)."""
+    S = velocity_map(q)
+    M_nu = quasi_mass_matrix(q[6:9], p)
+    bias = quasi_bias(q[6:9], ca.mtimes(S, qd), p)
+    inner = ca.mtimes(M_nu, velocity_map_rate_times_qd(q, qd)) + bias + quasi_gravity(q, p)
+    return ca.mtimes(S.T, inner)
 
 
 def gravity_vector(q, p):
-    """G(q) = dU/dq, U = g sum m e3' p_CoM (z up; paper eq. 9 corrected)."""
-    P = unpack(p)
-    U = 0
-    for m, _, pos, _ in bodies(q, p):
-        U = U + m * P["g"] * pos[2]
-    return ca.gradient(U, q)
+    """G(q) = dU/dq = S' G_nu."""
+    return ca.mtimes(velocity_map(q).T, quasi_gravity(q, p))
 
 
 def rotor_matrix(p):
@@ -209,13 +254,27 @@ def ground_force(q, qd, k_ground, c_ground):
 
 
 def forward_dynamics(q, qd, gamma, delta, p, contact):
-    """q'' from the equations of motion. contact = [on (0/1), k_ground, c_ground]."""
-    M = mass_matrix(q, p)
-    rhs = ca.mtimes(input_matrix(q, p), gamma) + delta - coriolis_times_qd_plus_gravity(q, qd, p)
-    e_z = ca.DM.zeros(N_DOF, 1)
-    e_z[5] = 1
-    rhs = rhs + e_z * contact[0] * ground_force(q, qd, contact[1], contact[2])
-    return spd_solve(M, rhs)
+    """q'' from the equations of motion, solved in quasi-velocities where the mass matrix
+    depends on the joint angles only. contact = [on (0/1), k_ground, c_ground].
+
+    Q_nu = S^-T Q: the rotor forces enter in the body frame as Nbar f (B = S' blkdiag(Nbar, I)),
+    delta and the floor force through W^-T and R'."""
+    S_qd = velocity_map(q)
+    nu = ca.mtimes(S_qd, qd)
+    M_nu = quasi_mass_matrix(q[6:9], p)
+    bias = quasi_bias(q[6:9], nu, p)
+    W_inv = euler_rate_matrix_inverse(q[0], q[1])
+    R = body_rotation(q)
+    e_z = ca.DM([0, 0, 1])
+    force = delta[3:6] + e_z * contact[0] * ground_force(q, qd, contact[1], contact[2])
+    Q_nu = ca.vertcat(ca.mtimes(W_inv.T, delta[0:3]), ca.mtimes(R.T, force), delta[6:9]) + \
+        ca.vertcat(ca.mtimes(rotor_matrix(p), gamma[0:4]), gamma[4:7])
+    nu_dot = spd_solve(M_nu, Q_nu - bias - quasi_gravity(q, p))
+    # q'' = S^-1 (nu' - S' q')
+    rate = velocity_map_rate_times_qd(q, qd)
+    eta_dd = ca.mtimes(W_inv, nu_dot[0:3] - rate[0:3])
+    p_dd = ca.mtimes(R, nu_dot[3:6] - rate[3:6])
+    return ca.vertcat(eta_dd, p_dd, nu_dot[6:9])
 
 
 def state_derivative():
@@ -257,7 +316,7 @@ def kinetic_energy(q, qd, p):
     W = euler_rate_matrix(q[0], q[1])
     w_b = ca.mtimes(W, qd[0:3])
     T = 0.5 * P["m_q"] * ca.sumsqr(qd[3:6]) + 0.5 * ca.dot(w_b, P["I_q"] * w_b)
-    for i, (R_li, p_li) in enumerate(arm_frames(q, p)[1:]):
+    for i, (R_li, p_li) in enumerate(arm_frames(q[6:9], p)[1:]):
         R_I = ca.mtimes(R, R_li)
         v = ca.jtimes(q[3:6] + ca.mtimes(R, p_li), q, qd)
         R_dot = ca.reshape(ca.jtimes(ca.reshape(R_I, 9, 1), q, qd), 3, 3)
@@ -270,7 +329,7 @@ def potential_energy(q, p):
     P = unpack(p)
     R = body_rotation(q)
     U = P["m_q"] * P["g"] * q[5]
-    for i, (_, p_li) in enumerate(arm_frames(q, p)[1:]):
+    for i, (_, p_li) in enumerate(arm_frames(q[6:9], p)[1:]):
         U = U + P["m_l"][i] * P["g"] * (q[5] + ca.mtimes(R, p_li)[2])
     return U
 

@@ -30,13 +30,17 @@ MODEL_PARAMETERS = (
     Parameter("g", 1, "m/s2", "gravitational acceleration (along -z)"),
     Parameter("dh_offset", 3, "rad", "DH joint angle offsets (vartheta_i = offset_i + b_i)"),
     Parameter("dh_a", 3, "m", "DH link lengths a_i"),
-    Parameter("dh_d", 3, "m", "DH link offsets d_i"),
-    Parameter("dh_alpha", 3, "rad", "DH link twists alpha_i"),
     Parameter("mount_p", 3, "m", "arm base position in the body frame"),
     Parameter("mount_rpy", 3, "rad", "arm base orientation in the body frame (roll, pitch, yaw; R = Rz Ry Rx)"),
 )
 
 N_MODEL_PARAMETERS = sum(p.size for p in MODEL_PARAMETERS)
+
+# The DH rows' d_i and alpha_i fix the arm's kinematic structure (two parallel joints, then a
+# quarter twist); they are not tunable (interfaces.md lists offsets and lengths only), which
+# keeps the generated step free of the terms a general twist would add.
+DH_D = (0.0, 0.0, 0.0)
+DH_ALPHA = (0.0, 0.0, math.pi / 2)
 
 _DEFAULT = {
     "m_q": [2.24],
@@ -51,8 +55,6 @@ _DEFAULT = {
     "g": [9.81],
     "dh_offset": [0.3670, 2.5813, 2.9486],
     "dh_a": [0.0765, 0.1485, 0.1635],
-    "dh_d": [0.0, 0.0, 0.0],
-    "dh_alpha": [0.0, 0.0, math.pi / 2],
     # ProVANT's uam3axis.urdf: joint 1 94 mm below the CoM, joint axes along body y.
     "mount_p": [0.0, 0.0, -0.094],
     "mount_rpy": [-math.pi / 2, 0.0, 0.0],
