@@ -4,6 +4,7 @@ computed-torque map Gamma = pinv(B) (M a + C q' + G)."""
 import math
 
 import casadi as ca
+import numpy as np
 
 from . import model
 
@@ -12,8 +13,9 @@ C = list(model.CONTROLLED)
 
 
 def wrap_angle(a):
-    """a wrapped to (-pi, pi]."""
-    return a - 2 * math.pi * ca.ceil((a - math.pi) / (2 * math.pi))
+    """a wrapped to (-pi, pi]; symbolic (the FMUs) or numeric (the indexes)."""
+    ceil = np.ceil if isinstance(a, (np.ndarray, float, int)) else ca.ceil
+    return a - 2 * math.pi * ceil((a - math.pi) / (2 * math.pi))
 
 
 def tracking_error(q, qd, q_r, qd_r):

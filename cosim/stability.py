@@ -104,3 +104,13 @@ def dominant_dof(lin, eigenvalue):
     w, V = np.linalg.eig(lin.continuous_closed_loop())
     k = int(np.argmin(np.abs(w - eigenvalue)))
     return STATE_NAMES[int(np.argmax(np.abs(V[:9, k])))]
+
+
+def delay_margin(lin, Ts, max_samples=20):
+    """The largest whole number of samples of command delay with the sampled loop stable."""
+    margin = -1
+    for d in range(max_samples + 1):
+        if spectral_radius(lin, Ts, d) >= 1:
+            break
+        margin = d
+    return margin

@@ -28,6 +28,8 @@ OWN_CFLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 # CasADi's generated code leaves some arguments unused; nothing else is relaxed.
 GENERATED_CFLAGS = ["-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter"]
 FMU_NAMES = ("plant", "hinf", "winf")
+# The Python modules the generated C comes from: a change elsewhere (CLI, master) rebuilds nothing.
+MODEL_MODULES = ("__init__", "model", "parameters", "laws", "hinf", "winf")
 
 
 class BuildError(RuntimeError):
@@ -68,8 +70,9 @@ def _check_parameter_block(definition):
 def _inputs_digest(name):
     """Hash of everything an FMU is built from: skip the build when it is unchanged."""
     h = hashlib.sha256(__version__.encode())
-    files = sorted((ROOT / "cosim").rglob("*.py")) + sorted((FMU_DIR / name).glob("*")) + \
-        sorted(COMMON_DIR.glob("*"))
+    model_sources = [ROOT / "cosim" / f"{m}.py" for m in MODEL_MODULES]
+    files = model_sources + sorted((ROOT / "cosim" / "fmubuild").glob("*.py")) + \
+        sorted((FMU_DIR / name).glob("*")) + sorted(COMMON_DIR.glob("*"))
     for f in files:
         if f.is_file() and "__pycache__" not in f.parts:
             h.update(str(f.relative_to(ROOT)).encode())

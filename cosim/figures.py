@@ -1,0 +1,118 @@
+"""The paper's figures from results: Fig. 2 (attitude, tracking errors, arm), Fig. 3 (control
+inputs), Fig. 4 (3D paths of the UAV and the end effector). Several runs overlay."""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .indexes import tracking_errors  # noqa: E402
+from .master import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
+
+STYLES = {"hinf": dict(color="tab:red", label="H-infinity"), "winf": dict(color="tab:blue", label="W-infinity")}
+
+
+def _style(name):
+    return STYLES.get(name, dict(label=name))
+
+
+def figure2(runs):
+    """Roll and pitch; position and yaw errors; arm angles with their reference."""
+    fig, axes = plt.subplots(3, 3, figsize=(13, 8.5), sharex=True)
+    for name, data in runs:
+        t, q, e, st = data[:, 0], data[:, STATE][:, :9], tracking_errors(data), _style(name)
+        for k, (ax, label) in enumerate(zip(axes[0, :2], ["roll phi (rad)", "pitch theta (rad)"])):
+            ax.plot(t, q[:, k], lw=0.8, **st)
+            ax.set_ylabel(label)
+        axes[0, 2].plot(t, e[:, 0], lw=0.8, **st)
+        axes[0, 2].set_ylabel("yaw error (rad)")
+        for k in range(3):
+            axes[1, k].plot(t, e[:, 1 + k], lw=0.8, **st)
+            axes[1, k].set_ylabel(f"{QC_NAMES[1 + k]} error (m)")
+            axes[2, k].plot(t, q[:, 6 + k], lw=0.8, **st)
+            axes[2, k].set_ylabel(f"b{k + 1} (rad)")
+    for k in range(3):
+        axes[2, k].plot(runs[0][1][:, 0], runs[0][1][:, REF][:, 4 + k], "k--", lw=0.8, label="reference")
+        axes[2, k].set_xlabel("time (s)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    axes[2, 0].legend(loc="best", fontsize=8)
+    fig.suptitle("Fig. 2: attitude, tracking errors and arm angles")
+    fig.tight_layout()
+    return fig
+
+
+def figure3(runs):
+    """The control inputs as applied to the plant."""
+    fig, axes = plt.subplots(2, 4, figsize=(14, 6), sharex=True)
+    labels = [f"f{k} (N)" for k in range(1, 5)] + [f"tau{k} (N m)" for k in range(1, 4)]
+    for name, data in runs:
+        for k in range(7):
+            ax = axes.flat[k]
+            ax.step(data[:, 0], data[:, APPLIED][:, k], where="post", lw=0.7, **_style(name))
+            ax.set_ylabel(labels[k])
+    axes.flat[7].axis("off")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    for ax in axes.flat[:7]:
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=8)
+    fig.suptitle("Fig. 3: control inputs")
+    fig.tight_layout()
+    return fig
+
+
+def figure4(runs, waypoints=()):
+    """3D path of the UAV and of the end effector, with the reference and the planned waypoints."""
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d")
+    ref = runs[0][1][:, REF][:, 1:4]
+    ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=0.8, label="reference")
+    for w in waypoints:
+        w = np.asarray(w)
+        ax.scatter(w[:, 0], w[:, 1], w[:, 2], color="k", s=10)
+    for name, data in runs:
+        st = _style(name)
+        p, ee = data[:, STATE][:, 3:6], data[:, EE]
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], lw=1.0, color=st.get("color"), label=f"UAV, {st['label']}")
+        ax.plot(ee[:, 0], ee[:, 1], ee[:, 2], lw=0.6, ls=":", color=st.get("color"),
+                label=f"end effector, {st['label']}")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(fontsize=8)
+    ax.set_title("Fig. 4: 3D paths")
+    fig.tight_layout()
+    return fig
+
+
+def table2_figure(rows):
+    """Table 2 as bars: the ratio H-inf / W-inf per index, ours beside the paper's."""
+    fig, ax = plt.subplots(figsize=(9, 4))
+    names = [r[0] for r in rows]
+    x = np.arange(len(rows))
+    ax.bar(x - 0.2, [r[3] for r in rows], 0.4, label="this co-simulation")
+    ax.bar(x + 0.2, [r[4] for r in rows], 0.4, label="paper")
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xticks(x, names, rotation=30)
+    ax.set_ylabel("H-inf / W-inf")
+    ax.legend()
+    ax.set_title("Table 2: ratio of the indexes (above 1: W-infinity better)")
+    fig.tight_layout()
+    return fig
+
+
+def save_figures(folder, runs, waypoints=(), rows=None):
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    figs = [("fig2_attitude_errors_arm.png", figure2(runs)), ("fig3_inputs.png", figure3(runs)),
+            ("fig4_paths_3d.png", figure4(runs, waypoints))]
+    if rows:
+        figs.append(("table2_ratios.png", table2_figure(rows)))
+    for name, fig in figs:
+        fig.savefig(folder / name, dpi=110)
+        plt.close(fig)
+        written.append(folder / name)
+    return written

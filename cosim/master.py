@@ -1,0 +1,236 @@
+"""The master algorithm: plant and controller FMUs joined through the serial-link model on a
+fixed communication grid (spec cosim.md).
+
+Time is counted in ticks of the communication step h. The controller samples every Ts; in
+lock-step its command applies from the sampling instant on, free-running it arrives after
+both frames' wire time plus the computation time, rounded up to whole ticks. The plant is
+stepped from one exchange to the next (a sample, an arrival, a change of the disturbance) in
+one fmi2DoStep, and the hot path uses pre-allocated ports, so the master costs little next to
+the FMUs.
+"""
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+
+from .fmu_instance import FmuError
+from .link import SerialLink
+
+Q_NAMES = ["phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3"]
+QC_NAMES = Q_NAMES[2:]
+
+
+def _names(prefix, items):
+    return [f"{prefix}{n}" for n in items]
+
+
+COLUMNS = (["time"] + _names("q.", Q_NAMES) + _names("qd.", Q_NAMES) + _names("q_meas.", Q_NAMES)
+           + _names("qd_meas.", Q_NAMES) + _names("q_r.", QC_NAMES) + _names("qd_r.", QC_NAMES)
+           + _names("qdd_r.", QC_NAMES) + _names("e.", QC_NAMES)
+           + _names("Gamma_sent.", range(1, 8)) + _names("Gamma_applied.", range(1, 8))
+           + _names("delta.", Q_NAMES) + ["p_ee.x", "p_ee.y", "p_ee.z"])
+COL = {name: i for i, name in enumerate(COLUMNS)}
+MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
+MAX_POSITION_ERROR = 50.0  # m
+
+
+def block(prefix):
+    """Slice of the columns whose names start with prefix (e.g. "q.")."""
+    idx = [i for i, n in enumerate(COLUMNS) if n.startswith(prefix)]
+    return slice(idx[0], idx[-1] + 1)
+
+
+STATE, MEASURED = slice(1, 19), slice(19, 37)
+REF, REF_RATE, REF_ACC = block("q_r."), block("qd_r."), block("qdd_r.")
+ERROR, SENT, APPLIED = block("e."), block("Gamma_sent."), block("Gamma_applied.")
+DELTA, EE = block("delta."), block("p_ee.")
+
+
+@dataclass
+class LoopResult:
+    data: np.ndarray               # one row per sample, COLUMNS
+    diverged: bool = False
+    divergence: str = ""
+    stop_time: float = 0.0
+    delay: float = 0.0             # applied command delay (s), on the tick grid
+    delay_exact: float = 0.0       # before rounding to ticks
+    link: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    fmu_time: float = 0.0
+
+
+def _ticks(t, h):
+    n = round(t / h)
+    if abs(n * h - t) > 1e-9 * max(1.0, abs(t)):
+        raise ValueError(f"time {t!r} s is not on the communication grid h = {h!r} s")
+    return n
+
+
+class Progress:
+    """A one-line progress bar on stderr for runs longer than a second."""
+
+    def __init__(self, total, label, stream=None, enabled=True):
+        import sys
+        self.total, self.label, self.stream = total, label, stream or sys.stderr
+        self.enabled, self.start, self.shown = enabled, time.perf_counter(), -1
+
+    def update(self, done):
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        percent = int(100 * done / self.total) if self.total else 100
+        if percent == self.shown or (elapsed < 1.0 and percent < 100):
+            return
+        self.shown = percent
+        bar = "#" * (percent // 4) + "-" * (25 - percent // 4)
+        self.stream.write(f"\r{self.label} [{bar}] {percent:3d}% {elapsed:5.1f}s")
+        if percent >= 100:
+            self.stream.write("\n")
+        self.stream.flush()
+
+    def close(self, done):
+        if self.enabled and self.shown >= 0 and self.shown < 100:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False):
+    """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
+
+    mission: reference(k) -> (q_r, qd_r, qdd_r) of sample k, disturbance(t), breakpoints."""
+    link = link or SerialLink()
+    link.check_period(Ts)
+    n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
+    if n_ts < 1:
+        raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
+    free_running = link.settings.mode == "free-running"
+    delay_exact = link.nominal_delay() if free_running else 0.0
+    compute = link.settings.compute_time
+    breakpoints = sorted({math.ceil(round(t / h, 9)) for t in mission.breakpoints if 0 < t < stop_time})
+
+    plant_out = plant.port("q", "qd", "p_ee")
+    plant_gamma, plant_delta = plant.port("Gamma"), plant.port("delta")
+    ctrl_inputs = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
+    ctrl_out = controller.port("Gamma", "e")
+    plant_step, ctrl_step = plant._do_step, controller._do_step
+    pc, cc = plant.component, controller.component
+    uplink, downlink = link.uplink.send, link.downlink.send
+    inputs = ctrl_inputs.values
+
+    n_samples = n_stop // n_ts + 1
+    # Per-sample records, one block each, assembled into COLUMNS at the end.
+    plant_rec = np.full((n_samples, 21), np.nan)     # q, qd, p_ee
+    meas_rec = np.full((n_samples, 18), np.nan)      # q, qd as the controller received them
+    ctrl_rec = np.full((n_samples, 14), np.nan)      # Gamma sent, e
+    applied_rec = np.full((n_samples, 7), np.nan)    # Gamma applied at the sample instant
+    in_flight = []                                   # (arrival tick, Gamma as received)
+    plant_delta.set(mission.disturbance(0.0))
+    applied = plant_gamma.get().copy()
+    clock = time.perf_counter if profile else (lambda: 0.0)  # timing every call costs a little
+    result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact)
+    wall0, fmu_time = time.perf_counter(), 0.0
+    bp, sample, tick = 0, 0, 0
+    bar = progress or Progress(n_stop, "", enabled=False)
+    try:
+        while tick <= n_stop:
+            if bp < len(breakpoints) and breakpoints[bp] == tick:
+                plant_delta.set(mission.disturbance(tick * h))
+                bp += 1
+            is_sample = tick % n_ts == 0
+            if is_sample:
+                t = tick * h
+                c0 = clock()
+                y = plant_out.get()
+                c1 = clock()
+                plant_rec[sample] = y
+                _check(y, mission.reference(sample)[0], t)
+                measured, wire_up = uplink(y[:18])
+                meas_rec[sample] = measured
+                inputs[:18] = measured
+                inputs[18:] = mission.inputs(sample)
+                c2 = clock()
+                ctrl_inputs.set()
+                out = ctrl_out.get()
+                c3 = clock()
+                fmu_time += (c1 - c0) + (c3 - c2)
+                ctrl_rec[sample] = out
+                received, wire_down = downlink(out[:7])
+                if free_running:  # the frames actually sent, escapes included, in whole ticks
+                    arrival = tick + math.ceil(round((wire_up + compute + wire_down) / h, 9))
+                    result.delay = max(result.delay, (arrival - tick) * h)
+                    in_flight.append((arrival, received))
+                else:
+                    in_flight.append((tick, received))
+                sample += 1
+                bar.update(tick)
+            while in_flight and in_flight[0][0] <= tick:
+                applied = in_flight.pop(0)[1]
+                c0 = clock()
+                plant_gamma.set(applied)
+                fmu_time += clock() - c0
+            if is_sample:
+                applied_rec[sample - 1] = applied
+            if tick == n_stop:
+                break
+            next_tick = min(n_stop, (tick // n_ts + 1) * n_ts)
+            if in_flight:
+                next_tick = min(next_tick, in_flight[0][0])
+            if bp < len(breakpoints):
+                next_tick = min(next_tick, breakpoints[bp])
+            c0 = clock()
+            if is_sample:
+                status = ctrl_step(cc, t, Ts, 1)
+                if status > 1:
+                    controller._raise("fmi2DoStep", status)
+            status = plant_step(pc, tick * h, (next_tick - tick) * h, 1)
+            fmu_time += clock() - c0
+            if status > 1:
+                plant._raise("fmi2DoStep", status)
+            tick = next_tick
+    except Diverged as e:
+        result.diverged, result.divergence = True, str(e)
+        sample = max(sample, 1)
+    except FmuError as e:
+        if e.status != 2:
+            raise
+        result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: the plant discarded the step ({e})"
+    bar.close(tick)
+    result.wall_time = time.perf_counter() - wall0
+    result.fmu_time = fmu_time
+    result.data = _assemble(sample, n_ts * h, plant_rec, meas_rec, ctrl_rec, applied_rec, mission)
+    result.stop_time = result.data[-1, 0] if len(result.data) else 0.0
+    result.link = {name: vars(ch.stats) for name, ch in (("uplink", link.uplink), ("downlink", link.downlink))}
+    if delay_exact:
+        result.link["delay_exact"] = delay_exact
+        result.link["delay_applied"] = result.delay
+    return result
+
+
+def _assemble(n, Ts, plant_rec, meas_rec, ctrl_rec, applied_rec, mission):
+    t = np.arange(n) * Ts
+    refs = [np.array([mission.reference(k)[j] for k in range(n)]).reshape(n, 7) for j in range(3)]
+    delta = np.array([mission.disturbance(tk) for tk in t]).reshape(n, 9)
+    return np.column_stack([t, plant_rec[:n, :18], meas_rec[:n], *refs, ctrl_rec[:n, 7:], ctrl_rec[:n, :7],
+                            applied_rec[:n], delta, plant_rec[:n, 18:]])
+
+
+class Diverged(Exception):
+    pass
+
+
+def _check(x, q_r, t):
+    """Raise Diverged when the state (q, qd, ...) is lost; q_r is the sample's reference."""
+    phi, theta = abs(x[0]), abs(x[1])
+    position_error = max(abs(x[3] - q_r[1]), abs(x[4] - q_r[2]), abs(x[5] - q_r[3]))
+    if phi < MAX_TILT and theta < MAX_TILT and position_error < MAX_POSITION_ERROR and math.isfinite(x.sum()):
+        return
+    if not np.all(np.isfinite(x)):
+        raise Diverged(f"t = {t:.3f} s: the state is not finite")
+    tilt = max(phi, theta)
+    if tilt > MAX_TILT:
+        raise Diverged(f"t = {t:.3f} s: |roll| or |pitch| = {tilt:.2f} rad exceeds {MAX_TILT} rad "
+                       f"(phi = {x[0]:.3f}, theta = {x[1]:.3f}, position = ({x[3]:.2f}, {x[4]:.2f}, {x[5]:.2f}) m)")
+    if position_error > MAX_POSITION_ERROR:
+        raise Diverged(f"t = {t:.3f} s: position error {position_error:.1f} m exceeds {MAX_POSITION_ERROR} m "
+                       f"(position = ({x[3]:.2f}, {x[4]:.2f}, {x[5]:.2f}) m)")

@@ -1,0 +1,258 @@
+"""Scenario files (TOML): loading, checking every field, and the built-in scenarios.
+
+Every error names the file, the field and what was wrong, so a user can fix it in one go."""
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import tomllib
+
+from . import hinf, winf
+from .link import MODES, LinkSettings
+from .parameters import PARAMETER_SETS
+
+BUILT_IN = Path(__file__).resolve().parent / "scenarios"
+Q_NAMES = ("phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3")
+SEGMENT_KINDS = ("hold", "path", "move", "arm", "yaw")
+PLANNERS = ("rrt", "straight")
+CONTROLLERS = ("hinf", "winf")
+
+
+class ScenarioError(ValueError):
+    pass
+
+
+@dataclass
+class Segment:
+    kind: str
+    start: float
+    end: float
+    target: list = None
+
+
+@dataclass
+class Disturbance:
+    start: float
+    end: float
+    delta: list          # 9 values, order of q
+
+
+@dataclass
+class Planner:
+    kind: str = "rrt"
+    seed: int = 1
+    workspace_min: list = field(default_factory=lambda: [-0.5, -0.5, 0.0])
+    workspace_max: list = field(default_factory=lambda: [3.5, 3.5, 2.5])
+    step: float = 0.25
+    goal_bias: float = 0.1
+    max_iterations: int = 5000
+    clearance: float = 0.2
+    obstacles: list = field(default_factory=list)   # [(min, max)]
+
+
+@dataclass
+class Scenario:
+    name: str
+    stop_time: float
+    q0: list
+    Ts: float
+    tuning: dict                 # {"hinf": {...}, "winf": {...}} overrides of the defaults
+    parameter_set: str
+    plant_overrides: dict
+    ground_contact: bool
+    link: LinkSettings
+    planner: Planner
+    segments: list
+    disturbances: list
+    source: str = ""
+    controller: str = "winf"
+
+
+class _Reader:
+    """Typed access to a TOML table with errors that name the field."""
+
+    def __init__(self, table, where, source):
+        self.table, self.where, self.source = table, where, source
+        if not isinstance(table, dict):
+            self.fail(where, f"expected a table, got {table!r}")
+
+    def fail(self, name, why):
+        raise ScenarioError(f"scenario {self.source}: {name}: {why}")
+
+    def path(self, key):
+        return f"{self.where}.{key}" if self.where else key
+
+    def get(self, key, kind, default=..., size=None, choices=None, positive=False, minimum=None):
+        if key not in self.table:
+            if default is ...:
+                self.fail(self.path(key), "missing")
+            return default
+        v = self.table[key]
+        name = self.path(key)
+        if kind == "number":
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                self.fail(name, f"expected a number, got {v!r}")
+            v = float(v)
+            if positive and v <= 0:
+                self.fail(name, f"must be positive, got {v!r}")
+            if minimum is not None and v < minimum:
+                self.fail(name, f"must be at least {minimum}, got {v!r}")
+        elif kind == "int":
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(name, f"expected an integer, got {v!r}")
+            if positive and v <= 0:
+                self.fail(name, f"must be positive, got {v!r}")
+        elif kind == "str":
+            if not isinstance(v, str):
+                self.fail(name, f"expected a string, got {v!r}")
+            if choices and v not in choices:
+                self.fail(name, f"{v!r} is not one of {', '.join(choices)}")
+        elif kind == "bool":
+            if not isinstance(v, bool):
+                self.fail(name, f"expected true or false, got {v!r}")
+        elif kind == "numbers":
+            if not isinstance(v, list) or (size is not None and len(v) != size) or \
+                    any(isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) for x in v):
+                self.fail(name, f"expected a list of {size if size is not None else 'some'} numbers, got {v!r}")
+            v = [float(x) for x in v]
+            if positive and any(x <= 0 for x in v):
+                self.fail(name, f"every value must be positive, got {v!r}")
+        elif kind == "table":
+            if not isinstance(v, dict):
+                self.fail(name, f"expected a table, got {v!r}")
+        elif kind == "tables":
+            if not isinstance(v, list) or any(not isinstance(x, dict) for x in v):
+                self.fail(name, f"expected a list of tables ([[{key}]]), got {v!r}")
+        return v
+
+    def sub(self, key, default=...):
+        return _Reader(self.get(key, "table", {} if default is ... else default), self.path(key), self.source)
+
+    def unknown(self, allowed):
+        extra = sorted(set(self.table) - set(allowed))
+        if extra:
+            self.fail(self.path(extra[0]), f"unknown field (known: {', '.join(sorted(allowed))})")
+
+
+def resolve(name_or_path):
+    """A built-in scenario name ('paper') or a path to a TOML file."""
+    p = Path(name_or_path)
+    if p.suffix != ".toml" and (BUILT_IN / f"{name_or_path}.toml").exists():
+        return BUILT_IN / f"{name_or_path}.toml"
+    if not p.exists():
+        known = ", ".join(sorted(f.stem for f in BUILT_IN.glob("*.toml")))
+        raise ScenarioError(f"scenario {name_or_path}: no such file, and not a built-in scenario ({known})")
+    return p
+
+
+def load(name_or_path):
+    path = resolve(name_or_path)
+    try:
+        table = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"scenario {path}: not valid TOML: {e}") from None
+    return parse(table, str(path))
+
+
+def parse(table, source="<scenario>"):
+    r = _Reader(table, "", source)
+    r.unknown({"name", "stop_time", "start", "controller", "plant", "link", "planner", "segment", "disturbance"})
+    stop_time = r.get("stop_time", "number", positive=True)
+    start = r.sub("start")
+    start.unknown({"q"})
+    q0 = start.get("q", "numbers", size=9)
+
+    ctrl = r.sub("controller", {})
+    ctrl.unknown({"Ts", "name", "hinf", "winf"})
+    tuning = {}
+    for law, known in (("hinf", set(hinf.TUNING)), ("winf", set(winf.TUNING_NAMES))):
+        t = ctrl.sub(law, {})
+        t.unknown(known)
+        tuning[law] = {}
+        for k in t.table:
+            if law == "hinf":
+                tuning[law][k] = t.get(k, "number", positive=True)
+            else:
+                tuning[law][k] = t.get(k, "numbers", size=len(winf.DEFAULT_TUNING[k]), positive=True)
+    Ts = ctrl.get("Ts", "number", 0.004, positive=True)
+    controller = ctrl.get("name", "str", "winf", choices=CONTROLLERS)
+
+    plant = r.sub("plant", {})
+    from .parameters import MODEL_PARAMETERS
+    param_names = {p.name: p.size for p in MODEL_PARAMETERS}
+    plant.unknown({"parameter_set", "ground_contact", *param_names})
+    parameter_set = plant.get("parameter_set", "str", "default", choices=tuple(PARAMETER_SETS))
+    ground = plant.get("ground_contact", "bool", True)
+    overrides = {}
+    for k, size in param_names.items():
+        if k in plant.table:
+            overrides[k] = plant.get(k, "numbers", size=size) if size > 1 else [plant.get(k, "number")]
+
+    lk = r.sub("link", {})
+    lk.unknown({"mode", "baud", "bits_per_byte", "compute_time", "bit_error_rate", "drop_rate", "seed"})
+    link = LinkSettings(mode=lk.get("mode", "str", "lock-step", choices=MODES),
+                        baud=lk.get("baud", "number", 115200.0, positive=True),
+                        bits_per_byte=lk.get("bits_per_byte", "int", 10, positive=True),
+                        compute_time=lk.get("compute_time", "number", 1e-3, minimum=0.0),
+                        bit_error_rate=lk.get("bit_error_rate", "number", 0.0, minimum=0.0),
+                        drop_rate=lk.get("drop_rate", "number", 0.0, minimum=0.0),
+                        seed=lk.get("seed", "int", 0))
+    for k in ("bit_error_rate", "drop_rate"):
+        if getattr(link, k) > 1:
+            lk.fail(lk.path(k), f"is a probability, got {getattr(link, k)!r}")
+
+    pl = r.sub("planner", {})
+    pl.unknown({"kind", "seed", "workspace_min", "workspace_max", "step", "goal_bias", "max_iterations",
+                "clearance", "obstacles"})
+    planner = Planner(kind=pl.get("kind", "str", "rrt", choices=PLANNERS), seed=pl.get("seed", "int", 1),
+                      workspace_min=pl.get("workspace_min", "numbers", [-0.5, -0.5, 0.0], size=3),
+                      workspace_max=pl.get("workspace_max", "numbers", [3.5, 3.5, 2.5], size=3),
+                      step=pl.get("step", "number", 0.25, positive=True),
+                      goal_bias=pl.get("goal_bias", "number", 0.1, minimum=0.0),
+                      max_iterations=pl.get("max_iterations", "int", 5000, positive=True),
+                      clearance=pl.get("clearance", "number", 0.2, minimum=0.0))
+    if any(lo >= hi for lo, hi in zip(planner.workspace_min, planner.workspace_max)):
+        pl.fail(pl.path("workspace_min"), f"must be below workspace_max {planner.workspace_max} in every axis")
+    for i, ob in enumerate(pl.get("obstacles", "tables", [])):
+        o = _Reader(ob, pl.path(f"obstacles[{i}]"), source)
+        o.unknown({"min", "max"})
+        lo, hi = o.get("min", "numbers", size=3), o.get("max", "numbers", size=3)
+        if any(a >= b for a, b in zip(lo, hi)):
+            o.fail(o.path("min"), f"must be below max {hi} in every axis")
+        planner.obstacles.append((lo, hi))
+
+    segments = []
+    for i, seg in enumerate(r.get("segment", "tables")):
+        s = _Reader(seg, f"segment[{i}]", source)
+        s.unknown({"kind", "start", "end", "target"})
+        kind = s.get("kind", "str", choices=SEGMENT_KINDS)
+        t0, t1 = s.get("start", "number", minimum=0.0), s.get("end", "number")
+        if t1 <= t0:
+            s.fail(s.path("end"), f"must be after start = {t0}, got {t1}")
+        if segments and t0 < segments[-1].end - 1e-12:
+            s.fail(s.path("start"), f"= {t0} overlaps the previous segment, which ends at {segments[-1].end}")
+        size = {"path": 3, "move": 3, "arm": 3, "yaw": 1, "hold": 3}[kind]
+        target = s.get("target", "numbers", None if kind == "hold" else ..., size=size)
+        if kind in ("path", "move", "hold") and target is not None:
+            _check_inside(s, target, planner)
+        segments.append(Segment(kind, t0, t1, target))
+    _check_inside(start, q0[3:6], planner, key="q[4:6]")
+
+    disturbances = []
+    for i, dist in enumerate(r.get("disturbance", "tables", [])):
+        d = _Reader(dist, f"disturbance[{i}]", source)
+        d.unknown({"start", "end", *Q_NAMES})
+        t0 = d.get("start", "number", minimum=0.0)
+        t1 = d.get("end", "number", math.inf)
+        if t1 <= t0:
+            d.fail(d.path("end"), f"must be after start = {t0}, got {t1}")
+        disturbances.append(Disturbance(t0, t1, [d.get(n, "number", 0.0) for n in Q_NAMES]))
+    return Scenario(name=r.get("name", "str", Path(source).stem), stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
+                    parameter_set=parameter_set, plant_overrides=overrides, ground_contact=ground, link=link,
+                    planner=planner, segments=segments, disturbances=disturbances, source=source,
+                    controller=controller)
+
+
+def _check_inside(reader, point, planner, key="target"):
+    lo, hi = planner.workspace_min, planner.workspace_max
+    if any(p < a - 1e-12 or p > b + 1e-12 for p, a, b in zip(point, lo, hi)):
+        reader.fail(reader.path(key), f"{point} is outside the workspace {lo} .. {hi}")

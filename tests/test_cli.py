@@ -1,0 +1,123 @@
+"""The command line: results folders, exit codes and messages for bad input."""
+import json
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main, parser
+from cosim.results import atomic_folder, read_timeseries
+
+PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
+
+
+def scenario_file(tmp_path, edit):
+    text = edit(PAPER.read_text())
+    path = tmp_path / "edited.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def run_cli(argv, capsys):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace("stop_time = 120.0\n", ""), "stop_time: missing"),
+    (lambda s: s.replace("stop_time = 120.0", 'stop_time = "two minutes"'), "stop_time: expected a number, got 'two minutes'"),
+    (lambda s: s.replace("target = [1.5, 1.5, 1.0]", "target = [1.5, 9.0, 1.0]"), "segment[1].target: [1.5, 9.0, 1.0] is outside the workspace"),
+    (lambda s: s.replace("target = [1.5, 1.5, 1.0]", "target = [1.5, 1.5]"), "segment[1].target: expected a list of 3 numbers"),
+    (lambda s: s.replace('kind = "rrt"', 'kind = "a-star"'), "planner.kind: 'a-star' is not one of rrt, straight"),
+    (lambda s: s.replace("[controller]\nTs = 0.004", '[controller]\nTs = 0.004\nname = "pid"'), "controller.name: 'pid' is not one of hinf, winf"),
+    (lambda s: s.replace("baud = 115200", "baud = -5"), "link.baud: must be positive"),
+    (lambda s: s.replace("z = 3.0\n", "z = 3.0\nw = 1.0\n"), "disturbance[0].w: unknown field"),
+    (lambda s: s.replace('mode = "lock-step"', 'mode = "free-running"'), "needs at least 192500 baud"),
+    (lambda s: s.replace("obstacles = []", "obstacles = [{min = [0.9, -0.5, 0.0], max = [1.1, 3.5, 2.5]}]")
+        .replace("max_iterations = 5000", "max_iterations = 200"), "segment[1]: RRT: no path"),
+    (lambda s: s + "\n[[segment]\n", "not valid TOML"),
+])
+def test_bad_scenario_exits_2_naming_the_field_and_writes_nothing(tmp_path, capsys, edit, message):
+    out = tmp_path / "results"
+    code, _, err = run_cli(["run", scenario_file(tmp_path, edit), "--out", str(out), "--quiet"], capsys)
+    assert code == 2
+    assert message in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_unknown_controller_on_the_command_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["run", "paper", "--controller", "pid"])
+    assert e.value.code == 2
+    assert "invalid choice: 'pid'" in capsys.readouterr().err
+
+
+def test_unknown_scenario(capsys):
+    code, _, err = run_cli(["run", "no-such-mission", "--quiet"], capsys)
+    assert code == 2 and "not a built-in scenario (paper)" in err
+
+
+def test_run_writes_a_complete_results_folder(tmp_path, capsys):
+    code, out, _ = run_cli(["run", "paper", "--controller", "hinf", "--stop-time", "2", "--out", str(tmp_path), "--quiet"],
+                           capsys)
+    assert code == 0
+    folder = Path(out.strip().splitlines()[-1])
+    meta = json.loads((folder / "run.json").read_text())
+    assert meta["status"] == "completed" and meta["controller"] == "hinf"
+    assert set(meta["indexes"]["ISE"]) == {"psi", "x", "y", "z", "b1", "b2", "b3"}
+    assert meta["fmu_guids"]["plant"].startswith("{")
+    data, diverged = read_timeseries(folder / "timeseries.csv")
+    assert data.shape[0] == 501 and not diverged
+    assert sorted(p.name for p in (folder / "figures").iterdir()) == [
+        "fig2_attitude_errors_arm.png", "fig3_inputs.png", "fig4_paths_3d.png"]
+
+
+def test_diverged_run_exits_1_and_keeps_its_marked_time_series(tmp_path, capsys):
+    path = scenario_file(tmp_path, lambda s: s.replace("[[disturbance]]\nstart = 40.0",
+                                                       "[[disturbance]]\nstart = 1.0\nphi = 300.0\n\n[[disturbance]]\nstart = 40.0"))
+    code, out, err = run_cli(["run", path, "--stop-time", "3", "--out", str(tmp_path / "r"), "--quiet", "--no-figures"],
+                             capsys)
+    assert code == 1
+    assert "DIVERGED" in err and "roll" in err
+    folder = Path(out.strip().splitlines()[-1])
+    assert json.loads((folder / "run.json").read_text())["status"] == "diverged"
+    data, diverged = read_timeseries(folder / "timeseries.csv")
+    assert "roll" in diverged and 1.0 < data[-1, 0] < 3.0
+
+
+def test_compare_writes_table2_and_overlaid_figures(tmp_path, capsys):
+    code, out, _ = run_cli(["compare", "paper", "--stop-time", "1", "--out", str(tmp_path), "--quiet"], capsys)
+    assert code == 0
+    folder = Path(out.strip().splitlines()[-1])
+    table = (folder / "table2.md").read_text()
+    assert "| ISE z |" in table and "| IADU |" in table and "paper's ratio" in table
+    rows = json.loads((folder / "table2.json").read_text())["rows"]
+    assert [r["index"] for r in rows][-1] == "IADU"
+    assert (folder / "hinf" / "timeseries.csv").exists() and (folder / "winf" / "run.json").exists()
+    assert (folder / "figures" / "table2_ratios.png").exists()
+    code, out, _ = run_cli(["plot", str(folder), "--out", str(tmp_path / "replot")], capsys)
+    assert code == 0 and len(out.split()) == 3
+
+
+def test_interrupted_write_leaves_no_results_folder(tmp_path):
+    target = tmp_path / "run"
+    with pytest.raises(RuntimeError):
+        with atomic_folder(target) as folder:
+            (folder / "timeseries.csv").write_text("partial")
+            raise RuntimeError("disk full")
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_help_on_every_command(capsys):
+    for command in ("run", "compare", "build", "plot", "stability"):
+        with pytest.raises(SystemExit) as e:
+            parser().parse_args([command, "--help"])
+        assert e.value.code == 0
+        assert "usage: uam-cosim " + command in capsys.readouterr().out
+
+
+def test_stability_prints_delay_margins(capsys):
+    code, out, _ = run_cli(["stability"], capsys)
+    assert code == 0
+    assert "hinf" in out and "tolerates a command delay of 2 sample(s) (8 ms)" in out
+    assert "winf" in out and "tolerates a command delay of 0 sample(s)" in out

@@ -1,0 +1,93 @@
+"""The serial-link model: frames, checksum, wire times, and the delays each mode applies."""
+import struct
+
+import numpy as np
+import pytest
+
+from cosim.link import (COMMAND_FRAME, STATE_FRAME, FrameError, LinkSettings, LinkTooSlow, SerialLink,
+                        decode_frame, encode_frame, fletcher16)
+
+
+def test_fletcher16_reference_values():
+    # The classic check values of Fletcher-16.
+    assert fletcher16(b"abcde") == 0xC8F0
+    assert fletcher16(b"abcdef") == 0x2057
+    assert fletcher16(b"abcdefgh") == 0x0627
+
+
+def floats_whose_bytes_need_escaping():
+    """float32 values whose little-endian bytes contain the flag and the escape byte."""
+    raw = [bytes([0x7E, 0x7D, 0x7E, 0x40]), bytes([0x7D, 0x7D, 0x00, 0x3F]), bytes([0x00, 0x7E, 0x20, 0x41])]
+    return [struct.unpack("<f", r)[0] for r in raw]
+
+
+def test_round_trip_with_payloads_that_need_escaping():
+    values = np.array(floats_whose_bytes_need_escaping() + [1.5, -2.25, 1e-3] + [0.0] * 12)
+    frame = encode_frame(STATE_FRAME, values)
+    assert frame[0] == 0x7E and frame[-1] == 0x7E and 0x7E not in frame[1:-1]
+    assert len(frame) > 77                      # the escapes made it longer
+    decoded = decode_frame(frame, STATE_FRAME, 18)
+    assert np.array_equal(decoded, values.astype(np.float32).astype(float))
+
+
+def test_values_arrive_rounded_to_float32():
+    x = np.array([0.1, 1 / 3, np.pi] + [0.0] * 15)
+    got = decode_frame(encode_frame(STATE_FRAME, x), STATE_FRAME, 18)
+    assert not np.array_equal(got, x)
+    assert np.array_equal(got, x.astype(np.float32).astype(float))
+
+
+@pytest.mark.parametrize("position", [1, 5, 40, 74, 75])
+def test_a_corrupted_byte_is_rejected(position):
+    frame = bytearray(encode_frame(STATE_FRAME, np.linspace(-1, 1, 18)))
+    frame[position] ^= 0x04
+    with pytest.raises(FrameError):
+        decode_frame(bytes(frame), STATE_FRAME, 18)
+
+
+def test_wrong_type_and_length_rejected():
+    frame = encode_frame(COMMAND_FRAME, np.ones(7))
+    with pytest.raises(FrameError, match="type"):
+        decode_frame(frame, STATE_FRAME, 7)
+    with pytest.raises(FrameError, match="length"):
+        decode_frame(frame, COMMAND_FRAME, 18)
+
+
+def test_wire_times_at_115200_baud():
+    s = LinkSettings()
+    assert s.byte_time() == pytest.approx(10 / 115200)          # 86.8 us, 8N1
+    link = SerialLink(s)
+    up, down = link.nominal_frame_bytes()
+    assert (up, down) == (77, 33)
+    assert s.wire_time(up) == pytest.approx(77 * 10 / 115200)   # 6.684 ms
+    assert s.wire_time(down) == pytest.approx(33 * 10 / 115200)  # 2.865 ms
+    assert link.nominal_delay() == pytest.approx(0.006684 + 0.001 + 0.002865, abs=1e-6)
+
+
+def test_receiver_keeps_the_last_good_value_and_counts_rejections():
+    link = SerialLink(LinkSettings(bit_error_rate=0.02, seed=3))
+    first = np.arange(18.0)
+    got0, _ = link.uplink.send(first)
+    for k in range(50):
+        got, _ = link.uplink.send(first + k + 1)
+    stats = link.uplink.stats
+    assert stats.rejected > 10 and stats.frames == 51
+    # whatever arrived is a value that was sent (never a corrupted one)
+    sent = {tuple((first + k).astype(np.float32)) for k in range(51)}
+    assert tuple(got.astype(np.float32)) in sent
+
+
+def test_dropped_frames_are_counted():
+    link = SerialLink(LinkSettings(drop_rate=0.5, seed=1))
+    for k in range(100):
+        link.downlink.send(np.full(7, float(k)))
+    assert 30 < link.downlink.stats.dropped < 70
+    assert link.downlink.stats.rejected == link.downlink.stats.dropped
+
+
+def test_free_running_refuses_a_link_too_slow_for_the_period():
+    link = SerialLink(LinkSettings(mode="free-running"))
+    with pytest.raises(LinkTooSlow, match=r"6\.68 ms on the wire.*Ts = 4 ms.*needs at least 192500 baud"):
+        link.check_period(0.004)
+    link.check_period(0.012)                     # one frame per 12 ms fits
+    SerialLink(LinkSettings(mode="lock-step")).check_period(0.004)   # lock-step: wire time costs no sim time
