@@ -23,5 +23,16 @@ def main():
         print(f"wrote {name}.csv ({len(data)} rows)")
 
 
+def mission_references():
+    from mission_regression import KEPT, paper_first_seconds
+    fmus = {r.name: r.path for r in build_all()}
+    for controller in ("hinf", "winf"):
+        data = paper_first_seconds(fmus, controller)
+        np.savetxt(HERE / f"paper_15s_{controller}.csv", data, delimiter=",", header=",".join(KEPT), comments="",
+                   fmt="%.17g")
+        print(f"wrote paper_15s_{controller}.csv ({len(data)} rows)")
+
+
 if __name__ == "__main__":
     main()
+    mission_references()

@@ -1,0 +1,44 @@
+"""The first 15 s of the paper's mission for both controllers against references produced by
+tests/references/generate.py (reviewed: the climb to 1 m, the first path leg starting at 10 s).
+
+Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6. Why: the link rounds every
+measurement and command to float32, so a change of 1e-12 in the start state (or an ulp of
+difference in libm elsewhere) flips some roundings; measured here, that moves the outputs by up
+to 4e-4 of a signal's range (roll rate, W-infinity) and 2.7e-6 absolute. The tube is 5x wider
+than that, and a 1 % change of the body mass, a physical change, leaves it (tested below)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mission_regression import KEPT, paper_first_seconds
+
+REFERENCES = Path(__file__).resolve().parent / "references"
+RELATIVE_TO_RANGE, ABSOLUTE = 2e-3, 1e-6
+
+
+def reference(controller):
+    return np.loadtxt(REFERENCES / f"paper_15s_{controller}.csv", delimiter=",", skiprows=1)
+
+
+def outside_tube(got, ref):
+    tol = RELATIVE_TO_RANGE * np.ptp(ref, axis=0) + ABSOLUTE
+    return np.abs(got - ref) - tol
+
+
+@pytest.mark.parametrize("controller", ["hinf", "winf"])
+def test_paper_mission_first_15_s_matches_reference(fmus, controller):
+    ref = reference(controller)
+    got = paper_first_seconds(fmus, controller)
+    assert got.shape == ref.shape
+    excess = outside_tube(got, ref)
+    row, col = np.unravel_index(np.argmax(excess), excess.shape)
+    assert excess.max() <= 0, f"{KEPT[col]} at t = {ref[row, 0]:.3f} s: {got[row, col]!r} vs {ref[row, col]!r}"
+
+
+def test_tube_catches_a_one_percent_mass_change(fmus, monkeypatch):
+    from cosim import parameters
+    heavier = {**parameters.PARAMETER_SETS["default"], "m_q": [2.24 * 1.01]}
+    monkeypatch.setitem(parameters.PARAMETER_SETS, "default", heavier)   # plant and controller model alike
+    got = paper_first_seconds(fmus, "winf")
+    assert outside_tube(got, reference("winf")).max() > 0
