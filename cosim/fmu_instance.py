@@ -34,6 +34,14 @@ def _element_names(md):
     return {v.name: v for v in md.modelVariables}
 
 
+def raw_function(dll, name):
+    """A fresh handle on an FMI function, without argtypes: the caller passes ready ctypes
+    objects, which skips ctypes' per-call argument conversion (about 1.5 us a call)."""
+    f = dll[name]
+    f.restype = ctypes.c_int
+    return f
+
+
 class Port:
     """A fixed list of Real variables set or read together through pre-allocated buffers."""
 
@@ -43,17 +51,19 @@ class Port:
         self.n = len(self.names)
         self.vr = (ctypes.c_uint * self.n)(*[instance.variable(n).valueReference for n in self.names])
         self.values = np.zeros(self.n)
-        self._ptr = self.values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._args = (ctypes.c_void_p(instance.component), self.vr, ctypes.c_size_t(self.n), ctypes.c_void_p(self.values.ctypes.data))
+        self._set = raw_function(instance.slave.dll, "fmi2SetReal")
+        self._get = raw_function(instance.slave.dll, "fmi2GetReal")
 
     def set(self, values=None):
         if values is not None:
             self.values[:] = values
-        status = self.instance._set_real(self.instance.component, self.vr, self.n, self._ptr)
+        status = self._set(*self._args)
         if status > 1:
             self.instance._raise("fmi2SetReal", status)
 
     def get(self):
-        status = self.instance._get_real(self.instance.component, self.vr, self.n, self._ptr)
+        status = self._get(*self._args)
         if status > 1:
             self.instance._raise("fmi2GetReal", status)
         return self.values
@@ -85,14 +95,7 @@ class FmuInstance:
             addLoggerProxy(ctypes.byref(self._callbacks))
         except Exception:  # pragma: no cover - fmpy without its logging helper
             pass
-        dll = self.slave.dll
-        self._set_real = dll.fmi2SetReal
-        self._get_real = dll.fmi2GetReal
-        self._do_step = dll.fmi2DoStep
-        self._set_real.argtypes = self._get_real.argtypes = [
-            ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t, ctypes.POINTER(ctypes.c_double)]
-        self._do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
-        self._set_real.restype = self._get_real.restype = self._do_step.restype = ctypes.c_int
+        self._raw_do_step = raw_function(self.slave.dll, "fmi2DoStep")
         self.component = None
         self.instantiate(logging_on)
 
@@ -126,6 +129,9 @@ class FmuInstance:
     def initialize(self, start_time=0.0, **values):
         self.setup(start_time, **values)
         self._call("exitInitializationMode")
+
+    def _do_step(self, component, t, h, no_set_prior):
+        return self._raw_do_step(ctypes.c_void_p(component), ctypes.c_double(t), ctypes.c_double(h), no_set_prior)
 
     def do_step(self, t, h):
         status = self._do_step(self.component, t, h, 1)

@@ -7,16 +7,14 @@ injection corrupted frames are rejected by the checksum; the receiver then keeps
 good value. Wire times come from the baud rate and the bytes actually sent.
 """
 from dataclasses import dataclass, field
-from itertools import accumulate
+import ctypes
 import math
-import re
 
 import numpy as np
 
 FLAG, ESCAPE, XOR = 0x7E, 0x7D, 0x20
 STATE_FRAME, COMMAND_FRAME = 0x01, 0x02
 MODES = ("lock-step", "free-running")
-_BAD_ESCAPE = re.compile(rb"\x7d(?![\x5d\x5e])")
 
 
 class FrameError(ValueError):
@@ -27,45 +25,51 @@ class LinkTooSlow(ValueError):
     """Free-running frames take longer on the wire than the controller's period."""
 
 
+REASONS = {1: "missing flag", 2: "flag inside the frame", 3: "invalid escape sequence", 4: "wrong length",
+           5: "checksum mismatch", 6: "wrong frame type", 7: "too many values"}
+_LIB = None
+
+
+def _codec():
+    """The C codec (cosim/link_codec.c), built on first use."""
+    global _LIB
+    if _LIB is None:
+        from .fmubuild.builder import build_link_codec
+        lib = ctypes.CDLL(str(build_link_codec()))
+        u8p, dp = ctypes.POINTER(ctypes.c_uint8), ctypes.POINTER(ctypes.c_double)
+        lib.link_fletcher16.argtypes, lib.link_fletcher16.restype = [u8p, ctypes.c_size_t], ctypes.c_uint
+        lib.link_encode.argtypes = [ctypes.c_uint8, dp, ctypes.c_size_t, u8p]
+        lib.link_encode.restype = ctypes.c_size_t
+        lib.link_decode.argtypes = [u8p, ctypes.c_size_t, ctypes.c_uint8, ctypes.c_size_t, dp]
+        lib.link_decode.restype = ctypes.c_int
+        _LIB = lib
+    return _LIB
+
+
+def _bytes_arg(data):
+    return ctypes.cast(ctypes.c_char_p(bytes(data)), ctypes.POINTER(ctypes.c_uint8))
+
+
 def fletcher16(data):
-    """Fletcher-16 (modulo 255) of a byte string: (sum2 << 8) | sum1.
-
-    The running sums are reduced once at the end (mod 255 distributes over the additions);
-    sum and accumulate iterate in C, which keeps a 75-byte frame at a few microseconds."""
-    return (sum(accumulate(data)) % 255) << 8 | (sum(data) % 255)
-
-
-def stuff(body):
-    return body.replace(b"\x7d", b"\x7d\x5d").replace(b"\x7e", b"\x7d\x5e")
-
-
-def unstuff(stuffed):
-    if _BAD_ESCAPE.search(stuffed):
-        raise FrameError("invalid escape sequence")
-    # Every 0x7D in a stuffed stream starts an escape, so the order of these is safe.
-    return stuffed.replace(b"\x7d\x5e", b"\x7e").replace(b"\x7d\x5d", b"\x7d")
+    """Fletcher-16 (modulo 255) of a byte string: (sum2 << 8) | sum1."""
+    return _codec().link_fletcher16(_bytes_arg(data), len(data))
 
 
 def encode_frame(frame_type, values):
-    body = bytes([frame_type]) + np.asarray(values, dtype="<f4").tobytes()
-    return b"\x7e" + stuff(body + fletcher16(body).to_bytes(2, "big")) + b"\x7e"
+    values = np.ascontiguousarray(values, dtype=float)
+    out = (ctypes.c_uint8 * (2 + 2 * (3 + 4 * len(values))))()
+    n = _codec().link_encode(frame_type, values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), len(values), out)
+    return bytes(out[:n])
 
 
 def decode_frame(frame, frame_type, n_values):
     """The float values of a frame, or FrameError."""
-    if len(frame) < 2 or frame[0] != FLAG or frame[-1] != FLAG:
-        raise FrameError("missing flag")
-    inner = frame[1:-1]
-    if FLAG in inner:
-        raise FrameError("flag inside the frame")
-    body = unstuff(inner)
-    if len(body) != 1 + 4 * n_values + 2:
-        raise FrameError(f"length {len(body)} instead of {1 + 4 * n_values + 2}")
-    if fletcher16(body[:-2]) != int.from_bytes(body[-2:], "big"):
-        raise FrameError("checksum mismatch")
-    if body[0] != frame_type:
-        raise FrameError(f"frame type {body[0]:#04x} instead of {frame_type:#04x}")
-    return np.frombuffer(body[1:-2], dtype="<f4").astype(float)
+    values = np.zeros(n_values)
+    status = _codec().link_decode(_bytes_arg(frame), len(frame), frame_type, n_values,
+                                  values.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+    if status:
+        raise FrameError(REASONS.get(status, f"error {status}"))
+    return values
 
 
 @dataclass
@@ -101,45 +105,58 @@ class Channel:
     def __init__(self, settings, frame_type, n_values, rng):
         self.settings, self.frame_type, self.n_values, self.rng = settings, frame_type, n_values, rng
         self.stats = ChannelStats()
-        self.last_good = None
         self.faulty = settings.bit_error_rate > 0 or settings.drop_rate > 0
+        # Buffers reused for every frame: the codec is called once per frame each way.
+        self._values = np.zeros(n_values)
+        self._frame = (ctypes.c_uint8 * (2 + 2 * (3 + 4 * n_values)))()
+        self._received = np.zeros(n_values)
+        self.last_good = None
+        self._lib = _codec()
+        # Ready ctypes arguments for argument-conversion-free calls (see raw_function).
+        self._encode, self._decode = self._lib["link_encode"], self._lib["link_decode"]
+        self._encode.restype, self._decode.restype = ctypes.c_size_t, ctypes.c_int
+        self._type, self._n = ctypes.c_uint8(frame_type), ctypes.c_size_t(n_values)
+        self._in_ptr = ctypes.c_void_p(self._values.ctypes.data)
+        self._out_ptr = ctypes.c_void_p(self._received.ctypes.data)
+        self._frame_ptr = ctypes.c_void_p(ctypes.addressof(self._frame))
 
     def send(self, values):
         """(received values, wire time of the frame sent)."""
-        frame = encode_frame(self.frame_type, values)
-        wire = self.settings.wire_time(len(frame))
+        self._values[:] = values
+        n = self._encode(self._type, self._in_ptr, self._n, self._frame_ptr)
+        wire = n * self.settings.bits_per_byte / self.settings.baud
         s = self.stats
         s.frames += 1
-        s.bytes += len(frame)
-        s.max_wire_time = max(s.max_wire_time, wire)
-        try:
-            if self.faulty:
-                received = self._inject_faults(frame)
-                self.last_good = decode_frame(received, self.frame_type, self.n_values)
-            else:
-                # The frame arrives as sent: its checksum is the one just computed, so only the
-                # payload is decoded (from the stuffed bytes, as the receiver does).
-                self.last_good = np.frombuffer(unstuff(frame[1:-1])[1:-2], dtype="<f4").astype(float)
-        except FrameError as e:
+        s.bytes += n
+        if wire > s.max_wire_time:
+            s.max_wire_time = wire
+        if self.faulty:
+            status = self._receive_faulty(bytes(self._frame[:n]))
+        else:
+            status = self._decode(self._frame_ptr, ctypes.c_size_t(n), self._type, self._n, self._out_ptr)
+        if status == 0:
+            self.last_good = self._received.copy()
+        else:
             s.rejected += 1
-            reason = str(e).split(" instead")[0]
+            reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
             s.reasons[reason] = s.reasons.get(reason, 0) + 1
         if self.last_good is None:   # nothing good yet: what was meant to be sent, in float32
             self.last_good = np.asarray(values, dtype="<f4").astype(float)
         return self.last_good, wire
 
-    def _inject_faults(self, frame):
+    def _receive_faulty(self, frame):
         if self.rng.random() < self.settings.drop_rate:
             self.stats.dropped += 1
-            raise FrameError("dropped")
+            return -1
         n_bits = 8 * len(frame)
         flips = self.rng.binomial(n_bits, self.settings.bit_error_rate)
-        if flips == 0:
-            return frame
-        data = bytearray(frame)
-        for bit in self.rng.choice(n_bits, size=flips, replace=False):
-            data[bit // 8] ^= 1 << (bit % 8)
-        return bytes(data)
+        if flips:
+            data = bytearray(frame)
+            for bit in self.rng.choice(n_bits, size=flips, replace=False):
+                data[bit // 8] ^= 1 << (bit % 8)
+            frame = bytes(data)
+        return self._lib.link_decode(_bytes_arg(frame), len(frame), self.frame_type, self.n_values,
+                                     ctypes.cast(self._out_ptr, ctypes.POINTER(ctypes.c_double)))
 
 
 class SerialLink:

@@ -9,6 +9,7 @@ one fmi2DoStep, and the hot path uses pre-allocated ports, so the master costs l
 the FMUs.
 """
 from dataclasses import dataclass, field
+import ctypes
 import math
 import time
 
@@ -98,7 +99,8 @@ class Progress:
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
-    mission: reference(k) -> (q_r, qd_r, qdd_r) of sample k, disturbance(t), breakpoints."""
+    mission: reference_table(n) -> (q_r, qd_r, qdd_r) of the first n samples, inputs(k) -> the
+    controller's reference inputs of sample k in one row, disturbance(t), breakpoints."""
     link = link or SerialLink()
     link.check_period(Ts)
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
@@ -113,8 +115,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     plant_gamma, plant_delta = plant.port("Gamma"), plant.port("delta")
     ctrl_inputs = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
     ctrl_out = controller.port("Gamma", "e")
-    plant_step, ctrl_step = plant._do_step, controller._do_step
-    pc, cc = plant.component, controller.component
+    # The hot path calls the FMUs' C functions with ready ctypes arguments (see raw_function).
+    plant_step, ctrl_step = plant._raw_do_step, controller._raw_do_step
+    pc, cc = ctypes.c_void_p(plant.component), ctypes.c_void_p(controller.component)
+    Ts_c = ctypes.c_double(Ts)
     uplink, downlink = link.uplink.send, link.downlink.send
     inputs = ctrl_inputs.values
 
@@ -124,19 +128,22 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     meas_rec = np.full((n_samples, 18), np.nan)      # q, qd as the controller received them
     ctrl_rec = np.full((n_samples, 14), np.nan)      # Gamma sent, e
     applied_rec = np.full((n_samples, 7), np.nan)    # Gamma applied at the sample instant
-    in_flight = []                                   # (arrival tick, Gamma as received)
+    in_flight = []                                   # free-running: (arrival tick, Gamma as received)
     plant_delta.set(mission.disturbance(0.0))
     applied = plant_gamma.get().copy()
+    position_ref = mission.reference_table(n_samples)[0][:, 1:4]
     clock = time.perf_counter if profile else (lambda: 0.0)  # timing every call costs a little
     result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact)
     wall0, fmu_time = time.perf_counter(), 0.0
     bp, sample, tick = 0, 0, 0
+    next_bp = breakpoints[0] if breakpoints else n_stop + 1
     bar = progress or Progress(n_stop, "", enabled=False)
     try:
         while tick <= n_stop:
-            if bp < len(breakpoints) and breakpoints[bp] == tick:
+            if tick == next_bp:
                 plant_delta.set(mission.disturbance(tick * h))
                 bp += 1
+                next_bp = breakpoints[bp] if bp < len(breakpoints) else n_stop + 1
             is_sample = tick % n_ts == 0
             if is_sample:
                 t = tick * h
@@ -144,7 +151,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 y = plant_out.get()
                 c1 = clock()
                 plant_rec[sample] = y
-                _check(y, mission.reference(sample)[0], t)
+                if not (-MAX_TILT < y[0] < MAX_TILT and -MAX_TILT < y[1] < MAX_TILT) or sample % 25 == 0:
+                    _check(y, position_ref[sample], t)
                 measured, wire_up = uplink(y[:18])
                 meas_rec[sample] = measured
                 inputs[:18] = measured
@@ -160,10 +168,14 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                     arrival = tick + math.ceil(round((wire_up + compute + wire_down) / h, 9))
                     result.delay = max(result.delay, (arrival - tick) * h)
                     in_flight.append((arrival, received))
-                else:
-                    in_flight.append((tick, received))
+                else:             # lock-step: the command applies from its sampling instant
+                    applied = received
+                    c0 = clock()
+                    plant_gamma.set(applied)
+                    fmu_time += clock() - c0
                 sample += 1
-                bar.update(tick)
+                if sample % 250 == 0:
+                    bar.update(tick)
             while in_flight and in_flight[0][0] <= tick:
                 applied = in_flight.pop(0)[1]
                 c0 = clock()
@@ -173,24 +185,21 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 applied_rec[sample - 1] = applied
             if tick == n_stop:
                 break
-            next_tick = min(n_stop, (tick // n_ts + 1) * n_ts)
-            if in_flight:
-                next_tick = min(next_tick, in_flight[0][0])
-            if bp < len(breakpoints):
-                next_tick = min(next_tick, breakpoints[bp])
+            next_tick = min(n_stop, (tick // n_ts + 1) * n_ts, next_bp)
+            if in_flight and in_flight[0][0] < next_tick:
+                next_tick = in_flight[0][0]
             c0 = clock()
             if is_sample:
-                status = ctrl_step(cc, t, Ts, 1)
+                status = ctrl_step(cc, ctypes.c_double(t), Ts_c, 1)
                 if status > 1:
                     controller._raise("fmi2DoStep", status)
-            status = plant_step(pc, tick * h, (next_tick - tick) * h, 1)
+            status = plant_step(pc, ctypes.c_double(tick * h), ctypes.c_double((next_tick - tick) * h), 1)
             fmu_time += clock() - c0
             if status > 1:
                 plant._raise("fmi2DoStep", status)
             tick = next_tick
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
-        sample = max(sample, 1)
     except FmuError as e:
         if e.status != 2:
             raise
@@ -209,7 +218,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
 
 def _assemble(n, Ts, plant_rec, meas_rec, ctrl_rec, applied_rec, mission):
     t = np.arange(n) * Ts
-    refs = [np.array([mission.reference(k)[j] for k in range(n)]).reshape(n, 7) for j in range(3)]
+    refs = [r[:n] for r in mission.reference_table(n)]
     delta = np.array([mission.disturbance(tk) for tk in t]).reshape(n, 9)
     return np.column_stack([t, plant_rec[:n, :18], meas_rec[:n], *refs, ctrl_rec[:n, 7:], ctrl_rec[:n, :7],
                             applied_rec[:n], delta, plant_rec[:n, 18:]])
@@ -219,14 +228,10 @@ class Diverged(Exception):
     pass
 
 
-def _check(x, q_r, t):
-    """Raise Diverged when the state (q, qd, ...) is lost; q_r is the sample's reference."""
+def _check(x, position_ref, t):
+    """Raise Diverged when the vehicle is lost. (The plant itself refuses non-finite states.)"""
     phi, theta = abs(x[0]), abs(x[1])
-    position_error = max(abs(x[3] - q_r[1]), abs(x[4] - q_r[2]), abs(x[5] - q_r[3]))
-    if phi < MAX_TILT and theta < MAX_TILT and position_error < MAX_POSITION_ERROR and math.isfinite(x.sum()):
-        return
-    if not np.all(np.isfinite(x)):
-        raise Diverged(f"t = {t:.3f} s: the state is not finite")
+    position_error = float(np.max(np.abs(x[3:6] - position_ref)))
     tilt = max(phi, theta)
     if tilt > MAX_TILT:
         raise Diverged(f"t = {t:.3f} s: |roll| or |pitch| = {tilt:.2f} rad exceeds {MAX_TILT} rad "

@@ -26,8 +26,8 @@ class _SampledMission:
         self._inputs = np.hstack([self.q_r, self.qd_r, self.qdd_r])
         self.breakpoints = mission.breakpoints
 
-    def reference(self, k):
-        return self.q_r[k], self.qd_r[k], self.qdd_r[k]
+    def reference_table(self, n):
+        return self.q_r[:n], self.qd_r[:n], self.qdd_r[:n]
 
     def inputs(self, k):
         """The controller's reference inputs of sample k, q_r, qd_r, qdd_r in one row."""

@@ -169,3 +169,20 @@ def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
         log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}")
         results.append(result)
     return results
+
+
+LINK_CODEC_SOURCE = ROOT / "cosim" / "link_codec.c"
+
+
+def build_link_codec(out_dir=None):
+    """The master's frame codec (cosim/link_codec.c) as build/link_codec.so; skipped when fresh."""
+    out_dir = Path(out_dir or ROOT / "build")
+    lib = out_dir / "link_codec.so"
+    if lib.exists() and lib.stat().st_mtime >= LINK_CODEC_SOURCE.stat().st_mtime:
+        return lib
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tmp = lib.with_suffix(f".{os.getpid()}.tmp")
+    _run(["gcc", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=c99", *OWN_CFLAGS,
+          str(LINK_CODEC_SOURCE), "-o", str(tmp)])
+    os.replace(tmp, lib)
+    return lib
