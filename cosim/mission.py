@@ -1,12 +1,20 @@
 """A scenario's reference and disturbance (spec cosim.md, "The mission").
 
 Three channels, yaw, position and arm, each a timeline of pieces that start and end at rest:
-paths planned by the RRT (or straight) and timed by a spline, minimum-jerk moves, holds. The
-references q_cr, q_cr', q_cr'' all come from the same pieces."""
+paths planned by the RRT (or straight) and timed by a spline, minimum-jerk moves, holds.
+The pieces are then sampled into one piecewise quintic in time (value, rate and acceleration
+matched at knots every KNOT_STEP s): that polynomial is the reference, evaluated by the master
+here and, from the same coefficients, by the mission FMU, so both agree to round-off."""
+import math
+
 import numpy as np
+from scipy.interpolate import BPoly, PPoly
 
 from .rrt import PlanningError, Workspace, rrt, shortcut
 from .trajectory import Constant, MinJerk, SplinePath, Timeline
+
+
+KNOT_STEP = 0.1   # s between knots of the reference polynomial
 
 
 class Mission:
@@ -21,6 +29,7 @@ class Mission:
         for i, seg in enumerate(scenario.segments):
             self._add(i, seg)
         self.breakpoints = sorted({t for d in scenario.disturbances for t in (d.start, d.end) if np.isfinite(t)})
+        self.polynomial = self._polynomial(scenario)
 
     def _add(self, i, seg):
         if seg.kind == "hold":
@@ -59,10 +68,35 @@ class Mission:
         curve = SplinePath(0.0, 1.0, path)
         return bool(np.all(self.workspace.point_free(curve(np.linspace(0, 1, 400))[0])))
 
+    def _pieces(self, times, left=False):
+        parts = [channel(times, left) for channel in (self.yaw, self.position, self.arm)]
+        return [np.hstack([p[k] for p in parts]) for k in range(3)]
+
+    def _polynomial(self, scenario):
+        """The reference as a PPoly in time; a step (a hold with a target) starts a new
+        stretch, so the polynomial jumps there exactly as the pieces do."""
+        stop = scenario.stop_time
+        jumps = sorted({0.0} | {s.start for s in scenario.segments
+                                if s.kind == "hold" and s.target is not None and 0 < s.start < stop})
+        coefficients, breaks = [], []
+        for a, b in zip(jumps, jumps[1:] + [stop]):
+            knots = np.linspace(a, b, max(1, math.ceil((b - a) / KNOT_STEP - 1e-9)) + 1)
+            inside = self._pieces(knots[:-1])
+            end = self._pieces(np.array([b]), left=True)
+            y = np.stack([np.vstack([inside[k], end[k]]) for k in range(3)], axis=1)   # (knots, 3, 7)
+            piece = PPoly.from_bernstein_basis(BPoly.from_derivatives(knots, y))
+            coefficients.append(piece.c)
+            breaks.append(knots[:-1])
+        return PPoly(np.concatenate(coefficients, axis=1), np.append(np.concatenate(breaks), stop))
+
     def sample(self, times):
         """q_r, qd_r, qdd_r (n x 7 each) of q_c = [psi, x, y, z, b1, b2, b3] at the given times."""
-        parts = [channel(times) for channel in (self.yaw, self.position, self.arm)]
-        return tuple(np.hstack([p[k] for p in parts]) for k in range(3))
+        p = self.polynomial
+        t = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), p.x[0], p.x[-1])
+        return p(t), p(t, 1), p(t, 2)
+
+    def write_table(self, path):
+        path.write_text(format_table(self.polynomial, self.scenario.disturbances))
 
     def disturbance(self, t):
         delta = np.zeros(9)
@@ -70,3 +104,19 @@ class Mission:
             if d.start <= t < d.end:
                 delta += d.delta
         return delta
+
+
+def format_table(polynomial, disturbances):
+    """The mission FMU's table: breaks, quintic coefficients per interval and channel
+    (highest degree first), then the disturbances (start, end, delta[9])."""
+    c = polynomial.c                     # (6, intervals, 7)
+    if c.shape[0] < 6:
+        c = np.concatenate([np.zeros((6 - c.shape[0],) + c.shape[1:]), c])
+    lines = ["uam-mission-table 1", f"intervals {c.shape[1]}"]
+    lines += [repr(float(t)) for t in polynomial.x]
+    for i in range(c.shape[1]):
+        lines.append(" ".join(repr(float(v)) for v in c[:, i, :].T.ravel()))
+    lines.append(f"disturbances {len(disturbances)}")
+    for d in disturbances:
+        lines.append(" ".join(repr(float(v)) for v in [d.start, d.end, *d.delta]))
+    return "\n".join(lines) + "\n"

@@ -91,10 +91,11 @@ class Timeline:
     def end_value(self):
         return self.pieces[-1][1].end_value
 
-    def __call__(self, t):
+    def __call__(self, t, left=False):
+        """Values at t; with left=True the limits from the left (a piece starting at t excluded)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         starts = np.array([s for s, _ in self.pieces])
-        which = np.searchsorted(starts, t, side="right") - 1
+        which = np.searchsorted(starts, t, side="left" if left else "right") - 1
         dim = len(self.pieces[0][1].end_value)
         out = [np.zeros((len(t), dim)) for _ in range(3)]
         for k in np.unique(which):

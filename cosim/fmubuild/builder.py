@@ -27,7 +27,8 @@ FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 OWN_CFLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 # CasADi's generated code leaves some arguments unused; nothing else is relaxed.
 GENERATED_CFLAGS = ["-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter"]
-FMU_NAMES = ("plant", "hinf", "winf")
+FMU_NAMES = ("plant", "hinf", "winf", "mission")
+MISSION_MODULES = ("scenario", "mission", "rrt", "trajectory", "link")
 # The Python modules the generated C comes from: a change elsewhere (CLI, master) rebuilds nothing.
 MODEL_MODULES = ("__init__", "model", "parameters", "laws", "hinf", "winf")
 
@@ -67,9 +68,14 @@ def _check_parameter_block(definition):
         expected += p.size
 
 
-def _inputs_digest(name):
+def _inputs_digest(name, scenario=None):
     """Hash of everything an FMU is built from: skip the build when it is unchanged."""
     h = hashlib.sha256(__version__.encode())
+    if name == "mission":   # the table: the scenario file and the code that plans it
+        h.update(repr(scenario).encode())
+        for m in MISSION_MODULES:
+            h.update((ROOT / "cosim" / f"{m}.py").read_bytes())
+        h.update((ROOT / "cosim" / "scenarios" / "paper.toml").read_bytes())
     model_sources = [ROOT / "cosim" / f"{m}.py" for m in MODEL_MODULES]
     files = model_sources + sorted((ROOT / "cosim" / "fmubuild").glob("*.py")) + \
         sorted((FMU_DIR / name).glob("*")) + sorted(COMMON_DIR.glob("*"))
@@ -83,6 +89,8 @@ def _inputs_digest(name):
 
 def _generate_c(definition, out_dir):
     functions = definition.functions()
+    if not functions:
+        return {}
     cg = ca.CodeGenerator("model_generated.c", {"with_header": True})
     for f in functions:
         cg.add(f)
@@ -116,12 +124,14 @@ def _run(cmd):
         raise BuildError(f"command failed: {' '.join(cmd)}\n{proc.stderr}")
 
 
-def build_fmu(name, out_dir=None, force=False):
-    """Build fmu/<name> into <out_dir>/<name>.fmu (default: build/). Skips an up-to-date FMU."""
+def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
+    """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: build/); skips an
+    up-to-date FMU. `scenario` is the one the mission FMU plays (default: paper)."""
     out_dir = Path(out_dir or ROOT / "build")
-    fmu_path = out_dir / f"{name}.fmu"
-    stamp = out_dir / name / ".inputs-digest"
-    digest = _inputs_digest(name)
+    fmu_name = fmu_name or name
+    fmu_path = out_dir / f"{fmu_name}.fmu"
+    stamp = out_dir / fmu_name / ".inputs-digest"
+    digest = _inputs_digest(name, scenario)
     if not force and fmu_path.exists() and stamp.exists() and stamp.read_text() == digest:
         return BuildResult(name, fmu_path, False)
     definition = load_definition(name)
@@ -129,7 +139,7 @@ def build_fmu(name, out_dir=None, force=False):
         raise BuildError(f"fmu/{name}/definition.py declares IDENTIFIER {definition.IDENTIFIER!r}")
     _check_parameter_block(definition)
 
-    work = out_dir / name
+    work = out_dir / fmu_name
     if work.exists():
         shutil.rmtree(work)
     sources = work / "sources"
@@ -139,7 +149,11 @@ def build_fmu(name, out_dir=None, force=False):
             [FMU_DIR / s for s in definition.C_SOURCES]:
         shutil.copy2(f, sources / f.name)
     sizes = _generate_c(definition, sources)
-    generated = ["model_generated.c"]
+    generated = ["model_generated.c"] if sizes else []
+    if hasattr(definition, "resources"):
+        from .. import scenario as scenarios
+        (work / "resources").mkdir()
+        definition.resources(scenario or scenarios.load(definition.DEFAULT_SCENARIO), work / "resources")
     own = COMMON_SOURCES + [Path(s).name for s in definition.C_SOURCES]
     xml, guid = model_description(definition, own + generated, f"uam-cosim {__version__} (CasADi {ca.__version__})")
     header = variables_header(definition, guid)

@@ -107,6 +107,7 @@ static void set_start_values(ModelInstance *inst)
 static void free_instance(ModelInstance *inst)
 {
     fmi2CallbackFreeMemory free_memory = inst->cb.freeMemory;
+    if (model_info.free_resources && inst->model_data) model_info.free_resources(inst);
     free_memory(inst->name);
     free_memory(inst->r);
     free_memory(inst->b);
@@ -120,7 +121,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn)
 {
-    (void)fmuResourceLocation;
     (void)visible;
     if (!functions || !functions->allocateMemory || !functions->freeMemory) return NULL;
     const char *name = instanceName ? instanceName : "";
@@ -154,6 +154,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     memcpy(inst->name, instanceName, name_len);
+    if (model_info.load_resources &&
+        model_info.load_resources(inst, fmuResourceLocation) > fmi2Warning) {
+        free_instance(inst);
+        return NULL;
+    }
     set_start_values(inst);
     log_debug(inst, "fmi2Instantiate: %s instantiated", model_info.identifier);
     return inst;

@@ -58,6 +58,10 @@ typedef struct {
     fmi2Status (*update_outputs)(ModelInstance *inst);
     /* Advance from inst->time by h; the model sets inst->time. */
     fmi2Status (*do_step)(ModelInstance *inst, double h);
+    /* Optional (NULL): load what the model needs from resources/ at fmi2Instantiate into
+       inst->model_data (fmi2Error refuses the instantiation), and release it. */
+    fmi2Status (*load_resources)(ModelInstance *inst, const char *resource_location);
+    void (*free_resources)(ModelInstance *inst);
 } ModelInfo;
 
 extern const ModelInfo model_info;
@@ -83,6 +87,7 @@ struct ModelInstance {
     int *b;              /* boolean variables, by value reference */
     double *internal;    /* model state that is not a variable */
     void *scratch;
+    void *model_data;    /* constant data loaded from resources/, not part of the FMU state */
     int outputs_dirty;
     int terminated_by_model;   /* reported by fmi2GetBooleanStatus(fmi2Terminated) */
 };

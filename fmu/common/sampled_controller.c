@@ -98,5 +98,5 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 
 const ModelInfo model_info = {
     MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, CTRL_N_INTERNAL, model_reals,
-    model_booleans, sizeof(Scratch), initialize, update_outputs, do_step,
+    model_booleans, sizeof(Scratch), initialize, update_outputs, do_step, NULL, NULL,
 };

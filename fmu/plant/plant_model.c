@@ -77,5 +77,5 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 
 const ModelInfo model_info = {
     MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, 1, model_reals, model_booleans,
-    sizeof(PlantScratch), initialize, update_outputs, do_step,
+    sizeof(PlantScratch), initialize, update_outputs, do_step, NULL, NULL,
 };
