@@ -1,5 +1,5 @@
-"""Command line: uam-cosim {run, compare, build, plot, stability} (a thin layer over the
-library). Exit codes: 0 done, 1 a run diverged, 2 bad input."""
+"""Command line: uam-cosim {run, compare, build, plot, export-ssp, export-mission, stability}
+(a thin layer over the library). Exit codes: 0 done, 1 a run diverged, 2 bad input."""
 import argparse
 import json
 from pathlib import Path
@@ -133,6 +133,27 @@ def cmd_plot(args):
     return 0
 
 
+def cmd_export_ssp(args):
+    from .ssp import export_ssp
+    s = _load(args)
+    out = Path(args.out or f"{s.name}-{args.controller}.ssp")
+    if out.suffix != ".ssp":
+        raise ValueError(f"export-ssp: --out {out} must end in .ssp")
+    print(export_ssp(s, args.controller, out, _fmus(quiet=True)))
+    return 0
+
+
+def cmd_export_mission(args):
+    from .fmubuild.builder import build_fmu
+    s = _load(args)
+    out = Path(args.out or f"mission-{s.name}.fmu")
+    if out.suffix != ".fmu":
+        raise ValueError(f"export-mission: --out {out} must end in .fmu")
+    result = build_fmu("mission", out.parent, force=True, scenario=s, fmu_name=out.stem)
+    print(result.path)
+    return 0
+
+
 def cmd_stability(args):
     from .parameters import parameter_vector
     from .stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
@@ -195,6 +216,20 @@ def parser():
     pl.add_argument("folder", help="a run or compare results folder")
     pl.add_argument("--out", help="where to write the PNGs (default: FOLDER/figures)")
     pl.set_defaults(func=cmd_plot)
+    e = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 file",
+                       description="Write SystemStructure.ssd (mission -> controller -> plant -> controller, "
+                                   "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "
+                                   "scenario without link faults can be expressed as such a fixed-step loop.")
+    e.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
+    e.add_argument("--controller", choices=["hinf", "winf"], default="winf", help="the control law (default: winf)")
+    e.add_argument("--out", help="the .ssp file to write (default: SCENARIO-CONTROLLER.ssp)")
+    e.set_defaults(func=cmd_export_ssp)
+    m = sub.add_parser("export-mission", help="build the mission FMU that plays a scenario",
+                       description="Build a mission FMU whose resources/ hold the scenario's reference and "
+                                   "disturbances (outputs q_r, qd_r, qdd_r, delta).")
+    m.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
+    m.add_argument("--out", help="the .fmu file to write (default: mission-SCENARIO.fmu)")
+    m.set_defaults(func=cmd_export_mission)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "
                                     "spectral radius at Ts and how many samples of command delay each law tolerates.")
@@ -212,10 +247,11 @@ def main(argv=None):
     from .link import LinkTooSlow
     from .rrt import PlanningError
     from .scenario import ScenarioError
+    from .ssp import SspExportError
     args = parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ScenarioError, PlanningError, LinkTooSlow, FileExistsError, ValueError) as e:
+    except (ScenarioError, PlanningError, LinkTooSlow, SspExportError, FileExistsError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BuildError as e:

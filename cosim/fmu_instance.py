@@ -117,7 +117,12 @@ class FmuInstance:
 
     # -- lifecycle -----------------------------------------------------------------------
     def instantiate(self, logging_on=False):
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        try:
+            self.slave.instantiate(callbacks=self._callbacks, loggingOn=logging_on)
+        except Exception:
+            if self._own_unzip:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            raise FmuError("fmi2Instantiate", 3, self.messages[-3:]) from None
         self.component = self.slave.component
 
     def setup(self, start_time=0.0, **values):

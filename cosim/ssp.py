@@ -1,0 +1,165 @@
+"""SSP 1.0 export of the closed loop (mission -> controller -> plant -> controller) for a
+scenario: SystemStructure.ssd with the connections and the parameter values as inline
+parameter bindings, and the FMUs under resources/ (spec interfaces.md, cosim.md)."""
+from pathlib import Path
+import tempfile
+import zipfile
+from xml.sax.saxutils import quoteattr
+
+from .fmubuild.builder import build_fmu
+from .run import controller_tuning, model_parameters
+
+NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+      'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
+      'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+      # libcosim reads the fixed step from this annotation (its namespace must be declared here)
+      'xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"')
+
+
+class SspExportError(ValueError):
+    pass
+
+
+def _indexed(name, n):
+    return [f"{name}[{i}]" for i in range(1, n + 1)]
+
+
+def loop_connections(controller):
+    """(from component, from variable, to component, to variable) of the loop."""
+    c = []
+    for name, n in (("q_r", 7), ("qd_r", 7), ("qdd_r", 7)):
+        c += [("mission", v, controller, v) for v in _indexed(name, n)]
+    c += [("mission", v, "plant", v) for v in _indexed("delta", 9)]
+    c += [("plant", v, controller, v) for v in _indexed("q", 9) + _indexed("qd", 9)]
+    c += [(controller, v, "plant", v) for v in _indexed("Gamma", 7)]
+    return c
+
+
+def loop_parameters(scenario, controller):
+    """{component: {variable base name: value or list}}: initial state, model and tuning."""
+    model = model_parameters(scenario)
+    plant = {"q0": list(scenario.q0), **model, "ground_contact": bool(scenario.ground_contact)}
+    ctrl = {"Ts": scenario.Ts, **model, **controller_tuning(scenario, controller)}
+    return {"mission": {}, "plant": plant, controller: ctrl}
+
+
+def scalar_parameters(values, variable_names):
+    """Base names to the FMU's scalar names: a name the FMU has as such is a scalar, else the
+    values go to name[1], name[2], ..."""
+    out = {}
+    for name, value in values.items():
+        if name in variable_names:
+            out[name] = value[0] if isinstance(value, (list, tuple)) else value
+        else:
+            out.update(dict(zip(_indexed(name, len(value)), value)))
+    return out
+
+
+def check_expressible(scenario, h):
+    """The SSP loop is a fixed-step loop with direct connections: no transport delay, no
+    float32 framing, no faults. Refuse what it cannot say, and say why."""
+    link = scenario.link
+    if link.mode == "free-running":
+        from .link import SerialLink
+        delay = SerialLink(link).nominal_delay()
+        steps = delay / h
+        detail = (f"{delay * 1e3:.3f} ms = {steps:.3f} steps of {h * 1e3:g} ms, not a whole number"
+                  if abs(steps - round(steps)) > 1e-9 else
+                  f"{delay * 1e3:.3f} ms, a transport delay that SSP connections cannot carry")
+        raise SspExportError(f"export-ssp: scenario {scenario.name} uses a free-running link (delay {detail}); "
+                             "the SSP loop is fixed-step with direct connections: export it with link.mode = "
+                             "\"lock-step\"")
+    if link.bit_error_rate > 0 or link.drop_rate > 0:
+        raise SspExportError(f"export-ssp: scenario {scenario.name} injects link faults, which SSP connections "
+                             "cannot carry; set link.bit_error_rate and link.drop_rate to 0")
+    n = scenario.Ts / h
+    if abs(n - round(n)) > 1e-9:
+        raise SspExportError(f"export-ssp: Ts = {scenario.Ts} s is not a whole number of {h} s steps")
+
+
+def _connector(name, kind, vtype="Real"):
+    return f'        <ssd:Connector name={quoteattr(name)} kind="{kind}"><ssc:{vtype}/></ssd:Connector>'
+
+
+def _value(v):
+    if isinstance(v, bool):
+        return f'<ssv:Boolean value="{"true" if v else "false"}"/>'
+    return f'<ssv:Real value="{float(v)!r}"/>'
+
+
+def system_structure(scenario, controller, h, fmus):
+    from fmpy import read_model_description
+    connections = loop_connections(controller)
+    params = {comp: scalar_parameters(values, {v.name for v in read_model_description(str(fmus[comp])).modelVariables})
+              for comp, values in loop_parameters(scenario, controller).items()}
+    comps = []
+    for comp in ("mission", controller, "plant"):
+        conns = [_connector(tv, "input") for fc, fv, tc, tv in connections if tc == comp]
+        conns += [_connector(fv, "output") for fc, fv, tc, tv in connections if fc == comp]
+        seen, unique = set(), []
+        for line in conns:
+            if line not in seen:
+                seen.add(line)
+                unique.append(line)
+        bindings = ""
+        if params[comp]:
+            values = "\n".join(f'              <ssv:Parameter name={quoteattr(k)}>{_value(v)}</ssv:Parameter>'
+                               for k, v in params[comp].items())
+            bindings = f"""
+      <ssd:ParameterBindings>
+        <ssd:ParameterBinding>
+          <ssd:ParameterValues>
+            <ssv:ParameterSet version="1.0" name="{comp}-parameters">
+              <ssv:Parameters>
+{values}
+              </ssv:Parameters>
+            </ssv:ParameterSet>
+          </ssd:ParameterValues>
+        </ssd:ParameterBinding>
+      </ssd:ParameterBindings>"""
+        comps.append(f"""    <ssd:Component name="{comp}" type="application/x-fmu-sharedlibrary" source="resources/{comp}.fmu">
+      <ssd:Connectors>
+{chr(10).join(unique)}
+      </ssd:Connectors>{bindings}
+    </ssd:Component>""")
+    links = "\n".join(f'      <ssd:Connection startElement="{fc}" startConnector={quoteattr(fv)} '
+                      f'endElement="{tc}" endConnector={quoteattr(tv)}/>' for fc, fv, tc, tv in connections)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription {NS} version="1.0" name={quoteattr(f"uam-{scenario.name}-{controller}")}>
+  <ssd:System name="uam" description={quoteattr(f"scenario {scenario.name}, controller {controller}, lock-step loop")}>
+    <ssd:Elements>
+{chr(10).join(comps)}
+    </ssd:Elements>
+    <ssd:Connections>
+{links}
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="{float(scenario.stop_time)!r}">
+    <ssd:Annotations>
+      <ssc:Annotation type="com.opensimulationplatform">
+        <osp:Algorithm>
+          <osp:FixedStepAlgorithm baseStepSize="{float(h)!r}"/>
+        </osp:Algorithm>
+      </ssc:Annotation>
+    </ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"""
+
+
+def export_ssp(scenario, controller, path, fmus, h=1e-3):
+    """Write the .ssp archive; the mission FMU is built for this scenario."""
+    if controller not in ("hinf", "winf"):
+        raise SspExportError(f"export-ssp: unknown controller {controller!r}; known: hinf, winf")
+    check_expressible(scenario, h)
+    path = Path(path)
+    with tempfile.TemporaryDirectory() as tmp:
+        fmus = {**fmus, "mission": build_fmu("mission", tmp, scenario=scenario).path}
+        tmp_ssp = path.with_suffix(".ssp.tmp")
+        with zipfile.ZipFile(tmp_ssp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, fmus))
+            z.write(fmus["mission"], "resources/mission.fmu")
+            z.write(fmus["plant"], "resources/plant.fmu")
+            z.write(fmus[controller], f"resources/{controller}.fmu")
+        tmp_ssp.replace(path)
+    return path

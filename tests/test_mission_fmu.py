@@ -1,0 +1,78 @@
+"""The mission FMU plays the same reference polynomial and disturbances as the Python side."""
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract
+
+from cosim import scenario
+from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.mission import Mission
+
+
+def test_mission_fmu_agrees_with_the_python_side_to_round_off(fmus):
+    mission = Mission(scenario.load("paper"))
+    times = np.arange(0, 120000 + 1, 7) * 1e-3          # every 7 ms: all kinds of pieces and breaks
+    expected = mission.sample(times)
+    got = [np.zeros((len(times), 7)) for _ in range(3)]
+    delta = np.zeros((len(times), 9))
+    with FmuInstance(fmus["mission"]) as m:
+        m.initialize()
+        out = m.port("q_r", "qd_r", "qdd_r", "delta")
+        for k, t in enumerate(times):
+            if k:
+                m.do_step(times[k - 1], t - times[k - 1])
+            v = out.get()
+            got[0][k], got[1][k], got[2][k], delta[k] = v[:7], v[7:14], v[14:21], v[21:]
+    for g, e in zip(got, expected):
+        assert np.max(np.abs(g - e)) < 1e-12 * max(1.0, np.max(np.abs(e)))
+    assert np.array_equal(delta, np.array([mission.disturbance(t) for t in times]))
+    assert np.abs(expected[1]).max() > 0.1            # a moving reference, not a trivial one
+
+
+def broken_copy(fmus, tmp_path, edit):
+    folder = Path(extract(str(fmus["mission"]), str(tmp_path / "m")))
+    table = folder / "resources" / "mission_table.txt"
+    edit(table)
+    return folder
+
+
+def instantiate(fmus, folder):
+    with pytest.raises(FmuError) as info:
+        FmuInstance(fmus["mission"], unzip_dir=str(folder))
+    return info.value
+
+
+def test_missing_table_is_refused_at_instantiation(fmus, tmp_path):
+    folder = broken_copy(fmus, tmp_path, lambda table: table.unlink())
+    error = instantiate(fmus, folder)
+    assert "fmi2Instantiate" in error.messages[-1] and "missing from resources/" in error.messages[-1]
+    assert "mission_table.txt" in error.messages[-1]
+
+
+def test_non_increasing_time_is_refused_at_instantiation(fmus, tmp_path):
+    def swap_two_breaks(table):
+        lines = table.read_text().splitlines()
+        lines[5], lines[6] = lines[6], lines[5]     # breaks start on line 3
+        table.write_text("\n".join(lines) + "\n")
+    error = instantiate(fmus, broken_copy(fmus, tmp_path, swap_two_breaks))
+    assert "time is not increasing at break 3" in error.messages[-1]
+
+
+def test_truncated_table_is_refused(fmus, tmp_path):
+    def truncate(table):
+        table.write_text(table.read_text()[:5000])
+    error = instantiate(fmus, broken_copy(fmus, tmp_path, truncate))
+    assert "is truncated" in error.messages[-1]
+
+
+def test_mission_fmu_for_another_scenario(tmp_path, capsys):
+    from cosim.cli import main
+    toml = tmp_path / "short.toml"
+    toml.write_text((scenario.BUILT_IN / "paper.toml").read_text().replace("stop_time = 120.0", "stop_time = 50.0"))
+    assert main(["export-mission", str(toml), "--out", str(tmp_path / "short.fmu")]) == 0
+    with FmuInstance(tmp_path / "short.fmu") as m:
+        m.initialize()
+        m.do_step(0.0, 45.0)
+        assert m.get("q_r")[1] == pytest.approx(2.5)   # on the target at (2.5, 2.7, 1)

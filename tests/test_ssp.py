@@ -1,0 +1,100 @@
+"""The exported SSP loop in two independent masters, against ours in the same configuration.
+
+fmpy.ssp and libcosim both step the loop Jacobi-style (every FMU on the inputs of the previous
+step's end) with direct float64 connections; fmpy.ssp starts every connection at 0, libcosim
+first passes outputs to inputs in initialization mode. Our master in that configuration is
+cosim/jacobi.py (our lock-step master proper is Gauss-Seidel with the float32 link, which no
+SSP connection can express). Same FMUs, same call sequence: the only difference left is how
+each master forms the time arguments (fmpy adds steps up, libcosim counts nanoseconds), so the
+outputs agree to round-off; the tolerance, 1e-9 on positions (m) and angles (rad) over 10 s,
+leaves room for that and is 1e4x smaller than the effect of the initialization convention
+alone (fmpy.ssp's zeros against libcosim's propagation: 2.5e-5 m at 10 s)."""
+import zipfile
+
+import numpy as np
+import pytest
+
+from cosim import scenario
+from cosim.jacobi import run_jacobi
+from cosim.ssp import SspExportError, export_ssp
+from other_masters import fmpy_ssp, libcosim_ssp
+
+H, SECONDS, TOL = 1e-3, 10.0, 1e-9
+
+
+@pytest.fixture(scope="module")
+def paper():
+    s = scenario.load("paper")
+    s.stop_time = SECONDS
+    return s
+
+
+@pytest.fixture(scope="module")
+def exported(fmus, paper, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ssp")
+    return {c: export_ssp(paper, c, folder / f"paper-{c}.ssp", fmus) for c in ("hinf", "winf")}
+
+
+def test_export_holds_the_loop_and_its_fmus(exported):
+    from fmpy.ssp.ssd import read_ssd
+    with zipfile.ZipFile(exported["winf"]) as z:
+        assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/mission.fmu", "resources/plant.fmu",
+                                        "resources/winf.fmu"]
+    ssd = read_ssd(str(exported["winf"]))        # validated against the SSP 1.0 schema
+    names = {e.name: e for e in ssd.system.elements}
+    assert set(names) == {"mission", "winf", "plant"}
+    bound = {p.name: p.value for b in names["plant"].parameterBindings for v in b.parameterValues
+             for p in v.parameters}
+    assert float(bound["q0[4]"]) == 0.5 and float(bound["m_l[1]"]) == pytest.approx(0.2 / 3)
+    ends = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    assert ("winf", "Gamma[3]", "plant", "Gamma[3]") in ends and ("plant", "qd[9]", "winf", "qd[9]") in ends
+    assert ("mission", "delta[6]", "plant", "delta[6]") in ends
+
+
+def ours(fmus, paper, controller, initial):
+    mission_fmus = {**fmus, "mission": fmus["mission"]}
+    return run_jacobi(mission_fmus, paper, controller, H, SECONDS, initial=initial)
+
+
+@pytest.mark.parametrize("controller", ["hinf", "winf"])
+def test_fmpy_ssp_runs_the_exported_loop_as_our_master_does(fmus, paper, exported, controller):
+    theirs = fmpy_ssp(exported[controller], SECONDS, H, ("plant", "q"))
+    mine = ours(fmus, paper, controller, "zeros")
+    assert theirs.shape == mine.shape
+    assert np.max(np.abs(theirs - mine)) < TOL
+    assert mine[-1, 6] == pytest.approx(1.0, abs=0.05)    # it climbed to the 1-m hold
+
+
+@pytest.mark.parametrize("controller", ["hinf", "winf"])
+def test_libcosim_runs_the_exported_loop_as_our_master_does(fmus, paper, exported, controller):
+    theirs = libcosim_ssp(exported[controller], SECONDS, H, ("plant", "q"))
+    mine = ours(fmus, paper, controller, "propagated")
+    assert theirs.shape == mine.shape
+    assert np.max(np.abs(theirs - mine)) < TOL
+    zeros = ours(fmus, paper, controller, "zeros")
+    assert np.max(np.abs(theirs - zeros)) > 1e4 * TOL     # the configurations are really different
+
+
+def test_free_running_scenario_is_refused(paper, fmus, tmp_path):
+    import copy
+    s = copy.deepcopy(paper)
+    s.link.mode = "free-running"
+    with pytest.raises(SspExportError, match=r"free-running link \(delay 10\.549 ms = 10\.549 steps of 1 ms, "
+                                             r"not a whole number\)"):
+        export_ssp(s, "winf", tmp_path / "x.ssp", fmus)
+    s.link.mode, s.link.drop_rate = "lock-step", 0.01
+    with pytest.raises(SspExportError, match="link faults"):
+        export_ssp(s, "winf", tmp_path / "x.ssp", fmus)
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def test_cli_export_ssp(tmp_path, capsys):
+    from cosim.cli import main
+    assert main(["export-ssp", "paper", "--controller", "hinf", "--out", str(tmp_path / "loop.ssp")]) == 0
+    assert zipfile.is_zipfile(tmp_path / "loop.ssp")
+    toml = tmp_path / "fr.toml"
+    from pathlib import Path
+    paper_toml = Path(scenario.BUILT_IN / "paper.toml").read_text()
+    toml.write_text(paper_toml.replace('mode = "lock-step"', 'mode = "free-running"'))
+    assert main(["export-ssp", str(toml), "--out", str(tmp_path / "no.ssp")]) == 2
+    assert "free-running link" in capsys.readouterr().err
