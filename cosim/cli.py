@@ -133,12 +133,17 @@ def cmd_plot(args):
     return 0
 
 
+def _export_path(args, default, suffix):
+    out = Path(args.out or default)
+    if out.suffix != suffix:
+        raise ValueError(f"{args.command}: --out {out} must end in {suffix}")
+    return out
+
+
 def cmd_export_ssp(args):
     from .ssp import export_ssp
     s = _load(args)
-    out = Path(args.out or f"{s.name}-{args.controller}.ssp")
-    if out.suffix != ".ssp":
-        raise ValueError(f"export-ssp: --out {out} must end in .ssp")
+    out = _export_path(args, f"{s.name}-{args.controller}.ssp", ".ssp")
     print(export_ssp(s, args.controller, out, _fmus(quiet=True)))
     return 0
 
@@ -146,11 +151,8 @@ def cmd_export_ssp(args):
 def cmd_export_mission(args):
     from .fmubuild.builder import build_fmu
     s = _load(args)
-    out = Path(args.out or f"mission-{s.name}.fmu")
-    if out.suffix != ".fmu":
-        raise ValueError(f"export-mission: --out {out} must end in .fmu")
-    result = build_fmu("mission", out.parent, force=True, scenario=s, fmu_name=out.stem)
-    print(result.path)
+    out = _export_path(args, f"mission-{s.name}.fmu", ".fmu")
+    print(build_fmu("mission", out.parent, force=True, scenario=s, fmu_name=out.stem).path)
     return 0
 
 

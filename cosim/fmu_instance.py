@@ -6,7 +6,6 @@ value-reference and value buffers once, so a set/get in the hot loop is one C ca
 import ctypes
 from pathlib import Path
 import shutil
-import tempfile
 
 import numpy as np
 from fmpy import extract, read_model_description

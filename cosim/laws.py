@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 
 from . import model
+from .parameters import N_MODEL_PARAMETERS
 
 S = list(model.STABILIZED)
 C = list(model.CONTROLLED)
@@ -41,7 +42,6 @@ def computed_torque(q, qd, a, p):
 def sample_function(name, law, n_tuning):
     """The sampled controller as one Function:
     (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int)."""
-    from .parameters import N_MODEL_PARAMETERS
     q, qd = ca.SX.sym("q", 9), ca.SX.sym("qd", 9)
     q_r, qd_r, qdd_r = ca.SX.sym("q_r", 7), ca.SX.sym("qd_r", 7), ca.SX.sym("qdd_r", 7)
     int_prev, e_prev = ca.SX.sym("int_prev", 7), ca.SX.sym("e_prev", 7)

@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 
-FLAG, ESCAPE, XOR = 0x7E, 0x7D, 0x20
 STATE_FRAME, COMMAND_FRAME = 0x01, 0x02
 MODES = ("lock-step", "free-running")
 

@@ -31,7 +31,6 @@ COLUMNS = (["time"] + _names("q.", Q_NAMES) + _names("qd.", Q_NAMES) + _names("q
            + _names("qdd_r.", QC_NAMES) + _names("e.", QC_NAMES)
            + _names("Gamma_sent.", range(1, 8)) + _names("Gamma_applied.", range(1, 8))
            + _names("delta.", Q_NAMES) + ["p_ee.x", "p_ee.y", "p_ee.z"])
-COL = {name: i for i, name in enumerate(COLUMNS)}
 MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
 MAX_POSITION_ERROR = 50.0  # m
 

@@ -1,8 +1,5 @@
 """One closed-loop run of a scenario with one controller: FMUs instantiated with the
 scenario's parameters, the mission sampled, the master run."""
-from pathlib import Path
-import tempfile
-
 import numpy as np
 
 from . import hinf, winf
@@ -54,9 +51,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     mission = mission or Mission(scenario)
     params = model_parameters(scenario)
-    with tempfile.TemporaryDirectory() as tmp, \
-            FmuInstance(fmus["plant"], "plant", unzip_dir=_unzip(fmus["plant"], tmp)) as plant, \
-            FmuInstance(fmus[controller], controller, unzip_dir=_unzip(fmus[controller], tmp)) as ctrl:
+    with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
         plant.initialize(q0=scenario.q0, ground_contact=scenario.ground_contact, **params)
         ctrl.initialize(Ts=scenario.Ts, **params, **controller_tuning(scenario, controller))
         sampled = _SampledMission(mission, scenario.Ts, scenario.stop_time)
@@ -64,8 +59,3 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
                           link=SerialLink(scenario.link), progress=progress, profile=profile)
         result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
     return result, mission
-
-
-def _unzip(fmu, tmp):
-    from fmpy import extract
-    return extract(str(fmu), str(Path(tmp) / Path(fmu).stem))

@@ -9,7 +9,7 @@ Qw, Kw solve per DOF the Riccati pair (eqs. 42-43), which is the CARE of a tripl
 import casadi as ca
 import numpy as np
 
-from .laws import C as CTRL, S as STAB, sample_function
+from .laws import S as STAB, sample_function
 
 N = 7
 TUNING_NAMES = ("Y0", "Y1", "L0", "L1", "L2", "L3")

@@ -1,5 +1,4 @@
 """The mission FMU plays the same reference polynomial and disturbances as the Python side."""
-import shutil
 from pathlib import Path
 
 import numpy as np

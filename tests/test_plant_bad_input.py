@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuError, FmuInstance
-from fmu_errors import DISCARD, ERROR, expect_refusal, raw, raw_status
+from cosim.fmu_instance import FmuInstance
+from fmu_errors import DISCARD, ERROR, expect_refusal, raw
 
 
 @pytest.fixture

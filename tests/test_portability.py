@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 
-from cosim.fmu_instance import FmuInstance
 from other_masters import libcosim_execution
 
 ALL = ["plant", "hinf", "winf", "mission"]
