@@ -109,39 +109,44 @@ class Channel:
         self._values = np.zeros(n_values)
         self._frame = (ctypes.c_uint8 * (2 + 2 * (3 + 4 * n_values)))()
         self._received = np.zeros(n_values)
-        self.last_good = None
+        self.has_good = False
         self._lib = _codec()
         # Ready ctypes arguments for argument-conversion-free calls (see raw_function).
-        self._encode, self._decode = self._lib["link_encode"], self._lib["link_decode"]
-        self._encode.restype, self._decode.restype = ctypes.c_size_t, ctypes.c_int
+        self._encode, self._transfer = self._lib["link_encode"], self._lib["link_transfer"]
+        self._encode.restype, self._transfer.restype = ctypes.c_size_t, ctypes.c_int
         self._type, self._n = ctypes.c_uint8(frame_type), ctypes.c_size_t(n_values)
         self._in_ptr = ctypes.c_void_p(self._values.ctypes.data)
         self._out_ptr = ctypes.c_void_p(self._received.ctypes.data)
         self._frame_ptr = ctypes.c_void_p(ctypes.addressof(self._frame))
+        self._frame_len = ctypes.c_size_t(0)
+        self._frame_len_ptr = ctypes.byref(self._frame_len)
 
     def send(self, values):
-        """(received values, wire time of the frame sent)."""
+        """(received values, wire time of the frame sent). The received array is the
+        receiver's buffer: it holds the last good frame's values until the next good frame."""
         self._values[:] = values
-        n = self._encode(self._type, self._in_ptr, self._n, self._frame_ptr)
+        if self.faulty:
+            n = self._encode(self._type, self._in_ptr, self._n, self._frame_ptr)
+            status = self._receive_faulty(bytes(self._frame[:n]))
+        else:
+            status = self._transfer(self._type, self._in_ptr, self._n, self._frame_ptr, self._frame_len_ptr,
+                                    self._out_ptr)
+            n = self._frame_len.value
         wire = n * self.settings.bits_per_byte / self.settings.baud
         s = self.stats
         s.frames += 1
         s.bytes += n
         if wire > s.max_wire_time:
             s.max_wire_time = wire
-        if self.faulty:
-            status = self._receive_faulty(bytes(self._frame[:n]))
-        else:
-            status = self._decode(self._frame_ptr, ctypes.c_size_t(n), self._type, self._n, self._out_ptr)
         if status == 0:
-            self.last_good = self._received.copy()
+            self.has_good = True
         else:
             s.rejected += 1
             reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
             s.reasons[reason] = s.reasons.get(reason, 0) + 1
-        if self.last_good is None:   # nothing good yet: what was meant to be sent, in float32
-            self.last_good = np.asarray(values, dtype="<f4").astype(float)
-        return self.last_good, wire
+            if not self.has_good:   # nothing good yet: what was meant to be sent, in float32
+                self._received[:] = np.asarray(values, dtype="<f4")
+        return self._received, wire
 
     def _receive_faulty(self, frame):
         if self.rng.random() < self.settings.drop_rate:

@@ -89,3 +89,14 @@ __attribute__((visibility("default"))) int link_decode(const uint8_t *frame, siz
     }
     return OK;
 }
+
+/* Encode values into frame (its length in *frame_len), then decode that frame as the
+ * receiver does into received: one call for a frame that arrives as sent. */
+__attribute__((visibility("default"))) int link_transfer(uint8_t type, const double *values, size_t n,
+                                                         uint8_t *frame, size_t *frame_len,
+                                                         double *received)
+{
+    *frame_len = link_encode(type, values, n, frame);
+    if (*frame_len == 0) return TOO_MANY;
+    return link_decode(frame, *frame_len, type, n, received);
+}

@@ -166,7 +166,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 if free_running:  # the frames actually sent, escapes included, in whole ticks
                     arrival = tick + math.ceil(round((wire_up + compute + wire_down) / h, 9))
                     result.delay = max(result.delay, (arrival - tick) * h)
-                    in_flight.append((arrival, received))
+                    in_flight.append((arrival, received.copy()))   # the buffer is the receiver's
                 else:             # lock-step: the command applies from its sampling instant
                     applied = received
                     c0 = clock()
