@@ -41,7 +41,8 @@ def block(prefix):
     return slice(idx[0], idx[-1] + 1)
 
 
-STATE, MEASURED = slice(1, 19), slice(19, 37)
+STATE = slice(block("q.").start, block("qd.").stop)             # q, qd
+MEASURED = slice(block("q_meas.").start, block("qd_meas.").stop)
 REF, REF_RATE, REF_ACC = block("q_r."), block("qd_r."), block("qdd_r.")
 ERROR, SENT, APPLIED = block("e."), block("Gamma_sent."), block("Gamma_applied.")
 DELTA, EE = block("delta."), block("p_ee.")
