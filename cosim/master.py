@@ -100,7 +100,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: reference_table(n) -> (q_r, qd_r, qdd_r) of the first n samples, inputs(k) -> the
-    controller's reference inputs of sample k in one row, disturbance(t), breakpoints."""
+    controller's reference inputs of sample k in one row, disturbance(t), disturbance_table(times),
+    breakpoints."""
     link = link or SerialLink()
     link.check_period(Ts)
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
@@ -151,7 +152,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 y = plant_out.get()
                 c1 = clock()
                 plant_rec[sample] = y
-                if not (-MAX_TILT < y[0] < MAX_TILT and -MAX_TILT < y[1] < MAX_TILT) or sample % 25 == 0:
+                if sample % 25 == 0 or not -MAX_TILT < y[0] < MAX_TILT or not -MAX_TILT < y[1] < MAX_TILT:
                     _check(y, position_ref[sample], t)
                 measured, wire_up = uplink(y[:18])
                 meas_rec[sample] = measured
@@ -219,7 +220,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
 def _assemble(n, Ts, plant_rec, meas_rec, ctrl_rec, applied_rec, mission):
     t = np.arange(n) * Ts
     refs = [r[:n] for r in mission.reference_table(n)]
-    delta = np.array([mission.disturbance(tk) for tk in t]).reshape(n, 9)
+    delta = mission.disturbance_table(t)
     return np.column_stack([t, plant_rec[:n, :18], meas_rec[:n], *refs, ctrl_rec[:n, 7:], ctrl_rec[:n, :7],
                             applied_rec[:n], delta, plant_rec[:n, 18:]])
 

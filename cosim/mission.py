@@ -98,6 +98,14 @@ class Mission:
     def write_table(self, path):
         path.write_text(format_table(self.polynomial, self.scenario.disturbances))
 
+    def disturbance_table(self, times):
+        """delta (n x 9) at the given times: the sum of the disturbances active at each."""
+        t = np.asarray(times, dtype=float)[:, None]
+        out = np.zeros((t.shape[0], 9))
+        for d in self.scenario.disturbances:
+            out += ((d.start <= t) & (t < d.end)) * np.asarray(d.delta)
+        return out
+
     def disturbance(self, t):
         delta = np.zeros(9)
         for d in self.scenario.disturbances:

@@ -33,6 +33,9 @@ class _SampledMission:
     def disturbance(self, t):
         return self.mission.disturbance(t)
 
+    def disturbance_table(self, times):
+        return self.mission.disturbance_table(times)
+
 
 def controller_tuning(scenario, controller):
     """FMU parameter values of the controller's tuning from the scenario's overrides."""
