@@ -205,6 +205,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         if e.status != 2:
             raise
         result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: the plant discarded the step ({e})"
+    if not result.diverged:
+        bar.update(n_stop)
     bar.close(tick)
     result.wall_time = time.perf_counter() - wall0
     result.fmu_time = fmu_time
