@@ -6,9 +6,10 @@ first passes outputs to inputs in initialization mode. Our master in that config
 cosim/jacobi.py (our lock-step master proper is Gauss-Seidel with the float32 link, which no
 SSP connection can express). Same FMUs, same call sequence: the only difference left is how
 each master forms the time arguments (fmpy adds steps up, libcosim counts nanoseconds), so the
-outputs agree to round-off; the tolerance, 1e-9 on positions (m) and angles (rad) over 10 s,
-leaves room for that and is 1e4x smaller than the effect of the initialization convention
-alone (fmpy.ssp's zeros against libcosim's propagation: 2.5e-5 m at 10 s)."""
+outputs agree to round-off (measured: 1e-12 against fmpy.ssp, 2e-13 against libcosim); the
+tolerance, 1e-9 on positions (m) and angles (rad) over 10 s, leaves room for that and is
+millions of times smaller than the effect of the initialization convention alone (fmpy.ssp's
+zeros against libcosim's propagation: up to 5e-3 over the 10 s)."""
 import zipfile
 
 import numpy as np
