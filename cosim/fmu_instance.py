@@ -67,6 +67,18 @@ class Port:
             self.instance._raise("fmi2GetReal", status)
         return self.values
 
+    def set_from(self, address):
+        """fmi2SetReal from n doubles at a memory address (a row of the caller's record)."""
+        status = self._set(self._args[0], self.vr, self._args[2], ctypes.c_void_p(address))
+        if status > 1:
+            self.instance._raise("fmi2SetReal", status)
+
+    def get_into(self, address):
+        """fmi2GetReal into n doubles at a memory address."""
+        status = self._get(self._args[0], self.vr, self._args[2], ctypes.c_void_p(address))
+        if status > 1:
+            self.instance._raise("fmi2GetReal", status)
+
 
 class FmuInstance:
     """Instantiate an FMU (co-simulation), collect its log, set and get by name."""

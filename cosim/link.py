@@ -125,12 +125,21 @@ class Channel:
         """(received values, wire time of the frame sent). The received array is the
         receiver's buffer: it holds the last good frame's values until the next good frame."""
         self._values[:] = values
+        return self._received, self.send_at(self._values.ctypes.data, self._received.ctypes.data)
+
+    def send_at(self, source, destination):
+        """Send the n doubles at address `source`; the receiver's values land at address
+        `destination` (the last good ones again when the frame is rejected). Returns the wire time."""
         if self.faulty:
-            n = self._encode(self._type, self._in_ptr, self._n, self._frame_ptr)
+            n = self._encode(self._type, ctypes.c_void_p(source), self._n, self._frame_ptr)
             status = self._receive_faulty(bytes(self._frame[:n]))
+            if status != 0 and not self.has_good:   # nothing good yet: what was sent, in float32
+                sent = np.ctypeslib.as_array((ctypes.c_double * self.n_values).from_address(source))
+                self._received[:] = sent.astype("<f4")
+            ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
         else:
-            status = self._transfer(self._type, self._in_ptr, self._n, self._frame_ptr, self._frame_len_ptr,
-                                    self._out_ptr)
+            status = self._transfer(self._type, ctypes.c_void_p(source), self._n, self._frame_ptr,
+                                    self._frame_len_ptr, ctypes.c_void_p(destination))
             n = self._frame_len.value
         wire = n * self.settings.bits_per_byte / self.settings.baud
         s = self.stats
@@ -144,9 +153,7 @@ class Channel:
             s.rejected += 1
             reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
             s.reasons[reason] = s.reasons.get(reason, 0) + 1
-            if not self.has_good:   # nothing good yet: what was meant to be sent, in float32
-                self._received[:] = np.asarray(values, dtype="<f4")
-        return self._received, wire
+        return wire
 
     def _receive_faulty(self, frame):
         if self.rng.random() < self.settings.drop_rate:

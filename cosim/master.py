@@ -31,7 +31,15 @@ COLUMNS = (["time"] + _names("q.", Q_NAMES) + _names("qd.", Q_NAMES) + _names("q
            + _names("qdd_r.", QC_NAMES) + _names("e.", QC_NAMES)
            + _names("Gamma_sent.", range(1, 8)) + _names("Gamma_applied.", range(1, 8))
            + _names("delta.", Q_NAMES) + ["p_ee.x", "p_ee.y", "p_ee.z"])
+# The loop's record, one row per sample, laid out as the FMU ports read and write it:
+# plant outputs (q, qd, p_ee) | controller inputs (q, qd as received, q_r, qd_r, qdd_r) |
+# controller outputs (Gamma, e) | Gamma as received by the plant | Gamma applied.
+REC_MEASURED, REC_REFS = slice(21, 39), slice(39, 60)
+REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED = slice(60, 67), slice(67, 74), slice(74, 81), slice(81, 88)
+REC_WIDTH = 88
+OFF_MEASURED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_RECEIVED = (8 * k for k in (21, 21, 60, 74))
 MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
+CHECK_EVERY = 10        # samples between divergence checks (40 ms at Ts = 4 ms)
 MAX_POSITION_ERROR = 50.0  # m
 
 
@@ -99,9 +107,8 @@ class Progress:
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
-    mission: reference_table(n) -> (q_r, qd_r, qdd_r) of the first n samples, inputs(k) -> the
-    controller's reference inputs of sample k in one row, disturbance(t), disturbance_table(times),
-    breakpoints."""
+    mission: reference_table(n) -> (q_r, qd_r, qdd_r) of the first n samples, disturbance(t),
+    disturbance_table(times), breakpoints."""
     link = link or SerialLink()
     link.check_period(Ts)
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
@@ -114,25 +121,27 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
 
     plant_out = plant.port("q", "qd", "p_ee")
     plant_gamma, plant_delta = plant.port("Gamma"), plant.port("delta")
-    ctrl_inputs = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
+    ctrl_in = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
     ctrl_out = controller.port("Gamma", "e")
-    # The hot path calls the FMUs' C functions with ready ctypes arguments (see raw_function).
+    # The hot path calls the FMUs' and the codec's C functions with ready ctypes arguments
+    # (see raw_function) on the rows of one record: each value is written where it is kept.
     plant_step, ctrl_step = plant._raw_do_step, controller._raw_do_step
     pc, cc = ctypes.c_void_p(plant.component), ctypes.c_void_p(controller.component)
     Ts_c = ctypes.c_double(Ts)
-    uplink, downlink = link.uplink.send, link.downlink.send
-    inputs = ctrl_inputs.values
+    uplink, downlink = link.uplink.send_at, link.downlink.send_at
+    plant_get, ctrl_set, ctrl_get, gamma_set = plant_out.get_into, ctrl_in.set_from, ctrl_out.get_into, \
+        plant_gamma.set_from
 
     n_samples = n_stop // n_ts + 1
-    # Per-sample records, one block each, assembled into COLUMNS at the end.
-    plant_rec = np.full((n_samples, 21), np.nan)     # q, qd, p_ee
-    meas_rec = np.full((n_samples, 18), np.nan)      # q, qd as the controller received them
-    ctrl_rec = np.full((n_samples, 14), np.nan)      # Gamma sent, e
-    applied_rec = np.full((n_samples, 7), np.nan)    # Gamma applied at the sample instant
+    rec = np.full((n_samples, REC_WIDTH), np.nan)
+    rec[:, REC_REFS] = np.hstack(mission.reference_table(n_samples))
+    base, stride = rec.ctypes.data, rec.strides[0]
     in_flight = []                                   # free-running: (arrival tick, Gamma as received)
+    applied = np.zeros(7) if free_running else None
     plant_delta.set(mission.disturbance(0.0))
-    applied = plant_gamma.get().copy()
-    position_ref = mission.reference_table(n_samples)[0][:, 1:4]
+    if free_running:
+        applied[:] = plant_gamma.get()
+    position_ref = rec[:, REC_REFS][:, 1:4]
     clock = time.perf_counter if profile else (lambda: 0.0)  # timing every call costs a little
     result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact)
     wall0, fmu_time = time.perf_counter(), 0.0
@@ -148,42 +157,37 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
             is_sample = tick % n_ts == 0
             if is_sample:
                 t = tick * h
+                row = base + sample * stride
                 c0 = clock()
-                y = plant_out.get()
+                plant_get(row)
                 c1 = clock()
-                plant_rec[sample] = y
-                if sample % 25 == 0 or not -MAX_TILT < y[0] < MAX_TILT or not -MAX_TILT < y[1] < MAX_TILT:
-                    _check(y, position_ref[sample], t)
-                measured, wire_up = uplink(y[:18])
-                meas_rec[sample] = measured
-                inputs[:18] = measured
-                inputs[18:] = mission.inputs(sample)
+                if sample % CHECK_EVERY == 0:
+                    _check(rec[sample], position_ref[sample], t)
+                wire_up = uplink(row, row + OFF_MEASURED)
                 c2 = clock()
-                ctrl_inputs.set()
-                out = ctrl_out.get()
+                ctrl_set(row + OFF_CTRL_IN)
+                ctrl_get(row + OFF_CTRL_OUT)
                 c3 = clock()
                 fmu_time += (c1 - c0) + (c3 - c2)
-                ctrl_rec[sample] = out
-                received, wire_down = downlink(out[:7])
+                wire_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
                 if free_running:  # the frames actually sent, escapes included, in whole ticks
                     arrival = tick + math.ceil(round((wire_up + compute + wire_down) / h, 9))
                     result.delay = max(result.delay, (arrival - tick) * h)
-                    in_flight.append((arrival, received.copy()))   # the buffer is the receiver's
+                    in_flight.append((arrival, rec[sample, REC_RECEIVED].copy()))
                 else:             # lock-step: the command applies from its sampling instant
-                    applied = received
                     c0 = clock()
-                    plant_gamma.set(applied)
+                    gamma_set(row + OFF_RECEIVED)
                     fmu_time += clock() - c0
                 sample += 1
                 if sample % 250 == 0:
                     bar.update(tick)
             while in_flight and in_flight[0][0] <= tick:
-                applied = in_flight.pop(0)[1]
+                applied[:] = in_flight.pop(0)[1]
                 c0 = clock()
                 plant_gamma.set(applied)
                 fmu_time += clock() - c0
-            if is_sample:
-                applied_rec[sample - 1] = applied
+            if is_sample and free_running:
+                rec[sample - 1, REC_APPLIED] = applied
             if tick == n_stop:
                 break
             next_tick = min(n_stop, (tick // n_ts + 1) * n_ts, next_bp)
@@ -205,12 +209,14 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         if e.status != 2:
             raise
         result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: the plant discarded the step ({e})"
+    if not free_running:   # lock-step: what the plant received is what it applied
+        rec[:, REC_APPLIED] = rec[:, REC_RECEIVED]
     if not result.diverged:
         bar.update(n_stop)
     bar.close(tick)
     result.wall_time = time.perf_counter() - wall0
     result.fmu_time = fmu_time
-    result.data = _assemble(sample, n_ts * h, plant_rec, meas_rec, ctrl_rec, applied_rec, mission)
+    result.data = _assemble(sample, n_ts * h, rec, mission)
     result.stop_time = result.data[-1, 0] if len(result.data) else 0.0
     result.link = {name: vars(ch.stats) for name, ch in (("uplink", link.uplink), ("downlink", link.downlink))}
     if delay_exact:
@@ -219,12 +225,12 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     return result
 
 
-def _assemble(n, Ts, plant_rec, meas_rec, ctrl_rec, applied_rec, mission):
-    t = np.arange(n) * Ts
-    refs = [r[:n] for r in mission.reference_table(n)]
-    delta = mission.disturbance_table(t)
-    return np.column_stack([t, plant_rec[:n, :18], meas_rec[:n], *refs, ctrl_rec[:n, 7:], ctrl_rec[:n, :7],
-                            applied_rec[:n], delta, plant_rec[:n, 18:]])
+def _assemble(n, Ts, rec, mission):
+    """The record's first n rows as COLUMNS."""
+    r = rec[:n]
+    return np.column_stack([np.arange(n) * Ts, r[:, 0:18], r[:, REC_MEASURED], r[:, REC_REFS], r[:, REC_ERROR],
+                            r[:, REC_SENT], r[:, REC_APPLIED], mission.disturbance_table(np.arange(n) * Ts),
+                            r[:, 18:21]])
 
 
 class Diverged(Exception):
