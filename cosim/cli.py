@@ -41,7 +41,8 @@ def _write_run(folder, s, controller, result, mission, figures=True):
     write_timeseries(folder / "timeseries.csv", result)
     write_json(folder / "run.json", run_metadata(s, controller, result, indexes))
     if figures and len(result.data) > 1:
-        save_figures(folder / "figures", [(controller, result.data)], mission.paths)
+        save_figures(folder / "figures", [(controller, result.data)], mission.paths,
+                     obstacles=s.planner.obstacles)
     return indexes
 
 
@@ -104,7 +105,8 @@ def cmd_compare(args):
         write_json(folder / "table2.json", {"rows": [dict(zip(("index", "hinf", "winf", "ratio", "paper_ratio"), r))
                                                      for r in rows], "completed": completed})
         if not args.no_figures:
-            save_figures(folder / "figures", [(c, runs[c].data) for c in runs], mission.paths, rows)
+            save_figures(folder / "figures", [(c, runs[c].data) for c in runs], mission.paths, rows,
+                         obstacles=s.planner.obstacles)
     print(table2_markdown(rows, completed))
     print(target)
     return 0 if completed else EXIT_DIVERGED

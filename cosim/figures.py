@@ -63,10 +63,21 @@ def figure3(runs):
     return fig
 
 
-def figure4(runs, waypoints=()):
-    """3D path of the UAV and of the end effector, with the reference and the planned waypoints."""
+def _box_edges(ax, low, high):
+    import itertools
+    corners = np.array(list(itertools.product(*zip(low, high))))
+    for a, b in itertools.combinations(range(8), 2):
+        if np.count_nonzero(corners[a] != corners[b]) == 1:
+            ax.plot(*zip(corners[a], corners[b]), color="0.4", lw=0.8)
+
+
+def figure4(runs, waypoints=(), obstacles=()):
+    """3D path of the UAV and of the end effector, with the reference, the planned waypoints
+    and the obstacles (as the planner saw them, without clearance)."""
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection="3d")
+    for low, high in obstacles:
+        _box_edges(ax, low, high)
     ref = runs[0][1][:, REF][:, 1:4]
     ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=0.8, label="reference")
     for w in waypoints:
@@ -104,11 +115,11 @@ def table2_figure(rows):
     return fig
 
 
-def save_figures(folder, runs, waypoints=(), rows=None):
+def save_figures(folder, runs, waypoints=(), rows=None, obstacles=()):
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     figs = [("fig2_attitude_errors_arm.png", figure2(runs)), ("fig3_inputs.png", figure3(runs)),
-            ("fig4_paths_3d.png", figure4(runs, waypoints))]
+            ("fig4_paths_3d.png", figure4(runs, waypoints, obstacles))]
     if rows:
         figs.append(("table2_ratios.png", table2_figure(rows)))
     for name, fig in figs:

@@ -54,7 +54,7 @@ def test_unknown_controller_on_the_command_line(capsys):
 
 def test_unknown_scenario(capsys):
     code, _, err = run_cli(["run", "no-such-mission", "--quiet"], capsys)
-    assert code == 2 and "not a built-in scenario (paper)" in err
+    assert code == 2 and "not a built-in scenario (paper, pillar)" in err
 
 
 def test_run_writes_a_complete_results_folder(tmp_path, capsys):
