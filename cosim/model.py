@@ -103,19 +103,21 @@ def body_jacobians(b, p):
     """Each rigid body as (mass, principal inertias, CoM in the body frame, Jv, Jw), where the
     Jacobians map the quasi-velocities nu = [omega_b; v_b; b'] (body angular velocity, body-frame
     velocity of the UAV's CoM, joint rates) to the body's CoM velocity in the body frame (Jv) and
-    its angular velocity in its own principal frame (Jw). They depend on the joint angles only."""
+    its angular velocity in its own principal frame (Jw). They depend on the joint angles only.
+    Joint j turns about the z axis of frame l_{j-1}, so a point r of a later link moves at
+    z_{j-1} x (r - o_{j-1}) per unit of b_j' (the geometric Jacobian)."""
     P = unpack(p)
     I3, Z3 = ca.DM.eye(3), ca.DM.zeros(3, 3)
     out = [(P["m_q"], P["I_q"], ca.DM.zeros(3), ca.horzcat(Z3, I3, Z3), ca.horzcat(I3, Z3, Z3))]
     frames = arm_frames(b, p)
-    axes = []  # the z axis of frame l_{j-1} is joint j's axis
-    for i in range(3):
-        axes.append(frames[i][0][:, 2])
-        R_li, r = frames[i + 1]
-        Zi = ca.horzcat(*axes, *([ca.DM.zeros(3, 1)] * (2 - i)))
-        Jv = ca.horzcat(-skew(r), I3, ca.jacobian(r, b))
-        Jw = ca.mtimes(R_li.T, ca.horzcat(I3, Z3, Zi))
-        out.append((P["m_l"][i], P["I_l"], r, Jv, Jw))
+    for i in range(1, 4):
+        R_li, r = frames[i]
+        zero = ca.DM.zeros(3, 1)
+        axes = [frames[j][0][:, 2] if j < i else zero for j in range(3)]
+        moves = [ca.cross(frames[j][0][:, 2], r - frames[j][1]) if j < i else zero for j in range(3)]
+        Jv = ca.horzcat(-skew(r), I3, *moves)
+        Jw = ca.mtimes(R_li.T, ca.horzcat(I3, Z3, *axes))
+        out.append((P["m_l"][i - 1], P["I_l"], r, Jv, Jw))
     return out
 
 
@@ -136,16 +138,31 @@ def quasi_mass_matrix(b, p):
 def quasi_bias(b, nu, p):
     """The velocity terms of the equations in quasi-velocities,
         M_nu(b) nu' + bias(b, nu) + G_nu = Q_nu,
-    by Newton-Euler projected on each body's Jacobians (Kane): with nu' = 0 a body's CoM has
-    the inertial acceleration (body coordinates) w x v + w x (w x r) + 2 w x r' + (dr'/db) b',
-    and its principal-frame angular velocity Omega = Jw nu changes at (dOmega/db) b'."""
+    by Newton-Euler projected on each body's Jacobians (Kane). With nu' = 0, the arm's motion
+    relative to the body goes out along the chain (the forward pass of recursive Newton-Euler):
+        w_k = w_{k-1} + z_{k-1} b_k',   alpha_k = alpha_{k-1} + w_{k-1} x z_{k-1} b_k',
+        a_k = a_{k-1} + alpha_k x d_k + w_k x (w_k x d_k),   d_k = o_k - o_{k-1},
+    (each link's CoM is the next frame's origin o_k). In the moving body frame a CoM then has the
+    inertial acceleration w x v + w x (w x r) + 2 w x r' + a_k, and the link's principal-frame
+    angular velocity changes at R_k' (alpha_k + w x w_k)."""
     w, v, b_dot = nu[0:3], nu[3:6], nu[6:9]
-    bias = 0
-    for m, I, r, Jv, Jw in body_jacobians(b, p):
-        r_dot = ca.mtimes(Jv[:, 6:9], b_dot)
-        Omega = ca.mtimes(Jw, nu)
-        a = ca.cross(w, v) + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, r_dot) + ca.jtimes(r_dot, b, b_dot)
-        alpha = ca.jtimes(Omega, b, b_dot)
+    bodies = body_jacobians(b, p)
+    frames = arm_frames(b, p)
+    m, I, _, Jv, Jw = bodies[0]
+    bias = ca.mtimes(Jv.T, m * ca.cross(w, v)) + ca.mtimes(Jw.T, ca.cross(w, I * w))
+    w_rel, alpha_rel, a_rel, v_rel = ca.DM.zeros(3), ca.DM.zeros(3), ca.DM.zeros(3), ca.DM.zeros(3)
+    for k in range(1, 4):
+        z = frames[k - 1][0][:, 2]
+        d = frames[k][1] - frames[k - 1][1]
+        alpha_rel = alpha_rel + ca.cross(w_rel, z * b_dot[k - 1])
+        w_rel = w_rel + z * b_dot[k - 1]
+        a_rel = a_rel + ca.cross(alpha_rel, d) + ca.cross(w_rel, ca.cross(w_rel, d))
+        v_rel = v_rel + ca.cross(w_rel, d)
+        m, I, r, Jv, Jw = bodies[k]
+        R_k = frames[k][0]
+        Omega = ca.mtimes(R_k.T, w + w_rel)
+        a = ca.cross(w, v) + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, v_rel) + a_rel
+        alpha = ca.mtimes(R_k.T, alpha_rel + ca.cross(w, w_rel))
         bias = bias + ca.mtimes(Jv.T, m * a) + ca.mtimes(Jw.T, I * alpha + ca.cross(Omega, I * Omega))
     return bias
 
