@@ -111,6 +111,7 @@ class Channel:
         self._received = np.zeros(n_values)
         self.has_good = False
         self._lib = _codec()
+        self._byte_time = settings.byte_time()
         # Ready ctypes arguments for argument-conversion-free calls (see raw_function).
         self._encode, self._transfer = self._lib["link_encode"], self._lib["link_transfer"]
         self._encode.restype, self._transfer.restype = ctypes.c_size_t, ctypes.c_int
@@ -141,7 +142,7 @@ class Channel:
             status = self._transfer(self._type, ctypes.c_void_p(source), self._n, self._frame_ptr,
                                     self._frame_len_ptr, ctypes.c_void_p(destination))
             n = self._frame_len.value
-        wire = n * self.settings.bits_per_byte / self.settings.baud
+        wire = n * self._byte_time
         s = self.stats
         s.frames += 1
         s.bytes += n

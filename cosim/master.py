@@ -162,7 +162,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 plant_get(row)
                 c1 = clock()
                 if sample % CHECK_EVERY == 0:
-                    _check(rec[sample], position_ref[sample], t)
+                    _check(rec[sample, 0:6].tolist(), position_ref[sample].tolist(), t)
                 wire_up = uplink(row, row + OFF_MEASURED)
                 c2 = clock()
                 ctrl_set(row + OFF_CTRL_IN)
@@ -190,9 +190,13 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 rec[sample - 1, REC_APPLIED] = applied
             if tick == n_stop:
                 break
-            next_tick = min(n_stop, (tick // n_ts + 1) * n_ts, next_bp)
+            next_tick = tick - tick % n_ts + n_ts
+            if next_bp < next_tick:
+                next_tick = next_bp
             if in_flight and in_flight[0][0] < next_tick:
                 next_tick = in_flight[0][0]
+            if next_tick > n_stop:
+                next_tick = n_stop
             c0 = clock()
             if is_sample:
                 status = ctrl_step(cc, ctypes.c_double(t), Ts_c, 1)
@@ -238,13 +242,17 @@ class Diverged(Exception):
 
 
 def _check(x, position_ref, t):
-    """Raise Diverged when the vehicle is lost. (The plant itself refuses non-finite states.)"""
-    phi, theta = abs(x[0]), abs(x[1])
-    position_error = float(np.max(np.abs(x[3:6] - position_ref)))
-    tilt = max(phi, theta)
+    """Raise Diverged when the vehicle is lost; x = q[0:6], position_ref = (x, y, z) as lists.
+    (The plant itself refuses non-finite states.)"""
+    tilt = max(abs(x[0]), abs(x[1]))
+    position_error = max(abs(a - b) for a, b in zip(x[3:6], position_ref))
     if tilt > MAX_TILT:
         raise Diverged(f"t = {t:.3f} s: |roll| or |pitch| = {tilt:.2f} rad exceeds {MAX_TILT} rad "
-                       f"(phi = {x[0]:.3f}, theta = {x[1]:.3f}, position = ({x[3]:.2f}, {x[4]:.2f}, {x[5]:.2f}) m)")
+                       f"(phi = {x[0]:.3f}, theta = {x[1]:.3f}, {_where(x)})")
     if position_error > MAX_POSITION_ERROR:
         raise Diverged(f"t = {t:.3f} s: position error {position_error:.1f} m exceeds {MAX_POSITION_ERROR} m "
-                       f"(position = ({x[3]:.2f}, {x[4]:.2f}, {x[5]:.2f}) m)")
+                       f"({_where(x)})")
+
+
+def _where(x):
+    return f"position = ({x[3]:.2f}, {x[4]:.2f}, {x[5]:.2f}) m"
