@@ -50,7 +50,8 @@ class Port:
         self.n = len(self.names)
         self.vr = (ctypes.c_uint * self.n)(*[instance.variable(n).valueReference for n in self.names])
         self.values = np.zeros(self.n)
-        self._args = (ctypes.c_void_p(instance.component), self.vr, ctypes.c_size_t(self.n), ctypes.c_void_p(self.values.ctypes.data))
+        self._component, self._count = ctypes.c_void_p(instance.component), ctypes.c_size_t(self.n)
+        self._args = (self._component, self.vr, self._count, ctypes.c_void_p(self.values.ctypes.data))
         self._set = raw_function(instance.slave.dll, "fmi2SetReal")
         self._get = raw_function(instance.slave.dll, "fmi2GetReal")
 
@@ -67,15 +68,15 @@ class Port:
             self.instance._raise("fmi2GetReal", status)
         return self.values
 
-    def set_from(self, address):
+    def set_from(self, address, _pointer=ctypes.c_void_p):
         """fmi2SetReal from n doubles at a memory address (a row of the caller's record)."""
-        status = self._set(self._args[0], self.vr, self._args[2], ctypes.c_void_p(address))
+        status = self._set(self._component, self.vr, self._count, _pointer(address))
         if status > 1:
             self.instance._raise("fmi2SetReal", status)
 
-    def get_into(self, address):
+    def get_into(self, address, _pointer=ctypes.c_void_p):
         """fmi2GetReal into n doubles at a memory address."""
-        status = self._get(self._args[0], self.vr, self._args[2], ctypes.c_void_p(address))
+        status = self._get(self._component, self.vr, self._count, _pointer(address))
         if status > 1:
             self.instance._raise("fmi2GetReal", status)
 

@@ -128,7 +128,7 @@ class Channel:
         self._values[:] = values
         return self._received, self.send_at(self._values.ctypes.data, self._received.ctypes.data)
 
-    def send_at(self, source, destination):
+    def send_at(self, source, destination, _pointer=ctypes.c_void_p):
         """Send the n doubles at address `source`; the receiver's values land at address
         `destination` (the last good ones again when the frame is rejected). Returns the wire time."""
         if self.faulty:
@@ -139,8 +139,8 @@ class Channel:
                 self._received[:] = sent.astype("<f4")
             ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
         else:
-            status = self._transfer(self._type, ctypes.c_void_p(source), self._n, self._frame_ptr,
-                                    self._frame_len_ptr, ctypes.c_void_p(destination))
+            status = self._transfer(self._type, _pointer(source), self._n, self._frame_ptr,
+                                    self._frame_len_ptr, _pointer(destination))
             n = self._frame_len.value
         wire = n * self._byte_time
         s = self.stats

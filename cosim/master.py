@@ -127,7 +127,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     # (see raw_function) on the rows of one record: each value is written where it is kept.
     plant_step, ctrl_step = plant._raw_do_step, controller._raw_do_step
     pc, cc = ctypes.c_void_p(plant.component), ctypes.c_void_p(controller.component)
-    Ts_c = ctypes.c_double(Ts)
+    Ts_c, c_double = ctypes.c_double(Ts), ctypes.c_double
     uplink, downlink = link.uplink.send_at, link.downlink.send_at
     plant_get, ctrl_set, ctrl_get, gamma_set = plant_out.get_into, ctrl_in.set_from, ctrl_out.get_into, \
         plant_gamma.set_from
@@ -199,10 +199,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 next_tick = n_stop
             c0 = clock()
             if is_sample:
-                status = ctrl_step(cc, ctypes.c_double(t), Ts_c, 1)
+                status = ctrl_step(cc, c_double(t), Ts_c, 1)
                 if status > 1:
                     controller._raise("fmi2DoStep", status)
-            status = plant_step(pc, ctypes.c_double(tick * h), ctypes.c_double((next_tick - tick) * h), 1)
+            status = plant_step(pc, c_double(tick * h), c_double((next_tick - tick) * h), 1)
             fmu_time += clock() - c0
             if status > 1:
                 plant._raise("fmi2DoStep", status)
