@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Wall time of the paper's 120-s mission per controller, its real-time factor, and the share
 of the time spent inside the FMU calls (ctypes included) against the master's own work.
-Goal: at most 1 s wall per controller, the master's share under 30 %.
+Goal: at most 1 s wall per controller, the master's share under 30 %. The wall time is the
+fastest of plain runs; the split comes from a run that times every FMU call (which costs a
+little, so its wall time is a bit longer).
 
 python benchmarks/mission.py [--repeat N]
 """
@@ -25,15 +27,14 @@ def main():
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
     s = scenario.load("paper")
     mission = Mission(s)
-    print(f"{'controller':<11}{'wall (s)':>10}{'RT factor':>11}{'in FMUs (s)':>13}{'master (s)':>12}{'master share':>14}")
+    print(f"{'controller':<11}{'wall (s)':>10}{'RT factor':>11}{'profiled wall':>15}{'in FMUs (s)':>13}"
+          f"{'master (s)':>12}{'master share':>14}")
     for c in ("hinf", "winf"):
-        best = None
-        for _ in range(args.repeat):
-            r, _ = run_scenario(s, c, fmus, mission=mission, profile=True)
-            if best is None or r.wall_time < best.wall_time:
-                best = r
+        wall = min(run_scenario(s, c, fmus, mission=mission)[0].wall_time for _ in range(args.repeat))
+        best = min((run_scenario(s, c, fmus, mission=mission, profile=True)[0] for _ in range(args.repeat)),
+                   key=lambda r: r.wall_time)
         master = best.wall_time - best.fmu_time
-        print(f"{c:<11}{best.wall_time:>10.3f}{s.stop_time / best.wall_time:>11.0f}{best.fmu_time:>13.3f}"
+        print(f"{c:<11}{wall:>10.3f}{s.stop_time / wall:>11.0f}{best.wall_time:>15.3f}{best.fmu_time:>13.3f}"
               f"{master:>12.3f}{100 * master / best.wall_time:>13.0f}%")
 
 

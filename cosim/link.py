@@ -103,62 +103,66 @@ class Channel:
 
     def __init__(self, settings, frame_type, n_values, rng):
         self.settings, self.frame_type, self.n_values, self.rng = settings, frame_type, n_values, rng
-        self.stats = ChannelStats()
         self.faulty = settings.bit_error_rate > 0 or settings.drop_rate > 0
+        self.byte_time = settings.byte_time()
         # Buffers reused for every frame: the codec is called once per frame each way.
         self._values = np.zeros(n_values)
         self._frame = (ctypes.c_uint8 * (2 + 2 * (3 + 4 * n_values)))()
         self._received = np.zeros(n_values)
+        self._counters = (ctypes.c_uint64 * 3)()       # frames, bytes, longest frame: kept by the codec
+        self.rejected, self.dropped, self.reasons = 0, 0, {}
         self.has_good = False
         self._lib = _codec()
-        self._byte_time = settings.byte_time()
         # Ready ctypes arguments for argument-conversion-free calls (see raw_function).
         self._encode, self._transfer = self._lib["link_encode"], self._lib["link_transfer"]
-        self._encode.restype, self._transfer.restype = ctypes.c_size_t, ctypes.c_int
+        self._encode.restype, self._transfer.restype = ctypes.c_size_t, ctypes.c_size_t
         self._type, self._n = ctypes.c_uint8(frame_type), ctypes.c_size_t(n_values)
-        self._in_ptr = ctypes.c_void_p(self._values.ctypes.data)
-        self._out_ptr = ctypes.c_void_p(self._received.ctypes.data)
         self._frame_ptr = ctypes.c_void_p(ctypes.addressof(self._frame))
-        self._frame_len = ctypes.c_size_t(0)
-        self._frame_len_ptr = ctypes.byref(self._frame_len)
+        self._out_ptr = ctypes.c_void_p(self._received.ctypes.data)
+
+    @property
+    def stats(self):
+        frames, n_bytes, longest = self._counters
+        return ChannelStats(frames, n_bytes, self.rejected, self.dropped, longest * self.byte_time, dict(self.reasons))
 
     def send(self, values):
         """(received values, wire time of the frame sent). The received array is the
         receiver's buffer: it holds the last good frame's values until the next good frame."""
         self._values[:] = values
-        return self._received, self.send_at(self._values.ctypes.data, self._received.ctypes.data)
+        n = self.send_at(self._values.ctypes.data, self._received.ctypes.data)
+        return self._received, n * self.byte_time
 
     def send_at(self, source, destination, _pointer=ctypes.c_void_p):
         """Send the n doubles at address `source`; the receiver's values land at address
-        `destination` (the last good ones again when the frame is rejected). Returns the wire time."""
-        if self.faulty:
-            n = self._encode(self._type, ctypes.c_void_p(source), self._n, self._frame_ptr)
-            status = self._receive_faulty(bytes(self._frame[:n]))
-            if status != 0 and not self.has_good:   # nothing good yet: what was sent, in float32
-                sent = np.ctypeslib.as_array((ctypes.c_double * self.n_values).from_address(source))
-                self._received[:] = sent.astype("<f4")
-            ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
-        else:
-            status = self._transfer(self._type, _pointer(source), self._n, self._frame_ptr,
-                                    self._frame_len_ptr, _pointer(destination))
-            n = self._frame_len.value
-        wire = n * self._byte_time
-        s = self.stats
-        s.frames += 1
-        s.bytes += n
-        if wire > s.max_wire_time:
-            s.max_wire_time = wire
+        `destination` (the last good ones again when the frame is rejected). Returns the
+        number of bytes sent (the wire time is that times byte_time)."""
+        if not self.faulty:
+            n = self._transfer(self._type, _pointer(source), self._n, self._frame_ptr, _pointer(destination),
+                               self._counters)
+            if n:
+                self.has_good = True
+                return n
+        n = self._encode(self._type, _pointer(source), self._n, self._frame_ptr)
+        c = self._counters
+        c[0] += 1
+        c[1] += n
+        c[2] = max(c[2], n)
+        status = self._receive_faulty(bytes(self._frame[:n])) if self.faulty else 7
         if status == 0:
             self.has_good = True
         else:
-            s.rejected += 1
+            self.rejected += 1
             reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
-            s.reasons[reason] = s.reasons.get(reason, 0) + 1
-        return wire
+            self.reasons[reason] = self.reasons.get(reason, 0) + 1
+            if not self.has_good:   # nothing good yet: what was meant to be sent, in float32
+                sent = np.ctypeslib.as_array((ctypes.c_double * self.n_values).from_address(source))
+                self._received[:] = sent.astype("<f4")
+        ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
+        return n
 
     def _receive_faulty(self, frame):
         if self.rng.random() < self.settings.drop_rate:
-            self.stats.dropped += 1
+            self.dropped += 1
             return -1
         n_bits = 8 * len(frame)
         flips = self.rng.binomial(n_bits, self.settings.bit_error_rate)

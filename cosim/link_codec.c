@@ -90,13 +90,17 @@ __attribute__((visibility("default"))) int link_decode(const uint8_t *frame, siz
     return OK;
 }
 
-/* Encode values into frame (its length in *frame_len), then decode that frame as the
- * receiver does into received: one call for a frame that arrives as sent. */
-__attribute__((visibility("default"))) int link_transfer(uint8_t type, const double *values, size_t n,
-                                                         uint8_t *frame, size_t *frame_len,
-                                                         double *received)
+/* Encode values into frame, then decode that frame as the receiver does into received: one
+ * call for a frame that arrives as sent. counters: frames, bytes, longest frame (bytes).
+ * Returns the frame's length, 0 if it could not be made or read. */
+__attribute__((visibility("default"))) size_t link_transfer(uint8_t type, const double *values, size_t n,
+                                                            uint8_t *frame, double *received,
+                                                            uint64_t counters[3])
 {
-    *frame_len = link_encode(type, values, n, frame);
-    if (*frame_len == 0) return TOO_MANY;
-    return link_decode(frame, *frame_len, type, n, received);
+    size_t len = link_encode(type, values, n, frame);
+    if (len == 0 || link_decode(frame, len, type, n, received) != OK) return 0;
+    counters[0] += 1;
+    counters[1] += len;
+    if (len > counters[2]) counters[2] = len;
+    return len;
 }

@@ -116,7 +116,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
     free_running = link.settings.mode == "free-running"
     delay_exact = link.nominal_delay() if free_running else 0.0
-    compute = link.settings.compute_time
+    compute, byte_time = link.settings.compute_time, link.settings.byte_time()
     breakpoints = sorted({math.ceil(round(t / h, 9)) for t in mission.breakpoints if 0 < t < stop_time})
 
     plant_out = plant.port("q", "qd", "p_ee")
@@ -163,21 +163,18 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 c1 = clock()
                 if sample % CHECK_EVERY == 0:
                     _check(rec[sample, 0:6].tolist(), position_ref[sample].tolist(), t)
-                wire_up = uplink(row, row + OFF_MEASURED)
+                bytes_up = uplink(row, row + OFF_MEASURED)
                 c2 = clock()
                 ctrl_set(row + OFF_CTRL_IN)
                 ctrl_get(row + OFF_CTRL_OUT)
                 c3 = clock()
                 fmu_time += (c1 - c0) + (c3 - c2)
-                wire_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
+                bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
                 if free_running:  # the frames actually sent, escapes included, in whole ticks
-                    arrival = tick + math.ceil(round((wire_up + compute + wire_down) / h, 9))
+                    wire = (bytes_up + bytes_down) * byte_time
+                    arrival = tick + math.ceil(round((wire + compute) / h, 9))
                     result.delay = max(result.delay, (arrival - tick) * h)
                     in_flight.append((arrival, rec[sample, REC_RECEIVED].copy()))
-                else:             # lock-step: the command applies from its sampling instant
-                    c0 = clock()
-                    gamma_set(row + OFF_RECEIVED)
-                    fmu_time += clock() - c0
                 sample += 1
                 if sample % 250 == 0:
                     bar.update(tick)
@@ -199,6 +196,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 next_tick = n_stop
             c0 = clock()
             if is_sample:
+                if not free_running:   # lock-step: the command applies from its sampling instant
+                    gamma_set(row + OFF_RECEIVED)
                 status = ctrl_step(cc, c_double(t), Ts_c, 1)
                 if status > 1:
                     controller._raise("fmi2DoStep", status)
