@@ -32,16 +32,18 @@ def scalars(tuning):
     return r, t, nu / rho
 
 
-def coriolis_times(M, q, qd, w):
-    """C(q, q') w with the Christoffel C = 1/2 (Mdot + J - J'), J = d(M q')/dq, by AD.
-
-    w is held constant while differentiating (it may itself depend on q, through e)."""
-    u = ca.SX.sym("w", w.shape[0])
-    Mqd = ca.mtimes(M, qd)
-    M_dot_u = ca.jtimes(ca.mtimes(M, u), q, qd)
-    J_u = ca.jtimes(Mqd, q, u)
-    Jt_u = ca.gradient(ca.dot(u, Mqd), q)
-    return ca.substitute(0.5 * (M_dot_u + J_u - Jt_u), u, w)
+def coriolis_times(q, qd, W, p):
+    """C(q, q') W for the columns of W, with the Christoffel C = 1/2 (Mdot + J - J'),
+    J = d(M q')/dq, by AD. The columns are held constant while differentiating (they may
+    themselves depend on q, through e), and M is applied in its factored form
+    M u = S' M_nu(b) S u, which AD differentiates at a fraction of the cost of M itself."""
+    k = W.shape[1]
+    U = ca.SX.sym("w", 9, k)
+    Mqd = model.mass_times(q, p, qd)
+    M_dot_U = ca.reshape(ca.jtimes(ca.vec(model.mass_times(q, p, U)), q, qd), 9, k)
+    J_U = ca.jtimes(Mqd, q, U)
+    Jt_U = ca.jtimes(Mqd, q, U, True)
+    return ca.substitute(0.5 * (M_dot_U + J_U - Jt_U), U, W)
 
 
 def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
@@ -56,8 +58,8 @@ def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
     qs_dot = qd[STAB]
     v = e_dot + r * e + t * integral
     zeros2, zeros7 = ca.DM.zeros(2), ca.DM.zeros(7)
-    C_w1 = coriolis_times(M, q, qd, ca.vertcat(qs_dot, zeros7))   # [C_ss; C_cs] q_s'
-    C_w2 = coriolis_times(M, q, qd, ca.vertcat(zeros2, v))        # [C_sc; C_cc] v
+    C_w = coriolis_times(q, qd, ca.horzcat(ca.vertcat(qs_dot, zeros7), ca.vertcat(zeros2, v)), p)
+    C_w1, C_w2 = C_w[:, 0], C_w[:, 1]    # [C_ss; C_cs] q_s' and [C_sc; C_cc] v
     C_or_qs = C_w1[STAB] - ca.mtimes(X, C_w1[CTRL])
     C_ir_qs = C_w1[CTRL] - ca.mtimes(Y, C_w1[STAB])
     C_oc_v = C_w2[STAB] - ca.mtimes(X, C_w2[CTRL])

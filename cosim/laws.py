@@ -33,10 +33,8 @@ def trapezoidal_integral(int_prev, e_prev, e, first, Ts):
 
 def computed_torque(q, qd, a, p):
     """Gamma = (B'B)^-1 B' (M a + C q' + G), by a linear solve (B has full column rank 7)."""
-    M = model.mass_matrix(q, p)
     B = model.input_matrix(q, p)
-    generalized = ca.mtimes(M, a) + model.coriolis_times_qd_plus_gravity(q, qd, p)
-    return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, generalized))
+    return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, model.inverse_dynamics(q, qd, a, p)))
 
 
 def sample_function(name, law, n_tuning):

@@ -145,73 +145,80 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     clock = time.perf_counter if profile else (lambda: 0.0)  # timing every call costs a little
     result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact)
     wall0, fmu_time = time.perf_counter(), 0.0
-    bp, sample, tick = 0, 0, 0
+    bp, sample, tick, completed = 0, 0, 0, 0
     next_bp = breakpoints[0] if breakpoints else n_stop + 1
     bar = progress or Progress(n_stop, "", enabled=False)
     try:
-        while tick <= n_stop:
+        for sample in range(n_samples):
+            tick = sample * n_ts
+            t = tick * h
             if tick == next_bp:
-                plant_delta.set(mission.disturbance(tick * h))
+                plant_delta.set(mission.disturbance(t))
                 bp += 1
                 next_bp = breakpoints[bp] if bp < len(breakpoints) else n_stop + 1
-            is_sample = tick % n_ts == 0
-            if is_sample:
-                t = tick * h
-                row = base + sample * stride
-                c0 = clock()
-                plant_get(row)
-                c1 = clock()
-                if sample % CHECK_EVERY == 0:
-                    _check(rec[sample, 0:6].tolist(), position_ref[sample].tolist(), t)
-                bytes_up = uplink(row, row + OFF_MEASURED)
-                c2 = clock()
-                ctrl_set(row + OFF_CTRL_IN)
-                ctrl_get(row + OFF_CTRL_OUT)
-                c3 = clock()
-                fmu_time += (c1 - c0) + (c3 - c2)
-                bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
-                if free_running:  # the frames actually sent, escapes included, in whole ticks
-                    wire = (bytes_up + bytes_down) * byte_time
-                    arrival = tick + math.ceil(round((wire + compute) / h, 9))
-                    result.delay = max(result.delay, (arrival - tick) * h)
-                    in_flight.append((arrival, rec[sample, REC_RECEIVED].copy()))
-                sample += 1
-                if sample % 250 == 0:
-                    bar.update(tick)
-            while in_flight and in_flight[0][0] <= tick:
-                applied[:] = in_flight.pop(0)[1]
-                c0 = clock()
-                plant_gamma.set(applied)
-                fmu_time += clock() - c0
-            if is_sample and free_running:
-                rec[sample - 1, REC_APPLIED] = applied
-            if tick == n_stop:
-                break
-            next_tick = tick - tick % n_ts + n_ts
-            if next_bp < next_tick:
-                next_tick = next_bp
-            if in_flight and in_flight[0][0] < next_tick:
-                next_tick = in_flight[0][0]
-            if next_tick > n_stop:
-                next_tick = n_stop
+            # -- the exchange at the sampling instant --
+            row = base + sample * stride
             c0 = clock()
-            if is_sample:
-                if not free_running:   # lock-step: the command applies from its sampling instant
-                    gamma_set(row + OFF_RECEIVED)
-                status = ctrl_step(cc, c_double(t), Ts_c, 1)
-                if status > 1:
-                    controller._raise("fmi2DoStep", status)
-            status = plant_step(pc, c_double(tick * h), c_double((next_tick - tick) * h), 1)
-            fmu_time += clock() - c0
+            plant_get(row)
+            c1 = clock()
+            if sample % CHECK_EVERY == 0:
+                _check(rec[sample, 0:6].tolist(), position_ref[sample].tolist(), t)
+            bytes_up = uplink(row, row + OFF_MEASURED)
+            c2 = clock()
+            ctrl_set(row + OFF_CTRL_IN)
+            ctrl_get(row + OFF_CTRL_OUT)
+            c3 = clock()
+            fmu_time += (c1 - c0) + (c3 - c2)
+            bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
+            if free_running:  # the frames actually sent, escapes included, in whole ticks
+                arrival = tick + math.ceil(round(((bytes_up + bytes_down) * byte_time + compute) / h, 9))
+                result.delay = max(result.delay, (arrival - tick) * h)
+                in_flight.append((arrival, rec[sample, REC_RECEIVED].copy()))
+                while in_flight and in_flight[0][0] <= tick:
+                    applied[:] = in_flight.pop(0)[1]
+                    plant_gamma.set(applied)
+                rec[sample, REC_APPLIED] = applied
+            completed = sample + 1
+            end = min(tick + n_ts, n_stop)
+            if end == tick:
+                break
+            # -- the controller holds its command; the plant runs to the next sample, stopping
+            #    where the disturbance changes or a command arrives --
+            c0 = clock()
+            if not free_running:   # lock-step: the command applies from its sampling instant
+                gamma_set(row + OFF_RECEIVED)
+            status = ctrl_step(cc, c_double(t), Ts_c, 1)
             if status > 1:
-                plant._raise("fmi2DoStep", status)
-            tick = next_tick
+                controller._raise("fmi2DoStep", status)
+            while True:
+                stop = end
+                if next_bp < stop:
+                    stop = next_bp
+                if in_flight and in_flight[0][0] < stop:
+                    stop = in_flight[0][0]
+                status = plant_step(pc, c_double(tick * h), c_double((stop - tick) * h), 1)
+                if status > 1:
+                    plant._raise("fmi2DoStep", status)
+                tick = stop
+                if tick == end:
+                    break
+                if tick == next_bp:
+                    plant_delta.set(mission.disturbance(tick * h))
+                    bp += 1
+                    next_bp = breakpoints[bp] if bp < len(breakpoints) else n_stop + 1
+                while in_flight and in_flight[0][0] <= tick:
+                    applied[:] = in_flight.pop(0)[1]
+                    plant_gamma.set(applied)
+            fmu_time += clock() - c0
+            if sample % 250 == 0:
+                bar.update(tick)
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
     except FmuError as e:
         if e.status != 2:
             raise
         result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: the plant discarded the step ({e})"
+    sample = completed
     if not free_running:   # lock-step: what the plant received is what it applied
         rec[:, REC_APPLIED] = rec[:, REC_RECEIVED]
     if not result.diverged:

@@ -203,13 +203,24 @@ def mass_matrix(q, p):
     return ca.mtimes([S.T, quasi_mass_matrix(q[6:9], p), S])
 
 
-def coriolis_times_qd_plus_gravity(q, qd, p):
-    """C(q, q') q' + G(q) = S' (M_nu S' q' + bias_nu + G_nu)."""
+def mass_times(q, p, x):
+    """M(q) x without forming M: S' (M_nu (S x)); x may have several columns."""
     S = velocity_map(q)
-    M_nu = quasi_mass_matrix(q[6:9], p)
-    bias = quasi_bias(q[6:9], ca.mtimes(S, qd), p)
-    inner = ca.mtimes(M_nu, velocity_map_rate_times_qd(q, qd)) + bias + quasi_gravity(q, p)
+    return ca.mtimes(S.T, ca.mtimes(quasi_mass_matrix(q[6:9], p), ca.mtimes(S, x)))
+
+
+def inverse_dynamics(q, qd, a, p):
+    """M(q) a + C(q, q') q' + G(q), the generalized force that gives q'' = a:
+    S' (M_nu (S a + S' q') + bias_nu + G_nu)."""
+    S = velocity_map(q)
+    inner = ca.mtimes(quasi_mass_matrix(q[6:9], p), ca.mtimes(S, a) + velocity_map_rate_times_qd(q, qd)) + \
+        quasi_bias(q[6:9], ca.mtimes(S, qd), p) + quasi_gravity(q, p)
     return ca.mtimes(S.T, inner)
+
+
+def coriolis_times_qd_plus_gravity(q, qd, p):
+    """C(q, q') q' + G(q): the inverse dynamics at zero acceleration."""
+    return inverse_dynamics(q, qd, ca.DM.zeros(N_DOF), p)
 
 
 def gravity_vector(q, p):
