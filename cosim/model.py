@@ -135,9 +135,11 @@ def quasi_mass_matrix(b, p):
     return ca.triu(M) + ca.triu(M, False).T
 
 
-def quasi_bias(b, nu, p):
+def quasi_bias(b, nu, p, g_b=None):
     """The velocity terms of the equations in quasi-velocities,
         M_nu(b) nu' + bias(b, nu) + G_nu = Q_nu,
+    with G_nu included when g_b (gravity's g R' e3 in the body frame) is given: gravity acts
+    on every CoM as an upward acceleration of the frame would, so it joins a below.
     by Newton-Euler projected on each body's Jacobians (Kane). With nu' = 0, the arm's motion
     relative to the body goes out along the chain (the forward pass of recursive Newton-Euler):
         w_k = w_{k-1} + z_{k-1} b_k',   alpha_k = alpha_{k-1} + w_{k-1} x z_{k-1} b_k',
@@ -148,8 +150,9 @@ def quasi_bias(b, nu, p):
     w, v, b_dot = nu[0:3], nu[3:6], nu[6:9]
     bodies = body_jacobians(b, p)
     frames = arm_frames(b, p)
+    frame_acceleration = ca.cross(w, v) if g_b is None else ca.cross(w, v) + g_b
     m, I, _, Jv, Jw = bodies[0]
-    bias = ca.mtimes(Jv.T, m * ca.cross(w, v)) + ca.mtimes(Jw.T, ca.cross(w, I * w))
+    bias = ca.mtimes(Jv.T, m * frame_acceleration) + ca.mtimes(Jw.T, ca.cross(w, I * w))
     w_rel, alpha_rel, a_rel, v_rel = ca.DM.zeros(3), ca.DM.zeros(3), ca.DM.zeros(3), ca.DM.zeros(3)
     for k in range(1, 4):
         z = frames[k - 1][0][:, 2]
@@ -161,16 +164,20 @@ def quasi_bias(b, nu, p):
         m, I, r, Jv, Jw = bodies[k]
         R_k = frames[k][0]
         Omega = ca.mtimes(R_k.T, w + w_rel)
-        a = ca.cross(w, v) + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, v_rel) + a_rel
+        a = frame_acceleration + ca.cross(w, ca.cross(w, r)) + 2 * ca.cross(w, v_rel) + a_rel
         alpha = ca.mtimes(R_k.T, alpha_rel + ca.cross(w, w_rel))
         bias = bias + ca.mtimes(Jv.T, m * a) + ca.mtimes(Jw.T, I * alpha + ca.cross(Omega, I * Omega))
     return bias
 
 
+def body_gravity(q, p):
+    """g_b = g R' e3: gravity's acceleration seen in the body frame, as an upward push (z up)."""
+    return unpack(p)["g"] * body_rotation(q)[2, :].T
+
+
 def quasi_gravity(q, p):
     """G_nu = sum m Jv' g_b, g_b = g R' e3 (z up, paper eq. 9 corrected)."""
-    P = unpack(p)
-    g_b = P["g"] * body_rotation(q)[2, :].T
+    g_b = body_gravity(q, p)
     G = 0
     for m, _, _, Jv, _ in body_jacobians(q[6:9], p):
         G = G + m * ca.mtimes(Jv.T, g_b)
@@ -214,7 +221,7 @@ def inverse_dynamics(q, qd, a, p):
     S' (M_nu (S a + S' q') + bias_nu + G_nu)."""
     S = velocity_map(q)
     inner = ca.mtimes(quasi_mass_matrix(q[6:9], p), ca.mtimes(S, a) + velocity_map_rate_times_qd(q, qd)) + \
-        quasi_bias(q[6:9], ca.mtimes(S, qd), p) + quasi_gravity(q, p)
+        quasi_bias(q[6:9], ca.mtimes(S, qd), p, body_gravity(q, p))
     return ca.mtimes(S.T, inner)
 
 
@@ -292,14 +299,14 @@ def forward_dynamics(q, qd, gamma, delta, p, contact):
     S_qd = velocity_map(q)
     nu = ca.mtimes(S_qd, qd)
     M_nu = quasi_mass_matrix(q[6:9], p)
-    bias = quasi_bias(q[6:9], nu, p)
+    bias_and_gravity = quasi_bias(q[6:9], nu, p, body_gravity(q, p))
     W_inv = euler_rate_matrix_inverse(q[0], q[1])
     R = body_rotation(q)
     e_z = ca.DM([0, 0, 1])
     force = delta[3:6] + e_z * contact[0] * ground_force(q, qd, contact[1], contact[2])
     Q_nu = ca.vertcat(ca.mtimes(W_inv.T, delta[0:3]), ca.mtimes(R.T, force), delta[6:9]) + \
         ca.vertcat(ca.mtimes(rotor_matrix(p), gamma[0:4]), gamma[4:7])
-    nu_dot = spd_solve(M_nu, Q_nu - bias - quasi_gravity(q, p))
+    nu_dot = spd_solve(M_nu, Q_nu - bias_and_gravity)
     # q'' = S^-1 (nu' - S' q')
     rate = velocity_map_rate_times_qd(q, qd)
     eta_dd = ca.mtimes(W_inv, nu_dot[0:3] - rate[0:3])
