@@ -51,6 +51,7 @@ class Port:
         self.vr = (ctypes.c_uint * self.n)(*[instance.variable(n).valueReference for n in self.names])
         self.values = np.zeros(self.n)
         self._component, self._count = ctypes.c_void_p(instance.component), ctypes.c_size_t(self.n)
+        self._at = ctypes.c_void_p()
         self._args = (self._component, self.vr, self._count, ctypes.c_void_p(self.values.ctypes.data))
         self._set = raw_function(instance.slave.dll, "fmi2SetReal")
         self._get = raw_function(instance.slave.dll, "fmi2GetReal")
@@ -68,15 +69,17 @@ class Port:
             self.instance._raise("fmi2GetReal", status)
         return self.values
 
-    def set_from(self, address, _pointer=ctypes.c_void_p):
+    def set_from(self, address):
         """fmi2SetReal from n doubles at a memory address (a row of the caller's record)."""
-        status = self._set(self._component, self.vr, self._count, _pointer(address))
+        self._at.value = address      # one pointer object, re-aimed: cheaper than a new one
+        status = self._set(self._component, self.vr, self._count, self._at)
         if status > 1:
             self.instance._raise("fmi2SetReal", status)
 
-    def get_into(self, address, _pointer=ctypes.c_void_p):
+    def get_into(self, address):
         """fmi2GetReal into n doubles at a memory address."""
-        status = self._get(self._component, self.vr, self._count, _pointer(address))
+        self._at.value = address
+        status = self._get(self._component, self.vr, self._count, self._at)
         if status > 1:
             self.instance._raise("fmi2GetReal", status)
 

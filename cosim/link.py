@@ -119,6 +119,7 @@ class Channel:
         self._type, self._n = ctypes.c_uint8(frame_type), ctypes.c_size_t(n_values)
         self._frame_ptr = ctypes.c_void_p(ctypes.addressof(self._frame))
         self._out_ptr = ctypes.c_void_p(self._received.ctypes.data)
+        self._src, self._dst = ctypes.c_void_p(), ctypes.c_void_p()   # re-aimed at every frame
 
     @property
     def stats(self):
@@ -132,17 +133,18 @@ class Channel:
         n = self.send_at(self._values.ctypes.data, self._received.ctypes.data)
         return self._received, n * self.byte_time
 
-    def send_at(self, source, destination, _pointer=ctypes.c_void_p):
+    def send_at(self, source, destination):
         """Send the n doubles at address `source`; the receiver's values land at address
         `destination` (the last good ones again when the frame is rejected). Returns the
         number of bytes sent (the wire time is that times byte_time)."""
+        src, dst = self._src, self._dst
+        src.value, dst.value = source, destination
         if not self.faulty:
-            n = self._transfer(self._type, _pointer(source), self._n, self._frame_ptr, _pointer(destination),
-                               self._counters)
+            n = self._transfer(self._type, src, self._n, self._frame_ptr, dst, self._counters)
             if n:
                 self.has_good = True
                 return n
-        n = self._encode(self._type, _pointer(source), self._n, self._frame_ptr)
+        n = self._encode(self._type, src, self._n, self._frame_ptr)
         c = self._counters
         c[0] += 1
         c[1] += n

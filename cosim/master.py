@@ -187,7 +187,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
             c0 = clock()
             if not free_running:   # lock-step: the command applies from its sampling instant
                 gamma_set(row + OFF_RECEIVED)
-            status = ctrl_step(cc, c_double(t), Ts_c, 1)
+            t_c = c_double(t)
+            status = ctrl_step(cc, t_c, Ts_c, 1)
             if status > 1:
                 controller._raise("fmi2DoStep", status)
             while True:
@@ -196,7 +197,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                     stop = next_bp
                 if in_flight and in_flight[0][0] < stop:
                     stop = in_flight[0][0]
-                status = plant_step(pc, c_double(tick * h), c_double((stop - tick) * h), 1)
+                if stop - tick == n_ts:   # the common case: one whole period, no event inside
+                    status = plant_step(pc, t_c, Ts_c, 1)
+                else:
+                    status = plant_step(pc, c_double(tick * h), c_double((stop - tick) * h), 1)
                 if status > 1:
                     plant._raise("fmi2DoStep", status)
                 tick = stop
