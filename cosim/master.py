@@ -107,8 +107,8 @@ class Progress:
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
-    mission: reference_table(n) -> (q_r, qd_r, qdd_r) of the first n samples, disturbance(t),
-    disturbance_table(times), breakpoints."""
+    mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
+    breakpoints (a cosim.mission.Mission)."""
     link = link or SerialLink()
     link.check_period(Ts)
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
@@ -134,7 +134,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
 
     n_samples = n_stop // n_ts + 1
     rec = np.full((n_samples, REC_WIDTH), np.nan)
-    rec[:, REC_REFS] = np.hstack(mission.reference_table(n_samples))
+    rec[:, REC_REFS] = np.hstack(mission.sample(np.arange(n_samples) * (n_ts * h)))
     base, stride = rec.ctypes.data, rec.strides[0]
     in_flight = []                                   # free-running: (arrival tick, Gamma as received)
     applied = np.zeros(7) if free_running else None
