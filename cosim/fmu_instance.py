@@ -52,21 +52,18 @@ class Port:
         self.values = np.zeros(self.n)
         self._component, self._count = ctypes.c_void_p(instance.component), ctypes.c_size_t(self.n)
         self._at = ctypes.c_void_p()
-        self._args = (self._component, self.vr, self._count, ctypes.c_void_p(self.values.ctypes.data))
         self._set = raw_function(instance.slave.dll, "fmi2SetReal")
         self._get = raw_function(instance.slave.dll, "fmi2GetReal")
 
     def set(self, values=None):
+        """fmi2SetReal from the port's own buffer (after copying values into it)."""
         if values is not None:
             self.values[:] = values
-        status = self._set(*self._args)
-        if status > 1:
-            self.instance._raise("fmi2SetReal", status)
+        self.set_from(self.values.ctypes.data)
 
     def get(self):
-        status = self._get(*self._args)
-        if status > 1:
-            self.instance._raise("fmi2GetReal", status)
+        """fmi2GetReal into the port's own buffer, which is returned."""
+        self.get_into(self.values.ctypes.data)
         return self.values
 
     def set_from(self, address):

@@ -138,9 +138,9 @@ def quasi_mass_matrix(b, p):
 def quasi_bias(b, nu, p, g_b=None):
     """The velocity terms of the equations in quasi-velocities,
         M_nu(b) nu' + bias(b, nu) + G_nu = Q_nu,
-    with G_nu included when g_b (gravity's g R' e3 in the body frame) is given: gravity acts
-    on every CoM as an upward acceleration of the frame would, so it joins a below.
-    by Newton-Euler projected on each body's Jacobians (Kane). With nu' = 0, the arm's motion
+    by Newton-Euler projected on each body's Jacobians (Kane); G_nu is included when g_b
+    (gravity's g R' e3 in the body frame) is given, since gravity acts on every CoM as an upward
+    acceleration of the frame would and so joins the frame's acceleration below. With nu' = 0, the arm's motion
     relative to the body goes out along the chain (the forward pass of recursive Newton-Euler):
         w_k = w_{k-1} + z_{k-1} b_k',   alpha_k = alpha_{k-1} + w_{k-1} x z_{k-1} b_k',
         a_k = a_{k-1} + alpha_k x d_k + w_k x (w_k x d_k),   d_k = o_k - o_{k-1},
@@ -176,12 +176,8 @@ def body_gravity(q, p):
 
 
 def quasi_gravity(q, p):
-    """G_nu = sum m Jv' g_b, g_b = g R' e3 (z up, paper eq. 9 corrected)."""
-    g_b = body_gravity(q, p)
-    G = 0
-    for m, _, _, Jv, _ in body_jacobians(q[6:9], p):
-        G = G + m * ca.mtimes(Jv.T, g_b)
-    return G
+    """G_nu = sum m Jv' g_b, g_b = g R' e3 (z up, paper eq. 9 corrected): the bias at rest."""
+    return quasi_bias(q[6:9], ca.DM.zeros(N_DOF), p, body_gravity(q, p))
 
 
 def euler_rate_matrix_inverse(phi, theta):
@@ -198,8 +194,9 @@ def velocity_map(q):
 def velocity_map_rate_times_qd(q, qd):
     """S' q' (time derivative of S applied to q'): [W' eta'; -omega x v_b; 0]."""
     u = ca.SX.sym("eta_dot", 3)
-    W_dot_eta = ca.substitute(ca.jtimes(ca.mtimes(euler_rate_matrix(q[0], q[1]), u), q[0:2], u[0:2]), u, qd[0:3])
-    omega = ca.mtimes(euler_rate_matrix(q[0], q[1]), qd[0:3])
+    W = euler_rate_matrix(q[0], q[1])
+    W_dot_eta = ca.substitute(ca.jtimes(ca.mtimes(W, u), q[0:2], u[0:2]), u, qd[0:3])
+    omega = ca.mtimes(W, qd[0:3])
     v_b = ca.mtimes(body_rotation(q).T, qd[3:6])
     return ca.vertcat(W_dot_eta, -ca.cross(omega, v_b), ca.DM.zeros(3))
 
@@ -296,8 +293,7 @@ def forward_dynamics(q, qd, gamma, delta, p, contact):
 
     Q_nu = S^-T Q: the rotor forces enter in the body frame as Nbar f (B = S' blkdiag(Nbar, I)),
     delta and the floor force through W^-T and R'."""
-    S_qd = velocity_map(q)
-    nu = ca.mtimes(S_qd, qd)
+    nu = ca.mtimes(velocity_map(q), qd)
     M_nu = quasi_mass_matrix(q[6:9], p)
     bias_and_gravity = quasi_bias(q[6:9], nu, p, body_gravity(q, p))
     W_inv = euler_rate_matrix_inverse(q[0], q[1])

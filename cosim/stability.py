@@ -77,7 +77,7 @@ def linearize(law="winf", b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), *
     psym = ca.SX.sym("p", N_MODEL_PARAMETERS)
     tun = ca.SX.sym("tuning", len(tuning_vector()))
     q, qd = x[:9], x[9:]
-    f = ca.vertcat(qd, model.forward_dynamics(q, qd, gamma, ca.DM.zeros(9), psym, ca.DM([0, 0, 0])))
+    f = model.state_derivative()(x, gamma, ca.DM.zeros(9), psym, ca.DM([0, 0, 0]))   # contact off
     q_r, zero = ca.DM(q_eq[CTRL]), ca.DM.zeros(7)
     e, e_dot = tracking_error(q, qd, q_r, zero)
     law_gamma = computed_torque(q, qd, acceleration(q, qd, e, e_dot, integral, zero, psym, tun), psym)

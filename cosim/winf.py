@@ -36,18 +36,20 @@ def riccati_pair(L0, L1, L2, L3, fixed_point_iterations=60, newton_iterations=8)
     F = ca.sqrt(L0 * L3)
     c = ca.sqrt(L0 / L3)
 
+    def Q_of(K):
+        return ca.sqrt(L3 * (2 * K + L2))
+
     def f(K):
-        return ca.sqrt(L3 * (2 * ca.sqrt(L3 * (2 * K + L2)) * c + L1))
+        return ca.sqrt(L3 * (2 * Q_of(K) * c + L1))
 
     K = 0 * L0
     for _ in range(fixed_point_iterations):
         K = f(K)
     for _ in range(newton_iterations):
-        # d f / dK by hand is short: f' = L3^2 c / (f sqrt(L3 (2K + L2)))
-        g = f(K) - K
-        dg = L3 ** 2 * c / (f(K) * ca.sqrt(L3 * (2 * K + L2))) - 1
-        K = K - g / dg
-    Q = ca.sqrt(L3 * (2 * K + L2))
+        # d f / dK by hand is short: f' = L3^2 c / (f Qw)
+        fK = f(K)
+        K = K - (fK - K) / (L3 ** 2 * c / (fK * Q_of(K)) - 1)
+    Q = Q_of(K)
     residual_42 = -K * K / L3 + 2 * Q * c + L1
     residual_43 = -Q * Q / L3 + 2 * K + L2
     return Q, K, F, ca.vertcat(residual_42, residual_43)
