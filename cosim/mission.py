@@ -26,6 +26,9 @@ class Mission:
         self.workspace = Workspace(np.array(p.workspace_min), np.array(p.workspace_max),
                                    [(np.array(lo), np.array(hi)) for lo, hi in p.obstacles], p.clearance)
         self.paths = []   # planned waypoints, for the figures
+        if not self.workspace.point_free(q0[3:6])[0]:
+            raise PlanningError(f"start.q: the start position {q0[3:6].tolist()} is inside an obstacle "
+                                f"(grown by planner.clearance = {p.clearance})")
         for i, seg in enumerate(scenario.segments):
             self._add(i, seg)
         self.breakpoints = sorted({t for d in scenario.disturbances for t in (d.start, d.end) if np.isfinite(t)})
@@ -33,18 +36,29 @@ class Mission:
 
     def _add(self, i, seg):
         if seg.kind == "hold":
-            if seg.target is not None:     # a step: the vehicle converges to it
+            if seg.target is not None:     # a step: the vehicle converges to it, about in a line
+                self._check_line(i, seg, "a hold with a target steps the reference")
                 self.position.add(seg.start, Constant(seg.target))
         elif seg.kind == "arm":
             self.arm.add(seg.start, MinJerk(seg.start, seg.end, self.arm.end_value, seg.target))
         elif seg.kind == "yaw":
             self.yaw.add(seg.start, MinJerk(seg.start, seg.end, self.yaw.end_value, seg.target))
         elif seg.kind == "move" or self.scenario.planner.kind == "straight":
+            self._check_line(i, seg, "a move flies the straight line" if seg.kind == "move" else
+                             "planner.kind = \"straight\" flies the straight line")
             self.position.add(seg.start, MinJerk(seg.start, seg.end, self.position.end_value, seg.target))
         else:
             waypoints = self._plan(i, self.position.end_value, np.asarray(seg.target, dtype=float))
             self.paths.append(waypoints)
             self.position.add(seg.start, SplinePath(seg.start, seg.end, waypoints))
+
+    def _check_line(self, i, seg, how):
+        """Refuse a straight flight through an obstacle: only the RRT plans around them."""
+        a, b = self.position.end_value, np.asarray(seg.target, dtype=float)
+        if not self.workspace.segment_free(a, b):
+            raise PlanningError(f"segment[{i}] ({seg.kind}): {how} from {a.tolist()} to {b.tolist()}, which "
+                                f"passes through an obstacle (grown by planner.clearance); use kind = \"path\" "
+                                f"with planner.kind = \"rrt\" to fly around it")
 
     def _plan(self, i, start, goal):
         p = self.scenario.planner

@@ -1,9 +1,13 @@
 """Scenario files (TOML): loading, checking every field, and the built-in scenarios.
 
-Every error names the file, the field and what was wrong, so a user can fix it in one go."""
+Every error names the file, the field and what was wrong, so a user can fix it in one go.
+What the FMUs would refuse is refused here first, with their own limits: the bounds come from
+the FMUs' variable definitions (fmu/*/definition.py), not from copies of their numbers."""
 from dataclasses import dataclass, field
+import functools
 import math
 from pathlib import Path
+import re
 import tomllib
 
 from . import hinf, winf
@@ -15,6 +19,14 @@ Q_NAMES = ("phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3")
 SEGMENT_KINDS = ("hold", "path", "move", "arm", "yaw")
 PLANNERS = ("rrt", "straight")
 CONTROLLERS = ("hinf", "winf")
+# Input size caps: far above any real mission, low enough that a run starts in about a second.
+MAX_FILE_BYTES = 1_000_000
+MAX_SEGMENTS = 1000
+MAX_OBSTACLES = 100
+MAX_DISTURBANCES = 1000
+MAX_RRT_ITERATIONS = 20_000
+# The name becomes part of a folder name: letters, digits, '.', '_', '-', not starting with '.'.
+SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
 
 
 class ScenarioError(ValueError):
@@ -81,7 +93,7 @@ class _Reader:
     def path(self, key):
         return f"{self.where}.{key}" if self.where else key
 
-    def get(self, key, kind, default=..., size=None, choices=None, positive=False, minimum=None):
+    def get(self, key, kind, default=..., size=None, choices=None, positive=False, minimum=None, maximum=None):
         if key not in self.table:
             if default is ...:
                 self.fail(self.path(key), "missing")
@@ -96,11 +108,17 @@ class _Reader:
                 self.fail(name, f"must be positive, got {v!r}")
             if minimum is not None and v < minimum:
                 self.fail(name, f"must be at least {minimum}, got {v!r}")
+            if maximum is not None and v > maximum:
+                self.fail(name, f"must be at most {maximum}, got {v!r}")
         elif kind == "int":
             if isinstance(v, bool) or not isinstance(v, int):
                 self.fail(name, f"expected an integer, got {v!r}")
             if positive and v <= 0:
                 self.fail(name, f"must be positive, got {v!r}")
+            if minimum is not None and v < minimum:
+                self.fail(name, f"must be at least {minimum}, got {v!r}")
+            if maximum is not None and v > maximum:
+                self.fail(name, f"must be at most {maximum:,}, got {v!r}")
         elif kind == "str":
             if not isinstance(v, str):
                 self.fail(name, f"expected a string, got {v!r}")
@@ -122,6 +140,8 @@ class _Reader:
         elif kind == "tables":
             if not isinstance(v, list) or any(not isinstance(x, dict) for x in v):
                 self.fail(name, f"expected a list of tables ([[{key}]]), got {v!r}")
+            if maximum is not None and len(v) > maximum:
+                self.fail(name, f"{len(v):,} entries, more than the {maximum:,} allowed")
         return v
 
     def sub(self, key, default=...):
@@ -141,22 +161,65 @@ def resolve(name_or_path):
     if not p.exists():
         known = ", ".join(sorted(f.stem for f in BUILT_IN.glob("*.toml")))
         raise ScenarioError(f"scenario {name_or_path}: no such file, and not a built-in scenario ({known})")
+    if not p.is_file():
+        raise ScenarioError(f"scenario {name_or_path}: is a directory, not a scenario file")
     return p
 
 
 def load(name_or_path):
     path = resolve(name_or_path)
     try:
-        table = tomllib.loads(path.read_text())
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"scenario {path}: {size:,} bytes, more than the {MAX_FILE_BYTES:,} a scenario "
+                                "file may have")
+        text = path.read_bytes().decode("utf-8")
+        table = tomllib.loads(text)
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"scenario {path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"scenario {path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise ScenarioError(f"scenario {path}: cannot read it: {e.strerror or e}") from None
     return parse(table, str(path))
+
+
+@functools.cache
+def fmu_variables(fmu):
+    """{name: Variable} of an FMU's definition: the one source of the limits it enforces."""
+    from .fmubuild.builder import load_definition
+    return {v.name: v for v in load_definition(fmu).VARIABLES}
+
+
+def _check_limits(reader, key, values, fmu, variable=None):
+    """Refuse what the FMU refuses for this variable (its positive, min and max)."""
+    var = fmu_variables(fmu)[variable or key]
+    for x in values:
+        if var.positive and not x > 0:
+            reader.fail(reader.path(key), f"must be positive (the {fmu} FMU refuses {x!r})")
+        if not var.min <= x <= var.max:
+            reader.fail(reader.path(key), f"must be within [{var.min}, {var.max}] (the {fmu} FMU refuses {x!r})")
+
+
+def communication_step():
+    """The master's grid: the plant's internal step, which every exchange must be a multiple of."""
+    return fmu_variables("plant")["h_int"].start[0]
+
+
+def check_on_grid(value, name, source):
+    """Raise ScenarioError unless value (s) is a whole number of communication steps."""
+    h = communication_step()
+    n = round(value / h)
+    if abs(n * h - value) > 1e-9 * max(1.0, abs(value)):
+        raise ScenarioError(f"scenario {source}: {name}: {value!r} s is not a whole number of "
+                            f"{h * 1e3:g} ms communication steps")
 
 
 def parse(table, source="<scenario>"):
     r = _Reader(table, "", source)
     r.unknown({"name", "stop_time", "start", "controller", "plant", "link", "planner", "segment", "disturbance"})
     stop_time = r.get("stop_time", "number", positive=True)
+    check_on_grid(stop_time, "stop_time", source)
     start = r.sub("start")
     start.unknown({"q"})
     q0 = start.get("q", "numbers", size=9)
@@ -170,10 +233,18 @@ def parse(table, source="<scenario>"):
         tuning[law] = {}
         for k in t.table:
             if law == "hinf":
-                tuning[law][k] = t.get(k, "number", positive=True)
+                tuning[law][k] = t.get(k, "number")
+                _check_limits(t, k, [tuning[law][k]], law)
             else:
-                tuning[law][k] = t.get(k, "numbers", size=len(winf.DEFAULT_TUNING[k]), positive=True)
-    Ts = ctrl.get("Ts", "number", 0.004, positive=True)
+                tuning[law][k] = t.get(k, "numbers", size=len(winf.DEFAULT_TUNING[k]))
+                _check_limits(t, k, tuning[law][k], law)
+    Ts = ctrl.get("Ts", "number", 0.004)
+    for law in CONTROLLERS:
+        _check_limits(ctrl, "Ts", [Ts], law)
+    check_on_grid(Ts, "controller.Ts", source)
+    if Ts > stop_time:
+        ctrl.fail(ctrl.path("Ts"), f"= {Ts} s is longer than stop_time = {stop_time} s: not one sample would fly")
+    _check_hinf_bound(ctrl.sub("hinf", {}), tuning["hinf"])
     controller = ctrl.get("name", "str", "winf", choices=CONTROLLERS)
 
     plant = r.sub("plant", {})
@@ -186,6 +257,9 @@ def parse(table, source="<scenario>"):
     for k, size in param_names.items():
         if k in plant.table:
             overrides[k] = plant.get(k, "numbers", size=size) if size > 1 else [plant.get(k, "number")]
+            _check_limits(plant, k, overrides[k], "plant")
+            for law in CONTROLLERS:    # each controller carries its own copy of the model
+                _check_limits(plant, k, overrides[k], law)
 
     lk = r.sub("link", {})
     lk.unknown({"mode", "baud", "bits_per_byte", "compute_time", "bit_error_rate", "drop_rate", "seed"})
@@ -195,7 +269,7 @@ def parse(table, source="<scenario>"):
                         compute_time=lk.get("compute_time", "number", 1e-3, minimum=0.0),
                         bit_error_rate=lk.get("bit_error_rate", "number", 0.0, minimum=0.0),
                         drop_rate=lk.get("drop_rate", "number", 0.0, minimum=0.0),
-                        seed=lk.get("seed", "int", 0))
+                        seed=lk.get("seed", "int", 0, minimum=0))
     for k in ("bit_error_rate", "drop_rate"):
         if getattr(link, k) > 1:
             lk.fail(lk.path(k), f"is a probability, got {getattr(link, k)!r}")
@@ -207,12 +281,13 @@ def parse(table, source="<scenario>"):
                       workspace_min=pl.get("workspace_min", "numbers", [-0.5, -0.5, 0.0], size=3),
                       workspace_max=pl.get("workspace_max", "numbers", [3.5, 3.5, 2.5], size=3),
                       step=pl.get("step", "number", 0.25, positive=True),
-                      goal_bias=pl.get("goal_bias", "number", 0.1, minimum=0.0),
-                      max_iterations=pl.get("max_iterations", "int", 5000, positive=True),
+                      goal_bias=pl.get("goal_bias", "number", 0.1, minimum=0.0, maximum=1.0),
+                      max_iterations=pl.get("max_iterations", "int", 5000, positive=True,
+                                            maximum=MAX_RRT_ITERATIONS),
                       clearance=pl.get("clearance", "number", 0.2, minimum=0.0))
     if any(lo >= hi for lo, hi in zip(planner.workspace_min, planner.workspace_max)):
         pl.fail(pl.path("workspace_min"), f"must be below workspace_max {planner.workspace_max} in every axis")
-    for i, ob in enumerate(pl.get("obstacles", "tables", [])):
+    for i, ob in enumerate(pl.get("obstacles", "tables", [], maximum=MAX_OBSTACLES)):
         o = _Reader(ob, pl.path(f"obstacles[{i}]"), source)
         o.unknown({"min", "max"})
         lo, hi = o.get("min", "numbers", size=3), o.get("max", "numbers", size=3)
@@ -221,7 +296,7 @@ def parse(table, source="<scenario>"):
         planner.obstacles.append((lo, hi))
 
     segments = []
-    for i, seg in enumerate(r.get("segment", "tables")):
+    for i, seg in enumerate(r.get("segment", "tables", maximum=MAX_SEGMENTS)):
         s = _Reader(seg, f"segment[{i}]", source)
         s.unknown({"kind", "start", "end", "target"})
         kind = s.get("kind", "str", choices=SEGMENT_KINDS)
@@ -238,7 +313,7 @@ def parse(table, source="<scenario>"):
     _check_inside(start, q0[3:6], planner, key="q[4:6]")
 
     disturbances = []
-    for i, dist in enumerate(r.get("disturbance", "tables", [])):
+    for i, dist in enumerate(r.get("disturbance", "tables", [], maximum=MAX_DISTURBANCES)):
         d = _Reader(dist, f"disturbance[{i}]", source)
         d.unknown({"start", "end", *Q_NAMES})
         t0 = d.get("start", "number", minimum=0.0)
@@ -246,10 +321,24 @@ def parse(table, source="<scenario>"):
         if t1 <= t0:
             d.fail(d.path("end"), f"must be after start = {t0}, got {t1}")
         disturbances.append(Disturbance(t0, t1, [d.get(n, "number", 0.0) for n in Q_NAMES]))
-    return Scenario(name=r.get("name", "str", Path(source).stem), stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
+    name = r.get("name", "str", Path(source).stem)
+    if not SAFE_NAME.fullmatch(name):
+        r.fail("name" if "name" in table else "name (taken from the file name)",
+               f"{name!r} is used in folder names: at most 64 letters, digits, '.', '_' or '-', "
+               "not starting with '.'")
+    return Scenario(name=name, stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
                     parameter_set=parameter_set, plant_overrides=overrides, ground_contact=ground, link=link,
                     planner=planner, segments=segments, disturbances=disturbances, source=source,
                     controller=controller)
+
+
+def _check_hinf_bound(reader, tuning):
+    """H-infinity's attenuation level must exceed both input weights (its gains take
+    sqrt(gamma^2 - w^2)); the FMU refuses the same at initialization."""
+    t = {**hinf.DEFAULT_TUNING, **tuning}
+    bound = max(t["w_us"], t["w_uc"])
+    if not t["gamma"] > bound:
+        reader.fail(reader.path("gamma"), f"= {t['gamma']!r} must exceed max(w_us, w_uc) = {bound!r}")
 
 
 def _check_inside(reader, point, planner, key="target"):

@@ -81,3 +81,43 @@ def test_reference_continuous_in_value_rate_and_acceleration_at_segment_joints()
             assert np.allclose(before[k], after[k], atol=tol), (joint, k)
     # and the motion is real: the rates are not all zero inside a segment
     assert np.abs(mission.sample(np.array([10.0]))[1]).max() > 0.05
+
+
+WALL_TABLE = {"name": "wall", "stop_time": 20.0, "start": {"q": [0, 0, 0, 0, 0, 1.0, 0, 0, 0]},
+              "planner": {"kind": "rrt", "seed": 2, "workspace_max": [3.0, 3.0, 2.5], "clearance": 0.1,
+                          "obstacles": [{"min": WALL[0], "max": WALL[1]}]}}
+
+
+@pytest.mark.parametrize("planner, segments, message", [
+    ("rrt", [{"kind": "move", "start": 0.0, "end": 20.0, "target": [2.5, 0.0, 1.0]}],
+     r"segment\[0\] \(move\): a move flies the straight line from \[0.0, 0.0, 1.0\] to \[2.5, 0.0, 1.0\]"),
+    ("straight", [{"kind": "path", "start": 0.0, "end": 20.0, "target": [2.5, 0.0, 1.0]}],
+     r"segment\[0\] \(path\): planner.kind = \"straight\" flies the straight line"),
+    ("rrt", [{"kind": "hold", "start": 0.0, "end": 5.0},
+             {"kind": "hold", "start": 5.0, "end": 20.0, "target": [2.5, 0.0, 1.0]}],
+     r"segment\[1\] \(hold\): a hold with a target steps the reference"),
+])
+def test_a_straight_flight_through_an_obstacle_is_refused_naming_the_segment(planner, segments, message):
+    table = {**WALL_TABLE, "planner": {**WALL_TABLE["planner"], "kind": planner}, "segment": segments}
+    with pytest.raises(PlanningError, match=message + r".*passes through an obstacle"):
+        Mission(make(table))
+
+
+def test_the_same_flight_as_an_rrt_path_goes_around_the_box():
+    table = {**WALL_TABLE, "segment": [{"kind": "path", "start": 0.0, "end": 20.0, "target": [2.5, 0.0, 1.0]}]}
+    positions = Mission(make(table)).sample(np.linspace(0, 20, 4001))[0][:, 1:4]
+    box = Workspace(np.array([-0.5, -0.5, 0.0]), np.array([3.0, 3.0, 2.5]), [(np.array(WALL[0]), np.array(WALL[1]))])
+    assert np.all(box.point_free(positions))
+    assert np.allclose(positions[-1], [2.5, 0.0, 1.0])
+
+
+def test_a_move_beside_the_box_is_accepted():
+    table = {**WALL_TABLE, "segment": [{"kind": "move", "start": 0.0, "end": 20.0, "target": [0.5, 2.7, 1.0]}]}
+    Mission(make(table))
+
+
+def test_a_start_inside_an_obstacle_is_refused():
+    table = {**WALL_TABLE, "start": {"q": [0, 0, 0, 1.2, 0.5, 1.0, 0, 0, 0]},
+             "segment": [{"kind": "hold", "start": 0.0, "end": 20.0}]}
+    with pytest.raises(PlanningError, match=r"start.q: the start position \[1.2, 0.5, 1.0\] is inside an obstacle"):
+        Mission(make(table))
