@@ -1,11 +1,50 @@
 """Command line: uam-cosim {run, compare, build, plot, export-ssp, export-mission, stability}
-(a thin layer over the library). Exit codes: 0 done, 1 a run diverged, 2 bad input."""
+(a thin layer over the library).
+
+Exit codes:
+  0    done
+  1    a run diverged: its time series is kept up to the divergence, marked in run.json and
+       in the CSV's first line
+  2    bad input: a scenario field, an argument, a damaged results folder, or an --out that
+       cannot be written (checked before anything flies); nothing is written
+  3    internal error or failed build (a one-line message; `uam-cosim --debug COMMAND ...`
+       shows the traceback); in compare the other controller's run is still flown and written,
+       the failed one is marked in its run.json
+  4    results not completely written (disk full, permission, ...) after the flight: every
+       run written before the fault is kept, the message names what was lost
+  130  interrupted (Ctrl-C), and
+  143  terminated (SIGTERM): runs already written are kept, the one in progress is removed,
+       no temporary folder is left behind
+"""
 import argparse
 import json
+import math
 from pathlib import Path
+import signal
 import sys
+import threading
+import traceback
 
-EXIT_DIVERGED, EXIT_BAD_INPUT = 1, 2
+EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
+# A compare with several faults reports the most serious one first.
+SEVERITY = (EXIT_INTERNAL, EXIT_WRITE_FAILED, EXIT_DIVERGED, EXIT_OK)
+CONTROLLERS = ("hinf", "winf")
+
+
+class UsageError(ValueError):
+    """A bad argument or input folder; the message names it."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is so the same cleanup runs as for Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _worst(codes):
+    return next((c for c in SEVERITY if c in codes), EXIT_OK)
 
 
 def _fmus(force=False, quiet=False):
@@ -18,8 +57,10 @@ def _load(args):
     from . import scenario
     s = scenario.load(args.scenario)
     if getattr(args, "stop_time", None) is not None:
-        if args.stop_time <= 0:
-            raise scenario.ScenarioError(f"--stop-time must be positive, got {args.stop_time}")
+        scenario.check_on_grid(args.stop_time, "--stop-time", s.source)
+        if args.stop_time < s.Ts:
+            raise scenario.ScenarioError(f"--stop-time {args.stop_time:g} s is shorter than the controller "
+                                         f"period Ts = {s.Ts:g} s of {s.source}")
         s.stop_time = min(s.stop_time, args.stop_time)
     if getattr(args, "link", None):
         s.link.mode = args.link
@@ -33,17 +74,37 @@ def _fly(s, controller, fmus, quiet, mission=None):
     return run_scenario(s, controller, fmus, progress=bar, mission=mission)
 
 
-def _write_run(folder, s, controller, result, mission, figures=True):
-    from .figures import save_figures
+def _one_line(e):
+    if isinstance(e, MemoryError):
+        return "out of memory"
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def _write_run(target, s, controller, result, mission, figures=True):
+    """Write a finished run to target (atomically: the folder is whole or absent). Returns
+    (indexes, problems): figures that could not be made are a problem, the run is still kept."""
+    from . import figures as fig
+    from . import results
     from .indexes import run_indexes
-    from .results import run_metadata, write_json, write_timeseries
     indexes = run_indexes(result.data) if len(result.data) > 1 else {}
-    write_timeseries(folder / "timeseries.csv", result)
-    write_json(folder / "run.json", run_metadata(s, controller, result, indexes))
-    if figures and len(result.data) > 1:
-        save_figures(folder / "figures", [(controller, result.data)], mission.paths,
-                     obstacles=s.planner.obstacles)
-    return indexes
+    problems = []
+    with results.atomic_folder(target) as folder:
+        results.write_timeseries(folder / "timeseries.csv", result)
+        results.write_json(folder / "run.json", results.run_metadata(s, controller, result, indexes))
+        if figures and len(result.data) > 1:
+            try:
+                fig.save_figures(folder / "figures", [(controller, result.data)], mission.paths,
+                                 obstacles=s.planner.obstacles)
+            except Exception as e:
+                problems.append(f"{target / 'figures'}: not written ({_one_line(e)})")
+    return indexes, problems
+
+
+def _write_failed_run(target, s, controller, error):
+    from . import results
+    with results.atomic_folder(target) as folder:
+        results.write_json(folder / "run.json", results.failed_run_metadata(s, controller, error))
 
 
 def _report(controller, result):
@@ -58,19 +119,33 @@ def _report(controller, result):
               file=sys.stderr)
 
 
+def _write_problem(what, e):
+    """One line for an OSError (or other failure) while writing results."""
+    if isinstance(e, OSError):
+        return f"{what}: not written ({e.strerror or e}{f': {e.filename}' if e.filename else ''})"
+    return f"{what}: not written ({_one_line(e)})"
+
+
 def cmd_run(args):
-    from .results import atomic_folder, timestamp
+    from .mission import Mission
+    from .results import results_folder
     s = _load(args)
-    fmus = _fmus(quiet=args.quiet)
-    target = Path(args.out) / f"{s.name}-{args.controller}-{timestamp()}"
-    result, mission = _fly(s, args.controller, fmus, args.quiet)
-    with atomic_folder(target) as folder:
-        indexes = _write_run(folder, s, args.controller, result, mission, not args.no_figures)
-    _report(args.controller, result)
+    mission = Mission(s)
+    with results_folder(args.out, f"{s.name}-{args.controller}") as target:
+        fmus = _fmus(quiet=args.quiet)
+        result, _ = _fly(s, args.controller, fmus, args.quiet, mission=mission)
+        _report(args.controller, result)
+        try:
+            indexes, problems = _write_run(target, s, args.controller, result, mission, not args.no_figures)
+        except Exception as e:
+            print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
+            return EXIT_WRITE_FAILED
+    for p in problems:
+        print(f"error: {p}", file=sys.stderr)
     if indexes:
         print(json.dumps(indexes, indent=2))
     print(target)
-    return EXIT_DIVERGED if result.diverged else 0
+    return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, EXIT_DIVERGED if result.diverged else EXIT_OK})
 
 
 def table2_markdown(rows, completed):
@@ -78,67 +153,155 @@ def table2_markdown(rows, completed):
     for name, h, w, ratio, paper in rows:
         lines.append(f"| {name} | {h:.4g} | {w:.4g} | {ratio:.3g} | {paper:g} |")
     if not completed:
-        lines.append("\nA run diverged: the indexes cover only the time before it.")
+        lines.append("\nA run diverged or failed: the indexes cover only the time before it, or are absent.")
     return "\n".join(lines) + "\n"
 
 
+def _compare_one(c, s, fmus, mission, target, args):
+    """Fly and write one controller's run. Returns (result or None, indexes, exit code, problems);
+    no failure of this run stops the other."""
+    try:
+        result, _ = _fly(s, c, fmus, args.quiet, mission=mission)
+    except Exception as e:
+        if args.debug:
+            traceback.print_exc()
+        message = _one_line(e)
+        print(f"{c}: FAILED, {message}", file=sys.stderr)
+        try:
+            _write_failed_run(target / c, s, c, message)
+        except Exception as w:
+            return None, {}, EXIT_INTERNAL, [_write_problem(str(target / c), w)]
+        return None, {}, EXIT_INTERNAL, []
+    _report(c, result)
+    code = EXIT_DIVERGED if result.diverged else EXIT_OK
+    try:
+        indexes, problems = _write_run(target / c, s, c, result, mission, not args.no_figures)
+    except Exception as e:
+        return result, {}, EXIT_WRITE_FAILED, [_write_problem(str(target / c), e)]
+    return result, indexes, (EXIT_WRITE_FAILED if problems else code), problems
+
+
 def cmd_compare(args):
-    from .figures import save_figures
+    from . import figures as fig
+    from . import results
     from .indexes import table2
     from .mission import Mission
-    from .results import atomic_folder, timestamp, write_json
     s = _load(args)
-    fmus = _fmus(quiet=args.quiet)
     mission = Mission(s)
-    target = Path(args.out) / f"{s.name}-compare-{timestamp()}"
-    runs, indexes = {}, {}
-    for c in ("hinf", "winf"):
-        runs[c], _ = _fly(s, c, fmus, args.quiet, mission=mission)
-        _report(c, runs[c])
-    with atomic_folder(target) as folder:
-        for c in runs:
-            (folder / c).mkdir()
-            indexes[c] = _write_run(folder / c, s, c, runs[c], mission, not args.no_figures)
-        completed = not any(r.diverged for r in runs.values())
+    with results.results_folder(args.out, f"{s.name}-compare") as target:
+        fmus = _fmus(quiet=args.quiet)
+        runs, indexes, codes, problems = {}, {}, set(), []
+        for c in CONTROLLERS:   # each run is written as soon as it is flown
+            runs[c], indexes[c], code, p = _compare_one(c, s, fmus, mission, target, args)
+            codes.add(code)
+            problems += p
+        completed = all(r is not None and not r.diverged for r in runs.values())
         rows = table2(indexes["hinf"], indexes["winf"]) if all(indexes.values()) else []
-        (folder / "table2.md").write_text(table2_markdown(rows, completed))
-        write_json(folder / "table2.json", {"rows": [dict(zip(("index", "hinf", "winf", "ratio", "paper_ratio"), r))
-                                                     for r in rows], "completed": completed})
-        if not args.no_figures:
-            save_figures(folder / "figures", [(c, runs[c].data) for c in runs], mission.paths, rows,
-                         obstacles=s.planner.obstacles)
+        table = {"rows": [dict(zip(("index", "hinf", "winf", "ratio", "paper_ratio"), r)) for r in rows],
+                 "completed": completed}
+        try:
+            (target / "table2.md").write_text(table2_markdown(rows, completed))
+            results.write_json(target / "table2.json", table)
+        except OSError as e:
+            problems.append(_write_problem(str(target / "table2"), e))
+        flown = [(c, r.data) for c, r in runs.items() if r is not None and len(r.data) > 1]
+        if not args.no_figures and flown:
+            try:
+                with results.atomic_folder(target / "figures") as folder:
+                    fig.save_figures(folder, flown, mission.paths, rows, obstacles=s.planner.obstacles)
+            except Exception as e:
+                problems.append(_write_problem(str(target / "figures"), e))
+    if problems:
+        codes.add(EXIT_WRITE_FAILED)
+    for p in problems:
+        print(f"error: {p}", file=sys.stderr)
     print(table2_markdown(rows, completed))
     print(target)
-    return 0 if completed else EXIT_DIVERGED
+    return _worst(codes)
 
 
 def cmd_build(args):
     _fmus(force=args.force)
-    return 0
+    return EXIT_OK
+
+
+def _plot_runs(root):
+    """(label, data) of every run below a run or compare folder, and notes on the runs that
+    have nothing to plot. Raises UsageError naming the damaged file."""
+    import warnings
+    from .master import COLUMNS
+    from .results import read_timeseries
+    if not root.is_dir():
+        raise UsageError(f"plot: {root} is not a folder (give a run or compare folder)")
+    is_run = (root / "timeseries.csv").exists() or (root / "run.json").exists()
+    folders = [root] if is_run else sorted(p for p in root.iterdir() if p.is_dir() and
+                                           ((p / "timeseries.csv").exists() or (p / "run.json").exists()))
+    if not folders:
+        raise UsageError(f"plot: {root} holds no run (no timeseries.csv or run.json; give a run or compare folder)")
+    runs, notes = [], []
+    for f in folders:
+        meta = {}
+        if (f / "run.json").exists():
+            try:
+                meta = json.loads((f / "run.json").read_text())
+            except (ValueError, OSError) as e:
+                raise UsageError(f"plot: {f / 'run.json'}: not readable JSON ({_one_line(e)})") from None
+            if not isinstance(meta, dict):
+                raise UsageError(f"plot: {f / 'run.json'}: expected a JSON object")
+        label = meta.get("controller", f.name)
+        if meta.get("status") == "failed":
+            notes.append(f"{f}: the run failed ({meta.get('error', 'no reason recorded')}); nothing to plot")
+            continue
+        csv = f / "timeseries.csv"
+        if not csv.exists():
+            raise UsageError(f"plot: {csv} is missing")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")      # numpy warns about a header-only file
+                data, diverged = read_timeseries(csv)
+        except (ValueError, OSError, UnicodeDecodeError) as e:
+            raise UsageError(f"plot: {csv}: not a time series of this tool ({_one_line(e)})") from None
+        if data.size and data.shape[1] != len(COLUMNS):
+            raise UsageError(f"plot: {csv}: {data.shape[1]} columns, expected {len(COLUMNS)}")
+        if data.shape[0] < 2:
+            why = f"it diverged at once: {diverged}" if diverged else "fewer than two samples"
+            notes.append(f"{f}: no figures, the time series has {data.shape[0] if data.size else 0} samples ({why})")
+            continue
+        runs.append((label, data))
+    return runs, notes
 
 
 def cmd_plot(args):
     from .figures import save_figures
-    from .results import read_timeseries
     root = Path(args.folder)
-    folders = [root] if (root / "timeseries.csv").exists() else sorted(p.parent for p in root.glob("*/timeseries.csv"))
-    if not folders:
-        print(f"plot: {root} holds no timeseries.csv (give a run or compare folder)", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    runs = []
-    for f in folders:
-        meta = json.loads((f / "run.json").read_text()) if (f / "run.json").exists() else {}
-        runs.append((meta.get("controller", f.name), read_timeseries(f / "timeseries.csv")[0]))
+    runs, notes = _plot_runs(root)
+    for n in notes:
+        print(f"note: {n}", file=sys.stderr)
+    if not runs:
+        print("note: nothing to plot, no figures written", file=sys.stderr)
+        return EXIT_OK
     out = Path(args.out) if args.out else root / "figures"
-    for p in save_figures(out, runs):
+    try:
+        written = save_figures(out, runs)
+    except OSError as e:
+        print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    for p in written:
         print(p)
-    return 0
+    return EXIT_OK
 
 
 def _export_path(args, default, suffix):
+    """The file an export writes: never a folder, never a file that is there already."""
     out = Path(args.out or default)
     if out.suffix != suffix:
-        raise ValueError(f"{args.command}: --out {out} must end in {suffix}")
+        raise UsageError(f"{args.command}: --out {out} must end in {suffix}")
+    if out.is_dir():
+        raise UsageError(f"{args.command}: --out {out} is a folder; give a file name ending in {suffix}")
+    if out.exists():
+        raise UsageError(f"{args.command}: --out {out} exists already; remove it or choose another name")
+    if not out.parent.is_dir():
+        raise UsageError(f"{args.command}: --out {out}: the folder {out.parent} does not exist")
     return out
 
 
@@ -147,7 +310,7 @@ def cmd_export_ssp(args):
     s = _load(args)
     out = _export_path(args, f"{s.name}-{args.controller}.ssp", ".ssp")
     print(export_ssp(s, args.controller, out, _fmus(quiet=True)))
-    return 0
+    return EXIT_OK
 
 
 def cmd_export_mission(args):
@@ -155,7 +318,7 @@ def cmd_export_mission(args):
     s = _load(args)
     out = _export_path(args, f"mission-{s.name}.fmu", ".fmu")
     print(build_fmu("mission", out.parent, force=True, scenario=s, fmu_name=out.stem).path)
-    return 0
+    return EXIT_OK
 
 
 def cmd_stability(args):
@@ -173,7 +336,7 @@ def cmd_stability(args):
               f"({'stable' if rho < 1 else 'UNSTABLE'}); tolerates a command delay of {margin} sample(s) "
               f"({margin * args.Ts * 1e3:g} ms)")
         print(f"      free-running link: {_baud_needed(margin * args.Ts)}")
-    return 0
+    return EXIT_OK
 
 
 def _baud_needed(max_delay):
@@ -190,14 +353,39 @@ def _baud_needed(max_delay):
             f"computation, within {max_delay * 1e3:g} ms); 115200 baud gives {link.nominal_delay() * 1e3:.1f} ms")
 
 
+def _seconds(text):
+    """argparse type: a finite, positive time in seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a time in seconds, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite, positive time in seconds, got {text!r}")
+    return value
+
+
+def _finite(text):
+    """argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
 def parser():
-    p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip())
+    p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
+                                epilog="exit codes:\n" + __doc__.split("Exit codes:\n")[1],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True)
 
     def scenario_args(sp):
         sp.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
         sp.add_argument("--out", default="results", help="folder for the results (default: results/)")
-        sp.add_argument("--stop-time", type=float, help="stop earlier than the scenario does (s)")
+        sp.add_argument("--stop-time", type=_seconds, help="stop earlier than the scenario does (s, on the 1 ms grid)")
         sp.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -205,7 +393,7 @@ def parser():
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
     scenario_args(r)
-    r.add_argument("--controller", choices=["hinf", "winf"], default="winf", help="the control law (default: winf)")
+    r.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("compare", help="fly one scenario with both controllers and make Table 2",
                        description="Fly a scenario with H-infinity and W-infinity; writes both runs, "
@@ -225,22 +413,22 @@ def parser():
                                    "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "
                                    "scenario without link faults can be expressed as such a fixed-step loop.")
     e.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
-    e.add_argument("--controller", choices=["hinf", "winf"], default="winf", help="the control law (default: winf)")
-    e.add_argument("--out", help="the .ssp file to write (default: SCENARIO-CONTROLLER.ssp)")
+    e.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
+    e.add_argument("--out", help="the .ssp file to write, not there yet (default: SCENARIO-CONTROLLER.ssp)")
     e.set_defaults(func=cmd_export_ssp)
     m = sub.add_parser("export-mission", help="build the mission FMU that plays a scenario",
                        description="Build a mission FMU whose resources/ hold the scenario's reference and "
                                    "disturbances (outputs q_r, qd_r, qdd_r, delta).")
     m.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
-    m.add_argument("--out", help="the .fmu file to write (default: mission-SCENARIO.fmu)")
+    m.add_argument("--out", help="the .fmu file to write, not there yet (default: mission-SCENARIO.fmu)")
     m.set_defaults(func=cmd_export_mission)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "
                                     "spectral radius at Ts and how many samples of command delay each law tolerates.")
-    st.add_argument("--controllers", nargs="+", choices=["hinf", "winf"], default=["hinf", "winf"])
-    st.add_argument("--pose", nargs=3, type=float, default=[0.0, 0.0, 0.0], metavar=("B1", "B2", "B3"),
+    st.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))
+    st.add_argument("--pose", nargs=3, type=_finite, default=[0.0, 0.0, 0.0], metavar=("B1", "B2", "B3"),
                     help="arm pose (rad), default folded")
-    st.add_argument("--Ts", type=float, default=0.004, help="sampling period (s), default 0.004")
+    st.add_argument("--Ts", type=_seconds, default=0.004, help="sampling period (s), default 0.004")
     st.add_argument("--parameter-set", default="default", choices=["default", "table1-literal"])
     st.set_defaults(func=cmd_stability)
     return p
@@ -249,21 +437,36 @@ def parser():
 def main(argv=None):
     from .fmubuild.builder import BuildError
     from .link import LinkTooSlow
+    from .results import OutputError
     from .rrt import PlanningError
     from .scenario import ScenarioError
     from .ssp import SspExportError
     args = parser().parse_args(argv)
+    # SIGTERM takes the path of Ctrl-C, so the cleanup in every finally runs (main thread only).
+    handle_term = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if handle_term else None
     try:
         return args.func(args)
-    except (ScenarioError, PlanningError, LinkTooSlow, SspExportError, FileExistsError, ValueError) as e:
+    except (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BuildError as e:
         print(f"build failed: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("interrupted; no results written", file=sys.stderr)
-        return 130
+        return EXIT_INTERNAL
+    except KeyboardInterrupt as e:
+        terminated = isinstance(e, Terminated)
+        print(f"{'terminated' if terminated else 'interrupted'}; runs already written are kept, "
+              "the one in progress is not", file=sys.stderr)
+        return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
+    except Exception as e:
+        if args.debug:
+            traceback.print_exc()
+        print(f"internal error: {_one_line(e)}" + ("" if args.debug else " (--debug shows the traceback)"),
+              file=sys.stderr)
+        return EXIT_INTERNAL
+    finally:
+        if handle_term:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """A run's results folder: time series (CSV), indexes and metadata (JSON), figures (PNG).
 
-Everything is written into a temporary folder beside the target and renamed at the end, so
-an interrupted or failed run leaves no half-written results folder."""
+A results folder is created (and a file written in it) before anything flies, so a bad --out
+fails at once. Each run is written into a hidden temporary folder beside its target and renamed
+when complete, so a run folder is whole or absent; an interrupt removes the temporary folder."""
 from contextlib import contextmanager
 import datetime
 import json
@@ -9,7 +10,6 @@ import os
 from pathlib import Path
 import platform
 import shutil
-import tempfile
 
 import numpy as np
 
@@ -25,18 +25,72 @@ def versions():
             "scipy": scipy.__version__, "casadi": casadi.__version__, "fmpy": fmpy.__version__}
 
 
+class OutputError(Exception):
+    """The results cannot be written where the user asked; the message names the path."""
+
+
 def timestamp():
-    return datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    """Local time to the microsecond, so runs started in the same second get different names."""
+    return datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+
+
+def _mkdir_unique(parent, name):
+    """Create parent/name, or name-2, name-3, ... if taken: mkdir is atomic, so two processes
+    never get the same folder. Honours the umask (unlike mkdtemp, which makes 0700)."""
+    for k in range(1, 1000):
+        path = parent / (name if k == 1 else f"{name}-{k}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise OutputError(f"{parent / name}: 999 folders of that name exist already")
+
+
+def _os_message(e, path):
+    return f"cannot write {e.filename or path}: {e.strerror or e}"
+
+
+@contextmanager
+def results_folder(parent, stem):
+    """Create a new, uniquely named results folder parent/stem-<time> and check that a file can
+    be written in it, before anything long runs. Yields the folder; on an exception (an
+    interrupt too) it is removed again if nothing was kept in it."""
+    parent = Path(parent)
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        folder = _mkdir_unique(parent, f"{stem}-{timestamp()}")
+    except OSError as e:
+        raise OutputError(f"--out {parent}: {_os_message(e, parent)}") from None
+    try:
+        probe = folder / ".write-probe"
+        probe.write_bytes(b"0" * 4096)
+        probe.unlink()
+    except OSError as e:
+        _remove_if_empty(folder)
+        raise OutputError(f"--out {parent}: {_os_message(e, folder)}") from None
+    try:
+        yield folder
+    finally:
+        _remove_if_empty(folder)
+
+
+def _remove_if_empty(folder):
+    try:
+        folder.rmdir()
+    except OSError:
+        pass     # not empty (a finished run is kept) or gone
 
 
 @contextmanager
 def atomic_folder(target):
-    """Yield a temporary folder that becomes `target` only if the block completes."""
+    """Yield a hidden temporary folder beside `target` that becomes `target` only if the block
+    completes; `target` must not exist, or be an empty folder (which it then replaces)."""
     target = Path(target)
-    if target.exists():
+    if target.exists() and (not target.is_dir() or any(target.iterdir())):
         raise FileExistsError(f"results folder {target} exists already")
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    tmp = _mkdir_unique(target.parent, f".{target.name}.tmp-{os.getpid()}")
     try:
         yield tmp
         os.replace(tmp, target)
@@ -70,6 +124,15 @@ def run_metadata(scenario, controller, result, indexes):
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},
         "fmu_guids": result.guids, "versions": versions(),
         "wall_time_s": result.wall_time,
+    }
+
+
+def failed_run_metadata(scenario, controller, error):
+    """run.json of a run that stopped on an error before it produced a result."""
+    return {
+        "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
+        "controller": controller, "Ts": scenario.Ts, "status": "failed", "error": error,
+        "versions": versions(),
     }
 
 

@@ -1,6 +1,7 @@
 """SSP 1.0 export of the closed loop (mission -> controller -> plant -> controller) for a
 scenario: SystemStructure.ssd with the connections and the parameter values as inline
 parameter bindings, and the FMUs under resources/ (spec interfaces.md, cosim.md)."""
+import os
 from pathlib import Path
 import tempfile
 import zipfile
@@ -153,13 +154,29 @@ def export_ssp(scenario, controller, path, fmus, h=1e-3):
         raise SspExportError(f"export-ssp: unknown controller {controller!r}; known: hinf, winf")
     check_expressible(scenario, h)
     path = Path(path)
+    if path.is_dir():
+        raise SspExportError(f"export-ssp: {path} is a folder; give the name of the .ssp file to write")
     with tempfile.TemporaryDirectory() as tmp:
         fmus = {**fmus, "mission": build_fmu("mission", tmp, scenario=scenario).path}
-        tmp_ssp = path.with_suffix(".ssp.tmp")
-        with zipfile.ZipFile(tmp_ssp, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, fmus))
-            z.write(fmus["mission"], "resources/mission.fmu")
-            z.write(fmus["plant"], "resources/plant.fmu")
-            z.write(fmus[controller], f"resources/{controller}.fmu")
-        tmp_ssp.replace(path)
+        # A hidden file of our own beside the target, so the rename is atomic and no file of
+        # the user's (say paper.ssp.tmp) is ever overwritten; removed on any failure.
+        handle, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(handle)
+        tmp_ssp = Path(tmp_name)
+        try:
+            with zipfile.ZipFile(tmp_ssp, "w", zipfile.ZIP_DEFLATED) as z:
+                z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, fmus))
+                z.write(fmus["mission"], "resources/mission.fmu")
+                z.write(fmus["plant"], "resources/plant.fmu")
+                z.write(fmus[controller], f"resources/{controller}.fmu")
+            os.chmod(tmp_ssp, 0o666 & ~_umask())    # mkstemp makes 0600; an export is for sharing
+            tmp_ssp.replace(path)
+        finally:
+            tmp_ssp.unlink(missing_ok=True)
     return path
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

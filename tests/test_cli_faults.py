@@ -1,0 +1,337 @@
+"""The command line under faults: a failing run, unwritable output, write errors after the
+flight, two commands in the same second, SIGTERM, damaged results folders, bad arguments.
+Each test checks what is kept on disk and the documented exit code."""
+import errno
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import threading
+
+import pytest
+
+from cosim import cli, results, run as run_module
+from cosim.cli import main
+from cosim.master import COLUMNS
+from cosim.results import read_timeseries
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ["--stop-time", "0.5", "--quiet", "--no-figures"]
+SAMPLES_05 = 126          # 0.5 s at Ts = 4 ms, both ends included
+
+
+def run_cli(argv, capsys):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def hidden_entries(folder):
+    return [p for p in Path(folder).rglob(".*")]
+
+
+def fail_for(controller, error, monkeypatch):
+    """run_scenario raises `error` for one controller and flies the other."""
+    real = run_module.run_scenario
+
+    def run_scenario(scenario, c, *a, **k):
+        if c == controller:
+            raise error
+        return real(scenario, c, *a, **k)
+    monkeypatch.setattr(run_module, "run_scenario", run_scenario)
+
+
+def no_flight(monkeypatch):
+    def run_scenario(*a, **k):
+        raise AssertionError("flew although the input was refused")
+    monkeypatch.setattr(run_module, "run_scenario", run_scenario)
+
+
+# -- 1. a failing controller does not lose the other --
+
+def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypatch):
+    fail_for("hinf", RuntimeError("injected failure in the loop"), monkeypatch)
+    code, out, err = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 3
+    assert "hinf: FAILED, RuntimeError: injected failure in the loop" in err
+    folder = Path(out.strip().splitlines()[-1])
+    failed = json.loads((folder / "hinf" / "run.json").read_text())
+    assert failed["status"] == "failed" and "injected failure" in failed["error"]
+    data, diverged = read_timeseries(folder / "winf" / "timeseries.csv")
+    assert data.shape == (SAMPLES_05, len(COLUMNS)) and not diverged
+    assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
+    assert json.loads((folder / "table2.json").read_text()) == {"rows": [], "completed": False}
+    assert hidden_entries(tmp_path) == []
+
+
+def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatch):
+    real = run_module.run_scenario
+
+    def diverge_hinf(scenario, c, *a, **k):
+        result, mission = real(scenario, c, *a, **k)
+        if c == "hinf":
+            result.diverged, result.divergence = True, "t = 0.500 s: injected"
+        return result, mission
+    monkeypatch.setattr(run_module, "run_scenario", diverge_hinf)
+    code, out, _ = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 1
+    folder = Path(out.strip().splitlines()[-1])
+    assert json.loads((folder / "hinf" / "run.json").read_text())["status"] == "diverged"
+    assert read_timeseries(folder / "hinf" / "timeseries.csv")[1] == "t = 0.500 s: injected"
+    assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
+
+
+# -- 2. output checked before flying; finished runs kept when a later write fails --
+
+@pytest.mark.parametrize("make_out, named", [
+    (lambda tmp: tmp / "a-file" / "results", "a-file"),           # a path under a regular file
+    (lambda tmp: tmp / "a-file", "a-file"),                       # --out is an existing file
+    (lambda tmp: tmp / ("x" * 300), "x" * 300),                   # a name longer than NAME_MAX
+])
+def test_unwritable_out_is_refused_before_flying(tmp_path, capsys, monkeypatch, make_out, named):
+    (tmp_path / "a-file").write_text("the user's file\n")
+    no_flight(monkeypatch)
+    for command in ("run", "compare"):
+        code, _, err = run_cli([command, "paper", "--out", str(make_out(tmp_path)), *FAST], capsys)
+        assert code == 2
+        assert named in err and "--out" in err
+    assert (tmp_path / "a-file").read_text() == "the user's file\n"
+
+
+def enospc(*a, **k):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), "timeseries.csv")
+
+
+def test_disk_full_writing_one_run_keeps_the_other(tmp_path, capsys, monkeypatch):
+    real = results.write_timeseries
+
+    def write_timeseries(path, result):
+        if path.parent.name.startswith(".hinf"):
+            enospc()
+        real(path, result)
+    monkeypatch.setattr(results, "write_timeseries", write_timeseries)
+    code, out, err = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 4
+    assert "hinf: not written (No space left on device" in err
+    folder = Path(out.strip().splitlines()[-1])
+    assert not (folder / "hinf").exists()
+    assert read_timeseries(folder / "winf" / "timeseries.csv")[0].shape[0] == SAMPLES_05
+    assert (folder / "table2.md").exists()
+    assert hidden_entries(tmp_path) == []
+
+
+def test_failing_figures_keep_the_run_and_exit_4(tmp_path, capsys, monkeypatch):
+    from cosim import figures
+    monkeypatch.setattr(figures, "save_figures", enospc)
+    code, out, err = run_cli(["run", "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
+    assert code == 4
+    assert "figures: not written" in err and "No space left on device" in err
+    folder = Path(out.strip().splitlines()[-1])
+    assert read_timeseries(folder / "timeseries.csv")[0].shape[0] == SAMPLES_05
+    assert json.loads((folder / "run.json").read_text())["status"] == "completed"
+    code, out, err = run_cli(["compare", "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
+    assert code == 4
+    folder = Path(out.strip().splitlines()[-1])
+    for c in ("hinf", "winf"):
+        assert (folder / c / "timeseries.csv").exists() and (folder / c / "run.json").exists()
+    assert (folder / "table2.json").exists() and not (folder / "figures").exists()
+    assert hidden_entries(tmp_path) == []
+
+
+def test_finished_folders_follow_the_umask(tmp_path, capsys):
+    old = os.umask(0o022)
+    try:
+        code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
+    finally:
+        os.umask(old)
+    assert code == 0
+    assert os.stat(out.strip().splitlines()[-1]).st_mode & 0o777 == 0o755
+
+
+# -- 3. two commands in the same second --
+
+def test_two_runs_with_the_same_clock_get_their_own_folders(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(results, "timestamp", lambda: "20261214-000000")
+    folders = []
+    for _ in range(2):
+        code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
+        assert code == 0
+        folders.append(Path(out.strip().splitlines()[-1]))
+    assert folders[0] != folders[1] and folders[1].name == folders[0].name + "-2"
+    for f in folders:
+        assert read_timeseries(f / "timeseries.csv")[0].shape[0] == SAMPLES_05
+
+
+def test_two_compares_at_once_keep_both(tmp_path, monkeypatch):
+    monkeypatch.setattr(results, "timestamp", lambda: "20261214-000000")
+    codes = []
+
+    def compare():
+        codes.append(main(["compare", "paper", "--out", str(tmp_path), *FAST]))
+    threads = [threading.Thread(target=compare) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert codes == [0, 0]
+    folders = sorted(tmp_path.iterdir())
+    assert len(folders) == 2
+    for f in folders:
+        for c in ("hinf", "winf"):
+            assert read_timeseries(f / c / "timeseries.csv")[0].shape[0] == SAMPLES_05
+
+
+# -- 4. SIGTERM --
+
+SLOW_WRITE = """
+import sys, time
+sys.path.insert(0, {root!r})
+from cosim import results
+real = results.write_json
+def write_json(path, obj):
+    if path.name == "run.json" and obj.get("controller") == "winf":
+        print("writing winf", flush=True)
+        time.sleep(60)
+    real(path, obj)
+results.write_json = write_json
+from cosim.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_sigterm_while_writing_leaves_no_temporary_folder(tmp_path):
+    """SIGTERM arrives while winf's run is half written (its hidden folder exists): the finished
+    hinf run stays, winf's temporary folder goes, the exit code is 143."""
+    out = tmp_path / "results"
+    p = subprocess.Popen([sys.executable, "-c", SLOW_WRITE.format(root=str(ROOT)), "compare", "paper",
+                          "--out", str(out), *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "writing winf"
+        assert len(hidden_entries(out)) == 1          # winf's temporary folder, mid-write
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=30)
+    finally:
+        p.kill()
+    assert p.returncode == 143, err
+    assert "terminated" in err and "Traceback" not in err
+    assert hidden_entries(out) == []
+    folder, = out.iterdir()
+    assert sorted(x.name for x in folder.iterdir()) == ["hinf"]
+    assert read_timeseries(folder / "hinf" / "timeseries.csv")[0].shape[0] == SAMPLES_05
+
+
+# -- 5. exit codes --
+
+def test_internal_error_exits_3_with_one_line_and_debug_shows_the_traceback(tmp_path, capsys, monkeypatch):
+    fail_for("winf", RuntimeError("injected\nsecond line"), monkeypatch)
+    code, _, err = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 3
+    assert err.strip() == "internal error: RuntimeError: injected second line (--debug shows the traceback)"
+    assert list(tmp_path.iterdir()) == []      # the folder made for the run is removed again
+    code, _, err = run_cli(["--debug", "run", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 3 and "Traceback (most recent call last)" in err
+
+
+def test_memory_error_is_an_internal_error(tmp_path, capsys, monkeypatch):
+    fail_for("winf", MemoryError(), monkeypatch)
+    code, _, err = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 3 and "out of memory" in err
+
+
+def test_every_exit_code_is_in_the_help(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    for code in ("0", "1", "2", "3", "4", "130", "143"):
+        assert f"\n  {code} " in text, code
+    assert cli.__doc__.split("Exit codes:\n")[1].strip() in text
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "paper", "--stop-time", "nan"], ["run", "paper", "--stop-time", "inf"],
+    ["run", "paper", "--stop-time", "-1"], ["compare", "paper", "--stop-time", "0"],
+    ["stability", "--Ts", "0"], ["stability", "--Ts", "nan"],
+])
+def test_bad_numbers_on_the_command_line_exit_2(capsys, monkeypatch, argv):
+    no_flight(monkeypatch)
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    assert "must be a finite, positive time" in capsys.readouterr().err
+
+
+def test_stop_time_off_the_grid_is_refused(tmp_path, capsys, monkeypatch):
+    no_flight(monkeypatch)
+    code, _, err = run_cli(["run", "paper", "--stop-time", "0.0005", "--out", str(tmp_path), "--quiet"], capsys)
+    assert code == 2 and "--stop-time: 0.0005 s is not a whole number of 1 ms communication steps" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+# -- 8. plot on damaged folders; export-ssp into a folder --
+
+def header_only_run(folder, controller="hinf"):
+    """What the tool writes for a run that diverged at t = 0: a marked header, no rows."""
+    folder.mkdir(parents=True)
+    (folder / "timeseries.csv").write_text("# diverged: t = 0.000 s: injected\n" + ",".join(COLUMNS) + "\n")
+    (folder / "run.json").write_text(json.dumps({"controller": controller, "status": "diverged"}))
+
+
+def test_plot_of_a_header_only_run_writes_no_figures_and_says_why(tmp_path, capsys):
+    header_only_run(tmp_path / "run")
+    code, out, err = run_cli(["plot", str(tmp_path / "run")], capsys)
+    assert code == 0 and out == ""
+    assert "no figures, the time series has 0 samples (it diverged at once: t = 0.000 s: injected)" in err
+    assert not (tmp_path / "run" / "figures").exists()
+
+
+def test_plot_of_a_compare_with_one_header_only_run_plots_the_other(tmp_path, capsys):
+    code, out, _ = run_cli(["run", "paper", "--controller", "winf", "--out", str(tmp_path / "r"), *FAST], capsys)
+    compare = tmp_path / "compare"
+    compare.mkdir()
+    Path(out.strip().splitlines()[-1]).rename(compare / "winf")
+    header_only_run(compare / "hinf")
+    code, out, err = run_cli(["plot", str(compare)], capsys)
+    assert code == 0 and len(out.split()) == 3 and "hinf: no figures" in err
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda f: (f / "timeseries.csv").unlink(), "winf/timeseries.csv is missing"),
+    (lambda f: (f / "run.json").write_text("{not json"), "winf/run.json: not readable JSON"),
+    (lambda f: (f / "timeseries.csv").write_bytes(b"\x00\xff garbage\n1,2\n"), "winf/timeseries.csv: not a time series"),
+])
+def test_plot_of_a_damaged_folder_exits_2_naming_the_file(tmp_path, capsys, damage, message):
+    code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path / "r"), *FAST], capsys)
+    folder = tmp_path / "winf"
+    Path(out.strip().splitlines()[-1]).rename(folder)
+    damage(folder)
+    code, _, err = run_cli(["plot", str(tmp_path)], capsys)
+    assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_export_ssp_into_a_folder_is_refused_and_leaves_nothing(tmp_path, capsys):
+    target = tmp_path / "loop.ssp"
+    target.mkdir()
+    code, _, err = run_cli(["export-ssp", "paper", "--out", str(target)], capsys)
+    assert code == 2 and "is a folder" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop.ssp"] and list(target.iterdir()) == []
+
+
+def test_export_ssp_directly_into_a_folder_leaves_no_tmp(tmp_path, fmus):
+    """The library function too: a folder as the target is refused before anything is written."""
+    from cosim import scenario
+    from cosim.ssp import SspExportError, export_ssp
+    target = tmp_path / "loop.ssp"
+    target.mkdir()
+    with pytest.raises(SspExportError, match="is a folder"):
+        export_ssp(scenario.load("paper"), "winf", target, fmus)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop.ssp"]
+
+
+def test_export_does_not_overwrite_a_users_file(tmp_path, capsys):
+    target = tmp_path / "mine.ssp"
+    target.write_text("the user's file\n")
+    code, _, err = run_cli(["export-ssp", "paper", "--out", str(target)], capsys)
+    assert code == 2 and "exists already" in err
+    assert target.read_text() == "the user's file\n"
