@@ -24,7 +24,8 @@ MAX_FILE_BYTES = 1_000_000
 MAX_SEGMENTS = 1000
 MAX_OBSTACLES = 100
 MAX_DISTURBANCES = 1000
-MAX_RRT_ITERATIONS = 20_000
+MAX_RRT_ITERATIONS = 10_000        # per path segment: about 2.4 s when no path exists
+MAX_RRT_TOTAL = 100_000            # over all path segments
 # The name becomes part of a folder name: letters, digits, '.', '_', '-', not starting with '.'.
 SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
 
@@ -311,6 +312,10 @@ def parse(table, source="<scenario>"):
             _check_inside(s, target, planner)
         segments.append(Segment(kind, t0, t1, target))
     _check_inside(start, q0[3:6], planner, key="q[4:6]")
+    n_paths = sum(seg.kind == "path" for seg in segments)
+    if planner.kind == "rrt" and n_paths * planner.max_iterations > MAX_RRT_TOTAL:
+        pl.fail(pl.path("max_iterations"), f"{n_paths} path segments x {planner.max_iterations:,} iterations "
+                f"exceeds the planning budget of {MAX_RRT_TOTAL:,} iterations in all")
 
     disturbances = []
     for i, dist in enumerate(r.get("disturbance", "tables", [], maximum=MAX_DISTURBANCES)):
