@@ -64,7 +64,20 @@ def _load(args):
         s.stop_time = min(s.stop_time, args.stop_time)
     if getattr(args, "link", None):
         s.link.mode = args.link
+    from .link import SerialLink
+    SerialLink(s.link).check_period(s.Ts)    # a link too slow for Ts is bad input, before flying
     return s
+
+
+def _bad_input_errors():
+    """The exceptions that mean the user's input is wrong (exit 2), whatever raises them."""
+    from .link import LinkTooSlow
+    from .results import OutputError
+    from .rrt import PlanningError
+    from .saved_runs import DamagedResults
+    from .scenario import ScenarioError
+    from .ssp import SspExportError
+    return ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults
 
 
 def _fly(s, controller, fmus, quiet, mission=None):
@@ -97,7 +110,7 @@ def _write_run(target, s, controller, result, mission, figures=True):
                 fig.save_figures(folder / "figures", [(controller, result.data)], mission.paths,
                                  obstacles=s.planner.obstacles)
             except Exception as e:
-                problems.append(f"{target / 'figures'}: not written ({_one_line(e)})")
+                problems.append(_write_problem(str(target / "figures"), e))
     return indexes, problems
 
 
@@ -162,6 +175,8 @@ def _compare_one(c, s, fmus, mission, target, args):
     no failure of this run stops the other."""
     try:
         result, _ = _fly(s, c, fmus, args.quiet, mission=mission)
+    except _bad_input_errors():
+        raise
     except Exception as e:
         if args.debug:
             traceback.print_exc()
@@ -225,62 +240,19 @@ def cmd_build(args):
     return EXIT_OK
 
 
-def _plot_runs(root):
-    """(label, data) of every run below a run or compare folder, and notes on the runs that
-    have nothing to plot. Raises UsageError naming the damaged file."""
-    import warnings
-    from .master import COLUMNS
-    from .results import read_timeseries
-    if not root.is_dir():
-        raise UsageError(f"plot: {root} is not a folder (give a run or compare folder)")
-    is_run = (root / "timeseries.csv").exists() or (root / "run.json").exists()
-    folders = [root] if is_run else sorted(p for p in root.iterdir() if p.is_dir() and
-                                           ((p / "timeseries.csv").exists() or (p / "run.json").exists()))
-    if not folders:
-        raise UsageError(f"plot: {root} holds no run (no timeseries.csv or run.json; give a run or compare folder)")
-    runs, notes = [], []
-    for f in folders:
-        meta = {}
-        if (f / "run.json").exists():
-            try:
-                meta = json.loads((f / "run.json").read_text())
-            except (ValueError, OSError) as e:
-                raise UsageError(f"plot: {f / 'run.json'}: not readable JSON ({_one_line(e)})") from None
-            if not isinstance(meta, dict):
-                raise UsageError(f"plot: {f / 'run.json'}: expected a JSON object")
-        label = meta.get("controller", f.name)
-        if meta.get("status") == "failed":
-            notes.append(f"{f}: the run failed ({meta.get('error', 'no reason recorded')}); nothing to plot")
-            continue
-        csv = f / "timeseries.csv"
-        if not csv.exists():
-            raise UsageError(f"plot: {csv} is missing")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")      # numpy warns about a header-only file
-                data, diverged = read_timeseries(csv)
-        except (ValueError, OSError, UnicodeDecodeError) as e:
-            raise UsageError(f"plot: {csv}: not a time series of this tool ({_one_line(e)})") from None
-        if data.size and data.shape[1] != len(COLUMNS):
-            raise UsageError(f"plot: {csv}: {data.shape[1]} columns, expected {len(COLUMNS)}")
-        if data.shape[0] < 2:
-            why = f"it diverged at once: {diverged}" if diverged else "fewer than two samples"
-            notes.append(f"{f}: no figures, the time series has {data.shape[0] if data.size else 0} samples ({why})")
-            continue
-        runs.append((label, data))
-    return runs, notes
-
-
 def cmd_plot(args):
     from .figures import save_figures
+    from .saved_runs import load_runs
     root = Path(args.folder)
-    runs, notes = _plot_runs(root)
+    runs, notes = load_runs(root)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
     if not runs:
         print("note: nothing to plot, no figures written", file=sys.stderr)
         return EXIT_OK
     out = Path(args.out) if args.out else root / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"plot: --out {out} is a file, not a folder")
     try:
         written = save_figures(out, runs)
     except OSError as e:
@@ -436,18 +408,13 @@ def parser():
 
 def main(argv=None):
     from .fmubuild.builder import BuildError
-    from .link import LinkTooSlow
-    from .results import OutputError
-    from .rrt import PlanningError
-    from .scenario import ScenarioError
-    from .ssp import SspExportError
     args = parser().parse_args(argv)
     # SIGTERM takes the path of Ctrl-C, so the cleanup in every finally runs (main thread only).
     handle_term = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if handle_term else None
     try:
         return args.func(args)
-    except (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError) as e:
+    except _bad_input_errors() as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BuildError as e:

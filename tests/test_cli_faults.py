@@ -83,6 +83,16 @@ def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatc
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
 
 
+def test_compare_with_a_link_too_slow_for_ts_is_bad_input_not_two_failed_runs(tmp_path, capsys, monkeypatch):
+    no_flight(monkeypatch)
+    path = tmp_path / "slow.toml"
+    path.write_text((ROOT / "cosim" / "scenarios" / "paper.toml").read_text()
+                    .replace('mode = "lock-step"', 'mode = "free-running"').replace("baud = 115200", "baud = 9600"))
+    code, _, err = run_cli(["compare", str(path), "--out", str(tmp_path / "r"), *FAST], capsys)
+    assert code == 2 and "free-running needs at least" in err
+    assert not (tmp_path / "r").exists() or list((tmp_path / "r").iterdir()) == []
+
+
 # -- 2. output checked before flying; finished runs kept when a later write fails --
 
 @pytest.mark.parametrize("make_out, named", [
@@ -308,6 +318,14 @@ def test_plot_of_a_damaged_folder_exits_2_naming_the_file(tmp_path, capsys, dama
     damage(folder)
     code, _, err = run_cli(["plot", str(tmp_path)], capsys)
     assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_plot_into_a_file_is_refused(tmp_path, capsys):
+    code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path / "r"), *FAST], capsys)
+    (tmp_path / "mine.png").write_text("the user's file\n")
+    code, _, err = run_cli(["plot", out.strip().splitlines()[-1], "--out", str(tmp_path / "mine.png")], capsys)
+    assert code == 2 and "mine.png is a file" in err
+    assert (tmp_path / "mine.png").read_text() == "the user's file\n"
 
 
 def test_export_ssp_into_a_folder_is_refused_and_leaves_nothing(tmp_path, capsys):
