@@ -54,10 +54,12 @@ def _os_message(e, path):
 @contextmanager
 def results_folder(parent, stem):
     """Create a new, uniquely named results folder parent/stem-<time> and check that a file can
-    be written in it, before anything long runs. Yields the folder; on an exception (an
-    interrupt too) it is removed again if nothing was kept in it."""
+    be written in it, before anything long runs. Yields the folder; when the block ends it is
+    removed again if nothing was kept in it (a run that failed, or was interrupted, early)."""
     parent = Path(parent)
     try:
+        if parent.exists() and not parent.is_dir():
+            raise OutputError(f"--out {parent}: is a file, not a folder")
         parent.mkdir(parents=True, exist_ok=True)
         folder = _mkdir_unique(parent, f"{stem}-{timestamp()}")
     except OSError as e:
