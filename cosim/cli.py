@@ -64,8 +64,14 @@ def _load(args):
         s.stop_time = min(s.stop_time, args.stop_time)
     if getattr(args, "link", None):
         s.link.mode = args.link
+    return s
+
+
+def _load_flight(args):
+    """The scenario of a run or compare: a link too slow for Ts is bad input, before flying."""
     from .link import SerialLink
-    SerialLink(s.link).check_period(s.Ts)    # a link too slow for Ts is bad input, before flying
+    s = _load(args)
+    SerialLink(s.link).check_period(s.Ts)
     return s
 
 
@@ -142,7 +148,7 @@ def _write_problem(what, e):
 def cmd_run(args):
     from .mission import Mission
     from .results import results_folder
-    s = _load(args)
+    s = _load_flight(args)
     mission = Mission(s)
     with results_folder(args.out, f"{s.name}-{args.controller}") as target:
         fmus = _fmus(quiet=args.quiet)
@@ -201,7 +207,7 @@ def cmd_compare(args):
     from . import results
     from .indexes import table2
     from .mission import Mission
-    s = _load(args)
+    s = _load_flight(args)
     mission = Mission(s)
     with results.results_folder(args.out, f"{s.name}-compare") as target:
         fmus = _fmus(quiet=args.quiet)
