@@ -224,6 +224,7 @@ def parse(table, source="<scenario>"):
     start = r.sub("start")
     start.unknown({"q"})
     q0 = start.get("q", "numbers", size=9)
+    _check_limits(start, "q", q0, "plant", variable="q0")
 
     ctrl = r.sub("controller", {})
     ctrl.unknown({"Ts", "name", "hinf", "winf"})

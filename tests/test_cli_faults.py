@@ -309,7 +309,8 @@ def test_plot_of_a_compare_with_one_header_only_run_plots_the_other(tmp_path, ca
 @pytest.mark.parametrize("damage, message", [
     (lambda f: (f / "timeseries.csv").unlink(), "winf/timeseries.csv is missing"),
     (lambda f: (f / "run.json").write_text("{not json"), "winf/run.json: not readable JSON"),
-    (lambda f: (f / "timeseries.csv").write_bytes(b"\x00\xff garbage\n1,2\n"), "winf/timeseries.csv: not a time series"),
+    (lambda f: (f / "timeseries.csv").write_bytes(b"\x00\xff garbage\n1,2\n"),
+     "winf/timeseries.csv: not a time series"),
 ])
 def test_plot_of_a_damaged_folder_exits_2_naming_the_file(tmp_path, capsys, damage, message):
     code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path / "r"), *FAST], capsys)

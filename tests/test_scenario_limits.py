@@ -37,7 +37,8 @@ def test_a_parameter_the_plant_fmu_refuses_is_refused_by_the_checker(parameter, 
     with FmuInstance(fmus["plant"], "plant") as plant, pytest.raises(FmuError):
         plant.initialize(**parameter_values("default", **{parameter.name: bad}))
     value = bad if parameter.size > 1 else bad[0]
-    refused(f"plant.{parameter.name}: must be positive (the plant FMU refuses 0.0)", **{f"plant.{parameter.name}": value})
+    refused(f"plant.{parameter.name}: must be positive (the plant FMU refuses 0.0)",
+            **{f"plant.{parameter.name}": value})
 
 
 def test_gamma_below_the_hinf_bound_is_refused_as_the_fmu_does(fmus):
