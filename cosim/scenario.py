@@ -208,12 +208,15 @@ def communication_step():
 
 
 def check_on_grid(value, name, source):
-    """Raise ScenarioError unless value (s) is a whole number of communication steps."""
+    """Raise ScenarioError unless value (s) is a whole number of communication steps (the
+    master's own test, so the two cannot disagree)."""
+    from .master import _ticks
     h = communication_step()
-    n = round(value / h)
-    if abs(n * h - value) > 1e-9 * max(1.0, abs(value)):
+    try:
+        _ticks(value, h)
+    except ValueError:
         raise ScenarioError(f"scenario {source}: {name}: {value!r} s is not a whole number of "
-                            f"{h * 1e3:g} ms communication steps")
+                            f"{h * 1e3:g} ms communication steps") from None
 
 
 def parse(table, source="<scenario>"):
