@@ -24,7 +24,7 @@ MAX_FILE_BYTES = 1_000_000
 MAX_SEGMENTS = 1000
 MAX_OBSTACLES = 100
 MAX_DISTURBANCES = 1000
-MAX_RRT_ITERATIONS = 10_000        # per path segment: about 2.4 s when no path exists
+MAX_RRT_ITERATIONS = 10_000        # per path segment: about 2.4 s when no path exists (benchmarks/)
 MAX_RRT_TOTAL = 100_000            # over all path segments
 # The name becomes part of a folder name: letters, digits, '.', '_', '-', not starting with '.'.
 SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
