@@ -232,6 +232,35 @@ def test_sigterm_while_writing_leaves_no_temporary_folder(tmp_path):
     assert read_timeseries(folder / "hinf" / "timeseries.csv")[0].shape[0] == SAMPLES_05
 
 
+SLOW_FLIGHT = """
+import sys, time
+sys.path.insert(0, {root!r})
+from cosim import run
+def run_scenario(*a, **k):
+    print("flying", flush=True)
+    time.sleep(60)
+run.run_scenario = run_scenario
+from cosim.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_during_the_flight_leaves_nothing(tmp_path, sig, code):
+    out = tmp_path / "results"
+    p = subprocess.Popen([sys.executable, "-c", SLOW_FLIGHT.format(root=str(ROOT)), "run", "paper",
+                          "--out", str(out), *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "flying"
+        assert len(list(out.iterdir())) == 1        # the run's folder, made before the flight
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=30)
+    finally:
+        p.kill()
+    assert p.returncode == code, err
+    assert list(out.iterdir()) == []
+
+
 # -- 5. exit codes --
 
 def test_internal_error_exits_3_with_one_line_and_debug_shows_the_traceback(tmp_path, capsys, monkeypatch):
