@@ -3,7 +3,8 @@
 import argparse
 import sys
 
-from cosim.fmubuild.builder import FMU_NAMES, BuildError, build_all
+from cosim.artifacts import FMU_NAMES, build_all
+from cosim.fmubuild.builder import BuildError
 
 
 def main(argv=None):

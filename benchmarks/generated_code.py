@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 
 import numpy as np
 
@@ -18,7 +19,8 @@ sys.path.insert(0, str(ROOT))
 
 from cosim import hinf, winf  # noqa: E402
 from cosim.equilibrium import hover_equilibrium  # noqa: E402
-from cosim.fmubuild.builder import FMI_HEADERS, build_all, load_definition  # noqa: E402
+from cosim.artifacts import build_all  # noqa: E402
+from cosim.fmubuild.builder import FMI_HEADERS, load_definition  # noqa: E402
 from cosim.fmu_instance import FmuInstance  # noqa: E402
 from cosim.parameters import parameter_vector  # noqa: E402
 
@@ -86,11 +88,13 @@ def main():
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
     print(f"{'function':<20}{'operations':>12}{'C loop (us)':>14}{'goal (us)':>11}")
     for name in ("plant", "hinf", "winf"):
-        sources = ROOT / "build" / name / "sources"
-        for f in load_definition(name).functions():
-            if f.name() in GOALS_US:
-                us = c_loop_us(f, sources, inputs_for(f.name()))
-                print(f"{f.name():<20}{f.n_instructions():>12}{us:>14.3f}{GOALS_US[f.name()]:>11.1f}")
+        with tempfile.TemporaryDirectory() as tmp:   # the generated C, as the FMU ships it
+            with zipfile.ZipFile(fmus[name]) as z:
+                z.extractall(tmp, [n for n in z.namelist() if n.startswith("sources/")])
+            for f in load_definition(name).functions():
+                if f.name() in GOALS_US:
+                    us = c_loop_us(f, Path(tmp) / "sources", inputs_for(f.name()))
+                    print(f"{f.name():<20}{f.n_instructions():>12}{us:>14.3f}{GOALS_US[f.name()]:>11.1f}")
     print(f"plant FMU, 1-ms doStep calls through ctypes: {fmu_plant_us(fmus['plant'], 1e-3, 20000):.3f} us per RK4 step")
     print(f"plant FMU, 1-s doStep calls (1000 RK4 steps): {fmu_plant_us(fmus['plant'], 1.0, 20):.3f} us per RK4 step")
 

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cosim import scenario  # noqa: E402
-from cosim.fmubuild.builder import build_all  # noqa: E402
+from cosim.artifacts import build_all  # noqa: E402
 from cosim.mission import Mission  # noqa: E402
 from cosim.run import run_scenario  # noqa: E402
 

@@ -9,7 +9,7 @@ EXIT_DIVERGED, EXIT_BAD_INPUT = 1, 2
 
 
 def _fmus(force=False, quiet=False):
-    from .fmubuild.builder import build_all
+    from .artifacts import build_all
     return {r.name: r.path for r in build_all(force=force, log=(lambda *_: None) if quiet else
                                               (lambda m: print(m, file=sys.stderr)))}
 

@@ -1,6 +1,6 @@
 """One closed-loop run of a scenario with one controller: FMUs instantiated with the
 scenario's parameters, the mission sampled, the master run."""
-from . import hinf, winf
+from .tuning import hinf, winf
 from .fmu_instance import FmuInstance
 from .link import SerialLink
 from .master import run_loop

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 import tomllib
 
-from . import hinf, winf
+from .tuning import hinf, winf
 from .link import MODES, LinkSettings
 from .parameters import PARAMETER_SETS
 

@@ -6,7 +6,7 @@ import tempfile
 import zipfile
 from xml.sax.saxutils import quoteattr
 
-from .fmubuild.builder import build_fmu
+from .artifacts import mission_fmu
 from .run import controller_tuning, model_parameters
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
@@ -154,7 +154,7 @@ def export_ssp(scenario, controller, path, fmus, h=1e-3):
     check_expressible(scenario, h)
     path = Path(path)
     with tempfile.TemporaryDirectory() as tmp:
-        fmus = {**fmus, "mission": build_fmu("mission", tmp, scenario=scenario).path}
+        fmus = {**fmus, "mission": mission_fmu(scenario, tmp)}
         tmp_ssp = path.with_suffix(".ssp.tmp")
         with zipfile.ZipFile(tmp_ssp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, fmus))

@@ -10,18 +10,8 @@ import casadi as ca
 import numpy as np
 
 from .laws import S as STAB, sample_function
+from .tuning.winf import DEFAULT_TUNING, N, TUNING_NAMES  # noqa: F401 (the law's public names)
 
-N = 7
-TUNING_NAMES = ("Y0", "Y1", "L0", "L1", "L2", "L3")
-DEFAULT_TUNING = {
-    "Y0": [50.0, 50.0],
-    "Y1": [1.0, 1.0],
-    "L0": [0.35, 0.001, 0.001, 0.001, 0.05, 0.08, 0.08],
-    "L1": [1.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1],
-    # The printed list has six entries; b3's is taken equal to b2's (spec).
-    "L2": [0.1, 0.01, 0.01, 1.0, 0.1, 0.1, 0.1],
-    "L3": [0.01] * 7,
-}
 # What the sampled law reads: Y0, Y1, L3 and the Riccati solution Qw, Kw, F.
 LAW_TUNING = (("Y0", 2), ("Y1", 2), ("L3", N), ("Qw", N), ("Kw", N), ("F", N))
 

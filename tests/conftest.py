@@ -11,5 +11,5 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 @pytest.fixture(scope="session")
 def fmus():
     """The project's FMUs, built from source (an up-to-date build is reused)."""
-    from cosim.fmubuild.builder import build_all
+    from cosim.artifacts import build_all
     return {r.name: r.path for r in build_all(log=lambda *_: None)}

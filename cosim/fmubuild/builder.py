@@ -1,35 +1,42 @@
 """Build one FMU from its definition: generate C with CasADi, write modelDescription.xml and
-the C tables, compile the linux64 binary, and zip a binary + source FMU."""
+the C tables, compile the linux64 binary, and zip a binary + source FMU.
+
+Every build works in a private temporary folder, holds a lock on its target, and puts only
+the finished archive in place (one rename), so a reader sees the old FMU or the new one,
+never a half-built tree, and nothing but the archive is ever written next to it."""
 from dataclasses import dataclass
+from functools import cache
 import hashlib
-import importlib.util
 import os
 from pathlib import Path
+import secrets
 import shutil
 import subprocess
+import tempfile
+import types
 import zipfile
 
 import casadi as ca
 import fmpy
 
 from .. import __version__
+from ..build_paths import CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
+from .file_lock import exclusive, lock_file_for
 from .model_description import model_description
+from .source_closure import python_sources
 from .variables import expand, first_vr
 
-ROOT = Path(__file__).resolve().parents[2]
-FMU_DIR = ROOT / "fmu"
-COMMON_DIR = FMU_DIR / "common"
 COMMON_SOURCES = ["fmi2_functions.c", "instance.c", "fmu_state.c"]
 FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
 OWN_CFLAGS = ["-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 # CasADi's generated code leaves some arguments unused; nothing else is relaxed.
 GENERATED_CFLAGS = ["-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter"]
-FMU_NAMES = ("plant", "hinf", "winf", "mission")
-MISSION_MODULES = ("scenario", "mission", "rrt", "trajectory", "link")
-# The Python modules the generated C comes from: a change elsewhere (CLI, master) rebuilds nothing.
-MODEL_MODULES = ("__init__", "model", "parameters", "laws", "hinf", "winf")
+CODEC_CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=c99", *OWN_CFLAGS]
+# An FMU made here carries the digest of its inputs in the archive comment: the freshness
+# check reads it from the very file it vouches for, so the two cannot disagree.
+DIGEST_MARK = "uam-cosim inputs sha256 "
 
 
 class BuildError(RuntimeError):
@@ -44,12 +51,14 @@ class BuildResult:
 
 
 def load_definition(name):
-    path = FMU_DIR / name / "definition.py"
+    """fmu/<name>/definition.py as a module, run without writing bytecode next to it (an
+    installed package's folder is not ours to write)."""
+    path = c_sources_dir() / name / "definition.py"
     if not path.exists():
         raise BuildError(f"no FMU named {name!r}: {path} does not exist")
-    spec = importlib.util.spec_from_file_location(f"fmu_definition_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = types.ModuleType(f"fmu_definition_{name}")
+    module.__file__ = str(path)
+    exec(compile(path.read_text(), str(path), "exec"), module.__dict__)
     return module
 
 
@@ -67,23 +76,61 @@ def _check_parameter_block(definition):
         expected += p.size
 
 
-def _inputs_digest(name, scenario=None):
-    """Hash of everything an FMU is built from: skip the build when it is unchanged."""
-    h = hashlib.sha256(__version__.encode())
-    if name == "mission":   # the table: the scenario file and the code that plans it
-        h.update(repr(scenario).encode())
-        for m in MISSION_MODULES:
-            h.update((ROOT / "cosim" / f"{m}.py").read_bytes())
-        h.update((ROOT / "cosim" / "scenarios" / "paper.toml").read_bytes())
-    model_sources = [ROOT / "cosim" / f"{m}.py" for m in MODEL_MODULES]
-    files = model_sources + sorted((ROOT / "cosim" / "fmubuild").glob("*.py")) + \
-        sorted((FMU_DIR / name).glob("*")) + sorted(COMMON_DIR.glob("*"))
+def _c_files(definition):
+    """The C files an FMU's sources/ holds (flat, so it rebuilds anywhere with one -I)."""
+    common = c_sources_dir() / "common"
+    return [common / s for s in COMMON_SOURCES] + sorted(common.glob("*.h")) + \
+        [c_sources_dir() / s for s in definition.C_SOURCES]
+
+
+@cache
+def _compiler_version():
+    proc = subprocess.run(["gcc", "--version"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"gcc --version failed: {proc.stderr}")
+    return proc.stdout.splitlines()[0]
+
+
+def _digest_files(h, files, root):
+    """Names relative to root (the same in a checkout and an installed package) and contents."""
     for f in files:
-        if f.is_file() and "__pycache__" not in f.parts:
-            h.update(str(f.relative_to(ROOT)).encode())
-            h.update(f.read_bytes())
-    h.update(ca.__version__.encode())
+        h.update(Path(f).relative_to(root).as_posix().encode() + b"\0")
+        h.update(Path(f).read_bytes())
+
+
+def inputs_digest(definition, resources):
+    """Hash of everything an FMU is built from: its C sources, the Python modules its code and
+    description come from (followed through their imports), the files in its resources/ (the
+    mission table) and the tools. Parameters' defaults live in those modules."""
+    h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} {_compiler_version()}".encode())
+    h.update(" ".join(OWN_CFLAGS + GENERATED_CFLAGS).encode())
+    # fmu/ sits in the checkout and cosim/_c_sources in an installed package: both under PACKAGE_DIR.parent
+    _digest_files(h, python_sources(definition.__file__, __file__), PACKAGE_DIR.parent)
+    _digest_files(h, _c_files(definition), c_sources_dir())
+    if resources.is_dir():
+        _digest_files(h, sorted(f for f in resources.rglob("*") if f.is_file()), resources)
     return h.hexdigest()
+
+
+def recorded_digest(fmu_path):
+    """The inputs digest an FMU built here carries, or None (missing, unreadable, not ours)."""
+    try:
+        with zipfile.ZipFile(fmu_path) as z:
+            comment = z.comment.decode("ascii", "replace")
+    except (OSError, zipfile.BadZipFile):
+        return None
+    return comment[len(DIGEST_MARK):] if comment.startswith(DIGEST_MARK) else None
+
+
+def made_by_uam_cosim(path):
+    """True for an FMU this project built (any version: its modelDescription names us as the
+    generation tool); such a file holds nothing that a rebuild does not make again."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            head = z.read("modelDescription.xml")[:2000].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False
+    return 'generationTool="uam-cosim ' in head
 
 
 def _generate_c(definition, out_dir):
@@ -103,10 +150,9 @@ def _generate_c(definition, out_dir):
     return sizes
 
 
-def _compile(sources_dir, own_sources, generated_sources, binary):
+def _compile(sources_dir, own_sources, generated_sources, binary, obj_dir):
     objects = []
-    obj_dir = binary.parent / "obj"
-    obj_dir.mkdir(parents=True, exist_ok=True)
+    obj_dir.mkdir()
     for src, flags in [(s, OWN_CFLAGS) for s in own_sources] + [(s, GENERATED_CFLAGS) for s in generated_sources]:
         obj = obj_dir / (Path(src).stem + ".o")
         cmd = ["gcc", "-c", "-O2", "-fPIC", "-fvisibility=hidden", "-std=c99", *flags,
@@ -114,7 +160,6 @@ def _compile(sources_dir, own_sources, generated_sources, binary):
         _run(cmd)
         objects.append(str(obj))
     _run(["gcc", "-shared", "-o", str(binary), *objects, "-lm"])
-    shutil.rmtree(obj_dir)
 
 
 def _run(cmd):
@@ -123,79 +168,103 @@ def _run(cmd):
         raise BuildError(f"command failed: {' '.join(cmd)}\n{proc.stderr}")
 
 
-def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
-    """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: build/); skips an
-    up-to-date FMU. `scenario` is the one the mission FMU plays (default: paper)."""
-    out_dir = Path(out_dir or ROOT / "build")
-    fmu_name = fmu_name or name
-    fmu_path = out_dir / f"{fmu_name}.fmu"
-    stamp = out_dir / fmu_name / ".inputs-digest"
-    digest = _inputs_digest(name, scenario)
-    if not force and fmu_path.exists() and stamp.exists() and stamp.read_text() == digest:
-        return BuildResult(name, fmu_path, False)
-    definition = load_definition(name)
-    if definition.IDENTIFIER != name:
-        raise BuildError(f"fmu/{name}/definition.py declares IDENTIFIER {definition.IDENTIFIER!r}")
-    _check_parameter_block(definition)
+def _unique_sibling(path):
+    """A name next to `path` that no other process or earlier call uses."""
+    return path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
 
-    work = out_dir / fmu_name
-    if work.exists():
-        shutil.rmtree(work)
+
+def _put_in_place(tmp, target, may_replace):
+    """Rename the finished file over `target`; refuse to replace a file this build did not make."""
+    if target.exists() and not may_replace(target):
+        tmp.unlink()
+        raise FileExistsError(f"{target} exists and was not made by this build; it is left as it "
+                              "was (remove it or choose another output)")
+    os.replace(tmp, target)
+
+
+def _archive(tree, fmu_path, digest):
+    tmp = _unique_sibling(fmu_path)
+    try:
+        with open(tmp, "xb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
+            for item in sorted(tree.rglob("*")):
+                if item.is_file():
+                    z.write(item, item.relative_to(tree).as_posix())
+            z.comment = (DIGEST_MARK + digest).encode()
+        _put_in_place(tmp, fmu_path, made_by_uam_cosim)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _build_tree(definition, work, obj_dir):
+    """Sources, generated C, modelDescription.xml and the binary into `work` (resources/ is
+    already there for an FMU that has them)."""
     sources = work / "sources"
-    sources.mkdir(parents=True)
-    # sources/ is flat, so the FMU rebuilds anywhere with one include path.
-    for f in [COMMON_DIR / s for s in COMMON_SOURCES] + sorted(COMMON_DIR.glob("*.h")) + \
-            [FMU_DIR / s for s in definition.C_SOURCES]:
+    sources.mkdir()
+    for f in _c_files(definition):
         shutil.copy2(f, sources / f.name)
     sizes = _generate_c(definition, sources)
     generated = ["model_generated.c"] if sizes else []
-    if hasattr(definition, "resources"):
-        from .. import scenario as scenarios
-        (work / "resources").mkdir()
-        definition.resources(scenario or scenarios.load(definition.DEFAULT_SCENARIO), work / "resources")
     own = COMMON_SOURCES + [Path(s).name for s in definition.C_SOURCES]
     xml, guid = model_description(definition, own + generated, f"uam-cosim {__version__} (CasADi {ca.__version__})")
     header = variables_header(definition, guid)
     header = header.replace("#endif\n", "".join(f"#define {k} {v}\n" for k, v in sizes.items()) + "#endif\n")
     (sources / "model_variables.h").write_text(header)
     (work / "modelDescription.xml").write_text(xml)
-    binary = work / "binaries" / "linux64" / f"{name}.so"
+    binary = work / "binaries" / "linux64" / f"{definition.IDENTIFIER}.so"
     binary.parent.mkdir(parents=True)
-    _compile(sources, own, generated, binary)
+    _compile(sources, own, generated, binary, obj_dir)
 
-    tmp = fmu_path.with_suffix(".fmu.tmp")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        for f in sorted(work.rglob("*")):
-            if f.is_file() and f.name != ".inputs-digest":
-                z.write(f, f.relative_to(work).as_posix())
-    os.replace(tmp, fmu_path)
-    stamp.write_text(digest)
+
+def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
+    """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: the build home) unless
+    the FMU there was built from the same inputs. `scenario` is the one the mission FMU plays
+    (required for it). Replaces only an FMU this build made; writes nothing else into out_dir."""
+    definition = load_definition(name)
+    if definition.IDENTIFIER != name:
+        raise BuildError(f"{name}/definition.py declares IDENTIFIER {definition.IDENTIFIER!r}")
+    has_resources = hasattr(definition, "resources")
+    if has_resources and scenario is None:
+        raise BuildError(f"the {name} FMU plays a scenario: pass one")
+    _check_parameter_block(definition)
+    home = build_home()
+    out_dir = Path(out_dir) if out_dir else home
+    fmu_path = out_dir / f"{fmu_name or name}.fmu"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (home / "work").mkdir(parents=True, exist_ok=True)
+    with exclusive(lock_file_for(fmu_path, home)):
+        scratch = Path(tempfile.mkdtemp(prefix=f"{name}-", dir=home / "work"))   # ours alone
+        try:
+            work = scratch / "fmu"
+            work.mkdir()
+            if has_resources:
+                (work / "resources").mkdir()
+                definition.resources(scenario, work / "resources")
+            digest = inputs_digest(definition, work / "resources")
+            if not force and recorded_digest(fmu_path) == digest:
+                return BuildResult(name, fmu_path, False)
+            _build_tree(definition, work, scratch / "obj")
+            _archive(work, fmu_path, digest)
+        finally:
+            shutil.rmtree(scratch)
     return BuildResult(name, fmu_path, True)
 
 
-def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
-    results = []
-    for name in names:
-        if not (FMU_DIR / name / "definition.py").exists():
-            continue
-        result = build_fmu(name, out_dir, force)
-        log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}")
-        results.append(result)
-    return results
-
-
-LINK_CODEC_SOURCE = ROOT / "cosim" / "link_codec.c"
-
-
 def build_link_codec(out_dir=None):
-    """The master's frame codec (cosim/link_codec.c) as build/link_codec.so; skipped when fresh."""
-    out_dir = Path(out_dir or ROOT / "build")
-    lib = out_dir / "link_codec.so"
-    if lib.exists() and lib.stat().st_mtime >= LINK_CODEC_SOURCE.stat().st_mtime:
+    """The master's frame codec (cosim/link_codec.c) as a shared library named by the hash of
+    its source, flags and compiler: an existing file of that name is the right one."""
+    out_dir = Path(out_dir) if out_dir else build_home()
+    h = hashlib.sha256(CODEC_SOURCE.read_bytes())
+    h.update(" ".join(CODEC_CFLAGS + [_compiler_version()]).encode())
+    lib = out_dir / f"link_codec-{h.hexdigest()[:16]}.so"
+    if lib.exists():
         return lib
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = lib.with_suffix(f".{os.getpid()}.tmp")
-    _run(["gcc", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=c99", *OWN_CFLAGS,
-          str(LINK_CODEC_SOURCE), "-o", str(tmp)])
-    os.replace(tmp, lib)
+    with exclusive(lock_file_for(lib, out_dir)):
+        if not lib.exists():
+            tmp = _unique_sibling(lib)
+            try:
+                _run(["gcc", *CODEC_CFLAGS, str(CODEC_SOURCE), "-o", str(tmp)])
+                os.replace(tmp, lib)
+            finally:
+                tmp.unlink(missing_ok=True)
     return lib

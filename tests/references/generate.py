@@ -10,7 +10,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1]))
 sys.path.insert(0, str(HERE.parent))
 
-from cosim.fmubuild.builder import build_all  # noqa: E402
+from cosim.artifacts import build_all  # noqa: E402
 from plant_scenarios import OUTPUTS, SCENARIOS  # noqa: E402
 
 

@@ -1,0 +1,40 @@
+"""What the runtime needs from the build, built if needed: the FMUs and the frame codec.
+
+The one door from runtime modules into cosim.fmubuild (which loads CasADi and gcc): it is
+entered only when a function here is called, never at import time, and the scenario a
+mission FMU plays is handed to the builder from here."""
+FMU_NAMES = ("plant", "hinf", "winf", "mission")
+DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays
+
+
+def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
+    """Build (or find up to date) each named FMU; [BuildResult]. Default folder: the build home."""
+    from .fmubuild.builder import build_fmu
+    results = []
+    for name in names:
+        result = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None)
+        log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}")
+        results.append(result)
+    return results
+
+
+def fmus(force=False):
+    """{name: path} of the project's FMUs in the build home, built if needed."""
+    return {r.name: r.path for r in build_all(force=force, log=lambda *_: None)}
+
+
+def mission_fmu(scenario, out_dir, fmu_name="mission"):
+    """A mission FMU that plays `scenario`, built into out_dir; its path."""
+    from .fmubuild.builder import build_fmu
+    return build_fmu("mission", out_dir, scenario=scenario, fmu_name=fmu_name).path
+
+
+def link_codec():
+    """The frame codec's shared library, built if needed; its path."""
+    from .fmubuild.builder import build_link_codec
+    return build_link_codec()
+
+
+def _default_scenario():
+    from . import scenario
+    return scenario.load(DEFAULT_SCENARIO)

@@ -1,0 +1,94 @@
+"""The build never deletes what it did not make, and concurrent builds and runs each see a
+finished FMU: builds work in private folders, lock their target, and rename only the archive."""
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+import zipfile
+
+import pytest
+
+from cosim.fmu_instance import FmuInstance
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _env(build_home):
+    return {**os.environ, "PYTHONPATH": str(ROOT), "UAM_COSIM_BUILD_DIR": str(build_home)}
+
+
+def _build(out, *args, env):
+    """`python3 build.py --out OUT ARGS` as a separate process."""
+    return subprocess.Popen([sys.executable, str(ROOT / "build.py"), "--out", str(out), *args], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _finished(proc, timeout=240):
+    out, _ = proc.communicate(timeout=timeout)
+    return proc.returncode, out
+
+
+def _steps(path):
+    """The FMU instantiates, initializes with its defaults and takes a step."""
+    with FmuInstance(path) as fmu:
+        fmu.initialize()
+        fmu.do_step(0.0, 4e-3)
+    return True
+
+
+def test_export_mission_leaves_a_same_named_folder_alone(tmp_path):
+    """--out results.fmu once deleted results/ (the builder used it as its work folder)."""
+    from cosim.cli import main
+    runs = tmp_path / "results" / "paper-compare-1"
+    runs.mkdir(parents=True)
+    (runs / "timeseries.csv").write_text("t,x\n0,1\n")
+    assert main(["export-mission", "paper", "--out", str(tmp_path / "results.fmu")]) == 0
+    assert (runs / "timeseries.csv").read_text() == "t,x\n0,1\n"
+    # nothing but the requested file was added next to it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results", "results.fmu"]
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["paper-compare-1"]
+    assert "resources/mission_table.txt" in zipfile.ZipFile(tmp_path / "results.fmu").namelist()
+
+
+def test_export_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys):
+    from cosim.cli import main
+    mine = tmp_path / "mine.fmu"
+    mine.write_bytes(b"a user's own file")
+    assert main(["export-mission", "paper", "--out", str(mine)]) == 2
+    assert mine.read_bytes() == b"a user's own file"
+    assert "was not made by this build" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.fmu"]
+
+
+def test_two_forced_builds_at_once_both_succeed(tmp_path):
+    out = tmp_path / "fmus"
+    env = _env(tmp_path / "home")
+    first, second = (_build(out, "--force", "winf", env=env) for _ in range(2))
+    for proc in (first, second):
+        code, log = _finished(proc)
+        assert code == 0, log
+    assert _steps(out / "winf.fmu")
+    assert sorted(p.name for p in out.iterdir()) == ["winf.fmu"]
+
+
+def test_a_run_during_a_forced_build_flies_finished_fmus(tmp_path, fmus):
+    """The run's own build check waits for the forced build's lock, then finds the FMUs fresh."""
+    out = tmp_path / "fmus"
+    out.mkdir()
+    env = _env(tmp_path / "home")
+    for name in ("plant", "winf"):   # an up-to-date start, as a user has after `build`
+        (out / f"{name}.fmu").write_bytes(Path(fmus[name]).read_bytes())
+    forced = _build(out, "--force", "plant", "winf", env=env)
+    time.sleep(1.5)   # the forced build is generating the plant's code by now (it takes several s)
+    assert forced.poll() is None, "the forced build ended before the run started: the test proves nothing"
+    fly = (f"from cosim import scenario; from cosim.run import run_scenario; s = scenario.load('paper'); "
+           f"s.stop_time = 0.5; r, _ = run_scenario(s, 'winf', {{'plant': r'{out / 'plant.fmu'}', "
+           f"'winf': r'{out / 'winf.fmu'}'}}); assert not r.diverged; print('flew', len(r.data))")
+    run = subprocess.run(f"{sys.executable} build.py --out {out} plant winf && {sys.executable} -c \"{fly}\"",
+                         shell=True, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "flew" in run.stdout
+    code, log = _finished(forced)
+    assert code == 0, log
+    assert _steps(out / "plant.fmu")
