@@ -1,0 +1,59 @@
+"""The user's path with a non-editable install: build the wheel, install it alone into a fresh
+virtual environment (numpy, CasADi, fmpy come from the machine), and fly the paper's mission
+from an unrelated folder, with the build cache in a temporary folder."""
+import json
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(cmd, **kw):
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=600, **kw)
+    assert proc.returncode == 0, f"{' '.join(map(str, cmd))} exited {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
+    return proc.stdout
+
+
+def _files(folder):
+    return {p.relative_to(folder) for p in folder.rglob("*")}
+
+
+def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
+    # A copy of the sources, so the build's own build/ and egg-info stay out of the checkout.
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(ROOT / "pyproject.toml", src)
+    for folder in ("cosim", "fmu"):
+        shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", tmp_path / "dist", src])
+    wheel, = (tmp_path / "dist").glob("uam_cosim-*.whl")
+
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", "--system-site-packages", venv])
+    _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel])
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "UAM_COSIM_BUILD_DIR")}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where, version = _run([venv / "bin" / "python", "-c", "import cosim; print(cosim.__file__, cosim.__version__)"],
+                          cwd=elsewhere, env=env).split()
+    package = Path(where).parent
+    assert package.is_relative_to(venv), f"cosim imported from {package}, not from the installed wheel"
+    installed = _files(package)
+
+    _run([venv / "bin" / "uam-cosim", "compare", "paper", "--stop-time", "2", "--no-figures", "--quiet"],
+         cwd=elsewhere, env=env)
+
+    compare, = (elsewhere / "results").glob("paper-compare-*")
+    table = json.loads((compare / "table2.json").read_text())
+    assert table["completed"] and len(table["rows"]) == 8
+    for controller in ("hinf", "winf"):
+        last = (compare / controller / "timeseries.csv").read_text().splitlines()[-1]
+        assert abs(float(last.split(",")[0]) - 2.0) < 1e-9   # the run reached --stop-time
+    cache = tmp_path / "cache" / "uam-cosim" / version
+    assert {p.name for p in cache.glob("*.fmu")} == {"plant.fmu", "hinf.fmu", "winf.fmu", "mission.fmu"}
+    assert _files(package) == installed, "the run wrote into the installed package"
+
