@@ -1,8 +1,6 @@
-"""What the runtime needs from the build, built if needed: the FMUs and the frame codec.
-
-The one door from runtime modules into cosim.fmubuild (which loads CasADi and gcc): it is
-entered only when a function here is called, never at import time, and the scenario a
-mission FMU plays is handed to the builder from here."""
+"""The FMUs, built if needed: the runtime's door into cosim.fmubuild (which loads CasADi),
+entered only when a function here is called, never at import time. The scenario a mission
+FMU plays is handed to the builder from here. (The codec's door is codec_library.py.)"""
 FMU_NAMES = ("plant", "hinf", "winf", "mission")
 DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays
 
@@ -27,12 +25,6 @@ def mission_fmu(scenario, out_dir, fmu_name="mission"):
     """A mission FMU that plays `scenario`, built into out_dir; its path."""
     from .fmubuild.builder import build_fmu
     return build_fmu("mission", out_dir, scenario=scenario, fmu_name=fmu_name).path
-
-
-def link_codec():
-    """The frame codec's shared library, built if needed; its path."""
-    from .fmubuild.builder import build_link_codec
-    return build_link_codec()
 
 
 def _default_scenario():

@@ -33,7 +33,7 @@ def _codec():
     """The C codec (cosim/link_codec.c), built on first use."""
     global _LIB
     if _LIB is None:
-        from .artifacts import link_codec as build_link_codec
+        from .codec_library import link_codec as build_link_codec
         lib = ctypes.CDLL(str(build_link_codec()))
         u8p, dp = ctypes.POINTER(ctypes.c_uint8), ctypes.POINTER(ctypes.c_double)
         lib.link_fletcher16.argtypes, lib.link_fletcher16.restype = [u8p, ctypes.c_size_t], ctypes.c_uint
