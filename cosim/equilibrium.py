@@ -1,4 +1,4 @@
-"""Hover equilibria of the UAM: q'' = 0 at q' = 0 solved by Newton (spec model.md, "Hover")."""
+"""Hover equilibria of the UAM: q'' = 0 at q' = 0 solved by Newton (docs/model.md#hover)."""
 import casadi as ca
 import numpy as np
 

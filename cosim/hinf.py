@@ -1,5 +1,5 @@
 """The nonlinear H-infinity law (Raffo et al. 2011; paper eqs. 11-28, Appendix A, as checked
-in spec controllers.md).
+in docs/controllers.md#hinf).
 
 a = [0; q_cr''] - K_D [q_s'; e'] - K_P [0; e] - K_I [0; int e]
 

@@ -1,4 +1,4 @@
-"""Performance indexes of Table 2 (spec controllers.md, "Performance indexes")."""
+"""Performance indexes of Table 2 (docs/controllers.md#performance-indexes)."""
 import numpy as np
 
 from .laws import wrap_angle

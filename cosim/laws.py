@@ -1,5 +1,5 @@
-"""What both control laws share (spec controllers.md, "Common structure" and "Discrete-time
-realisation"): the tracking error with yaw wrap, the trapezoidal integral, and the
+"""What both control laws share (docs/controllers.md#common-structure and
+docs/controllers.md#sampled-realization): the tracking error with yaw wrap, the trapezoidal integral, and the
 computed-torque map Gamma = pinv(B) (M a + C q' + G)."""
 import math
 

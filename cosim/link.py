@@ -1,4 +1,4 @@
-"""The serial link between plant and controller (spec cosim.md, "The serial link").
+"""The serial link between plant and controller (docs/link.md#the-serial-link).
 
 Frames as ProVANT's HIL server makes them: 0x7E flags, 0x7D escapes (next byte XOR 0x20), a
 type byte, a float32 little-endian payload and a Fletcher-16 checksum over type and payload.

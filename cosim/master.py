@@ -1,5 +1,5 @@
 """The master algorithm: plant and controller FMUs joined through the serial-link model on a
-fixed communication grid (spec cosim.md).
+fixed communication grid (docs/link.md#the-loop).
 
 Time is counted in ticks of the communication step h. The controller samples every Ts; in
 lock-step its command applies from the sampling instant on, free-running it arrives after

@@ -1,4 +1,4 @@
-"""A scenario's reference and disturbance (spec cosim.md, "The mission").
+"""A scenario's reference and disturbance (docs/mission.md).
 
 Three channels, yaw, position and arm, each a timeline of pieces that start and end at rest:
 paths planned by the RRT (or straight) and timed by a spline, minimum-jerk moves, holds.

@@ -1,4 +1,4 @@
-"""The aerial manipulator's equations of motion, written once in CasADi (spec model.md).
+"""The aerial manipulator's equations of motion, written once in CasADi (docs/model.md).
 
 M(q) q'' + C(q, q') q' + G(q) = B(q) Gamma + delta
 
@@ -52,7 +52,7 @@ def rpy_rotation(roll, pitch, yaw):
 
 
 def euler_rate_matrix(phi, theta):
-    """W_eta: body angular velocity from ZYX Euler rates (spec: -sin(theta) in row 1)."""
+    """W_eta: body angular velocity from ZYX Euler rates (-sin(theta) in row 1: docs/departures.md#d-euler-rates)."""
     return ca.vertcat(
         ca.horzcat(1, 0, -ca.sin(theta)),
         ca.horzcat(0, ca.cos(phi), ca.sin(phi) * ca.cos(theta)),

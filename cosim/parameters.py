@@ -1,4 +1,4 @@
-"""The physical parameters of the UAM (paper Table 1, spec model.md) and their order.
+"""The physical parameters of the UAM (paper Table 1, docs/model.md#parameters) and their order.
 
 The order of MODEL_PARAMETERS is the layout of the symbolic parameter vector that every
 generated function takes, and of the parameter block in every FMU that carries a model.
@@ -37,7 +37,7 @@ MODEL_PARAMETERS = (
 N_MODEL_PARAMETERS = sum(p.size for p in MODEL_PARAMETERS)
 
 # The DH rows' d_i and alpha_i fix the arm's kinematic structure (two parallel joints, then a
-# quarter twist); they are not tunable (interfaces.md lists offsets and lengths only), which
+# quarter twist); they are not tunable (docs/interfaces.md#plant lists offsets and lengths only), which
 # keeps the generated step free of the terms a general twist would add.
 DH_D = (0.0, 0.0, 0.0)
 DH_ALPHA = (0.0, 0.0, math.pi / 2)
@@ -45,7 +45,7 @@ DH_ALPHA = (0.0, 0.0, math.pi / 2)
 _DEFAULT = {
     "m_q": [2.24],
     "I_q": [0.0118, 0.0235, 0.0117],
-    # Table 1's 0.2 kg read as the arm's total (spec model.md, "Link masses").
+    # Table 1's 0.2 kg read as the arm's total (docs/departures.md#d-link-masses).
     "m_l": [0.2 / 3] * 3,
     "I_l": [0.0011, 0.0011, 0.0012],
     "l": [0.3],

@@ -1,6 +1,6 @@
 """SSP 1.0 export of the closed loop (mission -> controller -> plant -> controller) for a
 scenario: SystemStructure.ssd with the connections and the parameter values as inline
-parameter bindings, and the FMUs under resources/ (spec interfaces.md, cosim.md)."""
+parameter bindings, and the FMUs under resources/ (docs/interfaces.md, docs/link.md#ssp)."""
 from pathlib import Path
 import tempfile
 import zipfile

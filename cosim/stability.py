@@ -1,5 +1,5 @@
 """Linearized closed loops at hover: continuous-time eigenvalues and the sampled-data
-spectral radius (spec controllers.md; the figures that guard the gain formulas).
+spectral radius (docs/controllers.md#stability; the figures that guard the gain formulas).
 
 The loop is the plant (contact off) with one law and the integral of the error as the
 controller's state, linearized by CasADi at the hover equilibrium of a given arm pose.

@@ -1,5 +1,5 @@
-"""The nonlinear W-infinity law (Neri et al. 2018; paper eqs. 29-43, as checked in spec
-controllers.md).
+"""The nonlinear W-infinity law (Neri et al. 2018; paper eqs. 29-43, as checked in
+docs/controllers.md#winf).
 
 a = [-U1 q_s'; q_cr'' - L3^-1 (Qw e' + Kw e + F int e)],  U1 = sqrt(Y0)/sqrt(Y1), F = sqrt(L0 L3)
 

@@ -1,5 +1,5 @@
 """The two laws: FMU against CasADi, the printed gains, the Riccati pair, and the linearized
-and sampled closed loops at hover whose figures the spec lists (controllers.md)."""
+and sampled closed loops at hover whose figures docs/controllers.md#stability lists."""
 import numpy as np
 import pytest
 import scipy.linalg
@@ -154,6 +154,6 @@ def test_winf_sampled_loop_at_12_ms_is_unstable():
     z = np.linalg.eigvals(stability.linearize("winf", b=FOLDED).sampled_closed_loop(Ts))
     worst = z[np.argmax(np.abs(z))]
     assert abs(worst) == pytest.approx(1.0042, abs=0.0002)
-    s = np.log(worst) / Ts          # the spec's 18.6 rad/s mode growing at +0.35 1/s
+    s = np.log(worst) / Ts          # the 18.6 rad/s mode of docs/controllers.md#stability, growing at +0.35 1/s
     assert abs(s.imag) == pytest.approx(18.6, abs=0.1)
     assert s.real == pytest.approx(0.35, abs=0.01)

@@ -1,4 +1,4 @@
-"""The spec's model checks (model.md, "Checks every implementation must pass")."""
+"""The model's checks (docs/model.md#checks)."""
 import casadi as ca
 import numpy as np
 import pytest
@@ -67,7 +67,7 @@ def test_skew_check_would_catch_a_wrong_coriolis_matrix():
 
 
 def test_energy_conserved_with_no_input_no_disturbance_no_ground():
-    """RK4 at 1 ms over 2 s: relative drift of T + U below 1e-6 (spec), measured against
+    """RK4 at 1 ms over 2 s: relative drift of T + U below 1e-6 (docs/model.md#checks), measured against
     the kinetic energy, the part that moves (U's offset would make any drift look small)."""
     x = ca.SX.sym("x", 18)
     p_sym = ca.SX.sym("p", N_MODEL_PARAMETERS)

@@ -1,4 +1,4 @@
-"""Variables every sampled controller FMU has (spec interfaces.md, "hinf and winf")."""
+"""Variables every sampled controller FMU has (docs/interfaces.md#hinf-and-winf)."""
 from .model_parameters import (GAMMA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNITS, Q_UNITS, QD_UNITS,
                                model_parameter_variables)
 from .variables import Variable

@@ -1,4 +1,4 @@
-"""The nonlinear H-infinity controller FMU (spec controllers.md; law in cosim/hinf.py)."""
+"""The nonlinear H-infinity controller FMU (docs/controllers.md#hinf; law in cosim/hinf.py)."""
 from cosim import hinf
 from cosim.fmubuild.controller_variables import controller_io_variables
 from cosim.fmubuild.variables import Variable

@@ -1,5 +1,5 @@
 """The mission FMU: a scenario's reference and disturbance as outputs, so the whole loop runs
-in any FMI master (spec interfaces.md, "mission"). Built for one scenario: the table in its
+in any FMI master (docs/interfaces.md#mission). Built for one scenario: the table in its
 resources/ comes from cosim/mission.py."""
 from cosim.fmubuild.model_parameters import DELTA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNITS
 from cosim.fmubuild.variables import Variable

@@ -1,5 +1,5 @@
-"""The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 (spec model.md,
-interfaces.md). Declares the FMU's variables and the functions CasADi generates for it."""
+"""The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 (docs/model.md,
+docs/interfaces.md#plant). Declares the FMU's variables and the functions CasADi generates for it."""
 import casadi as ca
 
 from cosim import model

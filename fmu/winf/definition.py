@@ -1,4 +1,4 @@
-"""The nonlinear W-infinity controller FMU (spec controllers.md; law in cosim/winf.py)."""
+"""The nonlinear W-infinity controller FMU (docs/controllers.md#winf; law in cosim/winf.py)."""
 from cosim import winf
 from cosim.fmubuild.controller_variables import controller_io_variables
 from cosim.fmubuild.variables import Variable
