@@ -3,18 +3,19 @@ tests/references/generate.py (reviewed: the climb to 1 m, the first path leg sta
 
 Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6. Why: the link rounds every
 measurement and command to float32, so a change of 1e-12 in the start state (or an ulp of
-difference in libm elsewhere) flips some roundings; measured here, that moves the outputs by up
-to 4e-4 of a signal's range (roll rate, W-infinity) and 2.7e-6 absolute. The tube is 5x wider
-than that, and a 1 % change of the body mass, a physical change, leaves it (tested below)."""
+difference in libm elsewhere) flips some roundings. `python3 tests/mission_regression.py`
+re-measures it; on 2026-12-14 it moved W-infinity's roll rate by 4.4e-6, 0.38 of its tube
+(H-infinity: 0.05 of a tube), so the tube is 2.6x wider than that noise, and a 1 % change of
+the body mass, a physical change, leaves it (tested below). The versions that made the
+references are in references/versions.json."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mission_regression import KEPT, paper_first_seconds
+from mission_regression import KEPT, paper_first_seconds, tube
 
 REFERENCES = Path(__file__).resolve().parent / "references"
-RELATIVE_TO_RANGE, ABSOLUTE = 2e-3, 1e-6
 
 
 def reference(controller):
@@ -22,8 +23,7 @@ def reference(controller):
 
 
 def outside_tube(got, ref):
-    tol = RELATIVE_TO_RANGE * np.ptp(ref, axis=0) + ABSOLUTE
-    return np.abs(got - ref) - tol
+    return np.abs(got - ref) - tube(ref)
 
 
 @pytest.mark.parametrize("controller", ["hinf", "winf"])
@@ -42,3 +42,12 @@ def test_tube_catches_a_one_percent_mass_change(fmus, monkeypatch):
     monkeypatch.setitem(parameters.PARAMETER_SETS, "default", heavier)   # plant and controller model alike
     got = paper_first_seconds(fmus, "winf")
     assert outside_tube(got, reference("winf")).max() > 0
+
+
+def test_references_record_the_versions_that_made_them():
+    """A reference that moves on another machine is judged against the tools that made it."""
+    import json
+    recorded = json.loads((REFERENCES / "versions.json").read_text())
+    assert recorded["references"] == sorted(p.name for p in REFERENCES.glob("*.csv"))
+    for tool in ("casadi", "gcc", "libc", "numpy"):
+        assert recorded["made_with"][tool], tool

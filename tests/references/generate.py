@@ -1,6 +1,11 @@
 """Write the regression references from the current build: python tests/references/generate.py
 
-Review the change of a reference (git diff, and a plot if needed) before committing it."""
+Review the change of a reference (git diff, and a plot if needed) before committing it.
+versions.json records the tools that made them: an ulp of difference in libm or another
+CasADi can move a reference, and this says what to compare against."""
+import json
+import platform
+import subprocess
 import sys
 from pathlib import Path
 
@@ -33,6 +38,23 @@ def mission_references():
         print(f"wrote paper_15s_{controller}.csv ({len(data)} rows)")
 
 
+def tool_versions():
+    import casadi
+    import fmpy
+    gcc = subprocess.run(["gcc", "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
+    libc, libc_version = platform.libc_ver()
+    return {"casadi": casadi.__version__, "numpy": np.__version__, "fmpy": fmpy.__version__, "gcc": gcc,
+            "libc": f"{libc} {libc_version}", "python": platform.python_version(), "machine": platform.machine()}
+
+
+def write_versions():
+    references = sorted(p.name for p in HERE.glob("*.csv"))
+    (HERE / "versions.json").write_text(json.dumps({"references": references, "made_with": tool_versions()},
+                                                   indent=2) + "\n")
+    print(f"wrote versions.json ({len(references)} references)")
+
+
 if __name__ == "__main__":
     main()
     mission_references()
+    write_versions()
