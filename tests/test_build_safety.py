@@ -92,3 +92,40 @@ def test_a_run_during_a_forced_build_flies_finished_fmus(tmp_path, fmus):
     code, log = _finished(forced)
     assert code == 0, log
     assert _steps(out / "plant.fmu")
+
+
+def test_an_fmu_digest_follows_what_its_definition_imports():
+    """Staleness comes from the files an FMU is made of, not from a hand-kept module list."""
+    from cosim.build_paths import c_sources_dir
+    from cosim.fmubuild.source_closure import python_sources
+    names = {name: {p.name for p in python_sources(c_sources_dir() / name / "definition.py")}
+             for name in ("plant", "winf", "mission")}
+    assert {"model.py", "parameters.py"} <= names["plant"]
+    assert {"winf.py", "laws.py", "model.py"} <= names["winf"]
+    assert {"mission.py", "rrt.py", "trajectory.py"} <= names["mission"]   # imported inside a function
+    assert not {"cli.py", "master.py", "hinf.py"} & names["winf"]
+
+
+def test_the_mission_fmu_is_rebuilt_when_its_table_changes(tmp_path):
+    from cosim import scenario
+    from cosim.artifacts import mission_fmu
+    from cosim.fmubuild.builder import build_fmu
+    paper = scenario.load("paper")
+    mission_fmu(paper, tmp_path)
+    assert not build_fmu("mission", tmp_path, scenario=paper).rebuilt
+    shorter = scenario.load("paper")
+    shorter.disturbances[0].delta[5] += 0.5     # another gust: another table
+    assert build_fmu("mission", tmp_path, scenario=shorter).rebuilt
+
+
+def test_the_codec_is_rebuilt_on_a_change_of_its_source_not_of_its_time(tmp_path, monkeypatch):
+    from cosim.fmubuild import builder
+    source = tmp_path / "link_codec.c"
+    source.write_text(builder.CODEC_SOURCE.read_text())
+    monkeypatch.setattr(builder, "CODEC_SOURCE", source)
+    first = builder.build_link_codec(tmp_path / "out")
+    os.utime(source, (time.time() + 100, time.time() + 100))   # newer, same content
+    assert builder.build_link_codec(tmp_path / "out") == first
+    source.write_text(source.read_text() + "\n/* changed */\n")
+    second = builder.build_link_codec(tmp_path / "out")
+    assert second != first and second.exists()
