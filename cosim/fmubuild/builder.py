@@ -101,8 +101,9 @@ def _digest_files(h, files, root):
 def inputs_digest(definition, resources):
     """Hash of everything an FMU is built from: its C sources, the Python modules its code and
     description come from (followed through their imports), the files in its resources/ (the
-    mission table) and the tools. Parameters' defaults live in those modules."""
-    h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} {_compiler_version()}".encode())
+    mission table) and the tools (fmpy's for the FMI headers). Parameters' defaults live in those
+    modules."""
+    h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} fmpy {fmpy.__version__} {_compiler_version()}".encode())
     h.update(" ".join(OWN_CFLAGS + GENERATED_CFLAGS).encode())
     # fmu/ sits in the checkout and cosim/_c_sources in an installed package: both under PACKAGE_DIR.parent
     _digest_files(h, python_sources(definition.__file__, __file__), PACKAGE_DIR.parent)
