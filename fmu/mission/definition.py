@@ -9,7 +9,6 @@ DESCRIPTION = "Reference q_cr, q_cr', q_cr'' of psi, x, y, z, b1, b2, b3 and the
 STOP_TIME = 120.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["mission/mission_model.c"]
-DEFAULT_SCENARIO = "paper"
 
 VARIABLES = [
     Variable("q_r", "output", "continuous", "reference of q_c = psi, x, y, z, b1, b2, b3", unit=QC_UNITS, size=7),
