@@ -48,7 +48,7 @@ def _worst(codes):
 
 
 def _fmus(force=False, quiet=False):
-    from .fmubuild.builder import build_all
+    from .artifacts import build_all
     return {r.name: r.path for r in build_all(force=force, log=(lambda *_: None) if quiet else
                                               (lambda m: print(m, file=sys.stderr)))}
 
@@ -292,10 +292,10 @@ def cmd_export_ssp(args):
 
 
 def cmd_export_mission(args):
-    from .fmubuild.builder import build_fmu
+    from .artifacts import mission_fmu
     s = _load(args)
     out = _export_path(args, f"mission-{s.name}.fmu", ".fmu")
-    print(build_fmu("mission", out.parent, force=True, scenario=s, fmu_name=out.stem).path)
+    print(mission_fmu(s, out.parent, fmu_name=out.stem))
     return EXIT_OK
 
 

@@ -1,5 +1,5 @@
 """The nonlinear H-infinity law (Raffo et al. 2011; paper eqs. 11-28, Appendix A, as checked
-in spec controllers.md).
+in docs/controllers.md#hinf).
 
 a = [0; q_cr''] - K_D [q_s'; e'] - K_P [0; e] - K_I [0; int e]
 
@@ -16,10 +16,7 @@ import numpy as np
 
 from . import model
 from .laws import C as CTRL, S as STAB, sample_function
-
-TUNING = ("w_us", "w_uc", "w_1s", "w_1c", "w_2c", "w_3c", "gamma")
-DEFAULT_TUNING = {"w_us": 0.55, "w_uc": 8.45, "w_1s": 3.2, "w_1c": 0.55, "w_2c": 0.75, "w_3c": 2.75,
-                  "gamma": 20.0}
+from .tuning.hinf import DEFAULT_TUNING, TUNING  # noqa: F401 (the law's public names)
 
 
 def scalars(tuning):

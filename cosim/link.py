@@ -1,4 +1,4 @@
-"""The serial link between plant and controller (spec cosim.md, "The serial link").
+"""The serial link between plant and controller (docs/link.md#the-serial-link).
 
 Frames as ProVANT's HIL server makes them: 0x7E flags, 0x7D escapes (next byte XOR 0x20), a
 type byte, a float32 little-endian payload and a Fletcher-16 checksum over type and payload.
@@ -33,7 +33,7 @@ def _codec():
     """The C codec (cosim/link_codec.c), built on first use."""
     global _LIB
     if _LIB is None:
-        from .fmubuild.builder import build_link_codec
+        from .codec_library import link_codec as build_link_codec
         lib = ctypes.CDLL(str(build_link_codec()))
         u8p, dp = ctypes.POINTER(ctypes.c_uint8), ctypes.POINTER(ctypes.c_double)
         lib.link_fletcher16.argtypes, lib.link_fletcher16.restype = [u8p, ctypes.c_size_t], ctypes.c_uint

@@ -10,7 +10,7 @@ from pathlib import Path
 import re
 import tomllib
 
-from . import hinf, winf
+from .tuning import hinf, winf
 from .link import MODES, LinkSettings
 from .parameters import PARAMETER_SETS
 

@@ -1,13 +1,13 @@
 """SSP 1.0 export of the closed loop (mission -> controller -> plant -> controller) for a
 scenario: SystemStructure.ssd with the connections and the parameter values as inline
-parameter bindings, and the FMUs under resources/ (spec interfaces.md, cosim.md)."""
+parameter bindings, and the FMUs under resources/ (docs/interfaces.md, docs/link.md#ssp)."""
 import os
 from pathlib import Path
 import tempfile
 import zipfile
 from xml.sax.saxutils import quoteattr
 
-from .fmubuild.builder import build_fmu
+from .artifacts import mission_fmu
 from .run import controller_tuning, model_parameters
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
@@ -157,7 +157,7 @@ def export_ssp(scenario, controller, path, fmus, h=1e-3):
     if path.is_dir():
         raise SspExportError(f"export-ssp: {path} is a folder; give the name of the .ssp file to write")
     with tempfile.TemporaryDirectory() as tmp:
-        fmus = {**fmus, "mission": build_fmu("mission", tmp, scenario=scenario).path}
+        fmus = {**fmus, "mission": mission_fmu(scenario, tmp)}
         # A hidden file of our own beside the target, so the rename is atomic and no file of
         # the user's (say paper.ssp.tmp) is ever overwritten; removed on any failure.
         handle, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)

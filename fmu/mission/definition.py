@@ -1,5 +1,5 @@
 """The mission FMU: a scenario's reference and disturbance as outputs, so the whole loop runs
-in any FMI master (spec interfaces.md, "mission"). Built for one scenario: the table in its
+in any FMI master (docs/interfaces.md#mission). Built for one scenario: the table in its
 resources/ comes from cosim/mission.py."""
 from cosim.fmubuild.model_parameters import DELTA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNITS
 from cosim.fmubuild.variables import Variable
@@ -9,7 +9,6 @@ DESCRIPTION = "Reference q_cr, q_cr', q_cr'' of psi, x, y, z, b1, b2, b3 and the
 STOP_TIME = 120.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["mission/mission_model.c"]
-DEFAULT_SCENARIO = "paper"
 
 VARIABLES = [
     Variable("q_r", "output", "continuous", "reference of q_c = psi, x, y, z, b1, b2, b3", unit=QC_UNITS, size=7),
