@@ -52,12 +52,17 @@ def test_export_mission_leaves_a_same_named_folder_alone(tmp_path):
 
 
 def test_export_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys):
+    from cosim.artifacts import mission_fmu
     from cosim.cli import main
+    from cosim.scenario import load
     mine = tmp_path / "mine.fmu"
     mine.write_bytes(b"a user's own file")
     assert main(["export-mission", "paper", "--out", str(mine)]) == 2
+    assert "exists already" in capsys.readouterr().err
+    # the builder itself refuses too, for callers that skip the command line's check
+    with pytest.raises(FileExistsError, match="was not made by this build"):
+        mission_fmu(load("paper"), tmp_path, fmu_name="mine")
     assert mine.read_bytes() == b"a user's own file"
-    assert "was not made by this build" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.fmu"]
 
 
