@@ -5,6 +5,15 @@ type byte, a float32 little-endian payload and a Fletcher-16 checksum over type 
 Frames are really encoded and decoded, so the receiver sees float32 values, and with fault
 injection corrupted frames are rejected by the checksum; the receiver then keeps its last
 good value. Wire times come from the baud rate and the bytes actually sent.
+
+Before its first good frame a receiver holds the value it was initialized with, never what
+was sent: the plant holds its Gamma input's value at initialization (the start value, a zero
+command), the controller holds its q and qd inputs' values at initialization (the master
+hands both to SerialLink.begin). A link on which either direction has carried no good frame
+for `lost_after` seconds (0.5 s by default: with no command for that long the vehicle has
+fallen over a metre) is lost, and the master ends the run as diverged, naming the direction.
+Each direction counts how long its receiver waited: the time to its first good frame and the
+longest run without one.
 """
 from dataclasses import dataclass, field
 import ctypes
@@ -80,6 +89,7 @@ class LinkSettings:
     bit_error_rate: float = 0.0
     drop_rate: float = 0.0
     seed: int = 0
+    lost_after: float = 0.5          # s without a good frame in either direction: the link is lost
 
     def byte_time(self):
         return self.bits_per_byte / self.baud
@@ -96,6 +106,8 @@ class ChannelStats:
     dropped: int = 0
     max_wire_time: float = 0.0
     reasons: dict = field(default_factory=dict)
+    first_good_time: float = None    # s from the first frame to the first good one; None: none yet
+    longest_without_good: float = 0.0  # s: the longest run of rejected frames times the frame period
 
 
 class Channel:
@@ -112,6 +124,9 @@ class Channel:
         self._counters = (ctypes.c_uint64 * 3)()       # frames, bytes, longest frame: kept by the codec
         self.rejected, self.dropped, self.reasons = 0, 0, {}
         self.has_good = False
+        self.first_good = None             # index of the first good frame
+        self.gap, self.longest_gap = 0, 0  # rejected frames since the last good one; the most
+        self.period = 0.0                  # s between frames (SerialLink.begin)
         self._lib = _codec()
         # Ready ctypes arguments for argument-conversion-free calls (see raw_function).
         self._encode, self._transfer = self._lib["link_encode"], self._lib["link_transfer"]
@@ -124,7 +139,13 @@ class Channel:
     @property
     def stats(self):
         frames, n_bytes, longest = self._counters
-        return ChannelStats(frames, n_bytes, self.rejected, self.dropped, longest * self.byte_time, dict(self.reasons))
+        first = None if self.first_good is None else self.first_good * self.period
+        return ChannelStats(frames, n_bytes, self.rejected, self.dropped, longest * self.byte_time, dict(self.reasons),
+                            first, self.longest_gap * self.period)
+
+    def set_initial(self, values):
+        """The receiver's value until a first good frame arrives."""
+        self._received[:] = values
 
     def send(self, values):
         """(received values, wire time of the frame sent). The received array is the
@@ -142,7 +163,8 @@ class Channel:
         if not self.faulty:
             n = self._transfer(self._type, src, self._n, self._frame_ptr, dst, self._counters)
             if n:
-                self.has_good = True
+                if not self.has_good:
+                    self.has_good, self.first_good = True, self._counters[0] - 1
                 return n
         n = self._encode(self._type, src, self._n, self._frame_ptr)
         c = self._counters
@@ -151,14 +173,15 @@ class Channel:
         c[2] = max(c[2], n)
         status = self._receive_faulty(bytes(self._frame[:n])) if self.faulty else 7
         if status == 0:
-            self.has_good = True
-        else:
+            if not self.has_good:
+                self.has_good, self.first_good = True, c[0] - 1
+            self.gap = 0
+        else:   # the receiver keeps what it holds: the last good values, or its initial ones
             self.rejected += 1
+            self.gap += 1
+            self.longest_gap = max(self.longest_gap, self.gap)
             reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
             self.reasons[reason] = self.reasons.get(reason, 0) + 1
-            if not self.has_good:   # nothing good yet: what was meant to be sent, in float32
-                sent = np.ctypeslib.as_array((ctypes.c_double * self.n_values).from_address(source))
-                self._received[:] = sent.astype("<f4")
         ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
         return n
 
@@ -196,6 +219,25 @@ class SerialLink:
         """State frame + computation + command frame, unescaped sizes (about 10.6 ms)."""
         up, down = self.nominal_frame_bytes()
         return self.settings.wire_time(up) + self.settings.compute_time + self.settings.wire_time(down)
+
+    def begin(self, Ts, measurement, command):
+        """Start a run: one frame each way every Ts; the controller's receiver holds
+        `measurement` (q, qd) and the plant's `command` (Gamma) until a first good frame."""
+        self.check_period(Ts)
+        for channel, initial in ((self.uplink, measurement), (self.downlink, command)):
+            channel.period = Ts
+            channel.set_initial(initial)
+
+    def lost(self, Ts):
+        """Why the link is lost ('' while it is not): a direction without a good frame for
+        lost_after seconds."""
+        for channel, what in ((self.downlink, "command"), (self.uplink, "state")):
+            # the receiver has held one value since its last good frame, or since t = 0
+            held = (channel.gap - (0 if channel.has_good else 1)) * Ts
+            if held >= self.settings.lost_after - 1e-9:
+                since = "since the start" if not channel.has_good else "since the last good one"
+                return f"link lost: no good {what} frame for {held:.3f} s ({since})"
+        return ""
 
     def check_period(self, Ts):
         """Free-running, each direction must carry one frame per period."""

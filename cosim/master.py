@@ -110,7 +110,6 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
     breakpoints (a cosim.mission.Mission)."""
     link = link or SerialLink()
-    link.check_period(Ts)
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
@@ -123,6 +122,9 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     plant_gamma, plant_delta = plant.port("Gamma"), plant.port("delta")
     ctrl_in = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
     ctrl_out = controller.port("Gamma", "e")
+    # Until a first good frame each receiver holds its own input's value at initialization.
+    link.begin(Ts, controller.port("q", "qd").get(), plant_gamma.get())
+    faulty = link.uplink.faulty
     # The hot path calls the FMUs' and the codec's C functions with ready ctypes arguments
     # (see raw_function) on the rows of one record: each value is written where it is kept.
     plant_step, ctrl_step = plant._raw_do_step, controller._raw_do_step
@@ -179,6 +181,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                     plant_gamma.set(applied)
                 rec[sample, REC_APPLIED] = applied
             completed = sample + 1
+            if faulty:
+                lost = link.lost(Ts)
+                if lost:
+                    raise Diverged(f"t = {t:.3f} s: {lost}")
             end = min(tick + n_ts, n_stop)
             if end == tick:
                 break

@@ -65,16 +65,18 @@ def test_wire_times_at_115200_baud():
 
 
 def test_receiver_keeps_the_last_good_value_and_counts_rejections():
-    link = SerialLink(LinkSettings(bit_error_rate=0.02, seed=3))
+    # 616 bits a state frame: about 29 % of the frames arrive intact at this rate
+    link = SerialLink(LinkSettings(bit_error_rate=0.002, seed=3))
     first = np.arange(18.0)
-    got0, _ = link.uplink.send(first)
-    for k in range(50):
-        got, _ = link.uplink.send(first + k + 1)
+    sent, arrived = set(), set()
+    for k in range(51):
+        got, _ = link.uplink.send(first + k)
+        sent.add(tuple((first + k).astype(np.float32)))
+        arrived.add(tuple(got))
     stats = link.uplink.stats
-    assert stats.rejected > 10 and stats.frames == 51
-    # whatever arrived is a value that was sent (never a corrupted one)
-    sent = {tuple((first + k).astype(np.float32)) for k in range(51)}
-    assert tuple(got.astype(np.float32)) in sent
+    assert 10 < stats.rejected < 45 and stats.frames == 51
+    # whatever arrived is a value that was sent (never a corrupted one), or the initial zeros
+    assert arrived - sent <= {(0.0,) * 18} and len(arrived & sent) == 51 - stats.rejected
 
 
 def test_dropped_frames_are_counted():
