@@ -23,10 +23,12 @@ STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 class FmuError(RuntimeError):
     """An FMI call failed; carries the status and the FMU's log lines of that call."""
 
-    def __init__(self, function, status, messages):
+    def __init__(self, function, status, messages, instance=""):
         self.function, self.status, self.messages = function, status, list(messages)
+        self.instance = instance
         detail = "; ".join(messages) if messages else "no log message"
-        super().__init__(f"{function} returned {STATUS[status] if 0 <= status < 6 else status}: {detail}")
+        who = f"{instance}: " if instance else ""
+        super().__init__(f"{who}{function} returned {STATUS[status] if 0 <= status < 6 else status}: {detail}")
 
 
 def _element_names(md):
@@ -95,9 +97,9 @@ class FmuInstance:
         self.variables = _element_names(md)
         self.messages = []
         self.echo_log = echo_log
+        self.name = instance_name or md.coSimulation.modelIdentifier
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip_dir,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               instanceName=instance_name or md.coSimulation.modelIdentifier)
+                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_LIBC.calloc)
@@ -119,7 +121,7 @@ class FmuInstance:
             print(f"[{STATUS[status]}] {name.decode()}: {text}")
 
     def _raise(self, function, status):
-        raise FmuError(function, status, self.messages[-3:])
+        raise FmuError(function, status, self.messages[-3:], self.name)
 
     def _call(self, function, *args):
         try:
@@ -134,7 +136,7 @@ class FmuInstance:
         except Exception:
             if self._own_unzip:
                 shutil.rmtree(self.unzip_dir, ignore_errors=True)
-            raise FmuError("fmi2Instantiate", 3, self.messages[-3:]) from None
+            raise FmuError("fmi2Instantiate", 3, self.messages[-3:], self.name) from None
         self.component = self.slave.component
 
     def setup(self, start_time=0.0, **values):

@@ -224,10 +224,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 bar.update(tick)
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
-    except FmuError as e:
-        if e.status != 2:
-            raise
-        result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: the plant discarded the step ({e})"
+    except FmuError as e:   # an FMU refused what the flight made of its inputs or state
+        result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: {_refusal(rec[sample], e)}"
     sample = completed
     if not free_running:   # lock-step: what the plant received is what it applied
         rec[:, REC_APPLIED] = rec[:, REC_RECEIVED]
@@ -268,6 +266,16 @@ def _check(x, position_ref, t):
     if position_error > MAX_POSITION_ERROR:
         raise Diverged(f"t = {t:.3f} s: position error {position_error:.1f} m exceeds {MAX_POSITION_ERROR} m "
                        f"({_where(x)})")
+
+
+def _refusal(row, error):
+    """Why an FMU refused a call in the loop; names the values that overflowed float32 on the
+    link when that is what the controller was refusing."""
+    overflowed = [f"{name} = {v:g}" for name, v in zip(COLUMNS[MEASURED], row[REC_MEASURED]) if math.isinf(v)]
+    if not overflowed:
+        return str(error)
+    more = ", ..." if len(overflowed) > 3 else ""
+    return f"the measurement overflowed float32 on the link ({', '.join(overflowed[:3])}{more}); {error}"
 
 
 def _where(x):
