@@ -1,5 +1,7 @@
 """One closed-loop run of a scenario with one controller: FMUs instantiated with the
 scenario's parameters, the mission sampled, the master run."""
+from contextlib import contextmanager
+
 from . import hinf, winf
 from .fmu_instance import FmuInstance
 from .link import SerialLink
@@ -21,15 +23,23 @@ def model_parameters(scenario):
     return parameter_values(scenario.parameter_set, **scenario.plant_overrides)
 
 
-def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None):
-    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission)."""
+@contextmanager
+def initialized_instances(scenario, controller, fmus):
+    """(plant, controller) FMU instances initialized with the scenario's parameters; freed
+    on leaving the block."""
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
-    mission = mission or Mission(scenario)
     params = model_parameters(scenario)
     with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
         plant.initialize(q0=scenario.q0, ground_contact=scenario.ground_contact, **params)
         ctrl.initialize(Ts=scenario.Ts, **params, **controller_tuning(scenario, controller))
+        yield plant, ctrl
+
+
+def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None):
+    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission)."""
+    mission = mission or Mission(scenario)
+    with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
         result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
                           link=SerialLink(scenario.link), progress=progress, profile=profile)
         result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
