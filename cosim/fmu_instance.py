@@ -4,8 +4,10 @@ fmpy's convenience calls build new ctypes arrays on every call; `Port` pre-alloc
 value-reference and value buffers once, so a set/get in the hot loop is one C call.
 """
 import ctypes
+import itertools
 from pathlib import Path
 import shutil
+import weakref
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -29,6 +31,22 @@ class FmuError(RuntimeError):
         detail = "; ".join(messages) if messages else "no log message"
         who = f"{instance}: " if instance else ""
         super().__init__(f"{who}{function} returned {STATUS[status] if 0 <= status < 6 else status}: {detail}")
+
+
+# fmpy's logger proxy (it formats the C varargs) keeps a single, process-wide Python logger:
+# the one registered last. So every instance registers the same router, and the router hands
+# each message to the instance whose key the FMU passes back as componentEnvironment.
+_INSTANCES = weakref.WeakValueDictionary()
+_KEYS = itertools.count(1)
+
+
+def _route(env, name, status, category, message):
+    instance = _INSTANCES.get(env)
+    if instance is not None:     # a message from an instance already gone has no one to go to
+        instance._log(name, status, category, message)
+
+
+_ROUTER = fmi2CallbackLoggerTYPE(_route)
 
 
 def _element_names(md):
@@ -100,8 +118,11 @@ class FmuInstance:
         self.name = instance_name or md.coSimulation.modelIdentifier
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip_dir,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        self._key = next(_KEYS)
+        _INSTANCES[self._key] = self
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.logger = _ROUTER
+        self._callbacks.componentEnvironment = self._key
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(_LIBC.calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(_LIBC.free)
         try:
@@ -114,7 +135,7 @@ class FmuInstance:
         self.instantiate(logging_on)
 
     # -- log ---------------------------------------------------------------------------
-    def _log(self, env, name, status, category, message):
+    def _log(self, name, status, category, message):
         text = message.decode("utf-8", "replace")
         self.messages.append(text)
         if self.echo_log:
