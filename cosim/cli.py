@@ -26,19 +26,18 @@ def _load(args):
     return s
 
 
-def _fly(s, controller, fmus, quiet, mission=None):
+def _fly(s, controller, fmus, quiet, folder, mission=None):
+    """One run, its time series streamed into folder/timeseries.csv."""
     from .master import Progress
     from .run import run_scenario
     bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=not quiet)
-    return run_scenario(s, controller, fmus, progress=bar, mission=mission)
+    return run_scenario(s, controller, fmus, progress=bar, mission=mission, series_path=folder / "timeseries.csv")
 
 
 def _write_run(folder, s, controller, result, mission, figures=True):
     from .figures import save_figures
-    from .indexes import run_indexes
-    from .results import run_metadata, write_json, write_timeseries
-    indexes = run_indexes(result.data) if len(result.data) > 1 else {}
-    write_timeseries(folder / "timeseries.csv", result)
+    from .results import run_metadata, write_json
+    indexes = result.indexes if len(result.data) > 1 else {}
     write_json(folder / "run.json", run_metadata(s, controller, result, indexes))
     if figures and len(result.data) > 1:
         save_figures(folder / "figures", [(controller, result.data)], mission.paths,
@@ -63,8 +62,8 @@ def cmd_run(args):
     s = _load(args)
     fmus = _fmus(quiet=args.quiet)
     target = Path(args.out) / f"{s.name}-{args.controller}-{timestamp()}"
-    result, mission = _fly(s, args.controller, fmus, args.quiet)
     with atomic_folder(target) as folder:
+        result, mission = _fly(s, args.controller, fmus, args.quiet, folder)
         indexes = _write_run(folder, s, args.controller, result, mission, not args.no_figures)
     _report(args.controller, result)
     if indexes:
@@ -92,12 +91,12 @@ def cmd_compare(args):
     mission = Mission(s)
     target = Path(args.out) / f"{s.name}-compare-{timestamp()}"
     runs, indexes = {}, {}
-    for c in ("hinf", "winf"):
-        runs[c], _ = _fly(s, c, fmus, args.quiet, mission=mission)
-        _report(c, runs[c])
     with atomic_folder(target) as folder:
-        for c in runs:
+        for c in ("hinf", "winf"):
             (folder / c).mkdir()
+            runs[c], _ = _fly(s, c, fmus, args.quiet, folder / c, mission=mission)
+            _report(c, runs[c])
+        for c in runs:
             indexes[c] = _write_run(folder / c, s, c, runs[c], mission, not args.no_figures)
         completed = not any(r.diverged for r in runs.values())
         rows = table2(indexes["hinf"], indexes["winf"]) if all(indexes.values()) else []

@@ -22,10 +22,33 @@ def tracking_errors(data):
     return e
 
 
+class RunningIndexes:
+    """The Table 2 indexes of a run fed in consecutive blocks of rows (COLUMNS), so that a
+    run streamed to disk needs no copy of its whole time series: each block's trapezoids and
+    differences, plus the one interval joining it to the previous block."""
+
+    def __init__(self):
+        self.ise, self.iadu, self.rows = np.zeros(len(QC_NAMES)), 0.0, 0
+        self._last = None      # (time, tracking errors, applied Gamma) of the previous block's last row
+
+    def add(self, block):
+        if len(block) == 0:
+            return self
+        t, e, gamma = block[:, 0], tracking_errors(block), block[:, APPLIED]
+        if self._last is not None:
+            t0, e0, gamma0 = self._last
+            t, e, gamma = np.r_[t0, t], np.vstack([e0, e]), np.vstack([gamma0, gamma])
+        self.ise += ise(t, e)
+        self.iadu += iadu(gamma)
+        self._last, self.rows = (t[-1], e[-1], gamma[-1]), self.rows + len(block)
+        return self
+
+    def result(self):
+        return {"ISE": {name: float(v) for name, v in zip(QC_NAMES, self.ise)}, "IADU": self.iadu}
+
+
 def run_indexes(data):
-    t = data[:, 0]
-    values = ise(t, tracking_errors(data))
-    return {"ISE": {name: float(v) for name, v in zip(QC_NAMES, values)}, "IADU": iadu(data[:, APPLIED])}
+    return RunningIndexes().add(data).result()
 
 
 PAPER_RATIOS = {"IADU": 1.30, "psi": 6.63, "x": 21.2, "y": 3.08, "z": 1.52, "b1": 2.72, "b2": 8.29, "b3": 10.8}

@@ -41,6 +41,8 @@ OFF_MEASURED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_RECEIVED = (8 * k for k in (21, 21,
 MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
 CHECK_EVERY = 10        # samples between divergence checks (40 ms at Ts = 4 ms)
 MAX_POSITION_ERROR = 50.0  # m
+CHUNK = 2500            # samples in the loop's record (10 s at Ts = 4 ms), handed on when full
+MAX_KEPT_ROWS = 40_000  # rows a streamed run keeps in memory (its figures' copy)
 
 
 def block(prefix):
@@ -58,7 +60,7 @@ DELTA, EE = block("delta."), block("p_ee.")
 
 @dataclass
 class LoopResult:
-    data: np.ndarray               # one row per sample, COLUMNS
+    data: np.ndarray               # one row per sample, COLUMNS (streamed: every keep_every-th)
     diverged: bool = False
     divergence: str = ""
     stop_time: float = 0.0
@@ -67,6 +69,8 @@ class LoopResult:
     link: dict = field(default_factory=dict)
     wall_time: float = 0.0
     fmu_time: float = 0.0
+    indexes: dict = field(default_factory=dict)   # Table 2's, over every sample
+    keep_every: int = 1
 
 
 def _ticks(t, h):
@@ -104,11 +108,50 @@ class Progress:
             self.stream.flush()
 
 
-def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False):
+class _Output:
+    """Where the loop's record goes each time it is full: the indexes, and either a list of
+    blocks (the whole time series in memory) or `series` (series.write(block), streamed) plus a
+    copy of every keep_every-th sample, so that memory does not grow with the stop time."""
+
+    def __init__(self, series, n_samples, Ts, mission, free_running):
+        self.series, self.Ts, self.mission, self.free_running = series, Ts, mission, free_running
+        from .indexes import RunningIndexes   # here: indexes reads its columns from this module
+        self.keep_every = 1 if series is None else max(1, math.ceil(n_samples / MAX_KEPT_ROWS))
+        self.indexes, self.kept = RunningIndexes(), []
+
+    def add(self, rec, n, first):
+        """The record's first n rows, samples first .. first + n - 1."""
+        if n <= 0:
+            return
+        if not self.free_running:   # lock-step: what the plant received is what it applied
+            rec[:n, REC_APPLIED] = rec[:n, REC_RECEIVED]
+        block = _assemble(rec[:n], first, self.Ts, self.mission)
+        self.indexes.add(block)
+        if self.series is None:
+            self.kept.append(block)
+        else:
+            self.series.write(block)
+            self.kept.append(block[(-first) % self.keep_every::self.keep_every].copy())  # a view would keep the block
+
+    def data(self):
+        return np.vstack(self.kept) if self.kept else np.empty((0, len(COLUMNS)))
+
+
+def _fill_references(rec, first, n_samples, Ts, mission):
+    """The references of samples first .. into the record's rows."""
+    n = min(len(rec), n_samples - first)
+    rec[:n, REC_REFS] = np.hstack(mission.sample((first + np.arange(n)) * Ts))
+
+
+def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
+             series=None):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
-    breakpoints (a cosim.mission.Mission)."""
+    breakpoints (a cosim.mission.Mission). series: None keeps the whole time series in
+    result.data; otherwise series.write(block) receives it as it is made, in consecutive blocks
+    of rows (COLUMNS), and result.data keeps every result.keep_every-th sample (at most
+    MAX_KEPT_ROWS rows). The loop's own record holds CHUNK samples."""
     link = link or SerialLink()
     n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
     if n_ts < 1:
@@ -135,8 +178,11 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         plant_gamma.set_from
 
     n_samples = n_stop // n_ts + 1
-    rec = np.full((n_samples, REC_WIDTH), np.nan)
-    rec[:, REC_REFS] = np.hstack(mission.sample(np.arange(n_samples) * (n_ts * h)))
+    n_rec = min(n_samples, CHUNK)
+    rec = np.full((n_rec, REC_WIDTH), np.nan)
+    out = _Output(series, n_samples, n_ts * h, mission, free_running)
+    first = 0                                        # the sample in the record's first row
+    _fill_references(rec, first, n_samples, n_ts * h, mission)
     base, stride = rec.ctypes.data, rec.strides[0]
     in_flight = []                                   # free-running: (arrival tick, Gamma as received)
     applied = np.zeros(7) if free_running else None
@@ -145,13 +191,18 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         applied[:] = plant_gamma.get()
     position_ref = rec[:, REC_REFS][:, 1:4]
     clock = time.perf_counter if profile else (lambda: 0.0)  # timing every call costs a little
-    result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact)
+    result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=delay_exact, keep_every=out.keep_every)
     wall0, fmu_time = time.perf_counter(), 0.0
-    bp, sample, tick, completed = 0, 0, 0, 0
+    bp, sample, tick, completed, i = 0, 0, 0, 0, 0
     next_bp = breakpoints[0] if breakpoints else n_stop + 1
     bar = progress or Progress(n_stop, "", enabled=False)
     try:
         for sample in range(n_samples):
+            i = sample - first
+            if i == n_rec:   # the record is full: hand it on and start again at its first row
+                out.add(rec, n_rec, first)
+                first, i = sample, 0
+                _fill_references(rec, first, n_samples, n_ts * h, mission)
             tick = sample * n_ts
             t = tick * h
             if tick == next_bp:
@@ -159,12 +210,12 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 bp += 1
                 next_bp = breakpoints[bp] if bp < len(breakpoints) else n_stop + 1
             # -- the exchange at the sampling instant --
-            row = base + sample * stride
+            row = base + i * stride
             c0 = clock()
             plant_get(row)
             c1 = clock()
             if sample % CHECK_EVERY == 0:
-                _check(rec[sample, 0:6].tolist(), position_ref[sample].tolist(), t)
+                _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), t)
             bytes_up = uplink(row, row + OFF_MEASURED)
             c2 = clock()
             ctrl_set(row + OFF_CTRL_IN)
@@ -175,11 +226,11 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
             if free_running:  # the frames actually sent, escapes included, in whole ticks
                 arrival = tick + math.ceil(round(((bytes_up + bytes_down) * byte_time + compute) / h, 9))
                 result.delay = max(result.delay, (arrival - tick) * h)
-                in_flight.append((arrival, rec[sample, REC_RECEIVED].copy()))
+                in_flight.append((arrival, rec[i, REC_RECEIVED].copy()))
                 while in_flight and in_flight[0][0] <= tick:
                     applied[:] = in_flight.pop(0)[1]
                     plant_gamma.set(applied)
-                rec[sample, REC_APPLIED] = applied
+                rec[i, REC_APPLIED] = applied
             completed = sample + 1
             if faulty:
                 lost = link.lost(Ts)
@@ -225,17 +276,15 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
     except FmuError as e:   # an FMU refused what the flight made of its inputs or state
-        result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: {_refusal(rec[sample], e)}"
-    sample = completed
-    if not free_running:   # lock-step: what the plant received is what it applied
-        rec[:, REC_APPLIED] = rec[:, REC_RECEIVED]
+        result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: {_refusal(rec[i], e)}"
+    out.add(rec, completed - first, first)
     if not result.diverged:
         bar.update(n_stop)
     bar.close(tick)
     result.wall_time = time.perf_counter() - wall0
     result.fmu_time = fmu_time
-    result.data = _assemble(sample, n_ts * h, rec, mission)
-    result.stop_time = result.data[-1, 0] if len(result.data) else 0.0
+    result.data, result.indexes = out.data(), out.indexes.result()
+    result.stop_time = (completed - 1) * (n_ts * h) if completed else 0.0
     result.link = {name: vars(ch.stats) for name, ch in (("uplink", link.uplink), ("downlink", link.downlink))}
     if delay_exact:
         result.link["delay_exact"] = delay_exact
@@ -243,12 +292,11 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     return result
 
 
-def _assemble(n, Ts, rec, mission):
-    """The record's first n rows as COLUMNS."""
-    r = rec[:n]
-    return np.column_stack([np.arange(n) * Ts, r[:, 0:18], r[:, REC_MEASURED], r[:, REC_REFS], r[:, REC_ERROR],
-                            r[:, REC_SENT], r[:, REC_APPLIED], mission.disturbance_table(np.arange(n) * Ts),
-                            r[:, 18:21]])
+def _assemble(r, first, Ts, mission):
+    """Record rows r, samples first .., as COLUMNS."""
+    t = (first + np.arange(len(r))) * Ts
+    return np.column_stack([t, r[:, 0:18], r[:, REC_MEASURED], r[:, REC_REFS], r[:, REC_ERROR],
+                            r[:, REC_SENT], r[:, REC_APPLIED], mission.disturbance_table(t), r[:, 18:21]])
 
 
 class Diverged(Exception):

@@ -45,11 +45,42 @@ def atomic_folder(target):
         raise
 
 
+class TimeseriesWriter:
+    """A timeseries.csv written as the run goes (run_loop's `series`): the rows go to
+    `<name>.part` block by block; finish() writes the file itself, its header (with the
+    divergence line, known only at the end) followed by those rows, and removes the part.
+    Neither file may exist before: nothing is overwritten."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        if self.path.exists():
+            raise FileExistsError(f"time series {self.path} exists already")
+        self._rows = open(self.part, "x")
+
+    def write(self, block):
+        np.savetxt(self._rows, block, delimiter=",", fmt="%.10g")
+
+    def finish(self, divergence=""):
+        self._rows.close()
+        header = ",".join(COLUMNS)
+        if divergence:
+            header = f"# diverged: {divergence}\n" + header
+        with open(self.path, "x") as out, open(self.part) as rows:
+            out.write(header + "\n")
+            shutil.copyfileobj(rows, out, 1 << 20)
+        self.part.unlink()
+
+    def discard(self):
+        """Remove the part written so far (the run failed)."""
+        self._rows.close()
+        self.part.unlink(missing_ok=True)
+
+
 def write_timeseries(path, result):
-    header = ",".join(COLUMNS)
-    if result.diverged:
-        header = f"# diverged: {result.divergence}\n" + header
-    np.savetxt(path, result.data, delimiter=",", header=header, comments="", fmt="%.10g")
+    writer = TimeseriesWriter(path)
+    writer.write(result.data)
+    writer.finish(result.divergence if result.diverged else "")
 
 
 def read_timeseries(path):

@@ -8,6 +8,7 @@ from .link import SerialLink
 from .master import run_loop
 from .mission import Mission
 from .parameters import parameter_values
+from .results import TimeseriesWriter
 
 CONTROLLERS = ("hinf", "winf")
 
@@ -36,11 +37,21 @@ def initialized_instances(scenario, controller, fmus):
         yield plant, ctrl
 
 
-def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None):
-    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission)."""
+def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None):
+    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission).
+    series_path: the time series is streamed to that CSV file as the run goes, and the
+    result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory."""
     mission = mission or Mission(scenario)
-    with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
-        result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
-                          link=SerialLink(scenario.link), progress=progress, profile=profile)
-        result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+    series = TimeseriesWriter(series_path) if series_path is not None else None
+    try:
+        with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
+            result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
+                              link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
+            result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+    except BaseException:
+        if series is not None:
+            series.discard()
+        raise
+    if series is not None:
+        series.finish(result.divergence if result.diverged else "")
     return result, mission

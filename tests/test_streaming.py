@@ -1,0 +1,76 @@
+"""A run streamed to disk in blocks is the run held in memory: same rows, same indexes (to
+round-off), the same CSV file; memory holds one record of master.CHUNK samples and a
+decimated copy."""
+import numpy as np
+import pytest
+
+from cosim import master
+from cosim.indexes import ise, iadu, tracking_errors
+from cosim.link import SerialLink
+from cosim.master import APPLIED
+from cosim.mission import Mission
+from cosim.results import read_timeseries, write_timeseries
+from cosim.run import initialized_instances, run_scenario
+from scenarios import HOVER, make
+from test_master import disturbed
+
+
+class Blocks:
+    def __init__(self):
+        self.blocks = []
+
+    def write(self, block):
+        self.blocks.append(block.copy())
+
+
+def fly(fmus, s, series=None, series_path=None):
+    if series_path is not None:
+        return run_scenario(s, "hinf", fmus, series_path=series_path)[0]
+    with initialized_instances(s, "hinf", fmus) as (plant, ctrl):
+        return master.run_loop(plant, ctrl, Mission(s), s.Ts, s.stop_time, link=SerialLink(s.link), series=series)
+
+
+def reference_indexes(data):
+    """Table 2's definitions on the whole time series at once."""
+    return ise(data[:, 0], tracking_errors(data)), iadu(data[:, APPLIED])
+
+
+@pytest.mark.parametrize("changes", [{}, {"link.mode": "free-running", "controller.Ts": 0.01}])
+def test_streamed_blocks_are_the_in_memory_run_and_give_its_indexes(fmus, monkeypatch, changes):
+    s = disturbed(**changes)
+    whole = fly(fmus, s)
+    assert len(whole.data) > 100
+    monkeypatch.setattr(master, "CHUNK", 7)            # many record boundaries, one at an odd place
+    monkeypatch.setattr(master, "MAX_KEPT_ROWS", 20)
+    sink = Blocks()
+    streamed = fly(fmus, s, series=sink)
+    assert len(sink.blocks) == -(-len(whole.data) // 7)
+    assert np.array_equal(np.vstack(sink.blocks), whole.data)
+    k = streamed.keep_every
+    assert k == -(-len(whole.data) // 20) and np.array_equal(streamed.data, whole.data[::k])
+    assert streamed.stop_time == whole.stop_time
+    ise_ref, iadu_ref = reference_indexes(whole.data)
+    for r in (whole, streamed):    # summed in blocks vs at once: round-off only
+        assert np.allclose(list(r.indexes["ISE"].values()), ise_ref, rtol=1e-12, atol=0)
+        assert r.indexes["IADU"] == pytest.approx(iadu_ref, rel=1e-12)
+
+
+def test_a_diverged_run_streams_up_to_its_last_good_sample(fmus, monkeypatch, tmp_path):
+    s = make(dict(HOVER, disturbance=[{"start": 0.2, "z": -1e6}]))
+    whole = fly(fmus, s)
+    monkeypatch.setattr(master, "CHUNK", 16)
+    streamed = fly(fmus, s, series_path=tmp_path / "streamed.csv")
+    assert streamed.diverged and streamed.divergence == whole.divergence
+    write_timeseries(tmp_path / "whole.csv", whole)
+    assert (tmp_path / "streamed.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+    assert not (tmp_path / "streamed.csv.part").exists()
+    data, diverged = read_timeseries(tmp_path / "streamed.csv")
+    assert diverged == whole.divergence and len(data) == len(whole.data)
+
+
+def test_streaming_refuses_to_overwrite_a_file(fmus, tmp_path):
+    path = tmp_path / "timeseries.csv"
+    path.write_text("someone's data\n")
+    with pytest.raises(FileExistsError):
+        fly(fmus, disturbed(), series_path=path)
+    assert path.read_text() == "someone's data\n"
