@@ -149,7 +149,8 @@ class Channel:
 
     def send(self, values):
         """(received values, wire time of the frame sent). The received array is the
-        receiver's buffer: it holds the last good frame's values until the next good frame."""
+        receiver's buffer: it holds the last good frame's values (before any, the initial
+        ones) until the next good frame."""
         self._values[:] = values
         n = self.send_at(self._values.ctypes.data, self._received.ctypes.data)
         return self._received, n * self.byte_time

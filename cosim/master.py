@@ -7,6 +7,12 @@ both frames' wire time plus the computation time, rounded up to whole ticks. The
 stepped from one exchange to the next (a sample, an arrival, a change of the disturbance) in
 one fmi2DoStep, and the hot path uses pre-allocated ports, so the master costs little next to
 the FMUs.
+
+A run ends as diverged, with the time and the cause, when the vehicle is lost (tilt, position
+error), the link is lost (cosim/link.py), or an FMU refuses what the flight made of its inputs
+or state (e.g. a state beyond float32 reaching the controller as inf); the time series is kept
+up to the last complete sample. The loop's record holds CHUNK samples and is handed on, full,
+to the indexes and to the time series' destination, so memory does not grow with the stop time.
 """
 from dataclasses import dataclass, field
 import ctypes
