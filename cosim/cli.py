@@ -86,13 +86,6 @@ def _bad_input_errors():
     return ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults
 
 
-def _fly(s, controller, fmus, quiet, mission=None):
-    from .master import Progress
-    from .run import run_scenario
-    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=not quiet)
-    return run_scenario(s, controller, fmus, progress=bar, mission=mission)
-
-
 def _one_line(e):
     if isinstance(e, MemoryError):
         return "out of memory"
@@ -100,24 +93,29 @@ def _one_line(e):
     return f"{type(e).__name__}: {text}" if text else type(e).__name__
 
 
-def _write_run(target, s, controller, result, mission, figures=True):
-    """Write a finished run to target (atomically: the folder is whole or absent). Returns
-    (indexes, problems): figures that could not be made are a problem, the run is still kept."""
+def _fly_and_write(target, s, controller, fmus, mission, args):
+    """Fly one run into target (atomically: the folder is whole or absent), its time series
+    streamed to timeseries.csv while it flies. Returns (result, indexes, problems): figures
+    that could not be made are a problem, the run is still kept."""
     from . import figures as fig
     from . import results
-    from .indexes import run_indexes
-    indexes = run_indexes(result.data) if len(result.data) > 1 else {}
+    from .master import Progress
+    from .run import run_scenario
+    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=not args.quiet)
     problems = []
     with results.atomic_folder(target) as folder:
-        results.write_timeseries(folder / "timeseries.csv", result)
+        result, _ = run_scenario(s, controller, fmus, progress=bar, mission=mission,
+                                 series_path=folder / "timeseries.csv")
+        _report(controller, result)
+        indexes = result.indexes if len(result.data) > 1 else {}
         results.write_json(folder / "run.json", results.run_metadata(s, controller, result, indexes))
-        if figures and len(result.data) > 1:
+        if not args.no_figures and len(result.data) > 1:
             try:
                 fig.save_figures(folder / "figures", [(controller, result.data)], mission.paths,
                                  obstacles=s.planner.obstacles)
             except Exception as e:
                 problems.append(_write_problem(str(target / "figures"), e))
-    return indexes, problems
+    return result, indexes, problems
 
 
 def _write_failed_run(target, s, controller, error):
@@ -152,11 +150,9 @@ def cmd_run(args):
     mission = Mission(s)
     with results_folder(args.out, f"{s.name}-{args.controller}") as target:
         fmus = _fmus(quiet=args.quiet)
-        result, _ = _fly(s, args.controller, fmus, args.quiet, mission=mission)
-        _report(args.controller, result)
         try:
-            indexes, problems = _write_run(target, s, args.controller, result, mission, not args.no_figures)
-        except Exception as e:
+            result, indexes, problems = _fly_and_write(target, s, args.controller, fmus, mission, args)
+        except OSError as e:
             print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
             return EXIT_WRITE_FAILED
     for p in problems:
@@ -180,9 +176,11 @@ def _compare_one(c, s, fmus, mission, target, args):
     """Fly and write one controller's run. Returns (result or None, indexes, exit code, problems);
     no failure of this run stops the other."""
     try:
-        result, _ = _fly(s, c, fmus, args.quiet, mission=mission)
+        result, indexes, problems = _fly_and_write(target / c, s, c, fmus, mission, args)
     except _bad_input_errors():
         raise
+    except OSError as e:     # the streamed series or run.json could not be written
+        return None, {}, EXIT_WRITE_FAILED, [_write_problem(str(target / c), e)]
     except Exception as e:
         if args.debug:
             traceback.print_exc()
@@ -193,12 +191,7 @@ def _compare_one(c, s, fmus, mission, target, args):
         except Exception as w:
             return None, {}, EXIT_INTERNAL, [_write_problem(str(target / c), w)]
         return None, {}, EXIT_INTERNAL, []
-    _report(c, result)
     code = EXIT_DIVERGED if result.diverged else EXIT_OK
-    try:
-        indexes, problems = _write_run(target / c, s, c, result, mission, not args.no_figures)
-    except Exception as e:
-        return result, {}, EXIT_WRITE_FAILED, [_write_problem(str(target / c), e)]
     return result, indexes, (EXIT_WRITE_FAILED if problems else code), problems
 
 

@@ -1,11 +1,14 @@
 """One closed-loop run of a scenario with one controller: FMUs instantiated with the
 scenario's parameters, the mission sampled, the master run."""
+from contextlib import contextmanager
+
 from .tuning import hinf, winf
 from .fmu_instance import FmuInstance
 from .link import SerialLink
 from .master import run_loop
 from .mission import Mission
 from .parameters import parameter_values
+from .results import TimeseriesWriter
 
 CONTROLLERS = ("hinf", "winf")
 
@@ -21,16 +24,34 @@ def model_parameters(scenario):
     return parameter_values(scenario.parameter_set, **scenario.plant_overrides)
 
 
-def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None):
-    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission)."""
+@contextmanager
+def initialized_instances(scenario, controller, fmus):
+    """(plant, controller) FMU instances initialized with the scenario's parameters; freed
+    on leaving the block."""
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
-    mission = mission or Mission(scenario)
     params = model_parameters(scenario)
     with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
         plant.initialize(q0=scenario.q0, ground_contact=scenario.ground_contact, **params)
         ctrl.initialize(Ts=scenario.Ts, **params, **controller_tuning(scenario, controller))
-        result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
-                          link=SerialLink(scenario.link), progress=progress, profile=profile)
-        result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+        yield plant, ctrl
+
+
+def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None):
+    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission).
+    series_path: the time series is streamed to that CSV file as the run goes, and the
+    result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory."""
+    mission = mission or Mission(scenario)
+    series = TimeseriesWriter(series_path) if series_path is not None else None
+    try:
+        with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
+            result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
+                              link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
+            result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+    except BaseException:
+        if series is not None:
+            series.discard()
+        raise
+    if series is not None:
+        series.finish(result.divergence if result.diverged else "")
     return result, mission

@@ -267,14 +267,16 @@ def parse(table, source="<scenario>"):
                 _check_limits(plant, k, overrides[k], law)
 
     lk = r.sub("link", {})
-    lk.unknown({"mode", "baud", "bits_per_byte", "compute_time", "bit_error_rate", "drop_rate", "seed"})
-    link = LinkSettings(mode=lk.get("mode", "str", "lock-step", choices=MODES),
-                        baud=lk.get("baud", "number", 115200.0, positive=True),
-                        bits_per_byte=lk.get("bits_per_byte", "int", 10, positive=True),
-                        compute_time=lk.get("compute_time", "number", 1e-3, minimum=0.0),
-                        bit_error_rate=lk.get("bit_error_rate", "number", 0.0, minimum=0.0),
-                        drop_rate=lk.get("drop_rate", "number", 0.0, minimum=0.0),
-                        seed=lk.get("seed", "int", 0, minimum=0))
+    d = LinkSettings()     # the defaults, in one place
+    lk.unknown({"mode", "baud", "bits_per_byte", "compute_time", "bit_error_rate", "drop_rate", "seed", "lost_after"})
+    link = LinkSettings(mode=lk.get("mode", "str", d.mode, choices=MODES),
+                        baud=lk.get("baud", "number", d.baud, positive=True),
+                        bits_per_byte=lk.get("bits_per_byte", "int", d.bits_per_byte, positive=True),
+                        compute_time=lk.get("compute_time", "number", d.compute_time, minimum=0.0),
+                        bit_error_rate=lk.get("bit_error_rate", "number", d.bit_error_rate, minimum=0.0),
+                        drop_rate=lk.get("drop_rate", "number", d.drop_rate, minimum=0.0),
+                        seed=lk.get("seed", "int", d.seed, minimum=0),
+                        lost_after=lk.get("lost_after", "number", d.lost_after, positive=True))
     for k in ("bit_error_rate", "drop_rate"):
         if getattr(link, k) > 1:
             lk.fail(lk.path(k), f"is a probability, got {getattr(link, k)!r}")

@@ -67,19 +67,25 @@ def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypat
 
 
 def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatch):
+    """H-infinity really diverges (a -1e6 N push on z from 0.2 s, its run only); W-infinity flies."""
+    import copy
+    from cosim.mission import Mission
+    from cosim.scenario import Disturbance
     real = run_module.run_scenario
 
-    def diverge_hinf(scenario, c, *a, **k):
-        result, mission = real(scenario, c, *a, **k)
+    def push_hinf(scenario, c, *a, **k):
         if c == "hinf":
-            result.diverged, result.divergence = True, "t = 0.500 s: injected"
-        return result, mission
-    monkeypatch.setattr(run_module, "run_scenario", diverge_hinf)
+            scenario = copy.deepcopy(scenario)
+            scenario.disturbances.append(Disturbance(0.2, 0.3, [0, 0, 0, 0, 0, -1e6, 0, 0, 0]))
+            k["mission"] = Mission(scenario)     # the disturbances reach the loop through the mission
+        return real(scenario, c, *a, **k)
+    monkeypatch.setattr(run_module, "run_scenario", push_hinf)
     code, out, _ = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
     assert code == 1
     folder = Path(out.strip().splitlines()[-1])
     assert json.loads((folder / "hinf" / "run.json").read_text())["status"] == "diverged"
-    assert read_timeseries(folder / "hinf" / "timeseries.csv")[1] == "t = 0.500 s: injected"
+    data, diverged = read_timeseries(folder / "hinf" / "timeseries.csv")
+    assert diverged.startswith("t = 0.2") and 0 < len(data) < SAMPLES_05
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
 
 
@@ -115,13 +121,13 @@ def enospc(*a, **k):
 
 
 def test_disk_full_writing_one_run_keeps_the_other(tmp_path, capsys, monkeypatch):
-    real = results.write_timeseries
+    real = results.TimeseriesWriter.write
 
-    def write_timeseries(path, result):
-        if path.parent.name.startswith(".hinf"):
+    def write(self, block):     # the disk fills while H-infinity's series is streamed
+        if self.path.parent.name.startswith(".hinf"):
             enospc()
-        real(path, result)
-    monkeypatch.setattr(results, "write_timeseries", write_timeseries)
+        real(self, block)
+    monkeypatch.setattr(results.TimeseriesWriter, "write", write)
     code, out, err = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
     assert code == 4
     assert "hinf: not written (No space left on device" in err
@@ -252,7 +258,8 @@ def test_a_signal_during_the_flight_leaves_nothing(tmp_path, sig, code):
                           "--out", str(out), *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert p.stdout.readline().strip() == "flying"
-        assert len(list(out.iterdir())) == 1        # the run's folder, made before the flight
+        # the run's folder, made before the flight, and the hidden one its series streams into
+        assert sorted(f.name.startswith(".") for f in out.iterdir()) == [False, True]
         p.send_signal(sig)
         _, err = p.communicate(timeout=30)
     finally:
