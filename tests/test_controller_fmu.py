@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.equilibrium import hover_equilibrium
 from cosim.fmu_instance import FmuInstance
+from controller_inputs import hover_inputs
 from fmu_errors import expect_refusal
 
 CONTROLLERS = ["hinf", "winf"]
@@ -16,14 +16,6 @@ def ctrl(request, fmus):
     with FmuInstance(fmus[request.param]) as instance:
         instance.kind = request.param
         yield instance
-
-
-def hover_inputs(dz=0.0):
-    q, _ = hover_equilibrium(position=(0.5, 2.7, 1.0))
-    q_r = q[2:].copy()
-    q = q.copy()
-    q[5] += dz
-    return dict(q=q, q_r=q_r)
 
 
 def test_output_held_between_samples_and_updated_at_them(ctrl):
@@ -95,11 +87,85 @@ def test_non_positive_Ts_refused(ctrl, Ts):
     expect_refusal(ctrl, lambda: ctrl._call("setReal", [vr], [Ts]), "fmi2SetReal", "Ts")
 
 
-def test_Ts_not_a_multiple_of_the_communication_step(ctrl):
-    ctrl.initialize(Ts=0.004)
-    ctrl.do_step(0.0, 0.003)
-    expect_refusal(ctrl, lambda: ctrl.do_step(0.003, 0.003), "fmi2DoStep", "communicationStepSize = 0.003",
-                   "Ts = 0.004", "sample at t = 0.004")
+def _gamma_at(ctrl, steps, inputs):
+    """Gamma after each of `steps` (start, size), with inputs(start) set before each step."""
+    out = []
+    for t, h in steps:
+        ctrl.set(**inputs(t))
+        ctrl.do_step(t, h)
+        out.append(ctrl.get("Gamma").copy())
+    return np.array(out)
+
+
+def _changing_inputs(t):
+    return hover_inputs(dz=-0.1 - 2.0 * t)
+
+
+@pytest.mark.parametrize("h_long", [0.006, 0.012, 0.02])
+def test_step_spanning_several_samples_equals_short_steps_with_inputs_held(fmus, h_long):
+    """A step of 6, 12 or 20 ms with Ts = 4 ms samples at every 4 ms inside it from the inputs set at
+    its start, as 2-ms steps with the same inputs held over it do: the same arithmetic in the same
+    order, so equal to the bit. The 6-ms steps end between samples."""
+    n = 20
+    for kind in CONTROLLERS:
+        long_steps = [(k * h_long, h_long) for k in range(n)]
+        fine = round(h_long / 0.002)
+        with FmuInstance(fmus[kind]) as ctrl:
+            ctrl.initialize(**_changing_inputs(0.0))
+            got = _gamma_at(ctrl, long_steps, _changing_inputs)
+        with FmuInstance(fmus[kind]) as ctrl:
+            ctrl.initialize(**_changing_inputs(0.0))
+            held = lambda t: _changing_inputs(np.floor(t / h_long + 1e-9) * h_long)
+            short = _gamma_at(ctrl, [(j * 0.002, 0.002) for j in range(n * fine)], held)
+        assert np.array_equal(got, short[fine - 1::fine]), kind
+        assert np.ptp(got[:, :4].sum(axis=1)) > 1e-3      # the inputs and so Gamma change
+
+
+@pytest.mark.parametrize("kind", CONTROLLERS)
+def test_fmpy_default_run_with_steps_of_5_samples(fmus, kind):
+    """fmpy.simulate_fmu (the Compliance Checker's kind of run: output_interval = 0.02) completes,
+    and its Gamma equals 4-ms steps with the same (constant) inputs at the shared instants."""
+    from fmpy import simulate_fmu
+    start = {"q[6]": 0.8, "q_r[2]": 0.1, "q_r[4]": 1.0}
+    result = simulate_fmu(str(fmus[kind]), start_values=start, stop_time=1.0, output_interval=0.02,
+                          output=[f"Gamma[{i}]" for i in range(1, 8)])
+    got = np.array([[row[f"Gamma[{i}]"] for i in range(1, 8)] for row in result])
+    assert len(got) == 51
+    with FmuInstance(fmus[kind]) as ctrl:
+        ctrl.initialize(**{k.split("[")[0]: v for k, v in _as_arrays(ctrl, start).items()})
+        expected = [ctrl.get("Gamma").copy()]
+        for k in range(250):
+            ctrl.do_step(k * 0.004, 0.004)
+            if (k + 1) % 5 == 0:
+                expected.append(ctrl.get("Gamma").copy())
+    assert np.array_equal(got, np.array(expected))
+    assert np.ptp(got[:, :4].sum(axis=1)) > 1e-3          # the integral moves Gamma over the run
+
+
+def _as_arrays(ctrl, start):
+    arrays = {}
+    for name, value in start.items():
+        base, index = name[:-1].split("[")
+        arrays.setdefault(base, np.zeros(len(ctrl.names(base))))[int(index) - 1] = value
+    return arrays
+
+
+def test_step_over_samples_is_noted_once_per_instance(fmus):
+    with FmuInstance(fmus["hinf"], logging_on=True) as ctrl:
+        ctrl.initialize(**hover_inputs())
+        before = len(ctrl.messages)
+        ctrl.do_step(0.0, 0.02)
+        ctrl.do_step(0.02, 0.02)
+        notes = [m for m in ctrl.messages[before:] if "spans" in m]
+    assert notes == ["fmi2DoStep: communicationStepSize = 0.02 spans 5 samples of Ts = 0.004 from t = 0: "
+                     "the inputs are held for all of them (noted once per instance)"]
+
+
+def test_step_over_samples_bounded(ctrl):
+    """A step of 1e7 samples or more is refused at once (the call returns in bounded time)."""
+    ctrl.initialize(Ts=1e-6)
+    expect_refusal(ctrl, lambda: ctrl.do_step(0.0, 100.0), "fmi2DoStep", "spans 1e+08 samples of Ts = 1e-06",
+                   "more than the 1e+07")
 
 
 @pytest.mark.parametrize("name", ["q[4]", "qd[1]", "q_r[2]", "qdd_r[7]"])

@@ -172,3 +172,40 @@ def test_instantiate_with_wrong_guid_returns_null(fmus):
     with pytest.raises(Exception, match="Failed to instantiate"):
         slave.instantiate()
     assert md.guid != slave.guid
+
+
+def test_h_int_below_its_minimum_is_refused(plant):
+    vr = plant.variable("h_int").valueReference
+    expect_refusal(plant, lambda: plant._call("setReal", [vr], [1e-15]), "fmi2SetReal", "h_int = 1e-15",
+                   "below its minimum 1e-06")
+
+
+def test_model_description_carries_the_h_int_minimum(plant):
+    assert float(plant.variable("h_int").min) == 1e-6
+
+
+STEP_TOO_LONG = """
+import sys
+sys.path[:0] = {paths!r}
+from cosim.fmu_instance import FmuInstance, FmuError
+with FmuInstance({fmu!r}) as plant:
+    plant.initialize(h_int=1e-6)
+    try:
+        plant.do_step(0.0, 20.0)
+        print("accepted")
+    except FmuError as e:
+        print(e.status, e.messages[-1])
+"""
+
+
+def test_step_needing_too_many_rk4_steps_is_refused(fmus):
+    """20 s at h_int = 1 us is 2e7 RK4 steps (a minute of CPU): refused at once, with the numbers.
+    In a child process with a timeout, so the unbounded loop it replaces shows as a failure."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    paths = [str(Path(__file__).resolve().parents[1])]
+    proc = subprocess.run([sys.executable, "-c", STEP_TOO_LONG.format(paths=paths, fmu=str(fmus["plant"]))],
+                          capture_output=True, text=True, timeout=30)
+    assert proc.stdout.startswith("3 fmi2DoStep: communicationStepSize = 20 needs 20000000 RK4 steps"), proc.stdout
+    assert "h_int = 1e-06" in proc.stdout and "more than the 10000000 one call may take" in proc.stdout

@@ -61,8 +61,9 @@ def model_description(definition, source_files, generation_tool):
 {chr(10).join(units)}
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logStatusError" description="errors: every refused call, with the variable and value"/>
-    <Category name="logAll" description="debug messages"/>
+    <Category name="logEvents" description="events: instantiation, one-time notices (several controller samples in one step)"/>
+    <Category name="logStatusError" description="errors: every refused call, with the variable and value; reported whatever the setting"/>
+    <Category name="logAll" description="all of the above"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="{_fmt(definition.STOP_TIME)}" stepSize="{_fmt(definition.STEP_SIZE)}"/>
   <ModelVariables>

@@ -78,16 +78,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
 {
     BEGIN("fmi2SetDebugLogging", ALL_BUT_START);
     if (nCategories > 0) ASSERT_NOT_NULL(categories);
-    for (size_t i = 0; i < nCategories; i++) {
-        if (!categories[i] || (strcmp(categories[i], "logAll") != 0 &&
-                               strcmp(categories[i], "logStatusError") != 0)) {
-            log_error(inst, "fmi2SetDebugLogging: categories[%zu] = '%s' is not a log category",
-                      i, categories[i] ? categories[i] : "(null)");
-            return finish(inst, fmi2Error);
-        }
-    }
-    inst->logging_on = loggingOn ? 1 : 0;
-    return fmi2OK;
+    return finish(inst, log_categories_set(inst, loggingOn, nCategories, categories));
 }
 
 /* ---- lifecycle -------------------------------------------------------------------- */
@@ -108,6 +99,7 @@ static void free_instance(ModelInstance *inst)
 {
     fmi2CallbackFreeMemory free_memory = inst->cb.freeMemory;
     if (model_info.free_resources && inst->model_data) model_info.free_resources(inst);
+    fmu_state_free_all(inst);
     free_memory(inst->name);
     free_memory(inst->r);
     free_memory(inst->b);
@@ -138,7 +130,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     ModelInstance *inst = functions->allocateMemory(1, sizeof(ModelInstance));
     if (!inst) return NULL;
     inst->cb = *functions;
-    inst->logging_on = loggingOn ? 1 : 0;
+    inst->log_categories = loggingOn ? LOG_ALL_CATEGORIES : 0;
     size_t name_len = strlen(instanceName) + 1;
     inst->name = functions->allocateMemory(name_len, 1);
     /* +1: a model may have no variables of a type, and calloc(0) may return NULL. */
@@ -160,7 +152,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     set_start_values(inst);
-    log_debug(inst, "fmi2Instantiate: %s instantiated", model_info.identifier);
+    log_event(inst, "fmi2Instantiate: %s instantiated", model_info.identifier);
     return inst;
 }
 
@@ -318,17 +310,14 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         }
         const RealVariable *var = &model_info.reals[vr[i]];
         const char *why = why_not_settable(inst, var->causality, var->variability);
+        char range[96];
         double v = value[i];
         if (why) {
             log_error(inst, "fmi2SetReal: %s = %g refused: %s", var->name, v, why);
             return finish(inst, fmi2Error);
         }
-        if (!isfinite(v)) why = "not a finite number";
-        else if (var->positive && !(v > 0)) why = "must be positive";
-        else if (v < var->min) why = "below its minimum";
-        else if (v > var->max) why = "above its maximum";
-        if (why) {
-            log_error(inst, "fmi2SetReal: %s = %g refused: %s", var->name, v, why);
+        if (real_out_of_range(var, v, range, sizeof range)) {
+            log_error(inst, "fmi2SetReal: %s = %g refused: %s", var->name, v, range);
             return finish(inst, fmi2Error);
         }
     }
@@ -406,9 +395,9 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     BEGIN("fmi2FreeFMUstate", ALL_BUT_START);
     ASSERT_NOT_NULL(FMUstate);
-    fmu_state_free(inst, *FMUstate);
-    *FMUstate = NULL;
-    return fmi2OK;
+    fmi2Status status = fmu_state_free(inst, *FMUstate);
+    if (status == fmi2OK) *FMUstate = NULL;
+    return finish(inst, status);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
@@ -416,6 +405,7 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
     BEGIN("fmi2SerializedFMUstateSize", ALL_BUT_START);
     ASSERT_NOT_NULL(FMUstate);
     ASSERT_NOT_NULL(size);
+    if (!fmu_state_owned(inst, fn, FMUstate)) return finish(inst, fmi2Error);
     *size = fmu_state_size();
     return fmi2OK;
 }
@@ -426,13 +416,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     BEGIN("fmi2SerializeFMUstate", ALL_BUT_START);
     ASSERT_NOT_NULL(FMUstate);
     ASSERT_NOT_NULL(data);
-    if (size < fmu_state_size()) {
-        log_error(inst, "fmi2SerializeFMUstate: size = %zu is less than the %zu bytes needed",
-                  size, fmu_state_size());
-        return finish(inst, fmi2Error);
-    }
-    memcpy(data, FMUstate, fmu_state_size());
-    return fmi2OK;
+    return finish(inst, fmu_state_serialize(inst, FMUstate, data, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],

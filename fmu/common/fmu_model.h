@@ -9,6 +9,33 @@
 #include <stddef.h>
 #include "fmi2Functions.h"
 
+/* FMI 2.0 (2.1.1): with FMI2_FUNCTION_PREFIX defined, every fmi2 function takes the prefix, so
+ * the sources of several FMUs link into one program. (fmpy's fmi2Functions.h ignores the
+ * prefix; this restores the standard mapping.) The symbols our C files share with each other
+ * take the same prefix, for the same reason; everything else is static. */
+#ifdef FMI2_FUNCTION_PREFIX
+#define FMU_PASTE_(a, b) a##b
+#define FMU_PASTE(a, b) FMU_PASTE_(a, b)
+#undef fmi2FullName
+#define fmi2FullName(name) FMU_PASTE(FMI2_FUNCTION_PREFIX, name)
+#endif
+#define FMU_SHARED(name) fmi2FullName(name)
+#define model_info FMU_SHARED(model_info)
+#define controller_law FMU_SHARED(controller_law)
+#define log_error FMU_SHARED(log_error)
+#define log_event FMU_SHARED(log_event)
+#define check_finite FMU_SHARED(check_finite)
+#define real_out_of_range FMU_SHARED(real_out_of_range)
+#define whole_steps FMU_SHARED(whole_steps)
+#define log_categories_set FMU_SHARED(log_categories_set)
+#define fmu_state_size FMU_SHARED(fmu_state_size)
+#define fmu_state_get FMU_SHARED(fmu_state_get)
+#define fmu_state_set FMU_SHARED(fmu_state_set)
+#define fmu_state_free FMU_SHARED(fmu_state_free)
+#define fmu_state_free_all FMU_SHARED(fmu_state_free_all)
+#define fmu_state_serialize FMU_SHARED(fmu_state_serialize)
+#define fmu_state_deserialize FMU_SHARED(fmu_state_deserialize)
+
 typedef enum {
     CAUSALITY_PARAMETER,
     CAUSALITY_CALCULATED_PARAMETER,
@@ -76,10 +103,22 @@ typedef enum {
     STATE_ERROR = 1 << 6
 } InstanceState;
 
+/* Log categories of modelDescription.xml, as bits of ModelInstance.log_categories. Errors are
+ * reported whatever the setting: each explains an fmi2Error. */
+enum {
+    LOG_EVENTS = 1 << 0,          /* "logEvents": instantiation, one-time notices */
+    LOG_STATUS_ERROR = 1 << 1,    /* "logStatusError" */
+    LOG_ALL_CATEGORIES = LOG_EVENTS | LOG_STATUS_ERROR   /* "logAll" */
+};
+
+typedef struct StateNode StateNode;   /* an FMU state of this instance (fmu_state.c) */
+
 struct ModelInstance {
     char *name;
     fmi2CallbackFunctions cb;
-    int logging_on;
+    unsigned log_categories;     /* LOG_* bits enabled */
+    unsigned notices_logged;     /* bits a model uses to log a notice once per instance */
+    StateNode *states;           /* every FMU state made for this instance, freed with it */
     InstanceState state;
     double start_time;
     double time;
@@ -92,17 +131,25 @@ struct ModelInstance {
     int terminated_by_model;   /* reported by fmi2GetBooleanStatus(fmi2Terminated) */
 };
 
-/* Logging: errors go to the environment always, debug lines only with logging on. */
+/* Logging: errors go to the environment always, events only with "logEvents" enabled. */
 void log_error(ModelInstance *inst, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
-void log_debug(ModelInstance *inst, const char *fmt, ...)
+void log_event(ModelInstance *inst, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+
+/* fmi2SetDebugLogging's rule: categories on or off, none listed meaning all; 0, or logs and
+   returns fmi2Error for a name that is not a category. */
+fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2String names[]);
+
+/* 0 if v may be stored in var (finite, within min/max, > 0 if positive), else 1 with the
+   reason, and the limit it breaks, in why. */
+int real_out_of_range(const RealVariable *var, double v, char *why, size_t size);
 
 /* 1 if every value is finite; else logs "<function>: <name> = <value>: ..." and returns 0. */
 int check_finite(ModelInstance *inst, const char *function, const double *values,

@@ -1,4 +1,6 @@
+#include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "fmu_state.h"
@@ -15,6 +17,12 @@ typedef struct {
     int32_t machine_state, outputs_dirty, terminated_by_model, reserved;
     double start_time, time;
 } StateHeader;
+
+/* One state of an instance: the list link, then the state's bytes (the serialized form). */
+struct StateNode {
+    StateNode *next;
+    double bytes[];   /* double: the payload is read as doubles */
+};
 
 size_t fmu_state_size(void)
 {
@@ -51,8 +59,8 @@ static void write_state(const ModelInstance *inst, unsigned char *data)
     }
 }
 
-/* NULL if the bytes are a state of this model, else why not. */
-static const char *invalid_state(const fmi2Byte *data, size_t size)
+/* NULL if the header is one of this model's states, else why not. */
+static const char *invalid_header(const fmi2Byte *data, size_t size)
 {
     StateHeader h;
     if (size < sizeof h) return "shorter than its header";
@@ -64,6 +72,10 @@ static const char *invalid_state(const fmi2Byte *data, size_t size)
     if (h.n_real != model_info.n_real || h.n_boolean != model_info.n_boolean ||
         h.n_internal != model_info.n_internal)
         return "of another variable layout";
+    if (!isfinite(h.start_time) || !isfinite(h.time)) return "at a time that is not finite";
+    if ((h.outputs_dirty != 0 && h.outputs_dirty != 1) ||
+        (h.terminated_by_model != 0 && h.terminated_by_model != 1))
+        return "holding a flag that is neither 0 nor 1";
     switch (h.machine_state) {
     case STATE_INSTANTIATED: case STATE_INITIALIZATION: case STATE_STEP_COMPLETE:
     case STATE_STEP_FAILED: case STATE_TERMINATED: case STATE_ERROR:
@@ -73,28 +85,88 @@ static const char *invalid_state(const fmi2Byte *data, size_t size)
     }
 }
 
+/* 1 if the bytes are a state this instance may take on: a valid header, every Real within
+   its variable's limits, every internal value finite, every Boolean 0 or 1; else logs. */
+static int valid_state(ModelInstance *inst, const char *function, const fmi2Byte *data,
+                       size_t size)
+{
+    const char *why = invalid_header(data, size);
+    if (why) {
+        log_error(inst, "%s: the FMU state is %s", function, why);
+        return 0;
+    }
+    const unsigned char *p = (const unsigned char *)data + sizeof(StateHeader);
+    char reason[96];
+    for (size_t i = 0; i < model_info.n_real; i++, p += sizeof(double)) {
+        double v;
+        memcpy(&v, p, sizeof v);
+        if (real_out_of_range(&model_info.reals[i], v, reason, sizeof reason)) {
+            log_error(inst, "%s: the FMU state holds %s = %g: %s", function,
+                      model_info.reals[i].name, v, reason);
+            return 0;
+        }
+    }
+    for (size_t i = 0; i < model_info.n_internal; i++, p += sizeof(double)) {
+        double v;
+        memcpy(&v, p, sizeof v);
+        if (!isfinite(v)) {
+            log_error(inst, "%s: the FMU state holds internal value %zu = %g: not a finite number",
+                      function, i, v);
+            return 0;
+        }
+    }
+    for (size_t i = 0; i < model_info.n_boolean; i++, p += sizeof(int32_t)) {
+        int32_t v;
+        memcpy(&v, p, sizeof v);
+        if (v != 0 && v != 1) {
+            log_error(inst, "%s: the FMU state holds %s = %d: a Boolean is 0 or 1", function,
+                      model_info.booleans[i].name, (int)v);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int fmu_state_owned(ModelInstance *inst, const char *function, fmi2FMUstate state)
+{
+    /* Compare pointers only: a pointer that is not ours is never dereferenced. */
+    for (const StateNode *node = inst->states; node; node = node->next)
+        if ((const void *)node == state) return 1;
+    log_error(inst, "%s: FMUstate %p is not a state of this instance (not made by its "
+                    "fmi2GetFMUstate or fmi2DeSerializeFMUstate, or already freed)",
+              function, (void *)state);
+    return 0;
+}
+
+static StateNode *new_state(ModelInstance *inst, const char *function)
+{
+    StateNode *node = inst->cb.allocateMemory(1, sizeof(StateNode) + fmu_state_size());
+    if (!node) {
+        log_error(inst, "%s: out of memory for %zu bytes", function, fmu_state_size());
+        return NULL;
+    }
+    node->next = inst->states;
+    inst->states = node;
+    return node;
+}
+
 fmi2Status fmu_state_get(ModelInstance *inst, fmi2FMUstate *state)
 {
-    /* Reuse a state the caller passes back in, as FMI 2.0 allows. */
-    unsigned char *data = *state;
-    if (!data) data = inst->cb.allocateMemory(fmu_state_size(), 1);
-    if (!data) {
-        log_error(inst, "fmi2GetFMUstate: out of memory for %zu bytes", fmu_state_size());
-        return fmi2Error;
-    }
-    write_state(inst, data);
-    *state = data;
+    StateNode *node = *state;
+    if (node && !fmu_state_owned(inst, "fmi2GetFMUstate", node)) return fmi2Error;
+    if (!node) node = new_state(inst, "fmi2GetFMUstate");
+    if (!node) return fmi2Error;
+    write_state(inst, (unsigned char *)node->bytes);
+    *state = node;
     return fmi2OK;
 }
 
 fmi2Status fmu_state_set(ModelInstance *inst, fmi2FMUstate state)
 {
-    const unsigned char *data = state;
-    const char *why = invalid_state(state, fmu_state_size());
-    if (why) {
-        log_error(inst, "fmi2SetFMUstate: FMUstate is %s", why);
+    if (!fmu_state_owned(inst, "fmi2SetFMUstate", state)) return fmi2Error;
+    const unsigned char *data = (const unsigned char *)((StateNode *)state)->bytes;
+    if (!valid_state(inst, "fmi2SetFMUstate", (const fmi2Byte *)data, fmu_state_size()))
         return fmi2Error;
-    }
     StateHeader h;
     memcpy(&h, data, sizeof h);
     data += sizeof h;
@@ -115,26 +187,46 @@ fmi2Status fmu_state_set(ModelInstance *inst, fmi2FMUstate state)
     return fmi2OK;
 }
 
-void fmu_state_free(ModelInstance *inst, fmi2FMUstate state)
+fmi2Status fmu_state_free(ModelInstance *inst, fmi2FMUstate state)
 {
-    if (state) inst->cb.freeMemory(state);
+    if (!state) return fmi2OK;   /* nothing to free, as for free(NULL) */
+    if (!fmu_state_owned(inst, "fmi2FreeFMUstate", state)) return fmi2Error;
+    StateNode **link = &inst->states;
+    while (*link != state) link = &(*link)->next;
+    *link = (*link)->next;
+    inst->cb.freeMemory(state);
+    return fmi2OK;
+}
+
+void fmu_state_free_all(ModelInstance *inst)
+{
+    while (inst->states) {
+        StateNode *next = inst->states->next;
+        inst->cb.freeMemory(inst->states);
+        inst->states = next;
+    }
+}
+
+fmi2Status fmu_state_serialize(ModelInstance *inst, fmi2FMUstate state, fmi2Byte *data,
+                               size_t size)
+{
+    if (!fmu_state_owned(inst, "fmi2SerializeFMUstate", state)) return fmi2Error;
+    if (size < fmu_state_size()) {
+        log_error(inst, "fmi2SerializeFMUstate: size = %zu is less than the %zu bytes needed",
+                  size, fmu_state_size());
+        return fmi2Error;
+    }
+    memcpy(data, ((StateNode *)state)->bytes, fmu_state_size());
+    return fmi2OK;
 }
 
 fmi2Status fmu_state_deserialize(ModelInstance *inst, const fmi2Byte *data, size_t size,
                                  fmi2FMUstate *state)
 {
-    const char *why = invalid_state(data, size);
-    if (why) {
-        log_error(inst, "fmi2DeSerializeFMUstate: serializedState is %s", why);
-        return fmi2Error;
-    }
-    unsigned char *copy = *state;
-    if (!copy) copy = inst->cb.allocateMemory(fmu_state_size(), 1);
-    if (!copy) {
-        log_error(inst, "fmi2DeSerializeFMUstate: out of memory for %zu bytes", fmu_state_size());
-        return fmi2Error;
-    }
-    memcpy(copy, data, fmu_state_size());
-    *state = copy;
+    if (!valid_state(inst, "fmi2DeSerializeFMUstate", data, size)) return fmi2Error;
+    StateNode *node = new_state(inst, "fmi2DeSerializeFMUstate");
+    if (!node) return fmi2Error;
+    memcpy(node->bytes, data, fmu_state_size());
+    *state = node;
     return fmi2OK;
 }

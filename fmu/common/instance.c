@@ -2,6 +2,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fmu_model.h"
 
@@ -22,13 +23,52 @@ void log_error(ModelInstance *inst, const char *fmt, ...)
     va_end(args);
 }
 
-void log_debug(ModelInstance *inst, const char *fmt, ...)
+void log_event(ModelInstance *inst, const char *fmt, ...)
 {
     va_list args;
-    if (!inst || !inst->logging_on) return;
+    if (!inst || !(inst->log_categories & LOG_EVENTS)) return;
     va_start(args, fmt);
-    log_message(inst, fmi2OK, "logAll", fmt, args);
+    log_message(inst, fmi2OK, "logEvents", fmt, args);
     va_end(args);
+}
+
+static const struct {
+    const char *name;
+    unsigned bits;
+} log_category_names[] = {
+    {"logEvents", LOG_EVENTS},
+    {"logStatusError", LOG_STATUS_ERROR},
+    {"logAll", LOG_ALL_CATEGORIES},
+};
+
+fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2String names[])
+{
+    unsigned bits = n == 0 ? LOG_ALL_CATEGORIES : 0;
+    for (size_t i = 0; i < n; i++) {
+        size_t k = 0, count = sizeof log_category_names / sizeof log_category_names[0];
+        while (k < count && !(names[i] && strcmp(names[i], log_category_names[k].name) == 0)) k++;
+        if (k == count) {
+            log_error(inst, "fmi2SetDebugLogging: categories[%zu] = '%s' is not a log category "
+                            "(logEvents, logStatusError, logAll)",
+                      i, names[i] ? names[i] : "(null)");
+            return fmi2Error;
+        }
+        bits |= log_category_names[k].bits;
+    }
+    /* A list switches exactly those categories; no list switches all of them. */
+    if (on) inst->log_categories = n == 0 ? bits : (inst->log_categories | bits);
+    else inst->log_categories &= ~bits;
+    return fmi2OK;
+}
+
+int real_out_of_range(const RealVariable *var, double v, char *why, size_t size)
+{
+    if (!isfinite(v)) snprintf(why, size, "not a finite number");
+    else if (var->positive && !(v > 0)) snprintf(why, size, "must be positive");
+    else if (v < var->min) snprintf(why, size, "below its minimum %g", var->min);
+    else if (v > var->max) snprintf(why, size, "above its maximum %g", var->max);
+    else return 0;
+    return 1;
 }
 
 int check_finite(ModelInstance *inst, const char *function, const double *values, size_t n,

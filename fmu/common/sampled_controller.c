@@ -72,27 +72,52 @@ static fmi2Status update_outputs(ModelInstance *inst)
     return sample_due(inst) ? compute_sample(inst, "fmi2GetReal") : fmi2OK;
 }
 
+/* A step may cross sample instants (FMI allows any step; the Compliance Checker's default is
+   stop time / 500): each is bounded so that a call returns in bounded time. */
+#define MAX_SAMPLES_PER_CALL 10000000.0
+#define NOTICE_SEVERAL_SAMPLES 1u
+
+/* Advance by h, committing each sample instant in [time, time + h) in turn: the one at the
+   current time from the inputs set for it, later ones with the same inputs held. Steps of Ts
+   or shorter (the master's lock-step) commit at most the first. */
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
-    int due = sample_due(inst);
-    double next = sample_time(inst, inst->internal[CTRL_N_SAMPLES] + (due ? 1 : 0));
-    if (inst->time + h > next + time_tolerance(inst)) {
-        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g steps over the sample at "
-                        "t = %.17g: Ts = %.17g must be a whole multiple of the communication step",
-                  h, next, inst->r[VR_Ts]);
+    double start = inst->time, end = inst->time + h, tol = time_tolerance(inst);
+    double first = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
+    double count = ceil((end - tol - first) / inst->r[VR_Ts]);
+    if (count > MAX_SAMPLES_PER_CALL) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g spans %g samples of Ts = %g, "
+                        "more than the %g one call may take (so that a call returns in bounded "
+                        "time)", h, count, inst->r[VR_Ts], MAX_SAMPLES_PER_CALL);
         return fmi2Error;
     }
-    if (due) {
-        /* Commit the sample at this instant, computed from the inputs set for it. */
+    if (count > 1 && (inst->log_categories & LOG_EVENTS) &&
+        !(inst->notices_logged & NOTICE_SEVERAL_SAMPLES)) {
+        inst->notices_logged |= NOTICE_SEVERAL_SAMPLES;
+        log_event(inst, "fmi2DoStep: communicationStepSize = %g spans %g samples of Ts = %g from "
+                        "t = %.17g: the inputs are held for all of them (noted once per instance)",
+                  h, count, inst->r[VR_Ts], start);
+    }
+    while (sample_time(inst, inst->internal[CTRL_N_SAMPLES]) < end - tol) {
+        double t_k = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
+        if (fabs(t_k - inst->time) > tol) {   /* an instant inside the step */
+            inst->time = t_k;
+            inst->outputs_dirty = 1;
+        }
+        /* Commit the sample at this instant (computed already if its outputs were read). */
         if (inst->outputs_dirty) {
             fmi2Status status = compute_sample(inst, "fmi2DoStep");
-            if (status > fmi2Warning) return status;
+            if (status > fmi2Warning) {
+                inst->time = start;
+                return status;
+            }
+            inst->outputs_dirty = 0;
         }
         memcpy(&inst->internal[CTRL_INT], &inst->internal[CTRL_INT_NEXT], N_e * sizeof(double));
         memcpy(&inst->internal[CTRL_E_PREV], &inst->r[VR_e], N_e * sizeof(double));
         inst->internal[CTRL_N_SAMPLES] += 1;
     }
-    inst->time += h;
+    inst->time = end;
     return fmi2OK;
 }
 

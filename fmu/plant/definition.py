@@ -15,6 +15,10 @@ STOP_TIME = 10.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["plant/plant_model.c"]
 N_INTERNAL = 1  # integration steps taken since the start time
+# The smallest internal step, a thousandth of the default: below it the RK4 increments of q
+# approach the round-off of q itself, and a communication step would need millions of steps
+# (plant_model.c also bounds the steps one fmi2DoStep may take).
+H_INT_MIN = 1e-6
 
 VARIABLES = [
     Variable("Gamma", "input", "continuous", "control input: rotor forces f1..f4, joint torques tau1..tau3",
@@ -33,7 +37,7 @@ VARIABLES = [
              unit=QD_UNITS, size=9),
     *model_parameter_variables(),
     Variable("h_int", "parameter", "fixed", "internal RK4 step; a communication step must be a whole multiple",
-             start=[1e-3], unit="s", positive=True),
+             start=[1e-3], unit="s", positive=True, min=H_INT_MIN),
     Variable("ground_contact", "parameter", "fixed", "compliant floor at z = 0 on (spring-damper on z)",
              start=[True], type="Boolean"),
     Variable("k_ground", "parameter", "fixed", "floor stiffness", start=[5000.0], unit="N/m", min=0.0),

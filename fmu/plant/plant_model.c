@@ -5,6 +5,9 @@
 #include "generated_call.h"
 
 #define STEP_COUNT 0  /* internal[0]: RK4 steps since the start time; time = start + n h_int */
+/* One RK4 step takes about 3 us: with this bound an fmi2DoStep returns within about 30 s,
+   whatever step and h_int it is given (10 s of model time at the smallest h_int). */
+#define MAX_STEPS_PER_CALL 10000000L
 
 typedef struct {
     Scratch call;
@@ -43,6 +46,13 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     double h_int = inst->r[VR_h_int];
     long n = whole_steps(inst, "fmi2DoStep", "communicationStepSize", h, "h_int", h_int);
     if (n == 0) return fmi2Error;
+    if (n > MAX_STEPS_PER_CALL) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g needs %ld RK4 steps of "
+                        "h_int = %g, more than the %ld one call may take (so that a call "
+                        "returns in bounded time); use shorter communication steps", h, n,
+                  h_int, MAX_STEPS_PER_CALL);
+        return fmi2Error;
+    }
     if (!check_finite(inst, "fmi2DoStep", &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
         !check_finite(inst, "fmi2DoStep", &inst->r[VR_delta], N_delta, VR_delta))
         return fmi2Error;

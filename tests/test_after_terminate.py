@@ -1,0 +1,73 @@
+"""After fmi2Terminate (FMI 2.0, 4.2.4, state "terminated"): every call that would change the
+model or restart initialization is refused with fmi2Error and one log line; the getters, the
+status functions, FMU state and fmi2Reset stay allowed."""
+import ctypes
+
+import numpy as np
+import pytest
+
+from cosim.fmu_instance import FmuInstance
+from fmu_errors import ERROR, raw
+
+FMUS = ["plant", "hinf", "winf", "mission"]
+V = ctypes.c_void_p
+
+
+def _refused_calls(inst):
+    """(function, call) for each call FMI 2.0 does not allow in the terminated state."""
+    c = inst.component
+    one_vr = (ctypes.c_uint * 1)(0)
+    one_real = (ctypes.c_double * 1)(0.0)
+    one_bool = (ctypes.c_int * 1)(1)
+    return [
+        ("fmi2DoStep", lambda: raw(inst, "fmi2DoStep", argtypes=[V, ctypes.c_double, ctypes.c_double, ctypes.c_int])(
+            c, inst.slave.getRealStatus(2), 1e-3, 1)),
+        ("fmi2SetReal", lambda: raw(inst, "fmi2SetReal", argtypes=[V, V, ctypes.c_size_t, V])(c, one_vr, 1, one_real)),
+        ("fmi2SetBoolean", lambda: raw(inst, "fmi2SetBoolean", argtypes=[V, V, ctypes.c_size_t, V])(c, one_vr, 1,
+                                                                                                    one_bool)),
+        ("fmi2SetupExperiment", lambda: raw(inst, "fmi2SetupExperiment",
+                                            argtypes=[V, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_int,
+                                                      ctypes.c_double])(c, 0, 0.0, 0.0, 0, 0.0)),
+        ("fmi2EnterInitializationMode", lambda: raw(inst, "fmi2EnterInitializationMode", argtypes=[V])(c)),
+        ("fmi2ExitInitializationMode", lambda: raw(inst, "fmi2ExitInitializationMode", argtypes=[V])(c)),
+        ("fmi2Terminate", lambda: raw(inst, "fmi2Terminate", argtypes=[V])(c)),
+    ]
+
+
+def _terminated(inst):
+    inst.slave.reset()
+    inst.initialize()
+    inst.do_step(0.0, 4e-3)
+    inst.terminate()
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_calls_that_change_the_model_are_refused_after_terminate(fmus, name):
+    with FmuInstance(fmus[name]) as inst:
+        for function, call in _refused_calls(inst):
+            _terminated(inst)
+            before = len(inst.messages)
+            assert call() == ERROR, function
+            assert inst.messages[before:] == [f"{function}: illegal call sequence in state 'terminated'"]
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_getters_status_state_and_reset_allowed_after_terminate(fmus, name):
+    with FmuInstance(fmus[name]) as inst:
+        inst.initialize()
+        inst.do_step(0.0, 4e-3)
+        outputs = [v.name for v in inst.model_description.modelVariables if v.causality == "output"]
+        values = inst.port(*outputs).get().copy()
+        inst.terminate()
+        assert np.array_equal(inst.port(*outputs).get(), values)
+        assert inst.slave.getRealStatus(2) == pytest.approx(4e-3, abs=1e-15)    # fmi2LastSuccessfulTime
+        assert inst.slave.getBooleanStatus(3) is False or inst.slave.getBooleanStatus(3) == 0   # fmi2Terminated
+        state = inst.slave.getFMUstate()
+        data = inst.slave.serializeFMUstate(state)
+        inst.slave.setFMUstate(state)
+        inst.slave.freeFMUstate(state)
+        assert len(data) > 120
+        assert inst.messages == []
+        inst.slave.reset()
+        inst.initialize()          # a new run after reset
+        inst.do_step(0.0, 4e-3)
