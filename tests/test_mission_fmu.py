@@ -75,3 +75,30 @@ def test_mission_fmu_for_another_scenario(tmp_path, capsys):
         m.initialize()
         m.do_step(0.0, 45.0)
         assert m.get("q_r")[1] == pytest.approx(2.5)   # on the target at (2.5, 2.7, 1)
+
+
+@pytest.mark.parametrize("uri", ["file:///tmp/resources%4", "file:///tmp/resources%", "file:///tmp/%zz/resources",
+                                 "file:///tmp/%4g/resources", "file:///tmp/%00/resources"])
+def test_malformed_percent_escape_in_the_resource_uri_is_refused(fmus, uri):
+    """A '%' not followed by two hex digits (or encoding NUL): refused, nothing read past the string."""
+    import ctypes
+    from fmu_errors import raw
+    with FmuInstance(fmus["mission"]) as m:
+        instantiate = raw(m, "fmi2Instantiate", restype=ctypes.c_void_p,
+                          argtypes=[ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_void_p,
+                                    ctypes.c_int, ctypes.c_int])
+        before = len(m.messages)
+        assert instantiate(b"bad-uri", 1, m.model_description.guid.encode(), uri.encode(),
+                           ctypes.byref(m._callbacks), 0, 0) is None
+        assert len(m.messages) == before + 1
+        assert "is not a file URI" in m.messages[-1] and uri in m.messages[-1]
+
+
+def test_percent_escapes_in_the_resource_uri_are_decoded(fmus, tmp_path):
+    """A folder whose name needs escapes (space, '%', non-ASCII) still loads its table."""
+    folder = tmp_path / "a b%c-é"
+    extract(str(fmus["mission"]), str(folder))
+    assert "%25" in (folder / "resources").as_uri() and "%20" in (folder / "resources").as_uri()
+    with FmuInstance(fmus["mission"], unzip_dir=str(folder)) as m:
+        m.initialize()
+        assert m.get("q_r")[3] == pytest.approx(Mission(scenario.load("paper")).sample([0.0])[0][0][3])

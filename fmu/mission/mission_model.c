@@ -21,7 +21,16 @@ typedef struct {
     double *dist;       /* n_dist * DISTURBANCE_WIDTH */
 } MissionTable;
 
-/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded. */
+static int hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded. 0 for anything
+   else: another scheme, a '%' without two hex digits, an encoded NUL, a path too long. */
 static int uri_to_path(const char *uri, char *path, size_t size)
 {
     const char *p = uri;
@@ -30,13 +39,15 @@ static int uri_to_path(const char *uri, char *path, size_t size)
     else if (strncmp(p, "file:/", 6) == 0) p += 5;
     else return 0;
     size_t k = 0;
-    for (; *p && k + 1 < size; p++) {
-        unsigned code;
-        if (*p == '%' && sscanf(p + 1, "%2x", &code) == 1) {
-            path[k++] = (char)code;
-            p += 2;
+    while (*p && k + 1 < size) {
+        if (*p == '%') {
+            /* p[1] is read only if it is not the end, p[2] only if p[1] is a digit */
+            int high = hex_digit(p[1]), low = high < 0 ? -1 : hex_digit(p[2]);
+            if (low < 0 || (high == 0 && low == 0)) return 0;
+            path[k++] = (char)(high * 16 + low);
+            p += 3;
         } else {
-            path[k++] = *p;
+            path[k++] = *p++;
         }
     }
     path[k] = '\0';
@@ -66,7 +77,8 @@ static fmi2Status load_table(ModelInstance *inst, const char *resource_location)
     char path[4096];
     size_t used;
     if (!resource_location || !uri_to_path(resource_location, path, sizeof path - 32)) {
-        log_error(inst, "fmi2Instantiate: fmuResourceLocation = '%s' is not a file URI",
+        log_error(inst, "fmi2Instantiate: fmuResourceLocation = '%s' is not a file URI "
+                        "(file:/path, every %% followed by two hex digits, no %%00)",
                   resource_location ? resource_location : "(null)");
         return fmi2Error;
     }
