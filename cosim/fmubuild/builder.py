@@ -90,7 +90,9 @@ def _generate_c(definition, out_dir):
     functions = definition.functions()
     if not functions:
         return {}
-    cg = ca.CodeGenerator("model_generated.c", {"with_header": True})
+    # CasADi's helpers (sq, fmax, casadi_version, ...) are global: a per-model prefix keeps the
+    # sources of several FMUs linkable into one program.
+    cg = ca.CodeGenerator("model_generated.c", {"with_header": True, "prefix": f"{definition.IDENTIFIER}_generated"})
     for f in functions:
         cg.add(f)
     cg.generate(str(out_dir) + os.sep)

@@ -33,6 +33,7 @@
 #define fmu_state_set FMU_SHARED(fmu_state_set)
 #define fmu_state_free FMU_SHARED(fmu_state_free)
 #define fmu_state_free_all FMU_SHARED(fmu_state_free_all)
+#define fmu_state_owned FMU_SHARED(fmu_state_owned)
 #define fmu_state_serialize FMU_SHARED(fmu_state_serialize)
 #define fmu_state_deserialize FMU_SHARED(fmu_state_deserialize)
 
