@@ -6,6 +6,7 @@
  *             VR_PLANT_Q VR_PLANT_GAMMA VR_PLANT_DELTA VR_PLANT_Q0
  *             VR_CTRL_Q VR_CTRL_GAMMA VR_MISSION_Q_R VR_MISSION_DELTA
  * with q0[9] on stdin. The arrays are contiguous value references from the first given. */
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -14,8 +15,13 @@
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...)
 {
+    va_list args;
     (void)env;
-    fprintf(stderr, "[%s %d %s] %s\n", name, (int)status, category, message);
+    fprintf(stderr, "[%s %d %s] ", name, (int)status, category);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
 }
 
 static int failed(const char *what, fmi2Status status)

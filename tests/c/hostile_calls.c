@@ -1,0 +1,381 @@
+/* Hostile callers against the four FMUs linked into one program (built with ASan and UBSan by
+ * tests/test_sanitizers.py): first the targeted calls of known defects, then seeded random
+ * call sequences (wrong states, unknown value references, NULL arrays, NaN, huge and tiny
+ * values, steps off the grid, FMU states: reused, stale, foreign, corrupted). Any sanitizer
+ * report aborts the program; a status outside fmi2OK..fmi2Error or a broken promise below
+ * exits 1. Prints "calls N" at the end.
+ *
+ * hostile_calls SEED CALLS_PER_FMU MISSION_URI GUID_PLANT N_REAL VR_H_INT GUID_HINF N_REAL 0
+ *               GUID_WINF N_REAL 0 GUID_MISSION N_REAL 0 [-v]   (-v: print the FMUs' log) */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmu_api.h"
+
+#define N_SLOTS 4
+#define BUFFER_BYTES 16384
+
+static long calls = 0;
+static int quiet = 1;
+static uint64_t rng_state;
+
+static uint64_t next_random(void)   /* splitmix64 */
+{
+    uint64_t z = (rng_state += 0x9e3779b97f4a7c15u);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
+    return z ^ (z >> 31);
+}
+
+static unsigned pick(unsigned n) { return (unsigned)(next_random() % n); }
+
+static const double VALUES[] = {0.0, 1.0, -1.0, 1e-3, 2.5e-3, 1e308, -1e308, NAN, INFINITY,
+                                -INFINITY, 5e-324, 0.004, 0.02, 6e-3, 1e-15, 1e-6, 3.0};
+#define N_VALUES (sizeof VALUES / sizeof VALUES[0])
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
+                   fmi2String category, fmi2String message, ...)
+{
+    va_list args;
+    (void)env;
+    if (quiet) return;
+    fprintf(stderr, "[%s %d %s] ", name, (int)status, category);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static int failures = 0;
+
+static fmi2Status check(fmi2Status s, const char *what)
+{
+    calls++;
+    if (s < fmi2OK || s > fmi2Error) {
+        fprintf(stderr, "%s returned the status %d\n", what, (int)s);
+        failures++;
+    }
+    return s;
+}
+
+static void expect(int ok, const char *what)
+{
+    if (!ok) {
+        fprintf(stderr, "broken promise: %s\n", what);
+        failures++;
+    }
+}
+
+typedef struct {
+    const FmuApi *api;
+    const char *guid;
+    const char *uri;
+    unsigned n_real;
+    fmi2ValueReference h_int;   /* the plant's */
+} Target;
+
+static fmi2Component instantiate(const Target *t, const char *guid, const char *uri)
+{
+    calls++;
+    return t->api->Instantiate(t->api->id, fmi2CoSimulation, guid, uri, &callbacks, 0, 0);
+}
+
+static fmi2Component ready(const Target *t)
+{
+    fmi2Component c = instantiate(t, t->guid, t->uri);
+    if (!c) return NULL;
+    check(t->api->SetupExperiment(c, 0, 0, 0.0, 0, 0), "fmi2SetupExperiment");
+    check(t->api->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    check(t->api->ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    return c;
+}
+
+/* ---- the targeted calls ------------------------------------------------------------- */
+
+static void targeted(const Target *t, const Target *other)
+{
+    const FmuApi *f = t->api;
+    fmi2Component c = ready(t);
+    expect(c != NULL, "a ready instance");
+    if (!c) return;
+
+    /* fmi2DeSerializeFMUstate must not write through the pointer it is handed */
+    fmi2FMUstate s = NULL;
+    size_t size = 0;
+    static unsigned char decoy[BUFFER_BYTES], data[BUFFER_BYTES], before[BUFFER_BYTES];
+    memset(decoy, 0xab, sizeof decoy);
+    memcpy(before, decoy, sizeof decoy);
+    check(f->GetFMUstate(c, &s), "fmi2GetFMUstate");
+    check(f->SerializedFMUstateSize(c, s, &size), "fmi2SerializedFMUstateSize");
+    expect(size > 0 && size <= BUFFER_BYTES, "a state size");
+    check(f->SerializeFMUstate(c, s, (fmi2Byte *)data, size), "fmi2SerializeFMUstate");
+    fmi2FMUstate handed = decoy;
+    expect(check(f->DeSerializeFMUstate(c, (fmi2Byte *)data, size, &handed), "deserialize") ==
+               fmi2OK && handed != (fmi2FMUstate)decoy && memcmp(decoy, before, sizeof decoy) == 0,
+           "fmi2DeSerializeFMUstate allocates, never writes through *FMUstate");
+
+    /* a pointer that is not one of this instance's states is refused */
+    fmi2FMUstate foreign[3] = {decoy, NULL, NULL};
+    fmi2Component o = ready(other);
+    if (o) check(other->api->GetFMUstate(o, &foreign[1]), "fmi2GetFMUstate");
+    fmi2FMUstate freed = NULL;
+    check(f->GetFMUstate(c, &freed), "fmi2GetFMUstate");
+    foreign[2] = freed;
+    check(f->FreeFMUstate(c, &freed), "fmi2FreeFMUstate");
+    for (int k = 0; k < 3; k++) {
+        fmi2FMUstate p = foreign[k];
+        if (!p) continue;
+        check(f->Reset(c), "fmi2Reset");
+        expect(check(f->SetFMUstate(c, p), "set foreign") == fmi2Error, "foreign set refused");
+        check(f->Reset(c), "fmi2Reset");
+        expect(check(f->FreeFMUstate(c, &p), "free foreign") == fmi2Error && p == foreign[k],
+               "foreign free refused");
+        check(f->Reset(c), "fmi2Reset");
+        expect(check(f->SerializeFMUstate(c, p, (fmi2Byte *)data, size), "serialize foreign") ==
+                   fmi2Error, "foreign serialize refused");
+    }
+    if (o) other->api->FreeInstance(o);   /* frees foreign[1] with it */
+
+    /* an all-NaN payload behind a valid header is refused */
+    double nan = NAN;
+    for (size_t k = 120; k + sizeof nan <= size; k += sizeof nan) memcpy(data + k, &nan, sizeof nan);
+    fmi2FMUstate got = NULL;
+    check(f->Reset(c), "fmi2Reset");
+    expect(check(f->DeSerializeFMUstate(c, (fmi2Byte *)data, size, &got), "deserialize NaN") ==
+               fmi2Error, "NaN payload refused");
+
+    /* states the caller never frees: three more, left to fmi2FreeInstance (LeakSanitizer) */
+    fmi2FMUstate left[3] = {NULL, NULL, NULL};
+    for (int k = 0; k < 3; k++) check(f->GetFMUstate(c, &left[k]), "fmi2GetFMUstate");
+
+    /* after fmi2Terminate: no step, no set, no new initialization; getters allowed */
+    check(f->Reset(c), "fmi2Reset");
+    f->FreeInstance(c);
+    c = ready(t);
+    if (!c) return;
+    fmi2ValueReference vr0 = 0;
+    double value = 0;
+    check(f->Terminate(c), "fmi2Terminate");
+    expect(check(f->DoStep(c, 0.0, 1e-3, 1), "step after terminate") == fmi2Error,
+           "fmi2DoStep refused after fmi2Terminate");
+    check(f->Reset(c), "fmi2Reset");
+    f->FreeInstance(c);
+    c = ready(t);
+    if (!c) return;
+    check(f->Terminate(c), "fmi2Terminate");
+    expect(check(f->GetReal(c, &vr0, 1, &value), "get after terminate") == fmi2OK,
+           "fmi2GetReal allowed after fmi2Terminate");
+    expect(check(f->SetReal(c, &vr0, 1, &value), "set after terminate") == fmi2Error,
+           "fmi2SetReal refused after fmi2Terminate");
+    f->FreeInstance(c);
+
+    /* log categories: a list, no list, an unknown name, a NULL name */
+    c = ready(t);
+    if (!c) return;
+    const char *good[2] = {"logEvents", "logAll"}, *bad[2] = {"logEvents", NULL};
+    expect(check(f->SetDebugLogging(c, 1, 2, good), "logging") == fmi2OK, "categories");
+    expect(check(f->SetDebugLogging(c, 0, 0, NULL), "logging") == fmi2OK, "no categories");
+    expect(check(f->SetDebugLogging(c, 1, 2, bad), "logging") == fmi2Error, "NULL category");
+    f->FreeInstance(c);
+}
+
+static void targeted_plant(const Target *t)
+{
+    const FmuApi *f = t->api;
+    fmi2Component c = instantiate(t, t->guid, t->uri);
+    if (!c) return;
+    /* h_int has a minimum, and one step a bounded number of RK4 steps */
+    fmi2ValueReference h_int_vr = t->h_int;
+    double tiny = 1e-15, smallest = 1e-6;
+    expect(check(f->SetReal(c, &h_int_vr, 1, &tiny), "h_int") == fmi2Error, "h_int = 1e-15 refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->SetReal(c, &h_int_vr, 1, &smallest), "h_int");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    expect(check(f->DoStep(c, 0.0, 20.0, 1), "long step") == fmi2Error, "2e7 RK4 steps refused");
+    f->FreeInstance(c);
+}
+
+static void targeted_mission(const Target *t)
+{
+    static const char *uris[] = {"file:///tmp/x%4", "file:///tmp/x%", "file:///tmp/%00/x",
+                                 "file:///tmp/%zz", "http://example.org/", "", NULL};
+    for (size_t k = 0; k < sizeof uris / sizeof uris[0]; k++) {
+        fmi2Component c = instantiate(t, t->guid, uris[k]);
+        expect(c == NULL, "a malformed resource URI refused");
+        if (c) t->api->FreeInstance(c);
+    }
+}
+
+static void targeted_controller(const Target *t)
+{
+    fmi2Component c = ready(t);
+    if (!c) return;
+    expect(check(t->api->DoStep(c, 0.0, 0.02, 1), "step over 5 samples") == fmi2OK,
+           "a step spanning samples");
+    expect(check(t->api->DoStep(c, 0.02, 0.006, 1), "step ending between samples") == fmi2OK,
+           "a step ending between samples");
+    t->api->FreeInstance(c);
+}
+
+/* ---- random call sequences ---------------------------------------------------------- */
+
+static double any_value(void) { return VALUES[pick(N_VALUES)]; }
+
+static void random_calls(const Target *t, long n)
+{
+    const FmuApi *f = t->api;
+    fmi2Component c = instantiate(t, t->guid, t->uri);
+    fmi2FMUstate slots[N_SLOTS] = {NULL, NULL, NULL, NULL};
+    fmi2FMUstate stale = NULL;
+    static unsigned char data[BUFFER_BYTES];
+    size_t data_size = 0;
+    double now = 0;
+    for (long i = 0; i < n; i++) {
+        if (!c) {
+            c = instantiate(t, pick(8) ? t->guid : "{bad}", t->uri);
+            for (int k = 0; k < N_SLOTS; k++) slots[k] = NULL;   /* freed with the old instance */
+            stale = NULL;
+            continue;
+        }
+        fmi2ValueReference vr[3];
+        double values[3];
+        fmi2Boolean bools[3];
+        for (int k = 0; k < 3; k++) {
+            vr[k] = pick(t->n_real + 5);
+            values[k] = any_value();
+            bools[k] = (fmi2Boolean)pick(3);
+        }
+        size_t nvr = pick(4);
+        unsigned slot = pick(N_SLOTS);
+        fmi2FMUstate *s = &slots[slot];
+        switch (pick(24)) {
+        case 0: check(f->SetupExperiment(c, (fmi2Boolean)pick(2), any_value(), any_value(),
+                                         (fmi2Boolean)pick(2), any_value()), "setup"); break;
+        case 1: check(f->EnterInitializationMode(c), "enter"); break;
+        case 2: check(f->ExitInitializationMode(c), "exit"); now = 0; break;
+        case 3: case 4: check(f->SetReal(c, vr, nvr, values), "setReal"); break;
+        case 5: check(f->GetReal(c, vr, nvr, values), "getReal"); break;
+        case 6: case 7: {
+            double h = pick(2) ? any_value() : (double)(1 + pick(20)) * 1e-3;
+            double at = pick(5) ? now : any_value();
+            if (check(f->DoStep(c, at, h, (fmi2Boolean)pick(2)), "doStep") <= fmi2Warning)
+                now = at + h;
+            break;
+        }
+        case 8: check(f->Terminate(c), "terminate"); break;
+        case 9: check(f->Reset(c), "reset"); now = 0; break;
+        case 10: check(f->GetFMUstate(c, s), "getFMUstate"); break;
+        case 11: check(f->SetFMUstate(c, pick(6) ? *s : stale), "setFMUstate"); break;
+        case 12: check(f->SetReal(c, NULL, 2, NULL), "setReal NULL"); break;
+        case 13: check(f->SerializedFMUstateSize(c, *s, &data_size), "size");
+                 if (data_size > BUFFER_BYTES) data_size = 0;
+                 break;
+        case 14: check(f->SerializeFMUstate(c, *s, (fmi2Byte *)data, pick(2) ? data_size :
+                                            pick(BUFFER_BYTES)), "serialize"); break;
+        case 15: {
+            /* corrupt one byte, or a double, or the length; hand a live slot as *FMUstate */
+            size_t size = data_size;
+            if (size > 0 && pick(2)) data[pick((unsigned)size)] ^= (unsigned char)(1u << pick(8));
+            if (size >= 128 && pick(3) == 0) {
+                double v = any_value();
+                memcpy(data + 120 + 8 * pick((unsigned)(size - 120) / 8), &v, sizeof v);
+            }
+            if (pick(4) == 0) size = pick((unsigned)size + 16);
+            fmi2FMUstate out = *s;
+            if (check(f->DeSerializeFMUstate(c, (fmi2Byte *)data, size, &out), "deserialize") ==
+                fmi2OK)
+                *s = out;   /* the old one stays the instance's, freed with it */
+            break;
+        }
+        case 16: {
+            fmi2FMUstate was = *s;
+            if (check(f->FreeFMUstate(c, s), "free") == fmi2OK && was) stale = was;
+            break;
+        }
+        case 17: check(f->SetBoolean(c, vr, nvr, bools), "setBoolean"); break;
+        case 18: check(f->GetBoolean(c, vr, nvr, bools), "getBoolean"); break;
+        case 19: {
+            const char *names[3] = {"logEvents", pick(2) ? "logAll" : "logNothing",
+                                    pick(4) ? "logStatusError" : NULL};
+            check(f->SetDebugLogging(c, (fmi2Boolean)pick(2), pick(4), pick(8) ? names : NULL),
+                  "logging");
+            break;
+        }
+        case 20: {
+            fmi2Status st;
+            fmi2Real r;
+            fmi2Integer in;
+            fmi2Boolean b;
+            fmi2String str;
+            fmi2StatusKind kind = (fmi2StatusKind)pick(4);
+            check(f->GetStatus(c, kind, &st), "status");
+            check(f->GetRealStatus(c, kind, pick(4) ? &r : NULL), "realStatus");
+            check(f->GetIntegerStatus(c, kind, &in), "integerStatus");
+            check(f->GetBooleanStatus(c, kind, pick(4) ? &b : NULL), "booleanStatus");
+            check(f->GetStringStatus(c, kind, &str), "stringStatus");
+            break;
+        }
+        case 21: {
+            fmi2Integer ints[3] = {0, 1, 2};
+            fmi2String strs[3] = {"a", "b", "c"};
+            check(f->GetInteger(c, vr, nvr, pick(2) ? ints : NULL), "getInteger");
+            check(f->SetInteger(c, vr, nvr, ints), "setInteger");
+            check(f->GetString(c, vr, nvr, pick(2) ? strs : NULL), "getString");
+            check(f->SetString(c, vr, nvr, strs), "setString");
+            break;
+        }
+        case 22: {
+            fmi2Integer order[3] = {1, 1, 1};
+            check(f->GetDirectionalDerivative(c, vr, nvr, vr, nvr, values, values), "dd");
+            check(f->SetRealInputDerivatives(c, vr, nvr, order, values), "setDerivatives");
+            check(f->GetRealOutputDerivatives(c, vr, nvr, order, values), "getDerivatives");
+            check(f->CancelStep(c), "cancel");
+            break;
+        }
+        default:
+            calls++;
+            f->FreeInstance(c);   /* states the caller held are freed with it */
+            c = NULL;
+        }
+    }
+    if (c) {
+        calls++;
+        f->FreeInstance(c);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 16 && argc != 17) {
+        fprintf(stderr, "usage: see the comment at the top of hostile_calls.c\n");
+        return 2;
+    }
+    rng_state = strtoull(argv[1], NULL, 10);
+    quiet = argc != 17;
+    long per_fmu = atol(argv[2]);
+    const char *mission_uri = argv[3];
+    const FmuApi *apis[4] = {&fmu_plant, &fmu_hinf, &fmu_winf, &fmu_mission};
+    Target targets[4];
+    for (int k = 0; k < 4; k++) {
+        targets[k].api = apis[k];
+        targets[k].guid = argv[4 + 3 * k];
+        targets[k].n_real = (unsigned)atol(argv[5 + 3 * k]);
+        targets[k].h_int = (fmi2ValueReference)atol(argv[6 + 3 * k]);
+        targets[k].uri = k == 3 ? mission_uri : "";
+    }
+    for (int k = 0; k < 4; k++) targeted(&targets[k], &targets[(k + 1) % 4]);
+    targeted_plant(&targets[0]);
+    targeted_controller(&targets[1]);
+    targeted_controller(&targets[2]);
+    targeted_mission(&targets[3]);
+    for (int k = 0; k < 4; k++) random_calls(&targets[k], per_fmu);
+    printf("calls %ld\nfailures %d\n", calls, failures);
+    return failures ? 1 : 0;
+}
