@@ -61,7 +61,7 @@ def test_getters_status_state_and_reset_allowed_after_terminate(fmus, name):
         inst.terminate()
         assert np.array_equal(inst.port(*outputs).get(), values)
         assert inst.slave.getRealStatus(2) == pytest.approx(4e-3, abs=1e-15)    # fmi2LastSuccessfulTime
-        assert inst.slave.getBooleanStatus(3) is False or inst.slave.getBooleanStatus(3) == 0   # fmi2Terminated
+        assert not inst.slave.getBooleanStatus(3)          # fmi2Terminated: not ended by the model
         state = inst.slave.getFMUstate()
         data = inst.slave.serializeFMUstate(state)
         inst.slave.setFMUstate(state)

@@ -65,14 +65,17 @@ def _pointer_calls(inst, pointer):
     size = ctypes.c_size_t(0)
     buffer = ctypes.create_string_buffer(8192)
     handle = VOIDP(pointer)
+    set_state = raw(inst, "fmi2SetFMUstate", argtypes=[VOIDP, VOIDP])
+    free_state = raw(inst, "fmi2FreeFMUstate", argtypes=[VOIDP, VOIDP])
+    state_size = raw(inst, "fmi2SerializedFMUstateSize", argtypes=[VOIDP, VOIDP, VOIDP])
+    serialize = raw(inst, "fmi2SerializeFMUstate", argtypes=[VOIDP, VOIDP, VOIDP, ctypes.c_size_t])
+    get_state = raw(inst, "fmi2GetFMUstate", argtypes=[VOIDP, VOIDP])
     return [
-        ("fmi2SetFMUstate", lambda: raw(inst, "fmi2SetFMUstate", argtypes=[VOIDP, VOIDP])(c, pointer)),
-        ("fmi2FreeFMUstate", lambda: raw(inst, "fmi2FreeFMUstate", argtypes=[VOIDP, VOIDP])(c, ctypes.byref(handle))),
-        ("fmi2SerializedFMUstateSize",
-         lambda: raw(inst, "fmi2SerializedFMUstateSize", argtypes=[VOIDP, VOIDP, VOIDP])(c, pointer, ctypes.byref(size))),
-        ("fmi2SerializeFMUstate", lambda: raw(inst, "fmi2SerializeFMUstate",
-                                              argtypes=[VOIDP, VOIDP, VOIDP, ctypes.c_size_t])(c, pointer, buffer, 8192)),
-        ("fmi2GetFMUstate", lambda: raw(inst, "fmi2GetFMUstate", argtypes=[VOIDP, VOIDP])(c, ctypes.byref(handle))),
+        ("fmi2SetFMUstate", lambda: set_state(c, pointer)),
+        ("fmi2FreeFMUstate", lambda: free_state(c, ctypes.byref(handle))),
+        ("fmi2SerializedFMUstateSize", lambda: state_size(c, pointer, ctypes.byref(size))),
+        ("fmi2SerializeFMUstate", lambda: serialize(c, pointer, buffer, 8192)),
+        ("fmi2GetFMUstate", lambda: get_state(c, ctypes.byref(handle))),
     ], handle
 
 
@@ -124,8 +127,8 @@ def test_a_freed_state_is_refused(fmus):
         state = inst.slave.getFMUstate()
         address = state.value
         inst.slave.freeFMUstate(state)
-        line = expect_refusal(inst, lambda: inst._call("setFMUstate", VOIDP(address)), "fmi2SetFMUstate",
-                              "not a state of this instance", "already freed")
+        expect_refusal(inst, lambda: inst._call("setFMUstate", VOIDP(address)), "fmi2SetFMUstate",
+                       "not a state of this instance", "already freed")
 
 
 def test_free_of_a_null_state_is_a_no_op(fmus):

@@ -31,7 +31,7 @@ def set_debug_logging(inst, on, names):
 @pytest.mark.parametrize("name", ["plant", "hinf", "winf", "mission"])
 def test_model_description_declares_the_categories(fmus, name):
     md = read_model_description(str(fmus[name]))
-    assert [c.name if hasattr(c, "name") else c for c in md.logCategories] == CATEGORIES
+    assert [c.name for c in md.logCategories] == CATEGORIES
 
 
 def test_logging_on_at_instantiate_means_all_categories(fmus):
