@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .indexes import tracking_errors  # noqa: E402
-from .master import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
+from .columns import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
 
 STYLES = {"hinf": dict(color="tab:red", label="H-infinity"), "winf": dict(color="tab:blue", label="W-infinity")}
 

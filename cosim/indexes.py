@@ -2,7 +2,7 @@
 import numpy as np
 
 from .laws import wrap_angle
-from .master import APPLIED, QC_NAMES, REF, STATE
+from .columns import APPLIED, QC_NAMES, REF, STATE
 
 
 def ise(t, error):

@@ -24,44 +24,36 @@ import numpy as np
 from .fmu_instance import FmuError
 from .link import SerialLink
 
-Q_NAMES = ["phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3"]
-QC_NAMES = Q_NAMES[2:]
+# COLUMNS and its slices live in cosim/columns.py; imported here for the master's callers.
+from .columns import (APPLIED, COLUMNS, DELTA, EE, ERROR, MEASURED, Q_NAMES, QC_NAMES, REF,  # noqa: F401
+                      REF_ACC, REF_RATE, SENT, STATE, block)
 
 
-def _names(prefix, items):
-    return [f"{prefix}{n}" for n in items]
+def _record_layout(*fields):
+    """Consecutive slices of the loop's record for (name, width) fields, and its width."""
+    slices, start = {}, 0
+    for name, width in fields:
+        slices[name] = slice(start, start + width)
+        start += width
+    return slices, start
 
 
-COLUMNS = (["time"] + _names("q.", Q_NAMES) + _names("qd.", Q_NAMES) + _names("q_meas.", Q_NAMES)
-           + _names("qd_meas.", Q_NAMES) + _names("q_r.", QC_NAMES) + _names("qd_r.", QC_NAMES)
-           + _names("qdd_r.", QC_NAMES) + _names("e.", QC_NAMES)
-           + _names("Gamma_sent.", range(1, 8)) + _names("Gamma_applied.", range(1, 8))
-           + _names("delta.", Q_NAMES) + ["p_ee.x", "p_ee.y", "p_ee.z"])
-# The loop's record, one row per sample, laid out as the FMU ports read and write it:
+# The loop's record, one row per sample, laid out as the FMU ports read and write it, so one
+# port call fills or reads a run of adjacent fields (run_loop checks the ports' widths):
 # plant outputs (q, qd, p_ee) | controller inputs (q, qd as received, q_r, qd_r, qdd_r) |
 # controller outputs (Gamma, e) | Gamma as received by the plant | Gamma applied.
-REC_MEASURED, REC_REFS = slice(21, 39), slice(39, 60)
-REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED = slice(60, 67), slice(67, 74), slice(74, 81), slice(81, 88)
-REC_WIDTH = 88
-OFF_MEASURED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_RECEIVED = (8 * k for k in (21, 21, 60, 74))
+RECORD, REC_WIDTH = _record_layout(("state", 18), ("p_ee", 3), ("measured", 18), ("refs", 21), ("sent", 7),
+                                   ("error", 7), ("received", 7), ("applied", 7))
+REC_STATE, REC_EE, REC_MEASURED, REC_REFS = (RECORD[k] for k in ("state", "p_ee", "measured", "refs"))
+REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED = (RECORD[k] for k in ("sent", "error", "received", "applied"))
+# byte offsets in a row of doubles, where each port reads or writes
+OFF_MEASURED, OFF_CTRL_OUT, OFF_RECEIVED = (8 * RECORD[k].start for k in ("measured", "sent", "received"))
+OFF_CTRL_IN = OFF_MEASURED
 MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
 CHECK_EVERY = 10        # samples between divergence checks (40 ms at Ts = 4 ms)
 MAX_POSITION_ERROR = 50.0  # m
 CHUNK = 2500            # samples in the loop's record (10 s at Ts = 4 ms), handed on when full
 MAX_KEPT_ROWS = 40_000  # rows a streamed run keeps in memory (its figures' copy)
-
-
-def block(prefix):
-    """Slice of the columns whose names start with prefix (e.g. "q.")."""
-    idx = [i for i, n in enumerate(COLUMNS) if n.startswith(prefix)]
-    return slice(idx[0], idx[-1] + 1)
-
-
-STATE = slice(block("q.").start, block("qd.").stop)             # q, qd
-MEASURED = slice(block("q_meas.").start, block("qd_meas.").stop)
-REF, REF_RATE, REF_ACC = block("q_r."), block("qd_r."), block("qdd_r.")
-ERROR, SENT, APPLIED = block("e."), block("Gamma_sent."), block("Gamma_applied.")
-DELTA, EE = block("delta."), block("p_ee.")
 
 
 @dataclass
@@ -171,6 +163,11 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     plant_gamma, plant_delta = plant.port("Gamma"), plant.port("delta")
     ctrl_in = controller.port("q", "qd", "q_r", "qd_r", "qdd_r")
     ctrl_out = controller.port("Gamma", "e")
+    for port, first_field, last_field in ((plant_out, "state", "p_ee"), (ctrl_in, "measured", "refs"),
+                                          (ctrl_out, "sent", "error"), (plant_gamma, "received", "received")):
+        width = RECORD[last_field].stop - RECORD[first_field].start
+        if port.n != width:   # the record's layout is the ports' order; a new variable must move it
+            raise ValueError(f"{port.names}: {port.n} values, the loop's record has {width} for them")
     # Until a first good frame each receiver holds its own input's value at initialization.
     link.begin(Ts, controller.port("q", "qd").get(), plant_gamma.get())
     faulty = link.uplink.faulty
@@ -301,8 +298,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
 def _assemble(r, first, Ts, mission):
     """Record rows r, samples first .., as COLUMNS."""
     t = (first + np.arange(len(r))) * Ts
-    return np.column_stack([t, r[:, 0:18], r[:, REC_MEASURED], r[:, REC_REFS], r[:, REC_ERROR],
-                            r[:, REC_SENT], r[:, REC_APPLIED], mission.disturbance_table(t), r[:, 18:21]])
+    return np.column_stack([t, r[:, REC_STATE], r[:, REC_MEASURED], r[:, REC_REFS], r[:, REC_ERROR],
+                            r[:, REC_SENT], r[:, REC_APPLIED], mission.disturbance_table(t), r[:, REC_EE]])
 
 
 class Diverged(Exception):

@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 
 from . import __version__
-from .master import COLUMNS
+from .columns import COLUMNS
 
 
 def versions():

@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 import warnings
 
-from .master import COLUMNS
+from .columns import COLUMNS
 from .results import read_timeseries
 
 
