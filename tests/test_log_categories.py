@@ -15,10 +15,10 @@ CATEGORIES = ["logEvents", "logStatusError", "logAll"]
 class CategoryLog(FmuInstance):
     """An instance that also records each log line's category."""
 
-    def _log(self, env, name, status, category, message):
+    def _log(self, name, status, category, message):
         self.categories = getattr(self, "categories", [])
         self.categories.append(category.decode())
-        super()._log(env, name, status, category, message)
+        super()._log(name, status, category, message)
 
 
 def set_debug_logging(inst, on, names):
