@@ -9,6 +9,12 @@ from cosim.parameters import N_MODEL_PARAMETERS
 
 @lru_cache(maxsize=None)
 def functions():
+    """The model's functions, built once per session."""
+    return build_functions()
+
+
+def build_functions():
+    """The same, built afresh from cosim.model as it is now (a test may have patched it)."""
     q = ca.SX.sym("q", 9)
     qd = ca.SX.sym("qd", 9)
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)

@@ -6,7 +6,7 @@ import pytest
 from cosim import model
 from cosim.equilibrium import hover_equilibrium
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector, total_mass
-from symbolic import functions
+from symbolic import build_functions, functions
 
 SETS = ["default", "table1-literal"]
 
@@ -43,27 +43,62 @@ def test_fast_form_agrees_with_energy_form_to_round_off():
         assert np.max(np.abs(h - h_e)) < 1e-12 * max(1.0, np.max(np.abs(h_e)))
 
 
-def test_christoffel_coriolis_reproduces_c_qd_and_mdot_minus_2c_is_skew():
-    f = functions()
-    p = parameter_vector()
+def assert_mdot_minus_2c_is_skew(f, p):
     for q, qd in zip(*random_states(30, seed=3)):
-        C = np.array(f["C"](q, qd, p))
-        N = np.array(f["M_dot"](q, qd, p)) - 2 * C
-        assert np.max(np.abs(N + N.T)) < 1e-12
-        Cqd_G = C @ qd + np.array(f["G"](q, p)).ravel()
-        assert np.allclose(Cqd_G, np.array(f["h"](q, qd, p)).ravel(), rtol=0, atol=1e-12)
+        N = np.array(f["M_dot"](q, qd, p)) - 2 * np.array(f["C"](q, qd, p))
+        asymmetry = np.max(np.abs(N + N.T))
+        assert asymmetry < 1e-12, f"Mdot - 2C is not skew: max |N + N'| = {asymmetry:.3g}"
 
 
-def test_skew_check_would_catch_a_wrong_coriolis_matrix():
-    """Guard of the guard: the Christoffel sum without its factor 1/2 is not skew."""
-    f = functions()
-    p = parameter_vector()
-    q, qd = (a[0] for a in random_states(1, seed=4))
-    C = np.array(f["C"](q, qd, p))
-    M_dot = np.array(f["M_dot"](q, qd, p))
-    wrong = 2 * C
-    N = M_dot - 2 * wrong
-    assert np.max(np.abs(N + N.T)) > 1e-3
+def assert_christoffel_c_qd_plus_g_is_the_fast_bias(f, p):
+    for q, qd in zip(*random_states(30, seed=3)):
+        Cqd_G = np.array(f["C"](q, qd, p)) @ qd + np.array(f["G"](q, p)).ravel()
+        h = np.array(f["h"](q, qd, p)).ravel()
+        assert np.allclose(Cqd_G, h, rtol=0, atol=1e-12), f"C q' + G != h by {np.max(np.abs(Cqd_G - h)):.3g}"
+
+
+def test_mdot_minus_2c_is_skew():
+    assert_mdot_minus_2c_is_skew(functions(), parameter_vector())
+
+
+def test_christoffel_coriolis_reproduces_c_qd():
+    assert_christoffel_c_qd_plus_g_is_the_fast_bias(functions(), parameter_vector())
+
+
+def _christoffel_parts(M, q, qd):
+    J = ca.jacobian(ca.mtimes(M, qd), q)
+    M_dot = ca.reshape(ca.jtimes(ca.reshape(M, -1, 1), q, qd), M.shape[0], M.shape[1])
+    return M_dot, J
+
+
+# Slips of eq. 8, C = 1/2 (Mdot + J - J'), written out here, independently of the model's code.
+CORIOLIS_SLIPS = {
+    "factor 1/2 dropped": lambda Md, J: Md + J - J.T,
+    "Mdot dropped": lambda Md, J: 0.5 * (J - J.T),
+    "J and J' swapped": lambda Md, J: 0.5 * (Md - J + J.T),
+}
+
+
+def _with_coriolis_slip(monkeypatch, slip):
+    monkeypatch.setattr(model, "christoffel_coriolis", lambda M, q, qd: CORIOLIS_SLIPS[slip](*_christoffel_parts(M, q, qd)))
+    return build_functions()
+
+
+@pytest.mark.parametrize("slip", ["factor 1/2 dropped", "Mdot dropped"])
+def test_skew_check_fails_on_a_wrong_coriolis_matrix(monkeypatch, slip):
+    """Guard of the guard: with the model's C replaced by a slip of eq. 8, the skew check's own
+    assertion fails (Mdot - 2C has symmetric part -Mdot, resp. 2 Mdot, which is far from 0)."""
+    f = _with_coriolis_slip(monkeypatch, slip)
+    with pytest.raises(AssertionError, match="Mdot - 2C is not skew"):
+        assert_mdot_minus_2c_is_skew(f, parameter_vector())
+
+
+def test_c_qd_check_fails_where_the_skew_check_cannot(monkeypatch):
+    """Swapping J and J' leaves Mdot - 2C = J - J' skew, so only C q' + G = h catches it."""
+    f = _with_coriolis_slip(monkeypatch, "J and J' swapped")
+    assert_mdot_minus_2c_is_skew(f, parameter_vector())
+    with pytest.raises(AssertionError, match="C q' \\+ G != h"):
+        assert_christoffel_c_qd_plus_g_is_the_fast_bias(f, parameter_vector())
 
 
 def test_energy_conserved_with_no_input_no_disturbance_no_ground():
