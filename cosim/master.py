@@ -24,9 +24,7 @@ import numpy as np
 from .fmu_instance import FmuError
 from .link import SerialLink
 
-# COLUMNS and its slices live in cosim/columns.py; imported here for the master's callers.
-from .columns import (APPLIED, COLUMNS, DELTA, EE, ERROR, MEASURED, Q_NAMES, QC_NAMES, REF,  # noqa: F401
-                      REF_ACC, REF_RATE, SENT, STATE, block)
+from .columns import COLUMNS, MEASURED
 
 
 def _record_layout(*fields):
@@ -123,13 +121,13 @@ class _Output:
             return
         if not self.free_running:   # lock-step: what the plant received is what it applied
             rec[:n, REC_APPLIED] = rec[:n, REC_RECEIVED]
-        block = _assemble(rec[:n], first, self.Ts, self.mission)
-        self.indexes.add(block)
+        rows = _assemble(rec[:n], first, self.Ts, self.mission)
+        self.indexes.add(rows)
         if self.series is None:
-            self.kept.append(block)
+            self.kept.append(rows)
         else:
-            self.series.write(block)
-            self.kept.append(block[(-first) % self.keep_every::self.keep_every].copy())  # a view would keep the block
+            self.series.write(rows)
+            self.kept.append(rows[(-first) % self.keep_every::self.keep_every].copy())  # a view would keep them all
 
     def data(self):
         return np.vstack(self.kept) if self.kept else np.empty((0, len(COLUMNS)))

@@ -188,7 +188,7 @@ def load(name_or_path):
 @functools.cache
 def fmu_variables(fmu):
     """{name: Variable} of an FMU's definition: the one source of the limits it enforces."""
-    from .fmubuild.builder import load_definition
+    from .fmubuild.definitions import load_definition
     return {v.name: v for v in load_definition(fmu).VARIABLES}
 
 

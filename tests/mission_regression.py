@@ -14,7 +14,7 @@ if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cosim import scenario  # noqa: E402
-from cosim.master import COLUMNS  # noqa: E402
+from cosim.columns import COLUMNS  # noqa: E402
 from cosim.run import run_scenario  # noqa: E402
 
 DURATION = 15.0

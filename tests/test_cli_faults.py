@@ -14,7 +14,7 @@ import pytest
 
 from cosim import cli, results, run as run_module
 from cosim.cli import main
-from cosim.master import COLUMNS
+from cosim.columns import COLUMNS
 from cosim.results import read_timeseries
 
 ROOT = Path(__file__).resolve().parents[1]

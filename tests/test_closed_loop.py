@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from cosim import scenario
-from cosim.master import STATE
+from cosim.columns import STATE
 from cosim.run import run_scenario
 from scenarios import CLIMB, make
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cosim import scenario
-from cosim.master import MEASURED, STATE
+from cosim.columns import MEASURED, STATE
 from cosim.run import run_scenario
 from scenarios import HOVER, make
 

@@ -1,6 +1,6 @@
 """Table 2 covers every channel, each in its own row: a run record where only one controlled DOF
 has an error, or only one input varies, gives a hand-computed value in that row and zero in
-every other (spec controllers.md, "Performance indexes").
+every other (docs/controllers.md#performance-indexes-table-2).
 
 Columns are addressed by their names in the results file (q.x, q_r.x, Gamma_applied.3, ...).
 """
@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from cosim.indexes import run_indexes, table2
-from cosim.master import COLUMNS
+from cosim.columns import COLUMNS
 
 CONTROLLED = ["psi", "x", "y", "z", "b1", "b2", "b3"]
 T_END = 2.5
 N_ROWS = 251
-# The spec's Table 2 ratios H-inf / W-inf, row by row.
+# The paper's Table 2 ratios H-inf / W-inf, row by row.
 PAPER_RATIOS = {"psi": 6.63, "x": 21.2, "y": 3.08, "z": 1.52, "b1": 2.72, "b2": 8.29, "b3": 10.8, "IADU": 1.30}
 
 

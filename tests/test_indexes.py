@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from cosim.indexes import iadu, ise, table2, tracking_errors
-from cosim.master import COLUMNS, REF, STATE
+from cosim.columns import COLUMNS, REF, STATE
 
 
 def test_ise_of_a_sine_over_a_period_is_pi():

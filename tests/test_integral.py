@@ -1,6 +1,6 @@
-"""The controllers' integral of the error against hand-derived sums (spec controllers.md,
-"Discrete-time realisation": int_0 = 0, int_k = int_{k-1} + Ts/2 (e_k + e_{k-1}), and Gamma at
-sample k uses int_k).
+"""The controllers' integral of the error against hand-derived sums
+(docs/controllers.md#trapezoidal-integral): int_0 = 0, int_k = int_{k-1} + Ts/2 (e_k + e_{k-1}),
+and Gamma at sample k uses int_k.
 
 The reference is a ramp, so the error is linear in time, e(t) = e0 + v t. The trapezoidal rule
 is exact on a linear integrand: int_k = e0 t_k + v t_k^2 / 2 with t_k = k Ts. A rectangle rule

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from cosim.master import APPLIED, DELTA, SENT, STATE
+from cosim.columns import APPLIED, DELTA, SENT, STATE
 from cosim.run import run_scenario
 from scenarios import HOVER, make
 

@@ -4,7 +4,8 @@ the definitions, so a field declared positive later is covered without editing t
 import pytest
 
 from cosim.fmu_instance import FmuInstance
-from cosim.fmubuild.builder import FMU_NAMES, load_definition
+from cosim.artifacts import FMU_NAMES
+from cosim.fmubuild.definitions import load_definition
 from fmu_errors import expect_refusal
 
 

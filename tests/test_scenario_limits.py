@@ -4,7 +4,7 @@ import pytest
 
 from cosim import scenario
 from cosim.fmu_instance import FmuError, FmuInstance
-from cosim.fmubuild.builder import load_definition
+from cosim.fmubuild.definitions import load_definition
 from cosim.parameters import MODEL_PARAMETERS, parameter_values
 from cosim.scenario import ScenarioError
 from scenarios import HOVER, make

@@ -7,7 +7,7 @@ import pytest
 from cosim import master
 from cosim.indexes import ise, iadu, tracking_errors
 from cosim.link import SerialLink
-from cosim.master import APPLIED
+from cosim.columns import APPLIED
 from cosim.mission import Mission
 from cosim.results import read_timeseries, write_timeseries
 from cosim.run import initialized_instances, run_scenario

@@ -13,7 +13,6 @@ import secrets
 import shutil
 import subprocess
 import tempfile
-import types
 import zipfile
 
 import casadi as ca
@@ -23,6 +22,7 @@ from .. import __version__
 from ..build_paths import CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
+from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
 from .file_lock import exclusive, lock_file_for
 from .model_description import model_description
 from .source_closure import python_sources
@@ -39,27 +39,11 @@ CODEC_CFLAGS = ["-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-std=c99", *O
 DIGEST_MARK = "uam-cosim inputs sha256 "
 
 
-class BuildError(RuntimeError):
-    pass
-
-
 @dataclass
 class BuildResult:
     name: str
     path: Path
     rebuilt: bool
-
-
-def load_definition(name):
-    """fmu/<name>/definition.py as a module, run without writing bytecode next to it (an
-    installed package's folder is not ours to write)."""
-    path = c_sources_dir() / name / "definition.py"
-    if not path.exists():
-        raise BuildError(f"no FMU named {name!r}: {path} does not exist")
-    module = types.ModuleType(f"fmu_definition_{name}")
-    module.__file__ = str(path)
-    exec(compile(path.read_text(), str(path), "exec"), module.__dict__)
-    return module
 
 
 def _check_parameter_block(definition):

@@ -1,5 +1,5 @@
 """The nonlinear H-infinity controller FMU (docs/controllers.md#hinf; law in cosim/hinf.py)."""
-from cosim import hinf
+from cosim.tuning import hinf
 from cosim.fmubuild.controller_variables import controller_io_variables
 from cosim.fmubuild.variables import Variable
 
@@ -24,4 +24,5 @@ VARIABLES = controller_io_variables() + [
 
 
 def functions():
-    return [hinf.sample()]
+    from cosim import hinf as law     # the law itself needs CasADi; the variables do not
+    return [law.sample()]

@@ -1,8 +1,6 @@
 """The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 (docs/model.md,
 docs/interfaces.md#plant). Declares the FMU's variables and the functions CasADi generates for it."""
-import casadi as ca
 
-from cosim import model
 from cosim.parameters import N_MODEL_PARAMETERS
 from cosim.fmubuild.model_parameters import (DELTA_UNITS, GAMMA_UNITS, Q_UNITS, QD_UNITS,
                                              model_parameter_variables)
@@ -47,6 +45,9 @@ VARIABLES = [
 
 def functions():
     """plant_rk4_step(x, Gamma, delta, p, contact, h) -> x_next; plant_end_effector(q, p) -> p_ee."""
+    import casadi as ca       # here, not at the top: reading the variables needs no CasADi
+
+    from cosim import model
     x = ca.SX.sym("x", model.N_STATE)
     gamma = ca.SX.sym("Gamma", model.N_INPUTS)
     delta = ca.SX.sym("delta", model.N_DOF)

@@ -1,5 +1,5 @@
 """The nonlinear W-infinity controller FMU (docs/controllers.md#winf; law in cosim/winf.py)."""
-from cosim import winf
+from cosim.tuning import winf
 from cosim.fmubuild.controller_variables import controller_io_variables
 from cosim.fmubuild.variables import Variable
 
@@ -35,4 +35,5 @@ VARIABLES = controller_io_variables() + [
 
 
 def functions():
-    return [winf.sample(), winf.riccati_function()]
+    from cosim import winf as law     # the law itself needs CasADi; the variables do not
+    return [law.sample(), law.riccati_function()]
