@@ -18,7 +18,7 @@ def main(argv=None):
         build_all(args.out, args.force, args.names)
     except BuildError as e:
         print(f"build failed: {e}", file=sys.stderr)
-        return 2
+        return 3     # as `uam-cosim build`: a failed build is not bad input
     return 0
 
 

@@ -47,10 +47,10 @@ def _worst(codes):
     return next((c for c in SEVERITY if c in codes), EXIT_OK)
 
 
-def _fmus(force=False, quiet=False):
-    from .artifacts import build_all
-    return {r.name: r.path for r in build_all(force=force, log=(lambda *_: None) if quiet else
-                                              (lambda m: print(m, file=sys.stderr)))}
+def _fmus(force=False, quiet=False, out_dir=None, names=None):
+    from .artifacts import FMU_NAMES, build_all
+    log = (lambda *_: None) if quiet else (lambda m: print(m, file=sys.stderr))
+    return {r.name: r.path for r in build_all(out_dir, force=force, names=names or FMU_NAMES, log=log)}
 
 
 def _load(args):
@@ -235,7 +235,15 @@ def cmd_compare(args):
 
 
 def cmd_build(args):
-    _fmus(force=args.force)
+    from .artifacts import FMU_NAMES
+    unknown = [n for n in args.names if n not in FMU_NAMES]
+    if unknown:
+        raise UsageError(f"build: no FMU named {unknown[0]!r} (known: {', '.join(FMU_NAMES)})")
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not out.is_dir():
+        raise UsageError(f"build: --out {out} is a file, not a folder")
+    for path in _fmus(force=args.force, quiet=args.quiet, out_dir=out, names=args.names).values():
+        print(path)
     return EXIT_OK
 
 
@@ -347,6 +355,7 @@ def _finite(text):
 
 
 def parser():
+    from .artifacts import FMU_NAMES
     p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
                                 epilog="exit codes:\n" + __doc__.split("Exit codes:\n")[1],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -371,8 +380,13 @@ def parser():
                                    "table2.md/json (with the ratio column) and overlaid figures.")
     scenario_args(c)
     c.set_defaults(func=cmd_compare)
-    b = sub.add_parser("build", help="build the FMUs from source", description="Build every FMU (skips up-to-date ones).")
-    b.add_argument("--force", action="store_true", help="rebuild everything")
+    b = sub.add_parser("build", help="build the FMUs from source", description="Build the FMUs from source (skips up-to-date ones) and print their paths.")
+    b.add_argument("names", nargs="*", metavar="NAME",
+                   help=f"the FMUs to build (default: all of {', '.join(FMU_NAMES)})")
+    b.add_argument("--force", action="store_true", help="rebuild even the up-to-date ones")
+    b.add_argument("--quiet", action="store_true", help="print only the FMUs' paths")
+    b.add_argument("--out", help="folder for the FMUs (default: the build home: build/ in a checkout, "
+                                 "else ~/.cache/uam-cosim/VERSION; UAM_COSIM_BUILD_DIR overrides)")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
                         description="Figures 2-4 from a run folder, or overlaid from a compare folder.")

@@ -390,3 +390,15 @@ def test_export_does_not_overwrite_a_users_file(tmp_path, capsys):
     code, _, err = run_cli(["export-ssp", "paper", "--out", str(target)], capsys)
     assert code == 2 and "exists already" in err
     assert target.read_text() == "the user's file\n"
+
+
+def test_build_out_writes_the_named_fmus_there_and_nothing_else(tmp_path, capsys):
+    out = tmp_path / "fmus"
+    code, stdout, _ = run_cli(["build", "--out", str(out), "--quiet", "mission"], capsys)
+    assert code == 0
+    assert stdout.split() == [str(out / "mission.fmu")]
+    assert sorted(p.name for p in out.iterdir()) == ["mission.fmu"]
+    assert run_cli(["build", "--out", str(out), "plnat"], capsys)[0] == 2
+    (tmp_path / "a-file").write_text("mine")
+    assert run_cli(["build", "--out", str(tmp_path / "a-file"), "mission"], capsys)[0] == 2
+    assert (tmp_path / "a-file").read_text() == "mine"
