@@ -164,14 +164,28 @@ def test_bad_serialized_state_is_refused(running):
 
 
 def test_instantiate_with_wrong_guid_returns_null(fmus):
-    from fmpy import extract, read_model_description
+    """A GUID that differs from the FMU's own in its last hex digit only is refused (NULL) with
+    one log line naming the cause and the right GUID, while the right GUID on the same unpacked
+    FMU instantiates: the GUID alone makes the difference. (The refused instance uses a live
+    instance's callbacks, so its log line is routed to that instance.)"""
+    import shutil
+    from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
-    md = read_model_description(str(fmus["plant"]))
-    slave = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=extract(str(fmus["plant"])),
-                      modelIdentifier="plant")
-    with pytest.raises(Exception, match="Failed to instantiate"):
-        slave.instantiate()
-    assert md.guid != slave.guid
+    unzip_dir = extract(str(fmus["plant"]))
+    try:
+        with FmuInstance(fmus["plant"], unzip_dir=unzip_dir) as plant:
+            assert plant.component is not None
+            right = plant.slave.guid
+            wrong = right[:-2] + ("1" if right[-2] == "0" else "0") + right[-1]
+            other = FMU2Slave(guid=wrong, unzipDirectory=unzip_dir, modelIdentifier="plant", instanceName="wrong")
+            before = len(plant.messages)
+            with pytest.raises(Exception, match="Failed to instantiate"):
+                other.instantiate(callbacks=plant._callbacks)
+            assert other.component is None
+            new = plant.messages[before:]
+            assert len(new) == 1 and "fmi2Instantiate: fmuGUID does not match" in new[0] and right in new[0], new
+    finally:
+        shutil.rmtree(unzip_dir, ignore_errors=True)
 
 
 def test_h_int_below_its_minimum_is_refused(plant):

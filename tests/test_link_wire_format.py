@@ -1,0 +1,50 @@
+"""The link's frames byte for byte against an encoding written here from the format itself
+(0x7E flags, 0x7D escape with the next byte XOR 0x20, type byte, float32 little-endian payload,
+Fletcher-16 over type and payload, its 16-bit value high byte first). Round trips through the
+codec cannot see a slip made the same way on both sides (a wrong XOR, byte order or modulus);
+an independent encoding can."""
+import struct
+
+import numpy as np
+
+from cosim.link import COMMAND_FRAME, STATE_FRAME, decode_frame, encode_frame
+
+
+def fletcher16_by_hand(data):
+    s1 = s2 = 0
+    for byte in data:
+        s1 = (s1 + byte) % 255
+        s2 = (s2 + s1) % 255
+    return s2, s1
+
+
+def frame_by_hand(frame_type, values):
+    body = bytes([frame_type]) + struct.pack(f"<{len(values)}f", *values)
+    body += bytes(fletcher16_by_hand(body))
+    stuffed = bytearray()
+    for byte in body:
+        stuffed += bytes([0x7D, byte ^ 0x20]) if byte in (0x7E, 0x7D) else bytes([byte])
+    return bytes([0x7E]) + bytes(stuffed) + bytes([0x7E])
+
+
+# float32 values whose little-endian bytes hold the flag and the escape byte
+ESCAPED = [struct.unpack("<f", bytes(b))[0] for b in ([0x7E, 0x7D, 0x7E, 0x40], [0x7D, 0x00, 0x20, 0x3F])]
+
+
+def test_command_frame_bytes_equal_the_hand_encoding():
+    values = ESCAPED + [6.0, -0.0485, 0.0916, 1.5, -2.25]
+    expected = frame_by_hand(COMMAND_FRAME, values)
+    assert bytes([0x7D, 0x5E]) in expected and bytes([0x7D, 0x5D]) in expected   # both escapes occur
+    assert encode_frame(COMMAND_FRAME, values) == expected
+
+
+def test_state_frame_bytes_equal_the_hand_encoding():
+    values = list(np.linspace(-3, 3, 18, dtype=np.float32))
+    values[4:6] = ESCAPED
+    assert encode_frame(STATE_FRAME, values) == frame_by_hand(STATE_FRAME, values)
+
+
+def test_a_hand_encoded_frame_decodes_to_its_values():
+    values = ESCAPED + [0.25, 3.0, -7.5, 1e-3, 42.0]
+    decoded = decode_frame(frame_by_hand(COMMAND_FRAME, values), COMMAND_FRAME, 7)
+    assert np.array_equal(decoded, np.array(values, dtype=np.float32).astype(float))
