@@ -11,6 +11,10 @@ from .parameters import N_MODEL_PARAMETERS
 
 S = list(model.STABILIZED)
 C = list(model.CONTROLLED)
+# The sampled law's signature: the shared C core (fmu/common/sampled_controller.c) passes each
+# argument by these names (SAMPLE_IN_<name>, SAMPLE_OUT_<name>, written by the build).
+SAMPLE_INPUTS = ("q", "qd", "q_r", "qd_r", "qdd_r", "int_prev", "e_prev", "first", "Ts", "p", "tuning")
+SAMPLE_OUTPUTS = ("Gamma", "e", "int")
 
 
 def wrap_angle(a):
@@ -38,18 +42,14 @@ def computed_torque(q, qd, a, p):
 
 
 def sample_function(name, law, n_tuning):
-    """The sampled controller as one Function:
-    (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int)."""
-    q, qd = ca.SX.sym("q", 9), ca.SX.sym("qd", 9)
-    q_r, qd_r, qdd_r = ca.SX.sym("q_r", 7), ca.SX.sym("qd_r", 7), ca.SX.sym("qdd_r", 7)
-    int_prev, e_prev = ca.SX.sym("int_prev", 7), ca.SX.sym("e_prev", 7)
-    first, Ts = ca.SX.sym("first"), ca.SX.sym("Ts")
-    p, tuning = ca.SX.sym("p", N_MODEL_PARAMETERS), ca.SX.sym("tuning", n_tuning)
-    e, e_dot = tracking_error(q, qd, q_r, qd_r)
-    integral = trapezoidal_integral(int_prev, e_prev, e, first, Ts)
-    a = law(q, qd, e, e_dot, integral, qdd_r, p, tuning)
-    gamma = computed_torque(q, qd, a, p)
-    return ca.Function(name, [q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning],
-                       [gamma, e, integral],
-                       ["q", "qd", "q_r", "qd_r", "qdd_r", "int_prev", "e_prev", "first", "Ts", "p", "tuning"],
-                       ["Gamma", "e", "int"], {"cse": True})
+    """The sampled controller as one Function with inputs SAMPLE_INPUTS and outputs
+    SAMPLE_OUTPUTS: (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int)."""
+    sizes = {"q": 9, "qd": 9, "q_r": 7, "qd_r": 7, "qdd_r": 7, "int_prev": 7, "e_prev": 7, "first": 1, "Ts": 1,
+             "p": N_MODEL_PARAMETERS, "tuning": n_tuning}
+    x = {n: ca.SX.sym(n, sizes[n]) for n in SAMPLE_INPUTS}
+    e, e_dot = tracking_error(x["q"], x["qd"], x["q_r"], x["qd_r"])
+    integral = trapezoidal_integral(x["int_prev"], x["e_prev"], e, x["first"], x["Ts"])
+    a = law(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"])
+    gamma = computed_torque(x["q"], x["qd"], a, x["p"])
+    return ca.Function(name, {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS, SAMPLE_OUTPUTS,
+                       {"cse": True})

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from .time_grid import tolerance
+
 STATE_FRAME, COMMAND_FRAME = 0x01, 0x02
 MODES = ("lock-step", "free-running")
 
@@ -235,7 +237,7 @@ class SerialLink:
         for channel, what in ((self.downlink, "command"), (self.uplink, "state")):
             # the receiver has held one value since its last good frame, or since t = 0
             held = (channel.gap - (0 if channel.has_good else 1)) * Ts
-            if held >= self.settings.lost_after - 1e-9:
+            if held >= self.settings.lost_after - tolerance(self.settings.lost_after):
                 since = "since the start" if not channel.has_good else "since the last good one"
                 return f"link lost: no good {what} frame for {held:.3f} s ({since})"
         return ""

@@ -23,6 +23,7 @@ import numpy as np
 
 from .fmu_instance import FmuError
 from .link import SerialLink
+from .time_grid import ticks
 
 from .columns import COLUMNS, MEASURED
 
@@ -67,13 +68,6 @@ class LoopResult:
     fmu_time: float = 0.0
     indexes: dict = field(default_factory=dict)   # Table 2's, over every sample
     keep_every: int = 1
-
-
-def _ticks(t, h):
-    n = round(t / h)
-    if abs(n * h - t) > 1e-9 * max(1.0, abs(t)):
-        raise ValueError(f"time {t!r} s is not on the communication grid h = {h!r} s")
-    return n
 
 
 class Progress:
@@ -149,7 +143,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     of rows (COLUMNS), and result.data keeps every result.keep_every-th sample (at most
     MAX_KEPT_ROWS rows). The loop's own record holds CHUNK samples."""
     link = link or SerialLink()
-    n_ts, n_stop = _ticks(Ts, h), _ticks(stop_time, h)
+    n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
     free_running = link.settings.mode == "free-running"

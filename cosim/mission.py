@@ -11,6 +11,7 @@ import numpy as np
 from scipy.interpolate import BPoly, PPoly
 
 from .rrt import PlanningError, Workspace, rrt, shortcut
+from .time_grid import tolerance
 from .trajectory import Constant, MinJerk, SplinePath, Timeline
 
 
@@ -94,7 +95,8 @@ class Mission:
                                 if s.kind == "hold" and s.target is not None and 0 < s.start < stop})
         coefficients, breaks = [], []
         for a, b in zip(jumps, jumps[1:] + [stop]):
-            knots = np.linspace(a, b, max(1, math.ceil((b - a) / KNOT_STEP - 1e-9)) + 1)
+            steps = (b - a) / KNOT_STEP
+            knots = np.linspace(a, b, max(1, math.ceil(steps - tolerance(steps))) + 1)
             inside = self._pieces(knots[:-1])
             end = self._pieces(np.array([b]), left=True)
             y = np.stack([np.vstack([inside[k], end[k]]) for k in range(3)], axis=1)   # (knots, 3, 7)

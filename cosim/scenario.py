@@ -13,6 +13,7 @@ import tomllib
 from .tuning import hinf, winf
 from .link import MODES, LinkSettings
 from .parameters import PARAMETER_SETS
+from .time_grid import ticks
 
 BUILT_IN = Path(__file__).resolve().parent / "scenarios"
 Q_NAMES = ("phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3")
@@ -210,10 +211,9 @@ def communication_step():
 def check_on_grid(value, name, source):
     """Raise ScenarioError unless value (s) is a whole number of communication steps (the
     master's own test, so the two cannot disagree)."""
-    from .master import _ticks
     h = communication_step()
     try:
-        _ticks(value, h)
+        ticks(value, h)
     except ValueError:
         raise ScenarioError(f"scenario {source}: {name}: {value!r} s is not a whole number of "
                             f"{h * 1e3:g} ms communication steps") from None

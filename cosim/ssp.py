@@ -9,6 +9,7 @@ from xml.sax.saxutils import quoteattr
 
 from .artifacts import mission_fmu
 from .run import controller_tuning, model_parameters
+from .time_grid import is_whole
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -65,7 +66,7 @@ def check_expressible(scenario, h):
         delay = SerialLink(link).nominal_delay()
         steps = delay / h
         detail = (f"{delay * 1e3:.3f} ms = {steps:.3f} steps of {h * 1e3:g} ms, not a whole number"
-                  if abs(steps - round(steps)) > 1e-9 else
+                  if not is_whole(steps) else
                   f"{delay * 1e3:.3f} ms, a transport delay that SSP connections cannot carry")
         raise SspExportError(f"export-ssp: scenario {scenario.name} uses a free-running link (delay {detail}); "
                              "the SSP loop is fixed-step with direct connections: export it with link.mode = "
@@ -73,8 +74,7 @@ def check_expressible(scenario, h):
     if link.bit_error_rate > 0 or link.drop_rate > 0:
         raise SspExportError(f"export-ssp: scenario {scenario.name} injects link faults, which SSP connections "
                              "cannot carry; set link.bit_error_rate and link.drop_rate to 0")
-    n = scenario.Ts / h
-    if abs(n - round(n)) > 1e-9:
+    if not is_whole(scenario.Ts / h):
         raise SspExportError(f"export-ssp: Ts = {scenario.Ts} s is not a whole number of {h} s steps")
 
 

@@ -18,12 +18,13 @@ import zipfile
 import casadi as ca
 import fmpy
 
-from .. import __version__
+from .. import __version__, time_grid
 from ..build_paths import CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
 from .file_lock import exclusive, lock_file_for
+from .function_indexes import function_index_macros
 from .model_description import model_description
 from .source_closure import python_sources
 from .variables import expand, first_vr
@@ -119,9 +120,11 @@ def made_by_uam_cosim(path):
 
 
 def _generate_c(definition, out_dir):
+    """Generate the model's functions into out_dir; the #define lines the hand-written C
+    needs for them (buffer sizes, argument indexes), or [] for a model without any."""
     functions = definition.functions()
     if not functions:
-        return {}
+        return []
     # CasADi's helpers (sq, fmax, casadi_version, ...) are global: a per-model prefix keeps the
     # sources of several FMUs linkable into one program.
     cg = ca.CodeGenerator("model_generated.c", {"with_header": True, "prefix": f"{definition.IDENTIFIER}_generated"})
@@ -134,7 +137,7 @@ def _generate_c(definition, out_dir):
         "SCRATCH_IW": max(f.sz_iw() for f in functions) + 1,  # never a zero-length array
         "SCRATCH_W": max(f.sz_w() for f in functions) + 1,
     }
-    return sizes
+    return [f"#define {k} {v}" for k, v in sizes.items()] + function_index_macros(definition, functions)
 
 
 def _compile(sources_dir, own_sources, generated_sources, binary, obj_dir):
@@ -189,13 +192,14 @@ def _build_tree(definition, work, obj_dir):
     sources.mkdir()
     for f in _c_files(definition):
         shutil.copy2(f, sources / f.name)
-    sizes = _generate_c(definition, sources)
-    generated = ["model_generated.c"] if sizes else []
+    defines = _generate_c(definition, sources)
+    generated = ["model_generated.c"] if defines else []
     own = COMMON_SOURCES + [Path(s).name for s in definition.C_SOURCES]
     xml, guid = model_description(definition, own + generated, f"uam-cosim {__version__} (CasADi {ca.__version__})")
     header = variables_header(definition, guid)
-    header = header.replace("#endif\n", "".join(f"#define {k} {v}\n" for k, v in sizes.items()) + "#endif\n")
+    header = header.replace("#endif\n", "".join(f"{d}\n" for d in defines) + "#endif\n")
     (sources / "model_variables.h").write_text(header)
+    (sources / "time_grid.h").write_text(time_grid.c_header())
     (work / "modelDescription.xml").write_text(xml)
     binary = work / "binaries" / "linux64" / f"{definition.IDENTIFIER}.so"
     binary.parent.mkdir(parents=True)

@@ -18,7 +18,7 @@ def _c_double(x):
     return repr(float(x))
 
 
-def _macro(name):
+def c_name(name):
     return re.sub(r"\W", "_", name)
 
 
@@ -40,20 +40,21 @@ def variables_header(definition, guid):
     for s in scalars:
         if s.var.name not in seen:
             seen.add(s.var.name)
-            lines.append(f"#define VR_{_macro(s.var.name)} {s.vr}")
-            lines.append(f"#define N_{_macro(s.var.name)} {s.var.size}")
+            lines.append(f"#define VR_{c_name(s.var.name)} {s.vr}")
+            lines.append(f"#define N_{c_name(s.var.name)} {s.var.size}")
     lines.append("static const RealVariable model_reals[N_REAL + 1] = {")
     for s in reals:
         v = s.var
         start = s.start if s.start is not None else 0.0
-        lines.append(f'    {{"{s.name}", {C_CAUSALITY[v.causality]}, {C_VARIABILITY[v.variability]}, '
-                     f"{_c_double(start)}, {_c_double(v.min)}, {_c_double(v.max)}, {int(v.positive)}}},")
-    lines.append('    {"", CAUSALITY_OUTPUT, VARIABILITY_FIXED, 0, 0, 0, 0}};')
+        lines.append(f'    {{.name = "{s.name}", .causality = {C_CAUSALITY[v.causality]}, '
+                     f".variability = {C_VARIABILITY[v.variability]}, .start = {_c_double(start)}, "
+                     f".min = {_c_double(v.min)}, .max = {_c_double(v.max)}, .positive = {int(v.positive)}}},")
+    lines.append('    {.name = "", .causality = CAUSALITY_OUTPUT, .variability = VARIABILITY_FIXED}};')
     lines.append("static const BooleanVariable model_booleans[N_BOOLEAN + 1] = {")
     for s in bools:
         v = s.var
-        lines.append(f'    {{"{s.name}", {C_CAUSALITY[v.causality]}, {C_VARIABILITY[v.variability]}, '
-                     f"{int(bool(s.start))}}},")
-    lines.append('    {"", CAUSALITY_OUTPUT, VARIABILITY_FIXED, 0}};')
+        lines.append(f'    {{.name = "{s.name}", .causality = {C_CAUSALITY[v.causality]}, '
+                     f".variability = {C_VARIABILITY[v.variability]}, .start = {int(bool(s.start))}}},")
+    lines.append('    {.name = "", .causality = CAUSALITY_OUTPUT, .variability = VARIABILITY_FIXED}};')
     lines.append("#endif")
     return "\n".join(lines) + "\n"

@@ -484,7 +484,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         log_error(inst, "fmi2DoStep: communicationStepSize = %g must be positive", h);
         return finish(inst, fmi2Error);
     }
-    if (!isfinite(t) || fabs(t - inst->time) > 1e-9 * fmax(1.0, fabs(inst->time))) {
+    if (!isfinite(t) || fabs(t - inst->time) > time_tolerance(inst->time)) {
         log_error(inst, "fmi2DoStep: currentCommunicationPoint = %.17g is not the FMU's time "
                         "%.17g", t, inst->time);
         return finish(inst, fmi2Error);

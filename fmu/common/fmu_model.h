@@ -6,8 +6,10 @@
 #ifndef FMU_MODEL_H
 #define FMU_MODEL_H
 
+#include <math.h>
 #include <stddef.h>
 #include "fmi2Functions.h"
+#include "time_grid.h"   /* TIME_TOLERANCE, generated from the Python definition */
 
 /* FMI 2.0 (2.1.1): with FMI2_FUNCTION_PREFIX defined, every fmi2 function takes the prefix, so
  * the sources of several FMUs link into one program. (fmpy's fmi2Functions.h ignores the
@@ -155,6 +157,12 @@ int real_out_of_range(const RealVariable *var, double v, char *why, size_t size)
 /* 1 if every value is finite; else logs "<function>: <name> = <value>: ..." and returns 0. */
 int check_finite(ModelInstance *inst, const char *function, const double *values,
                  size_t n, size_t first_vr);
+
+/* Half-width of "the same instant as t": relative, absolute below 1 s. */
+static inline double time_tolerance(double t)
+{
+    return TIME_TOLERANCE * fmax(1.0, fabs(t));
+}
 
 /* The number of whole steps of size h_unit in h, or 0 (and log) if h is not a multiple. */
 long whole_steps(ModelInstance *inst, const char *function, const char *what, double h,

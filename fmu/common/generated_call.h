@@ -6,6 +6,9 @@
 #include "model_generated.h"
 #include "model_variables.h"
 
+/* A compile-time check (C99 has no _Static_assert): a false condition is a negative array size. */
+#define STATIC_CHECK(name, condition) typedef char name[(condition) ? 1 : -1]
+
 typedef int (*GeneratedFunction)(const casadi_real **arg, casadi_real **res, casadi_int *iw,
                                  casadi_real *w, int mem);
 

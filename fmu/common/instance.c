@@ -36,9 +36,9 @@ static const struct {
     const char *name;
     unsigned bits;
 } log_category_names[] = {
-    {"logEvents", LOG_EVENTS},
-    {"logStatusError", LOG_STATUS_ERROR},
-    {"logAll", LOG_ALL_CATEGORIES},
+    {.name = "logEvents", .bits = LOG_EVENTS},
+    {.name = "logStatusError", .bits = LOG_STATUS_ERROR},
+    {.name = "logAll", .bits = LOG_ALL_CATEGORIES},
 };
 
 fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2String names[])
@@ -89,8 +89,8 @@ long whole_steps(ModelInstance *inst, const char *function, const char *what, do
 {
     double ratio = h / h_unit;
     double n = floor(ratio + 0.5);
-    /* A step that is a multiple up to round-off (1e-9 relative) is accepted. */
-    if (n < 1 || fabs(ratio - n) > 1e-9 * n || n > 1e12) {
+    /* A step that is a multiple up to round-off (relative) is accepted. */
+    if (n < 1 || fabs(ratio - n) > TIME_TOLERANCE * n || n > 1e12) {
         log_error(inst, "%s: %s = %.17g is not a whole multiple of %s = %.17g", function, what, h,
                   unit_name, h_unit);
         return 0;

@@ -4,22 +4,20 @@
 #include "sampled_controller.h"
 
 #define N_MEASURED (N_q + N_qd + N_q_r + N_qd_r + N_qdd_r)
+/* compute_sample sets these many arguments and results (the build checks their names). */
+STATIC_CHECK(sample_inputs_all_set, SAMPLE_N_IN == 11);
+STATIC_CHECK(sample_outputs_all_set, SAMPLE_N_OUT == 3);
 
 static double sample_time(const ModelInstance *inst, double k)
 {
     return inst->start_time + k * inst->r[VR_Ts];
 }
 
-static double time_tolerance(const ModelInstance *inst)
-{
-    return 1e-9 * fmax(1.0, fabs(inst->time));
-}
-
 /* Is the current time the next sample instant (one not yet committed)? */
 static int sample_due(const ModelInstance *inst)
 {
     return fabs(inst->time - sample_time(inst, inst->internal[CTRL_N_SAMPLES])) <=
-           time_tolerance(inst);
+           time_tolerance(inst->time);
 }
 
 static fmi2Status compute_sample(ModelInstance *inst, const char *function)
@@ -29,20 +27,20 @@ static fmi2Status compute_sample(ModelInstance *inst, const char *function)
     double gamma[N_Gamma], e[N_e];
     /* Inputs are checked when set; this guards a state restored from elsewhere. */
     if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
-    s->arg[0] = &inst->r[VR_q];
-    s->arg[1] = &inst->r[VR_qd];
-    s->arg[2] = &inst->r[VR_q_r];
-    s->arg[3] = &inst->r[VR_qd_r];
-    s->arg[4] = &inst->r[VR_qdd_r];
-    s->arg[5] = &inst->internal[CTRL_INT];
-    s->arg[6] = &inst->internal[CTRL_E_PREV];
-    s->arg[7] = &first;
-    s->arg[8] = &inst->r[VR_Ts];
-    s->arg[9] = &inst->r[VR_m_q];
-    s->arg[10] = &inst->r[controller_law.tuning_vr];
-    s->res[0] = gamma;
-    s->res[1] = e;
-    s->res[2] = &inst->internal[CTRL_INT_NEXT];
+    s->arg[SAMPLE_IN_q] = &inst->r[VR_q];
+    s->arg[SAMPLE_IN_qd] = &inst->r[VR_qd];
+    s->arg[SAMPLE_IN_q_r] = &inst->r[VR_q_r];
+    s->arg[SAMPLE_IN_qd_r] = &inst->r[VR_qd_r];
+    s->arg[SAMPLE_IN_qdd_r] = &inst->r[VR_qdd_r];
+    s->arg[SAMPLE_IN_int_prev] = &inst->internal[CTRL_INT];
+    s->arg[SAMPLE_IN_e_prev] = &inst->internal[CTRL_E_PREV];
+    s->arg[SAMPLE_IN_first] = &first;
+    s->arg[SAMPLE_IN_Ts] = &inst->r[VR_Ts];
+    s->arg[SAMPLE_IN_p] = &inst->r[VR_m_q];
+    s->arg[SAMPLE_IN_tuning] = &inst->r[controller_law.tuning_vr];
+    s->res[SAMPLE_OUT_Gamma] = gamma;
+    s->res[SAMPLE_OUT_e] = e;
+    s->res[SAMPLE_OUT_int] = &inst->internal[CTRL_INT_NEXT];
     controller_law.sample(s->arg, s->res, s->iw, s->w, 0);
     for (int i = 0; i < N_Gamma; i++) {
         if (!isfinite(gamma[i])) {
@@ -82,7 +80,7 @@ static fmi2Status update_outputs(ModelInstance *inst)
    or shorter (the master's lock-step) commit at most the first. */
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
-    double start = inst->time, end = inst->time + h, tol = time_tolerance(inst);
+    double start = inst->time, end = inst->time + h, tol = time_tolerance(inst->time);
     double first = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
     double count = ceil((end - tol - first) / inst->r[VR_Ts]);
     if (count > MAX_SAMPLES_PER_CALL) {
@@ -122,6 +120,15 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 }
 
 const ModelInfo model_info = {
-    MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, CTRL_N_INTERNAL, model_reals,
-    model_booleans, sizeof(Scratch), initialize, update_outputs, do_step, NULL, NULL,
+    .identifier = MODEL_IDENTIFIER,
+    .guid = MODEL_GUID,
+    .n_real = N_REAL,
+    .n_boolean = N_BOOLEAN,
+    .n_internal = CTRL_N_INTERNAL,
+    .reals = model_reals,
+    .booleans = model_booleans,
+    .scratch_bytes = sizeof(Scratch),
+    .initialize = initialize,
+    .update_outputs = update_outputs,
+    .do_step = do_step,
 };

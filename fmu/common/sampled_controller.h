@@ -7,7 +7,8 @@
 #include "generated_call.h"
 
 typedef struct {
-    /* (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int) */
+    /* The law's generated sample function (SAMPLE_FUNCTION); its arguments are indexed by
+       SAMPLE_IN_<name> and SAMPLE_OUT_<name>, generated from the CasADi Function. */
     GeneratedFunction sample;
     size_t tuning_vr;  /* value reference of the first element of the law's tuning vector */
     /* Check the tuning and compute calculated parameters; `function` names the caller. */

@@ -8,6 +8,7 @@ DESCRIPTION = "Sampled nonlinear H-infinity trajectory-tracking controller of th
 STOP_TIME = 10.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["common/sampled_controller.c", "hinf/hinf_law.c"]
+SAMPLE_FUNCTION = "hinf_sample"   # the generated function the controller core calls
 
 _DESCRIPTIONS = {
     "w_us": "weight of the stabilized DOF's input", "w_uc": "weight of the controlled DOF's input",

@@ -12,4 +12,8 @@ static fmi2Status prepare(ModelInstance *inst, const char *function)
     return fmi2OK;
 }
 
-const ControllerLaw controller_law = {hinf_sample, VR_w_us, prepare};
+const ControllerLaw controller_law = {
+    .sample = SAMPLE_FUNCTION,
+    .tuning_vr = VR_w_us,
+    .prepare = prepare,
+};

@@ -174,6 +174,17 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 }
 
 const ModelInfo model_info = {
-    MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, 0, model_reals, model_booleans, 1,
-    initialize, update_outputs, do_step, load_table, free_table,
+    .identifier = MODEL_IDENTIFIER,
+    .guid = MODEL_GUID,
+    .n_real = N_REAL,
+    .n_boolean = N_BOOLEAN,
+    .n_internal = 0,
+    .reals = model_reals,
+    .booleans = model_booleans,
+    .scratch_bytes = 1,
+    .initialize = initialize,
+    .update_outputs = update_outputs,
+    .do_step = do_step,
+    .load_resources = load_table,
+    .free_resources = free_table,
 };

@@ -8,6 +8,11 @@
 /* One RK4 step takes about 3 us: with this bound an fmi2DoStep returns within about 30 s,
    whatever step and h_int it is given (10 s of model time at the smallest h_int). */
 #define MAX_STEPS_PER_CALL 10000000L
+/* The calls below set these many arguments and results of each generated function. */
+STATIC_CHECK(rk4_step_inputs_all_set, PLANT_RK4_STEP_N_IN == 6);
+STATIC_CHECK(rk4_step_outputs_all_set, PLANT_RK4_STEP_N_OUT == 1);
+STATIC_CHECK(end_effector_inputs_all_set, PLANT_END_EFFECTOR_N_IN == 2);
+STATIC_CHECK(end_effector_outputs_all_set, PLANT_END_EFFECTOR_N_OUT == 1);
 
 typedef struct {
     Scratch call;
@@ -17,9 +22,9 @@ typedef struct {
 static fmi2Status compute_end_effector(ModelInstance *inst)
 {
     Scratch *s = &((PlantScratch *)inst->scratch)->call;
-    s->arg[0] = &inst->r[VR_q];
-    s->arg[1] = &inst->r[VR_m_q];
-    s->res[0] = &inst->r[VR_p_ee];
+    s->arg[PLANT_END_EFFECTOR_IN_q] = &inst->r[VR_q];
+    s->arg[PLANT_END_EFFECTOR_IN_p] = &inst->r[VR_m_q];
+    s->res[PLANT_END_EFFECTOR_OUT_p_ee] = &inst->r[VR_p_ee];
     plant_end_effector(s->arg, s->res, s->iw, s->w, 0);
     return fmi2OK;
 }
@@ -59,13 +64,13 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     double contact[3] = {inst->b[VR_ground_contact] ? 1.0 : 0.0, inst->r[VR_k_ground],
                          inst->r[VR_c_ground]};
     double *x = &inst->r[VR_q];  /* q and qd are adjacent */
-    s->arg[0] = x;
-    s->arg[1] = &inst->r[VR_Gamma];
-    s->arg[2] = &inst->r[VR_delta];
-    s->arg[3] = &inst->r[VR_m_q];
-    s->arg[4] = contact;
-    s->arg[5] = &h_int;
-    s->res[0] = ps->x_next;
+    s->arg[PLANT_RK4_STEP_IN_x] = x;
+    s->arg[PLANT_RK4_STEP_IN_Gamma] = &inst->r[VR_Gamma];
+    s->arg[PLANT_RK4_STEP_IN_delta] = &inst->r[VR_delta];
+    s->arg[PLANT_RK4_STEP_IN_p] = &inst->r[VR_m_q];
+    s->arg[PLANT_RK4_STEP_IN_contact] = contact;
+    s->arg[PLANT_RK4_STEP_IN_h] = &h_int;
+    s->res[PLANT_RK4_STEP_OUT_x_next] = ps->x_next;
     for (long k = 0; k < n; k++) {
         plant_rk4_step(s->arg, s->res, s->iw, s->w, 0);
         for (int i = 0; i < 2 * N_q; i++) {
@@ -86,6 +91,15 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 }
 
 const ModelInfo model_info = {
-    MODEL_IDENTIFIER, MODEL_GUID, N_REAL, N_BOOLEAN, 1, model_reals, model_booleans,
-    sizeof(PlantScratch), initialize, update_outputs, do_step, NULL, NULL,
+    .identifier = MODEL_IDENTIFIER,
+    .guid = MODEL_GUID,
+    .n_real = N_REAL,
+    .n_boolean = N_BOOLEAN,
+    .n_internal = 1,
+    .reals = model_reals,
+    .booleans = model_booleans,
+    .scratch_bytes = sizeof(PlantScratch),
+    .initialize = initialize,
+    .update_outputs = update_outputs,
+    .do_step = do_step,
 };

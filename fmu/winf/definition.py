@@ -8,6 +8,7 @@ DESCRIPTION = "Sampled nonlinear W-infinity trajectory-tracking controller of th
 STOP_TIME = 10.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["common/sampled_controller.c", "winf/winf_law.c"]
+SAMPLE_FUNCTION = "winf_sample"   # the generated function the controller core calls
 
 
 def _weight(name, description):

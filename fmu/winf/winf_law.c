@@ -4,25 +4,32 @@
 
 #include "sampled_controller.h"
 
+/* prepare sets these many arguments and results of winf_riccati. */
+STATIC_CHECK(riccati_inputs_all_set, WINF_RICCATI_N_IN == 4);
+STATIC_CHECK(riccati_outputs_all_set, WINF_RICCATI_N_OUT == 4);
+/* A residual of eqs. 42-43 larger than this, relative to the weights, is no solution
+   (a solver tolerance, not the time grid's). */
+#define RICCATI_RELATIVE_RESIDUAL 1e-9
+
 static fmi2Status prepare(ModelInstance *inst, const char *function)
 {
     Scratch *s = inst->scratch;
     double residual[2 * N_Qw];
-    s->arg[0] = &inst->r[VR_L0];
-    s->arg[1] = &inst->r[VR_L1];
-    s->arg[2] = &inst->r[VR_L2];
-    s->arg[3] = &inst->r[VR_L3];
-    s->res[0] = &inst->r[VR_Qw];
-    s->res[1] = &inst->r[VR_Kw];
-    s->res[2] = &inst->r[VR_F];
-    s->res[3] = residual;
+    s->arg[WINF_RICCATI_IN_L0] = &inst->r[VR_L0];
+    s->arg[WINF_RICCATI_IN_L1] = &inst->r[VR_L1];
+    s->arg[WINF_RICCATI_IN_L2] = &inst->r[VR_L2];
+    s->arg[WINF_RICCATI_IN_L3] = &inst->r[VR_L3];
+    s->res[WINF_RICCATI_OUT_Qw] = &inst->r[VR_Qw];
+    s->res[WINF_RICCATI_OUT_Kw] = &inst->r[VR_Kw];
+    s->res[WINF_RICCATI_OUT_F] = &inst->r[VR_F];
+    s->res[WINF_RICCATI_OUT_residual] = residual;
     winf_riccati(s->arg, s->res, s->iw, s->w, 0);
     for (int i = 0; i < N_Qw; i++) {
         /* Each equation is a sum of terms of the size of L1 or L2; a solution leaves only
            round-off, anything larger means the weights are out of the solver's range. */
         double scale = inst->r[VR_L1 + i] + inst->r[VR_L2 + i];
         double worst = fmax(fabs(residual[i]), fabs(residual[N_Qw + i]));
-        if (!(worst <= 1e-9 * scale) || !(inst->r[VR_Qw + i] > 0) || !(inst->r[VR_Kw + i] > 0)) {
+        if (!(worst <= RICCATI_RELATIVE_RESIDUAL * scale) || !(inst->r[VR_Qw + i] > 0) || !(inst->r[VR_Kw + i] > 0)) {
             log_error(inst, "%s: the Riccati pair (eqs. 42-43) has no positive solution for "
                             "%s = %g, %s = %g, %s = %g, %s = %g (residual %g)", function,
                       model_info.reals[VR_L0 + i].name, inst->r[VR_L0 + i],
@@ -35,4 +42,8 @@ static fmi2Status prepare(ModelInstance *inst, const char *function)
     return fmi2OK;
 }
 
-const ControllerLaw controller_law = {winf_sample, VR_Y0, prepare};
+const ControllerLaw controller_law = {
+    .sample = SAMPLE_FUNCTION,
+    .tuning_vr = VR_Y0,
+    .prepare = prepare,
+};
