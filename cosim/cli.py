@@ -25,10 +25,11 @@ import sys
 import threading
 import traceback
 
+from .tuning import CONTROLLERS
+
 EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
 # A compare with several faults reports the most serious one first.
 SEVERITY = (EXIT_INTERNAL, EXIT_WRITE_FAILED, EXIT_DIVERGED, EXIT_OK)
-CONTROLLERS = ("hinf", "winf")
 
 
 class UsageError(ValueError):
@@ -210,8 +211,8 @@ def cmd_compare(args):
             codes.add(code)
             problems += p
         completed = all(r is not None and not r.diverged for r in runs.values())
-        rows = table2(indexes["hinf"], indexes["winf"]) if all(indexes.values()) else []
-        table = {"rows": [dict(zip(("index", "hinf", "winf", "ratio", "paper_ratio"), r)) for r in rows],
+        rows = table2(*(indexes[c] for c in CONTROLLERS)) if all(indexes.values()) else []
+        table = {"rows": [dict(zip(("index", *CONTROLLERS, "ratio", "paper_ratio"), r)) for r in rows],
                  "completed": completed}
         try:
             (target / "table2.md").write_text(table2_markdown(rows, completed))
@@ -347,6 +348,7 @@ def _finite(text):
 
 
 def parser():
+    from .parameters import PARAMETER_SETS
     p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
                                 epilog="exit codes:\n" + __doc__.split("Exit codes:\n")[1],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -400,7 +402,7 @@ def parser():
     st.add_argument("--pose", nargs=3, type=_finite, default=[0.0, 0.0, 0.0], metavar=("B1", "B2", "B3"),
                     help="arm pose (rad), default folded")
     st.add_argument("--Ts", type=_seconds, default=0.004, help="sampling period (s), default 0.004")
-    st.add_argument("--parameter-set", default="default", choices=["default", "table1-literal"])
+    st.add_argument("--parameter-set", default="default", choices=list(PARAMETER_SETS))
     st.set_defaults(func=cmd_stability)
     return p
 

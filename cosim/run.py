@@ -2,15 +2,13 @@
 scenario's parameters, the mission sampled, the master run."""
 from contextlib import contextmanager
 
-from .tuning import hinf, winf
+from .tuning import CONTROLLERS, hinf, winf
 from .fmu_instance import FmuInstance
 from .link import SerialLink
 from .master import run_loop
 from .mission import Mission
 from .parameters import parameter_values
 from .results import TimeseriesWriter
-
-CONTROLLERS = ("hinf", "winf")
 
 
 def controller_tuning(scenario, controller):

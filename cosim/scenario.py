@@ -10,16 +10,15 @@ from pathlib import Path
 import re
 import tomllib
 
-from .tuning import hinf, winf
+from .columns import Q_NAMES
+from .tuning import CONTROLLERS, hinf, winf
 from .link import MODES, LinkSettings
 from .parameters import PARAMETER_SETS
 from .time_grid import ticks
 
 BUILT_IN = Path(__file__).resolve().parent / "scenarios"
-Q_NAMES = ("phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3")
 SEGMENT_KINDS = ("hold", "path", "move", "arm", "yaw")
 PLANNERS = ("rrt", "straight")
-CONTROLLERS = ("hinf", "winf")
 # Input size caps: far above any real mission, low enough that a run starts in about a second.
 MAX_FILE_BYTES = 1_000_000
 MAX_SEGMENTS = 1000
@@ -230,7 +229,7 @@ def parse(table, source="<scenario>"):
     _check_limits(start, "q", q0, "plant", variable="q0")
 
     ctrl = r.sub("controller", {})
-    ctrl.unknown({"Ts", "name", "hinf", "winf"})
+    ctrl.unknown({"Ts", "name", *CONTROLLERS})
     tuning = {}
     for law, known in (("hinf", set(hinf.TUNING)), ("winf", set(winf.TUNING_NAMES))):
         t = ctrl.sub(law, {})

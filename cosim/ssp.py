@@ -10,6 +10,7 @@ from xml.sax.saxutils import quoteattr
 from .artifacts import mission_fmu
 from .run import controller_tuning, model_parameters
 from .time_grid import is_whole
+from .tuning import CONTROLLERS
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -150,8 +151,8 @@ def system_structure(scenario, controller, h, fmus):
 
 def export_ssp(scenario, controller, path, fmus, h=1e-3):
     """Write the .ssp archive; the mission FMU is built for this scenario."""
-    if controller not in ("hinf", "winf"):
-        raise SspExportError(f"export-ssp: unknown controller {controller!r}; known: hinf, winf")
+    if controller not in CONTROLLERS:
+        raise SspExportError(f"export-ssp: unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     check_expressible(scenario, h)
     path = Path(path)
     if path.is_dir():

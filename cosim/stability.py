@@ -11,13 +11,13 @@ import numpy as np
 import scipy.linalg
 
 from . import hinf, model, winf
+from .columns import Q_NAMES
 from .equilibrium import hover_equilibrium
 from .laws import C as CTRL, computed_torque, tracking_error
 from .parameters import N_MODEL_PARAMETERS, parameter_vector
 
 LAWS = {"hinf": (hinf.desired_acceleration, hinf.tuning_vector),
         "winf": (winf.desired_acceleration, winf.law_tuning_vector)}
-STATE_NAMES = ["phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3"]
 
 
 @dataclass
@@ -103,7 +103,7 @@ def dominant_dof(lin, eigenvalue):
     """The DOF whose position moves most in the eigenvector of a continuous eigenvalue."""
     w, V = np.linalg.eig(lin.continuous_closed_loop())
     k = int(np.argmin(np.abs(w - eigenvalue)))
-    return STATE_NAMES[int(np.argmax(np.abs(V[:9, k])))]
+    return Q_NAMES[int(np.argmax(np.abs(V[:9, k])))]
 
 
 def delay_margin(lin, Ts, max_samples=20):
