@@ -148,11 +148,12 @@ def cmd_run(args):
     from .mission import Mission
     from .results import results_folder
     s = _load_flight(args)
+    controller = args.controller or s.controller
     mission = Mission(s)
-    with results_folder(args.out, f"{s.name}-{args.controller}") as target:
+    with results_folder(args.out, f"{s.name}-{controller}") as target:
         fmus = _fmus(quiet=args.quiet)
         try:
-            result, indexes, problems = _fly_and_write(target, s, args.controller, fmus, mission, args)
+            result, indexes, problems = _fly_and_write(target, s, controller, fmus, mission, args)
         except OSError as e:
             print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
             return EXIT_WRITE_FAILED
@@ -280,8 +281,9 @@ def _export_path(args, default, suffix):
 def cmd_export_ssp(args):
     from .ssp import export_ssp
     s = _load(args)
-    out = _export_path(args, f"{s.name}-{args.controller}.ssp", ".ssp")
-    print(export_ssp(s, args.controller, out, _fmus(quiet=True)))
+    controller = args.controller or s.controller
+    out = _export_path(args, f"{s.name}-{controller}.ssp", ".ssp")
+    print(export_ssp(s, controller, out, _fmus(quiet=True)))
     return EXIT_OK
 
 
@@ -347,6 +349,10 @@ def _finite(text):
     return value
 
 
+CONTROLLER_HELP = ("the control law (default: the scenario's [controller] name, which is winf when "
+                   "the scenario names none)")
+
+
 def parser():
     from .parameters import PARAMETER_SETS
     p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
@@ -366,7 +372,7 @@ def parser():
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
     scenario_args(r)
-    r.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
+    r.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("compare", help="fly one scenario with both controllers and make Table 2",
                        description="Fly a scenario with H-infinity and W-infinity; writes both runs, "
@@ -386,7 +392,7 @@ def parser():
                                    "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "
                                    "scenario without link faults can be expressed as such a fixed-step loop.")
     e.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
-    e.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
+    e.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     e.add_argument("--out", help="the .ssp file to write, not there yet (default: SCENARIO-CONTROLLER.ssp)")
     e.set_defaults(func=cmd_export_ssp)
     m = sub.add_parser("export-mission", help="build the mission FMU that plays a scenario",
