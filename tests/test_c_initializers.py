@@ -1,4 +1,4 @@
-"""Every file-scope struct initializer in the FMUs' C names its fields (designated
+"""Every file-scope struct initializer in our C names its fields (designated
 initializers), so a reordered or added field cannot shift the values into the wrong ones."""
 from pathlib import Path
 import re
@@ -19,11 +19,12 @@ def _struct_initializers(text):
 
 def test_hand_written_struct_initializers_are_designated():
     found = 0
-    for c in sorted((ROOT / "fmu").rglob("*.[ch]")):
+    for c in sorted([*(ROOT / "fmu").rglob("*.[ch]"), *(ROOT / "tests" / "c").glob("*.[ch]"),
+                     *(ROOT / "cosim").glob("*.c")]):
         for head, first in _struct_initializers(c.read_text()):
             found += 1
             assert first == ".", f"{c.relative_to(ROOT)}: {head!r}"
-    assert found >= 6     # model_info x3, controller_law x2, the log category table
+    assert found >= 7     # model_info x3, controller_law x2, the log category table, a harness's callbacks
 
 
 @pytest.mark.parametrize("name", ["plant", "hinf", "winf", "mission"])

@@ -42,7 +42,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: see the comment at the top of closed_loop.c\n");
         return 2;
     }
-    const fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    const fmi2CallbackFunctions cb = {.logger = logger, .allocateMemory = calloc, .freeMemory = free};
     const double Ts = atof(argv[5]);
     const long samples = atol(argv[6]);
     fmi2ValueReference plant_x[18], plant_gamma[7], plant_delta[9], plant_q0[9], ctrl_in[39],

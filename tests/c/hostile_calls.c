@@ -50,7 +50,8 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     fputc('\n', stderr);
 }
 
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+static const fmi2CallbackFunctions callbacks = {.logger = logger, .allocateMemory = calloc,
+                                                .freeMemory = free};
 
 static int failures = 0;
 
