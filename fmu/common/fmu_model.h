@@ -9,7 +9,7 @@
 #include <math.h>
 #include <stddef.h>
 #include "fmi2Functions.h"
-#include "time_grid.h"   /* TIME_TOLERANCE, generated from the Python definition */
+#include "time_grid.h"   /* TIME_TOLERANCE, written by the build from cosim/time_grid.py */
 
 /* FMI 2.0 (2.1.1): with FMI2_FUNCTION_PREFIX defined, every fmi2 function takes the prefix, so
  * the sources of several FMUs link into one program. (fmpy's fmi2Functions.h ignores the
