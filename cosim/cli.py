@@ -25,10 +25,11 @@ import sys
 import threading
 import traceback
 
+from .tuning import CONTROLLERS
+
 EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
 # A compare with several faults reports the most serious one first.
 SEVERITY = (EXIT_INTERNAL, EXIT_WRITE_FAILED, EXIT_DIVERGED, EXIT_OK)
-CONTROLLERS = ("hinf", "winf")
 
 
 class UsageError(ValueError):
@@ -147,11 +148,12 @@ def cmd_run(args):
     from .mission import Mission
     from .results import results_folder
     s = _load_flight(args)
+    controller = args.controller or s.controller
     mission = Mission(s)
-    with results_folder(args.out, f"{s.name}-{args.controller}") as target:
+    with results_folder(args.out, f"{s.name}-{controller}") as target:
         fmus = _fmus(quiet=args.quiet)
         try:
-            result, indexes, problems = _fly_and_write(target, s, args.controller, fmus, mission, args)
+            result, indexes, problems = _fly_and_write(target, s, controller, fmus, mission, args)
         except OSError as e:
             print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
             return EXIT_WRITE_FAILED
@@ -210,8 +212,8 @@ def cmd_compare(args):
             codes.add(code)
             problems += p
         completed = all(r is not None and not r.diverged for r in runs.values())
-        rows = table2(indexes["hinf"], indexes["winf"]) if all(indexes.values()) else []
-        table = {"rows": [dict(zip(("index", "hinf", "winf", "ratio", "paper_ratio"), r)) for r in rows],
+        rows = table2(*(indexes[c] for c in CONTROLLERS)) if all(indexes.values()) else []
+        table = {"rows": [dict(zip(("index", *CONTROLLERS, "ratio", "paper_ratio"), r)) for r in rows],
                  "completed": completed}
         try:
             (target / "table2.md").write_text(table2_markdown(rows, completed))
@@ -287,8 +289,9 @@ def _export_path(args, default, suffix):
 def cmd_export_ssp(args):
     from .ssp import export_ssp
     s = _load(args)
-    out = _export_path(args, f"{s.name}-{args.controller}.ssp", ".ssp")
-    print(export_ssp(s, args.controller, out, _fmus(quiet=True)))
+    controller = args.controller or s.controller
+    out = _export_path(args, f"{s.name}-{controller}.ssp", ".ssp")
+    print(export_ssp(s, controller, out, _fmus(quiet=True)))
     return EXIT_OK
 
 
@@ -354,8 +357,13 @@ def _finite(text):
     return value
 
 
+CONTROLLER_HELP = ("the control law (default: the scenario's [controller] name, which is winf when "
+                   "the scenario names none)")
+
+
 def parser():
     from .artifacts import FMU_NAMES
+    from .parameters import PARAMETER_SETS
     p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
                                 epilog="exit codes:\n" + __doc__.split("Exit codes:\n")[1],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -373,7 +381,7 @@ def parser():
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
     scenario_args(r)
-    r.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
+    r.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("compare", help="fly one scenario with both controllers and make Table 2",
                        description="Fly a scenario with H-infinity and W-infinity; writes both runs, "
@@ -398,7 +406,7 @@ def parser():
                                    "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "
                                    "scenario without link faults can be expressed as such a fixed-step loop.")
     e.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
-    e.add_argument("--controller", choices=list(CONTROLLERS), default="winf", help="the control law (default: winf)")
+    e.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     e.add_argument("--out", help="the .ssp file to write, not there yet (default: SCENARIO-CONTROLLER.ssp)")
     e.set_defaults(func=cmd_export_ssp)
     m = sub.add_parser("export-mission", help="build the mission FMU that plays a scenario",
@@ -414,7 +422,7 @@ def parser():
     st.add_argument("--pose", nargs=3, type=_finite, default=[0.0, 0.0, 0.0], metavar=("B1", "B2", "B3"),
                     help="arm pose (rad), default folded")
     st.add_argument("--Ts", type=_seconds, default=0.004, help="sampling period (s), default 0.004")
-    st.add_argument("--parameter-set", default="default", choices=["default", "table1-literal"])
+    st.add_argument("--parameter-set", default="default", choices=list(PARAMETER_SETS))
     st.set_defaults(func=cmd_stability)
     return p
 
