@@ -10,7 +10,7 @@ from .ssp import loop_connections, loop_parameters
 INITIAL = ("zeros", "propagated")
 
 
-def run_jacobi(fmus, scenario, controller, h, stop_time, initial="outputs", record=("plant", "q")):
+def run_jacobi(fmus, scenario, controller, h, stop_time, initial="propagated", record=("plant", "q")):
     """Rows [t, values of `record`] after each step. initial="zeros" starts every connection at
     0 (fmpy.ssp); "propagated" passes outputs to inputs in initialization mode until they settle,
     then starts from them (libcosim)."""

@@ -88,9 +88,8 @@ def test_the_mission_fmu_applies_the_disturbance_from_t0_to_t1_on_the_plant(fmus
     assert edge_errors(calls, 0.005, 0.007) == []
 
 
-@pytest.mark.xfail(strict=True, reason="the mission FMU's time is the sum of its steps: at h = 1 ms it is "
-                                       "1.0099999999999996 s at the 1010th tick, before the disturbance's "
-                                       "start, so the disturbance reaches the plant one tick late")
 def test_the_mission_fmu_edges_after_a_second_of_1_ms_steps(fmus, tmp_path, monkeypatch):
+    """The mission FMU's time is the sum of its steps, 1.0099999999999996 s at the 1010th 1-ms
+    tick; the edge must still reach the plant on that tick, not one later."""
     calls = jacobi_plant_calls(fmus, tmp_path, monkeypatch, 1.010, 1.013, 1.016)
     assert edge_errors(calls, 1.010, 1.013) == []

@@ -99,3 +99,11 @@ def test_cli_export_ssp(tmp_path, capsys):
     toml.write_text(paper_toml.replace('mode = "lock-step"', 'mode = "free-running"'))
     assert main(["export-ssp", str(toml), "--out", str(tmp_path / "no.ssp")]) == 2
     assert "free-running link" in capsys.readouterr().err
+
+
+def test_jacobi_default_start_is_one_of_its_conventions(fmus, paper):
+    """The default once named no convention at all, so a call without `initial` raised."""
+    import inspect
+    assert inspect.signature(run_jacobi).parameters["initial"].default == "propagated"
+    assert np.array_equal(run_jacobi(fmus, paper, "winf", H, 0.05),
+                          run_jacobi(fmus, paper, "winf", H, 0.05, initial="propagated"))
