@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from cosim.fmubuild.builder import build_all  # noqa: E402
+from cosim.artifacts import build_all  # noqa: E402
 from fault_ladder import fly_ladder, format_ladder  # noqa: E402
 
 

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 def child(stop_time, in_memory):
     """One run; prints peak RSS (MiB), wall time (s), rows written."""
     from cosim import scenario
-    from cosim.fmubuild.builder import build_all
+    from cosim.artifacts import build_all
     from cosim.results import write_timeseries
     from cosim.run import run_scenario
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
