@@ -48,3 +48,18 @@ def test_a_hand_encoded_frame_decodes_to_its_values():
     values = ESCAPED + [0.25, 3.0, -7.5, 1e-3, 42.0]
     decoded = decode_frame(frame_by_hand(COMMAND_FRAME, values), COMMAND_FRAME, 7)
     assert np.array_equal(decoded, np.array(values, dtype=np.float32).astype(float))
+
+
+def test_an_escape_of_a_byte_that_needs_none_is_rejected():
+    """0x7D may only precede an escaped flag or escape. A frame whose checksum is right but that
+    escapes a plain byte (0x41 sent as 0x7D 0x61) is not a frame this format can produce, so the
+    receiver rejects it rather than reading it."""
+    import pytest
+    from cosim.link import FrameError
+    values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
+    good = frame_by_hand(COMMAND_FRAME, values)
+    position = good.index(0x40)          # a plain byte of the payload (1.0f ends in 0x3F 0x80; 2.0f is 0x40)
+    bad = good[:position] + bytes([0x7D, 0x40 ^ 0x20]) + good[position + 1:]
+    assert np.array_equal(decode_frame(good, COMMAND_FRAME, 7), values)
+    with pytest.raises(FrameError, match="invalid escape sequence"):
+        decode_frame(bad, COMMAND_FRAME, 7)
