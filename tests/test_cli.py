@@ -36,6 +36,7 @@ def run_cli(argv, capsys):
     (lambda s: s.replace("obstacles = []", "obstacles = [{min = [0.9, -0.5, 0.0], max = [1.1, 3.5, 2.5]}]")
         .replace("max_iterations = 5000", "max_iterations = 200"), "segment[1]: RRT: no path"),
     (lambda s: s + "\n[[segment]\n", "not valid TOML"),
+    (lambda s: s.replace("start = 10.0\nend = 25.0", "start = 10.0\nend = 10.0"), "segment[1].end: must be after start"),
 ])
 def test_bad_scenario_exits_2_naming_the_field_and_writes_nothing(tmp_path, capsys, edit, message):
     out = tmp_path / "results"

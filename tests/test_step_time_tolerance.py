@@ -39,3 +39,10 @@ def test_a_step_from_the_time_within_round_off_is_accepted(at_one_second, offset
     assert instance.do_step(T + offset, h) == 0                        # fmi2OK
     assert instance.messages[before:] == []
     assert instance.slave.getRealStatus(LAST_SUCCESSFUL_TIME) == pytest.approx(T + h, abs=1e-12)
+
+
+@pytest.mark.parametrize("h", [0.0, -1e-3])
+def test_a_step_of_zero_or_negative_size_is_refused(at_one_second, h):
+    """FMI 2.0 asks for communicationStepSize > 0; a zero step is not a no-op to accept."""
+    instance, _ = at_one_second
+    expect_refusal(instance, lambda: instance.do_step(T, h), "fmi2DoStep", "communicationStepSize")
