@@ -80,3 +80,13 @@ def test_unknown_category_is_refused(fmus):
         inst.categories = []
         assert set_debug_logging(inst, 1, ["logEvents", "logVerbose"]) == 3
         assert "categories[1] = 'logVerbose' is not a log category" in inst.messages[-1]
+
+
+def test_switching_one_category_on_keeps_the_others_on(fmus):
+    """After loggingOn (all on), switching logStatusError on does not switch logEvents off."""
+    with CategoryLog(fmus["hinf"], logging_on=True) as inst:
+        assert set_debug_logging(inst, 1, ["logStatusError"]) == 0
+        inst.initialize(**hover_inputs())
+        before = len(inst.categories)
+        inst.do_step(0.0, 0.02)
+        assert inst.categories[before:] == ["logEvents"]
