@@ -86,7 +86,11 @@ def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatc
     assert json.loads((folder / "hinf" / "run.json").read_text())["status"] == "diverged"
     data, diverged = read_timeseries(folder / "hinf" / "timeseries.csv")
     assert diverged.startswith("t = 0.2") and 0 < len(data) < SAMPLES_05
+    # run.json says how far it flew, not how far it was meant to
+    assert json.loads((folder / "hinf" / "run.json").read_text())["simulated_until"] == pytest.approx(data[-1, 0])
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
+    table = json.loads((folder / "table2.json").read_text())
+    assert table["completed"] is False and "A run diverged" in (folder / "table2.md").read_text()
 
 
 def test_compare_with_a_link_too_slow_for_ts_is_bad_input_not_two_failed_runs(tmp_path, capsys, monkeypatch):
@@ -410,3 +414,13 @@ def test_build_out_writes_the_named_fmus_there_and_nothing_else(tmp_path, capsys
     (tmp_path / "a-file").write_text("mine")
     assert run_cli(["build", "--out", str(tmp_path / "a-file"), "mission"], capsys)[0] == 2
     assert (tmp_path / "a-file").read_text() == "mine"
+
+
+def test_stop_time_longer_than_the_scenarios_is_capped_at_its_end(tmp_path, capsys):
+    path = tmp_path / "short.toml"
+    path.write_text((ROOT / "cosim" / "scenarios" / "paper.toml").read_text().replace("stop_time = 120.0", "stop_time = 0.5"))
+    code, out, _ = run_cli(["run", str(path), "--out", str(tmp_path / "r"), "--stop-time", "2", "--quiet",
+                            "--no-figures"], capsys)
+    assert code == 0
+    data, _ = read_timeseries(Path(out.strip().splitlines()[-1]) / "timeseries.csv")
+    assert data.shape[0] == SAMPLES_05 and data[-1, 0] == pytest.approx(0.5)

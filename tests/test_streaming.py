@@ -74,3 +74,27 @@ def test_streaming_refuses_to_overwrite_a_file(fmus, tmp_path):
     with pytest.raises(FileExistsError):
         fly(fmus, disturbed(), series_path=path)
     assert path.read_text() == "someone's data\n"
+
+
+def test_streaming_refuses_to_overwrite_a_part_file_it_did_not_make(fmus, tmp_path):
+    part = tmp_path / "timeseries.csv.part"
+    part.write_text("someone's half-written data\n")
+    with pytest.raises(FileExistsError):
+        fly(fmus, disturbed(), series_path=tmp_path / "timeseries.csv")
+    assert part.read_text() == "someone's half-written data\n"
+    assert not (tmp_path / "timeseries.csv").exists()
+
+
+def test_a_written_series_reads_back_to_the_values_flown(tmp_path):
+    """The CSV keeps 10 significant digits: 5e-11 relative, and a time of 1199.996 s exactly
+    enough to tell samples 4 ms apart. (A 6-digit CSV would read 1200 for it.)"""
+    from cosim.columns import COLUMNS
+    from cosim.master import LoopResult
+    from cosim.results import write_timeseries
+    rng = np.random.default_rng(3)
+    data = rng.normal(size=(50, len(COLUMNS))) * 10.0 ** rng.integers(-6, 4, size=(50, len(COLUMNS)))
+    data[:, 0] = 1199.8 + 0.004 * np.arange(50)
+    write_timeseries(tmp_path / "t.csv", LoopResult(data))
+    back, _ = read_timeseries(tmp_path / "t.csv")
+    assert np.allclose(back, data, rtol=1e-9, atol=0)
+    assert len(np.unique(back[:, 0])) == 50
