@@ -287,9 +287,21 @@ def ground_force(q, qd, k_ground, c_ground):
     return ca.if_else(z < 0, push, 0)
 
 
-def forward_dynamics(q, qd, gamma, delta, p, contact):
+# The plant-only terms, which no controller's model carries: the floor and the joints' viscous
+# friction (docs/model.md#ground, docs/model.md#joint-friction).
+ENVIRONMENT = ("ground_contact", "k_ground", "c_ground", "joint_friction[1]", "joint_friction[2]",
+               "joint_friction[3]")
+N_ENVIRONMENT = len(ENVIRONMENT)
+
+
+def environment(ground_contact=False, k_ground=5000.0, c_ground=200.0, joint_friction=(0.0, 0.0, 0.0)):
+    """The plant-only terms as the generated functions take them (ENVIRONMENT's order)."""
+    return ca.DM([1.0 if ground_contact else 0.0, k_ground, c_ground, *joint_friction])
+
+
+def forward_dynamics(q, qd, gamma, delta, p, env):
     """q'' from the equations of motion, solved in quasi-velocities where the mass matrix
-    depends on the joint angles only. contact = [on (0/1), k_ground, c_ground].
+    depends on the joint angles only. env: the plant-only terms, ENVIRONMENT's order.
 
     Q_nu = S^-T Q: the rotor forces enter in the body frame as Nbar f (B = S' blkdiag(Nbar, I)),
     delta and the floor force through W^-T and R'."""
@@ -299,8 +311,9 @@ def forward_dynamics(q, qd, gamma, delta, p, contact):
     W_inv = euler_rate_matrix_inverse(q[0], q[1])
     R = body_rotation(q)
     e_z = ca.DM([0, 0, 1])
-    force = delta[3:6] + e_z * contact[0] * ground_force(q, qd, contact[1], contact[2])
-    Q_nu = ca.vertcat(ca.mtimes(W_inv.T, delta[0:3]), ca.mtimes(R.T, force), delta[6:9]) + \
+    force = delta[3:6] + e_z * env[0] * ground_force(q, qd, env[1], env[2])
+    joint_torque = delta[6:9] - env[3:6] * qd[6:9]     # viscous friction opposes each joint's rate
+    Q_nu = ca.vertcat(ca.mtimes(W_inv.T, delta[0:3]), ca.mtimes(R.T, force), joint_torque) + \
         ca.vertcat(ca.mtimes(rotor_matrix(p), gamma[0:4]), gamma[4:7])
     nu_dot = spd_solve(M_nu, Q_nu - bias_and_gravity)
     # q'' = S^-1 (nu' - S' q')
@@ -311,20 +324,20 @@ def forward_dynamics(q, qd, gamma, delta, p, contact):
 
 
 def state_derivative():
-    """x' = [q'; q''] as a Function of (x, Gamma, delta, p, contact), x = [q; q']."""
+    """x' = [q'; q''] as a Function of (x, Gamma, delta, p, env), x = [q; q']."""
     x = ca.SX.sym("x", N_STATE)
     gamma = ca.SX.sym("Gamma", N_INPUTS)
     delta = ca.SX.sym("delta", N_DOF)
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)
-    contact = ca.SX.sym("contact", 3)
-    qdd = forward_dynamics(x[:N_DOF], x[N_DOF:], gamma, delta, p, contact)
-    return ca.Function("state_derivative", [x, gamma, delta, p, contact], [ca.vertcat(x[N_DOF:], qdd)])
+    env = ca.SX.sym("env", N_ENVIRONMENT)
+    qdd = forward_dynamics(x[:N_DOF], x[N_DOF:], gamma, delta, p, env)
+    return ca.Function("state_derivative", [x, gamma, delta, p, env], [ca.vertcat(x[N_DOF:], qdd)])
 
 
-def rk4_state_step(x, gamma, delta, p, contact, h):
+def rk4_state_step(x, gamma, delta, p, env, h):
     """One RK4 step of the plant with inputs held over the step (symbolic in every argument)."""
     f = state_derivative()
-    return rk4_step(lambda xx: f(xx, gamma, delta, p, contact), x, h)
+    return rk4_step(lambda xx: f(xx, gamma, delta, p, env), x, h)
 
 
 def rk4_step(f, x, h):

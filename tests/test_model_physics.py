@@ -107,7 +107,7 @@ def test_energy_conserved_with_no_input_no_disturbance_no_ground():
     x = ca.SX.sym("x", 18)
     p_sym = ca.SX.sym("p", N_MODEL_PARAMETERS)
     step = ca.Function("step", [x, p_sym], [model.rk4_state_step(x, ca.DM.zeros(7), ca.DM.zeros(9), p_sym,
-                                                                  ca.DM([0, 0, 0]), 1e-3)])
+                                                                  model.environment(), 1e-3)])
     stepper = step.mapaccum("run", 2000)
     p = parameter_vector()
     q0 = np.array([0.1, -0.2, 0.3, 0.5, 2.7, 1.0, 0.4, -1.0, 0.8])

@@ -24,7 +24,7 @@ def python_trajectory(n_steps, h=1e-3):
     x = ca.SX.sym("x", 18)
     u = ca.SX.sym("u", 7)
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)
-    step = ca.Function("step", [x, u, p], [model.rk4_state_step(x, u, ca.DM.zeros(9), p, ca.DM([1, 5000, 200]), h)])
+    step = ca.Function("step", [x, u, p], [model.rk4_state_step(x, u, ca.DM.zeros(9), p, model.environment(ground_contact=True), h)])
     xk = np.array(Q0 + QD0)
     out = [xk]
     pv = parameter_vector()

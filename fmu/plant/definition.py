@@ -40,11 +40,13 @@ VARIABLES = [
              start=[True], type="Boolean"),
     Variable("k_ground", "parameter", "fixed", "floor stiffness", start=[5000.0], unit="N/m", min=0.0),
     Variable("c_ground", "parameter", "fixed", "floor damping", start=[200.0], unit="N.s/m", min=0.0),
+    Variable("joint_friction", "parameter", "fixed", "viscous friction of joints 1..3 (torque -c b')",
+             start=[0.0] * 3, unit="N.m.s/rad", min=0.0, size=3),
 ]
 
 
 def functions():
-    """plant_rk4_step(x, Gamma, delta, p, contact, h) -> x_next; plant_end_effector(q, p) -> p_ee."""
+    """plant_rk4_step(x, Gamma, delta, p, env, h) -> x_next; plant_end_effector(q, p) -> p_ee."""
     import casadi as ca       # here, not at the top: reading the variables needs no CasADi
 
     from cosim import model
@@ -52,13 +54,13 @@ def functions():
     gamma = ca.SX.sym("Gamma", model.N_INPUTS)
     delta = ca.SX.sym("delta", model.N_DOF)
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)
-    contact = ca.SX.sym("contact", 3)
+    env = ca.SX.sym("env", model.N_ENVIRONMENT)
     h = ca.SX.sym("h")
     q = ca.SX.sym("q", model.N_DOF)
     return [
-        ca.Function("plant_rk4_step", [x, gamma, delta, p, contact, h],
-                    [model.rk4_state_step(x, gamma, delta, p, contact, h)],
-                    ["x", "Gamma", "delta", "p", "contact", "h"], ["x_next"], {"cse": True}),
+        ca.Function("plant_rk4_step", [x, gamma, delta, p, env, h],
+                    [model.rk4_state_step(x, gamma, delta, p, env, h)],
+                    ["x", "Gamma", "delta", "p", "env", "h"], ["x_next"], {"cse": True}),
         ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
                     ["q", "p"], ["p_ee"], {"cse": True}),
     ]

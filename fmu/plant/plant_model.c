@@ -10,6 +10,7 @@
 #define MAX_STEPS_PER_CALL 10000000L
 /* The calls below set these many arguments and results of each generated function. */
 STATIC_CHECK(rk4_step_inputs_all_set, PLANT_RK4_STEP_N_IN == 6);
+STATIC_CHECK(environment_size, N_joint_friction == 3);
 STATIC_CHECK(rk4_step_outputs_all_set, PLANT_RK4_STEP_N_OUT == 1);
 STATIC_CHECK(end_effector_inputs_all_set, PLANT_END_EFFECTOR_N_IN == 2);
 STATIC_CHECK(end_effector_outputs_all_set, PLANT_END_EFFECTOR_N_OUT == 1);
@@ -61,14 +62,16 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     if (!check_finite(inst, "fmi2DoStep", &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
         !check_finite(inst, "fmi2DoStep", &inst->r[VR_delta], N_delta, VR_delta))
         return fmi2Error;
-    double contact[3] = {inst->b[VR_ground_contact] ? 1.0 : 0.0, inst->r[VR_k_ground],
-                         inst->r[VR_c_ground]};
+    /* The plant-only terms in the order of cosim/model.py ENVIRONMENT. */
+    double env[6] = {inst->b[VR_ground_contact] ? 1.0 : 0.0, inst->r[VR_k_ground], inst->r[VR_c_ground],
+                     inst->r[VR_joint_friction], inst->r[VR_joint_friction + 1],
+                     inst->r[VR_joint_friction + 2]};
     double *x = &inst->r[VR_q];  /* q and qd are adjacent */
     s->arg[PLANT_RK4_STEP_IN_x] = x;
     s->arg[PLANT_RK4_STEP_IN_Gamma] = &inst->r[VR_Gamma];
     s->arg[PLANT_RK4_STEP_IN_delta] = &inst->r[VR_delta];
     s->arg[PLANT_RK4_STEP_IN_p] = &inst->r[VR_m_q];
-    s->arg[PLANT_RK4_STEP_IN_contact] = contact;
+    s->arg[PLANT_RK4_STEP_IN_env] = env;
     s->arg[PLANT_RK4_STEP_IN_h] = &h_int;
     s->res[PLANT_RK4_STEP_OUT_x_next] = ps->x_next;
     for (long k = 0; k < n; k++) {
