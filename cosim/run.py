@@ -19,7 +19,30 @@ def controller_tuning(scenario, controller):
 
 
 def model_parameters(scenario):
+    """The plant's model parameters."""
     return parameter_values(scenario.parameter_set, **scenario.plant_overrides)
+
+
+def controller_model_parameters(scenario):
+    """The model parameters the controllers take: the plant's, but where [controller.model]
+    sets them differently (model mismatch)."""
+    return parameter_values(scenario.parameter_set, **{**scenario.plant_overrides, **scenario.controller_model})
+
+
+def plant_start_values(scenario):
+    """{base name: value} the plant FMU is initialized with."""
+    return {"q0": list(scenario.q0), **model_parameters(scenario), **scenario.plant_only,
+            "ground_contact": bool(scenario.ground_contact)}
+
+
+def controller_start_values(scenario, controller):
+    """{base name: value} the controller FMU is initialized with."""
+    return {"Ts": scenario.Ts, **controller_model_parameters(scenario), **controller_tuning(scenario, controller)}
+
+
+def initialize(plant, ctrl, scenario, controller):
+    plant.initialize(**plant_start_values(scenario))
+    ctrl.initialize(**controller_start_values(scenario, controller))
 
 
 @contextmanager
@@ -28,10 +51,8 @@ def initialized_instances(scenario, controller, fmus):
     on leaving the block."""
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
-    params = model_parameters(scenario)
     with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
-        plant.initialize(q0=scenario.q0, ground_contact=scenario.ground_contact, **params)
-        ctrl.initialize(Ts=scenario.Ts, **params, **controller_tuning(scenario, controller))
+        initialize(plant, ctrl, scenario, controller)
         yield plant, ctrl
 
 

@@ -13,10 +13,13 @@ import tomllib
 from .columns import Q_NAMES
 from .tuning import CONTROLLERS, hinf, winf
 from .link import MODES, LinkSettings
-from .parameters import PARAMETER_SETS
+from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
 
 BUILT_IN = Path(__file__).resolve().parent / "scenarios"
+MODEL_PARAMETER_SIZES = {p.name: p.size for p in MODEL_PARAMETERS}
+# Plant FMU parameters outside the model vector, which the controllers' models do not carry.
+PLANT_ONLY = ("k_ground", "c_ground", "joint_friction")
 SEGMENT_KINDS = ("hold", "path", "move", "arm", "yaw")
 PLANNERS = ("rrt", "straight")
 # Input size caps: far above any real mission, low enough that a run starts in about a second.
@@ -78,6 +81,10 @@ class Scenario:
     disturbances: list
     source: str = ""
     controller: str = "winf"
+    # Model parameters the controllers' models take differently from the plant's (model
+    # mismatch, [controller.model]), and the plant-only terms set in [plant] (floor, friction).
+    controller_model: dict = field(default_factory=dict)
+    plant_only: dict = field(default_factory=dict)
 
 
 class _Reader:
@@ -229,7 +236,7 @@ def parse(table, source="<scenario>"):
     _check_limits(start, "q", q0, "plant", variable="q0")
 
     ctrl = r.sub("controller", {})
-    ctrl.unknown({"Ts", "name", *CONTROLLERS})
+    ctrl.unknown({"Ts", "name", "model", *CONTROLLERS})
     tuning = {}
     for law, known in (("hinf", set(hinf.TUNING)), ("winf", set(winf.TUNING_NAMES))):
         t = ctrl.sub(law, {})
@@ -252,18 +259,18 @@ def parse(table, source="<scenario>"):
     controller = ctrl.get("name", "str", "winf", choices=CONTROLLERS)
 
     plant = r.sub("plant", {})
-    from .parameters import MODEL_PARAMETERS
-    param_names = {p.name: p.size for p in MODEL_PARAMETERS}
-    plant.unknown({"parameter_set", "ground_contact", *param_names})
+    plant.unknown({"parameter_set", "ground_contact", *MODEL_PARAMETER_SIZES, *PLANT_ONLY})
     parameter_set = plant.get("parameter_set", "str", "default", choices=tuple(PARAMETER_SETS))
     ground = plant.get("ground_contact", "bool", True)
-    overrides = {}
-    for k, size in param_names.items():
+    overrides = _model_overrides(plant, ("plant", *CONTROLLERS))   # each controller carries a copy
+    plant_only = {}
+    for k in PLANT_ONLY:
         if k in plant.table:
-            overrides[k] = plant.get(k, "numbers", size=size) if size > 1 else [plant.get(k, "number")]
-            _check_limits(plant, k, overrides[k], "plant")
-            for law in CONTROLLERS:    # each controller carries its own copy of the model
-                _check_limits(plant, k, overrides[k], law)
+            plant_only[k] = _numbers(plant, k, fmu_variables("plant")[k].size)
+            _check_limits(plant, k, plant_only[k], "plant")
+    model = ctrl.sub("model", {})
+    model.unknown(set(MODEL_PARAMETER_SIZES))
+    controller_model = _model_overrides(model, CONTROLLERS)
 
     lk = r.sub("link", {})
     d = LinkSettings()     # the defaults, in one place
@@ -339,7 +346,23 @@ def parse(table, source="<scenario>"):
     return Scenario(name=name, stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
                     parameter_set=parameter_set, plant_overrides=overrides, ground_contact=ground, link=link,
                     planner=planner, segments=segments, disturbances=disturbances, source=source,
-                    controller=controller)
+                    controller=controller, controller_model=controller_model, plant_only=plant_only)
+
+
+def _numbers(reader, key, size):
+    """A parameter's values as a list: a number for a scalar, a list of `size` numbers else."""
+    return reader.get(key, "numbers", size=size) if size > 1 else [reader.get(key, "number")]
+
+
+def _model_overrides(reader, fmus):
+    """The model parameters a table sets, each within the limits of every FMU in `fmus`."""
+    overrides = {}
+    for k, size in MODEL_PARAMETER_SIZES.items():
+        if k in reader.table:
+            overrides[k] = _numbers(reader, k, size)
+            for fmu in fmus:
+                _check_limits(reader, k, overrides[k], fmu)
+    return overrides
 
 
 def _check_hinf_bound(reader, tuning):
@@ -355,3 +378,34 @@ def _check_inside(reader, point, planner, key="target"):
     lo, hi = planner.workspace_min, planner.workspace_max
     if any(p < a - 1e-12 or p > b + 1e-12 for p, a, b in zip(point, lo, hi)):
         reader.fail(reader.path(key), f"{point} is outside the workspace {lo} .. {hi}")
+
+
+def to_table(s):
+    """The scenario as a complete TOML table, every default written out: parse(to_table(s))
+    flies as s does. (A campaign varies a scenario by editing this table.)"""
+    from .parameters import parameter_values
+    def entry(values, size):   # a scalar parameter is written as a number, a vector as a list
+        return values[0] if size == 1 else list(values)
+    plant = {"parameter_set": s.parameter_set, "ground_contact": s.ground_contact}
+    for name, value in parameter_values(s.parameter_set, **s.plant_overrides).items():
+        plant[name] = entry(value, MODEL_PARAMETER_SIZES[name])
+    for name in PLANT_ONLY:
+        var = fmu_variables("plant")[name]
+        plant[name] = entry(s.plant_only.get(name, var.start), var.size)
+    controller = {"Ts": s.Ts, "name": s.controller,
+                  "hinf": {**hinf.DEFAULT_TUNING, **s.tuning.get("hinf", {})},
+                  "winf": {k: list(v) for k, v in {**winf.DEFAULT_TUNING, **s.tuning.get("winf", {})}.items()},
+                  "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()}}
+    p = s.planner
+    planner = {"kind": p.kind, "seed": p.seed, "workspace_min": list(p.workspace_min),
+               "workspace_max": list(p.workspace_max), "step": p.step, "goal_bias": p.goal_bias,
+               "max_iterations": p.max_iterations, "clearance": p.clearance,
+               "obstacles": [{"min": list(lo), "max": list(hi)} for lo, hi in p.obstacles]}
+    segments = [{"kind": g.kind, "start": g.start, "end": g.end, **({} if g.target is None else
+                                                                    {"target": list(g.target)})}
+                for g in s.segments]
+    disturbances = [{"start": d.start, **({} if math.isinf(d.end) else {"end": d.end}),
+                     **dict(zip(Q_NAMES, d.delta))} for d in s.disturbances]
+    return {"name": s.name, "stop_time": s.stop_time, "start": {"q": list(s.q0)}, "controller": controller,
+            "plant": plant, "link": dict(vars(s.link)), "planner": planner, "segment": segments,
+            "disturbance": disturbances}

@@ -8,7 +8,7 @@ import zipfile
 from xml.sax.saxutils import quoteattr
 
 from .artifacts import mission_fmu
-from .run import controller_tuning, model_parameters
+from .run import controller_start_values, plant_start_values
 from .time_grid import is_whole
 from .tuning import CONTROLLERS
 
@@ -40,10 +40,8 @@ def loop_connections(controller):
 
 def loop_parameters(scenario, controller):
     """{component: {variable base name: value or list}}: initial state, model and tuning."""
-    model = model_parameters(scenario)
-    plant = {"q0": list(scenario.q0), **model, "ground_contact": bool(scenario.ground_contact)}
-    ctrl = {"Ts": scenario.Ts, **model, **controller_tuning(scenario, controller)}
-    return {"mission": {}, "plant": plant, controller: ctrl}
+    return {"mission": {}, "plant": plant_start_values(scenario),
+            controller: controller_start_values(scenario, controller)}
 
 
 def scalar_parameters(values, variable_names):
