@@ -5,6 +5,7 @@ The loop is the plant (contact off) with one law and the integral of the error a
 controller's state, linearized by CasADi at the hover equilibrium of a given arm pose.
 """
 from dataclasses import dataclass
+import functools
 
 import casadi as ca
 import numpy as np
@@ -38,54 +39,88 @@ class Linearization:
 
     def sampled_closed_loop(self, Ts, delay_samples=0):
         """z_{k+1} = Phi z_k for the plant under zero-order hold at Ts and the sampled law with
-        the trapezoidal integral; z = [dx_k; int_{k-1}; e_{k-1}; Gamma queue of the delay]."""
-        n, m = 18, 7
-        M = np.zeros((n + m, n + m))
-        M[:n, :n], M[:n, n:] = self.A * Ts, self.B * Ts
-        E = scipy.linalg.expm(M)
-        Ad, Bd = E[:n, :n], E[:n, n:]
+        the trapezoidal integral; z = [dx_k; int_{k-1}; e_{k-1}; Gamma_{k-1}, ..., Gamma_{k-Q}].
+
+        delay_samples = m + f (0 <= f < 1) delays the command by (m + f) Ts: over each period
+        the plant holds Gamma_{k-m-1} for f Ts, then Gamma_{k-m} (the free-running link's
+        arrival inside a sample); Q = m, or m + 1 when f > 0."""
+        n, m_in = 18, 7
+        whole = int(np.floor(delay_samples + 1e-12))
+        tau = max(0.0, (delay_samples - whole) * Ts)
+        if tau < 1e-12 * Ts:
+            tau = 0.0
+        depth = whole + (1 if tau > 0 else 0)
+        Ad, gamma_new = self._held(Ts - tau)
+        gamma_old = np.zeros_like(gamma_new)
+        if tau > 0:    # the older command over [0, tau), carried on to the end of the period
+            gamma_old = Ad @ self._held(tau)[1]
+            Ad = Ad @ self._held(tau)[0]
         # Gamma_k = Kx x_k + Ki int_k, int_k = int_{k-1} + Ts/2 (Ce x_k + e_{k-1})
         G_x = self.Kx + self.Ki @ (Ts / 2 * self.Ce)
         G_int, G_e = self.Ki, self.Ki * Ts / 2
-        d = delay_samples
-        size = n + 14 + m * d
-        Phi = np.zeros((size, size))
-        law = np.zeros((m, size))
+        size = n + 14 + m_in * depth
+        eye = np.eye(size)
+        law = np.zeros((m_in, size))
         law[:, :n], law[:, n:n + 7], law[:, n + 7:n + 14] = G_x, G_int, G_e
-        applied = law if d == 0 else np.eye(size)[n + 14 + m * (d - 1):n + 14 + m * d]
-        Phi[:n] = Ad @ np.eye(size)[:n] + Bd @ applied
-        Phi[n:n + 7] = np.eye(size)[n:n + 7] + Ts / 2 * (np.hstack([self.Ce, np.zeros((7, size - n))])
-                                                          + np.eye(size)[n + 7:n + 14])
+
+        def command(j):     # Gamma_{k-j} as a row block of z_k
+            return law if j == 0 else eye[n + 14 + m_in * (j - 1):n + 14 + m_in * j]
+        Phi = np.zeros((size, size))
+        Phi[:n] = Ad @ eye[:n] + gamma_new @ command(whole)
+        if tau > 0:
+            Phi[:n] += gamma_old @ command(whole + 1)
+        Phi[n:n + 7] = eye[n:n + 7] + Ts / 2 * (np.hstack([self.Ce, np.zeros((7, size - n))]) + eye[n + 7:n + 14])
         Phi[n + 7:n + 14, :n] = self.Ce
-        if d > 0:  # the queue shifts: newest Gamma enters, oldest is applied
+        if depth > 0:  # the queue shifts: the newest Gamma enters, the oldest leaves
             Phi[n + 14:n + 21] = law
-            for j in range(1, d):
-                Phi[n + 14 + 7 * j:n + 21 + 7 * j] = np.eye(size)[n + 14 + 7 * (j - 1):n + 21 + 7 * (j - 1)]
+            for j in range(1, depth):
+                Phi[n + 14 + 7 * j:n + 21 + 7 * j] = command(j)
         return Phi
 
+    def _held(self, T):
+        """(e^{A T}, int_0^T e^{A s} ds B): the plant over T with its input held."""
+        n, m = self.B.shape
+        M = np.zeros((n + m, n + m))
+        M[:n, :n], M[:n, n:] = self.A * T, self.B * T
+        E = scipy.linalg.expm(M)
+        return E[:n, :n], E[:n, n:]
 
-def linearize(law="winf", b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), **tuning):
-    """The plant and the law linearized at the hover of arm pose b."""
-    if law not in LAWS:
-        raise ValueError(f"unknown controller {law!r}; known: {', '.join(LAWS)}")
+
+@functools.cache
+def _closed_loop_jacobians(law):
+    """The plant's and the law's Jacobians as one CasADi Function, symbolic in the operating
+    point, the parameters, the tuning and the plant-only terms: built once per law."""
     acceleration, tuning_vector = LAWS[law]
-    p = parameter_vector() if p is None else np.asarray(p, dtype=float)
-    q_eq, gamma_eq = hover_equilibrium(b=b, position=position, p=p)
     x = ca.SX.sym("x", 18)
     gamma = ca.SX.sym("Gamma", 7)
     integral = ca.SX.sym("int", 7)
     psym = ca.SX.sym("p", N_MODEL_PARAMETERS)
     tun = ca.SX.sym("tuning", len(tuning_vector()))
+    q_r = ca.SX.sym("q_r", 7)
+    env = ca.SX.sym("env", model.N_ENVIRONMENT)
     q, qd = x[:9], x[9:]
-    f = model.state_derivative()(x, gamma, ca.DM.zeros(9), psym, ca.DM([0, 0, 0]))   # contact off
-    q_r, zero = ca.DM(q_eq[CTRL]), ca.DM.zeros(7)
+    f = model.state_derivative()(x, gamma, ca.DM.zeros(9), psym, env)
+    zero = ca.DM.zeros(7)
     e, e_dot = tracking_error(q, qd, q_r, zero)
     law_gamma = computed_torque(q, qd, acceleration(q, qd, e, e_dot, integral, zero, psym, tun), psym)
-    jac = ca.Function("closed_loop_jacobians", [x, gamma, integral, psym, tun],
-                      [ca.jacobian(f, x), ca.jacobian(f, gamma), ca.jacobian(law_gamma, x),
-                       ca.jacobian(law_gamma, integral), ca.jacobian(e, x), law_gamma])
+    return ca.Function("closed_loop_jacobians", [x, gamma, integral, psym, tun, q_r, env],
+                       [ca.jacobian(f, x), ca.jacobian(f, gamma), ca.jacobian(law_gamma, x),
+                        ca.jacobian(law_gamma, integral), ca.jacobian(e, x), law_gamma])
+
+
+def linearize(law="winf", b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), joint_friction=(0.0, 0.0, 0.0),
+              **tuning):
+    """The plant (floor contact off, the given joint friction) and the law linearized at the
+    hover of arm pose b."""
+    if law not in LAWS:
+        raise ValueError(f"unknown controller {law!r}; known: {', '.join(LAWS)}")
+    tuning_vector = LAWS[law][1]
+    p = parameter_vector() if p is None else np.asarray(p, dtype=float)
+    q_eq, gamma_eq = hover_equilibrium(b=b, position=position, p=p)
     x0 = np.concatenate([q_eq, np.zeros(9)])
-    A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in jac(x0, gamma_eq, np.zeros(7), p, tuning_vector(**tuning)))
+    env = model.environment(joint_friction=joint_friction)
+    A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in _closed_loop_jacobians(law)(
+        x0, gamma_eq, np.zeros(7), p, tuning_vector(**tuning), q_eq[CTRL], env))
     if np.max(np.abs(g0.ravel() - gamma_eq)) > 1e-9:
         raise RuntimeError("the law does not reproduce the hover input at its equilibrium")
     return Linearization(A, B, Kx, Ki, Ce, q_eq, gamma_eq)

@@ -109,3 +109,35 @@ def test_simulated_response_decays_at_the_margin_and_grows_one_sample_beyond(law
     lin = stability.linearize(law)
     assert envelope_growth(lin, margin) < 0.5
     assert envelope_growth(lin, margin + 1) > 5
+
+
+def simulate_one_sample_fractional(lin, z, m, f):
+    """One period with the command delayed by (m + f) Ts, 0 < f < 1: the plant holds
+    Gamma_{k-m-1} for f Ts, then Gamma_{k-m} (queue Gamma_{k-1} .. Gamma_{k-m-1})."""
+    x, int_prev, e_prev = z[:18], z[18:25], z[25:32]
+    queue = [z[32 + 7 * j:39 + 7 * j] for j in range(m + 1)]
+    e = lin.Ce @ x
+    integral = int_prev + TS / 2 * (e + e_prev)
+    gamma = lin.Kx @ x + lin.Ki @ integral
+    commands = [gamma] + queue            # Gamma_k, Gamma_{k-1}, ...
+    x_mid = held_input_rk4(lin.A, lin.B, x, commands[m + 1], f * TS, RK4_SUBSTEPS)
+    x_next = held_input_rk4(lin.A, lin.B, x_mid, commands[m], (1 - f) * TS, RK4_SUBSTEPS)
+    return np.concatenate([x_next, integral, e, *commands[:m + 1]])
+
+
+@pytest.mark.parametrize("m, f", [(0, 0.25), (1, 0.5), (2, 0.625)])
+def test_a_delay_inside_a_sample_is_the_simulated_map(lin, m, f):
+    """The free-running link's command arrives inside a sample: the matrix for a delay of
+    (m + f) samples equals the loop simulated with the command switching at f Ts."""
+    Phi = lin.sampled_closed_loop(TS, m + f)
+    size = 32 + 7 * (m + 1)
+    sim = np.column_stack([simulate_one_sample_fractional(lin, np.eye(size)[:, j], m, f) for j in range(size)])
+    assert Phi.shape == sim.shape
+    assert np.max(np.abs(Phi - sim)) < 1e-9 * np.max(np.abs(sim))
+
+
+def test_the_spectral_radius_is_continuous_in_the_delay(lin):
+    """Just below a whole number of samples the fractional model meets the whole-sample one."""
+    for d in (1, 2):
+        assert stability.spectral_radius(lin, TS, d - 1e-7) == pytest.approx(stability.spectral_radius(lin, TS, d),
+                                                                             abs=1e-6)
