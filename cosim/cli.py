@@ -1,15 +1,16 @@
-"""Command line: uam-cosim {run, compare, build, plot, export-ssp, export-mission, stability}
-(a thin layer over the library).
+"""Command line: uam-cosim {run, compare, campaign, build, plot, export-ssp, export-mission,
+stability} (a thin layer over the library).
 
 Exit codes:
   0    done
   1    a run diverged: its time series is kept up to the divergence, marked in run.json and
-       in the CSV's first line
+       in the CSV's first line (in a campaign a divergence is a result: exit 0)
   2    bad input: a scenario field, an argument, a damaged results folder, or an --out that
        cannot be written (checked before anything flies); nothing is written
   3    internal error or failed build (a one-line message; `uam-cosim --debug COMMAND ...`
        shows the traceback); in compare the other controller's run is still flown and written,
-       the failed one is marked in its run.json
+       the failed one is marked in its run.json; in a campaign, runs that failed (not diverged)
+       are absent from runs.parquet and `--resume FOLDER` flies them again
   4    results not completely written (disk full, permission, ...) after the flight: every
        run written before the fault is kept, the message names what was lost
   130  interrupted (Ctrl-C), and
@@ -236,6 +237,121 @@ def cmd_compare(args):
     return _worst(codes)
 
 
+def cmd_campaign(args):
+    from contextlib import nullcontext
+    from . import results
+    from .campaign import definition, sampling, stability_map
+    from .campaign.runner import run_campaign
+    from .campaign.summary import markdown
+    if args.scheduler and args.engine == "local":
+        raise UsageError("campaign: --scheduler names a Dask cluster; it cannot go with --engine local")
+    campaign = definition.load(args.campaign)
+    samples = sampling.samples(campaign)      # every sample checked before anything is written
+    map_axes = stability_map.campaign_axes(campaign)
+    if args.resume:
+        folder = Path(args.resume)
+        if not folder.is_dir():
+            raise UsageError(f"campaign: --resume {folder} is not a folder")
+        where = nullcontext(folder)
+    else:
+        where = results.results_folder(args.out, f"{campaign.name}-campaign")
+    with where as folder:
+        fmus = _fmus(quiet=args.quiet)
+        try:
+            outcome, store = run_campaign(campaign, folder, fmus, samples=samples, resume=bool(args.resume),
+                                          engine=args.engine, workers=args.workers, scheduler=args.scheduler,
+                                          keep_series=args.keep_series, show_progress=not args.quiet)
+        except OSError as e:   # runs.parquet keeps every run finished before the fault
+            print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
+                  f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)
+            return EXIT_WRITE_FAILED
+        summary, problems = _campaign_outputs(folder, campaign, store.rows, map_axes, args.no_figures)
+    print(markdown(summary, campaign.name))
+    print(folder)
+    for p in problems:
+        print(f"error: {p}", file=sys.stderr)
+    if outcome.failed:
+        sample, controller, message = outcome.failed[0]
+        print(f"error: {len(outcome.failed)} run(s) failed (not diverged), first sample {sample} {controller}: "
+              f"{message}; `uam-cosim campaign {args.campaign} --resume {folder}` flies them again",
+              file=sys.stderr)
+        return EXIT_INTERNAL
+    return EXIT_WRITE_FAILED if problems else EXIT_OK
+
+
+def _campaign_outputs(folder, campaign, rows, map_axes, no_figures):
+    """summary.json and .md, the figures and the maps, from every row in the folder. Returns
+    (summary, problems): what could not be written is a problem, the runs are kept."""
+    from . import results
+    from .campaign.figures import save_campaign_figures
+    from .campaign.summary import markdown, sensitivity, summarize
+    problems = []
+    summary = summarize(rows, campaign.controllers, seed=campaign.seed)
+    if set(CONTROLLERS) <= set(campaign.controllers):
+        summary["sensitivity"] = sensitivity(rows, campaign)
+    if not no_figures:
+        try:
+            save_campaign_figures(folder, rows, campaign)
+        except Exception as e:
+            problems.append(_write_problem(str(folder / "figures"), e))
+    summary["stability_maps"] = _campaign_maps(folder, campaign, map_axes, rows, problems)
+    try:
+        results.write_json(folder / "summary.json", summary)
+        (folder / "summary.md").write_text(markdown(summary, campaign.name))
+    except OSError as e:
+        problems.append(_write_problem(str(folder / "summary"), e))
+    return summary, problems
+
+
+def _campaign_maps(folder, campaign, map_axes, rows, problems):
+    """Each [[map]] of the campaign with its flown runs drawn on it, and how far they agree."""
+    from .campaign import stability_map
+    out = []
+    for k, (x_axis, y_axis) in enumerate(map_axes):
+        m = stability_map.stability_map(campaign.base, x_axis, y_axis, campaign.controllers)
+        flown = stability_map.flown_points(rows, x_axis, y_axis)
+        try:
+            stability_map.save(m, folder / "maps", f"map{k}", flown)
+        except OSError as e:
+            problems.append(_write_problem(str(folder / "maps"), e))
+        out.append({"x": x_axis.target, "y": y_axis.target,
+                    "flown_vs_linear": stability_map.agreement(m, flown, campaign.stop_time,
+                                                               campaign.base["controller"]["Ts"])})
+    return out
+
+
+def cmd_stability_map(args):
+    from . import results, scenario
+    from .campaign import stability_map
+    base = scenario.to_table(scenario.load(args.scenario))
+    x_axis, y_axis = stability_map.parse_axis(args.x), stability_map.parse_axis(args.y)
+    for ax in (x_axis, y_axis):
+        stability_map.check_axis(base, ax)
+    from .master import Progress
+    bar = Progress(len(args.controllers) * len(x_axis.values) * len(y_axis.values), "stability map",
+                   enabled=not args.quiet)
+    m = stability_map.stability_map(base, x_axis, y_axis, args.controllers, progress=lambda d, t: bar.update(d))
+    bar.close(0)
+    with results.results_folder(args.out, f"{base['name']}-stability-map") as folder:
+        for p in stability_map.save(m, folder, "map"):
+            print(p)
+    for law, R in m.radius.items():
+        stable = int((R < 1).sum())
+        print(f"{law}: stable at {stable} of {R.size} points; spectral radius {R.min():.6f} .. {R.max():.6f}")
+    return EXIT_OK
+
+
+def _workers(text):
+    """argparse type: a positive number of workers."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of workers, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
 def cmd_build(args):
     from .artifacts import FMU_NAMES
     unknown = [n for n in args.names if n not in FMU_NAMES]
@@ -388,6 +504,40 @@ def parser():
                                    "table2.md/json (with the ratio column) and overlaid figures.")
     scenario_args(c)
     c.set_defaults(func=cmd_compare)
+    cp = sub.add_parser("campaign", help="fly a scenario many times over varied factors, on Dask",
+                        description="Monte Carlo, Latin-hypercube, grid or one-at-a-time campaigns of the closed loop: each "
+                                    "sample of the factors is flown by each controller. Writes runs.parquet "
+                                    "(a row per run, kept as each finishes), summary.md/json and figures/. "
+                                    "A divergence is a result, not an error.")
+    from .campaign.definition import BUILT_IN as CAMPAIGNS
+    cp.add_argument("campaign", help="a built-in campaign ("
+                    + ", ".join(sorted(f.stem for f in CAMPAIGNS.glob("*.toml"))) + ") or a campaign TOML file")
+    cp.add_argument("--out", default="results", help="folder for the results (default: results/)")
+    cp.add_argument("--resume", metavar="FOLDER",
+                    help="fly only the runs missing from FOLDER, an earlier folder of this same campaign")
+    cp.add_argument("--engine", choices=["dask", "local"], default="dask",
+                    help="dask (default): a Dask LocalCluster or --scheduler; local: a process pool, for debugging")
+    cp.add_argument("--workers", type=_workers, help="worker processes of the local cluster (default: one per core)")
+    cp.add_argument("--scheduler", metavar="ADDRESS",
+                    help="a running Dask scheduler, e.g. tcp://HOST:8786 (its workers need uam-cosim installed)")
+    cp.add_argument("--keep-series", action="store_true", help="also keep every run's time series (series/*.parquet)")
+    cp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    cp.add_argument("--quiet", action="store_true", help="no progress bar")
+    cp.set_defaults(func=cmd_campaign)
+    sm = sub.add_parser("stability-map", help="the hover loops' sampled-data spectral radius over two factors",
+                        description="Linearize each closed loop at hover (as `stability` does) at every point of a "
+                                    "grid over two scenario targets and draw the spectral radius with its 1 contour; "
+                                    "writes map.json and map.png. Nothing is flown.")
+    sm.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
+    sm.add_argument("--x", required=True, metavar="TARGET=LOW:HIGH:N[:log]",
+                    help="the first axis, e.g. controller.Ts=0.001:0.02:20")
+    sm.add_argument("--y", required=True, metavar="TARGET=LOW:HIGH:N[:log]",
+                    help="the second axis, e.g. controller.hinf.gamma=9:60:20, start.q[6]=-1:1:11 (arm pose b1), "
+                         "link.baud=57600:921600:12:log (with [link] mode = free-running)")
+    sm.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))
+    sm.add_argument("--out", default="results", help="folder for the results (default: results/)")
+    sm.add_argument("--quiet", action="store_true", help="no progress bar")
+    sm.set_defaults(func=cmd_stability_map)
     b = sub.add_parser("build", help="build the FMUs from source", description="Build the FMUs from source (skips up-to-date ones) and print their paths.")
     b.add_argument("names", nargs="*", metavar="NAME",
                    help=f"the FMUs to build (default: all of {', '.join(FMU_NAMES)})")

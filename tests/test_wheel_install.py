@@ -53,6 +53,16 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     for controller in ("hinf", "winf"):
         last = (compare / controller / "timeseries.csv").read_text().splitlines()[-1]
         assert abs(float(last.split(",")[0]) - 2.0) < 1e-9   # the run reached --stop-time
+    # a campaign on the installed package's Dask cluster; its built-in campaigns ship with it
+    (elsewhere / "tiny.toml").write_text('scenario = "paper"\nstop_time = 0.5\nruns = 1\n')
+    _run([venv / "bin" / "uam-cosim", "campaign", "tiny.toml", "--workers", "1", "--no-figures", "--quiet"],
+         cwd=elsewhere, env=env)
+    campaign, = (elsewhere / "results").glob("tiny-campaign-*")
+    assert json.loads((campaign / "summary.json").read_text())["runs"] == 2
+    unknown = subprocess.run([venv / "bin" / "uam-cosim", "campaign", "no-such-campaign"], cwd=elsewhere, env=env,
+                             capture_output=True, text=True, timeout=60)
+    assert unknown.returncode == 2 and "table2-arm-rows" in unknown.stderr
+
     cache = tmp_path / "cache" / "uam-cosim" / version
     assert {p.name for p in cache.glob("*.fmu")} == {"plant.fmu", "hinf.fmu", "winf.fmu", "mission.fmu"}
     assert _files(package) == installed, "the run wrote into the installed package"

@@ -1,0 +1,185 @@
+"""What a campaign found: per controller and index the median, mean, p5 and p95 over the runs
+that completed and the divergence rate; per Table 2 row, over the samples both controllers
+completed, the fraction in which W-infinity's index is below H-infinity's (the paper's way:
+every printed ratio H/W exceeds 1) and the median ratio H/W, each with a bootstrap 95 %
+confidence interval (docs/campaigns.md#summary)."""
+import math
+
+import numpy as np
+
+from ..indexes import PAPER_RATIOS
+from ..tuning import CONTROLLERS
+from .store import INDEX_COLUMNS
+
+BOOTSTRAP = 2000          # resamples of the paired samples
+CONFIDENCE = 0.95
+
+
+def _index_name(column):
+    return column.removeprefix("ISE_") if column.startswith("ISE_") else column
+
+
+def _stats(values):
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if not len(v):
+        return {"n": 0}
+    p5, p50, p95 = np.percentile(v, [5, 50, 95])
+    return {"n": int(len(v)), "median": float(p50), "mean": float(v.mean()), "p5": float(p5), "p95": float(p95)}
+
+
+def _bootstrap(x, statistic, rng):
+    """(estimate, low, high) of statistic over x, percentile bootstrap."""
+    x = np.asarray(x, dtype=float)
+    picks = rng.integers(0, len(x), size=(BOOTSTRAP, len(x)))
+    values = statistic(x[picks], axis=1)
+    tail = 100 * (1 - CONFIDENCE) / 2
+    low, high = np.percentile(values, [tail, 100 - tail])
+    return float(statistic(x)), float(low), float(high)
+
+
+def summarize(rows, controllers, seed=0):
+    """summary.json's content from runs.parquet's rows (dicts)."""
+    out = {"runs": len(rows), "samples": len({r["sample"] for r in rows}), "controllers": {}, "paired": {}}
+    for c in controllers:
+        mine = [r for r in rows if r["controller"] == c]
+        completed = [r for r in mine if r["completed"]]
+        out["controllers"][c] = {
+            "runs": len(mine), "diverged": len(mine) - len(completed),
+            "divergence_rate": (len(mine) - len(completed)) / len(mine) if mine else None,
+            "indexes": {col: _stats([r[col] for r in completed]) for col in INDEX_COLUMNS}}
+    if set(CONTROLLERS) <= set(controllers):
+        out["paired"] = _paired(rows, np.random.default_rng(seed))
+    return out
+
+
+def _paired(rows, rng):
+    hinf, winf = CONTROLLERS     # Table 2's ratio is H-infinity's index over W-infinity's
+    by = {(r["sample"], r["controller"]): r for r in rows}
+    both = sorted(s for s, c in by if c == hinf and by.get((s, winf), {}).get("completed")
+                  and by[(s, hinf)]["completed"])
+    paired = {}
+    for col in INDEX_COLUMNS:
+        h = np.array([by[(s, hinf)][col] for s in both], dtype=float)
+        w = np.array([by[(s, winf)][col] for s in both], dtype=float)
+        entry = {"pairs": len(both), "paper_ratio": PAPER_RATIOS[_index_name(col)]}
+        if len(both):
+            better, lo, hi = _bootstrap(w < h, np.mean, rng)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = h / w
+            ok = np.isfinite(ratio)
+            entry.update(winf_better=better, winf_better_ci95=[lo, hi])
+            if ok.any():
+                med, rlo, rhi = _bootstrap(ratio[ok], np.median, rng)
+                entry.update(ratio_median=med, ratio_ci95=[rlo, rhi])
+        paired[col] = entry
+    return paired
+
+
+def _ratios(by, sample):
+    h, w = by.get((sample, CONTROLLERS[0])), by.get((sample, CONTROLLERS[1]))
+    if not h or not w or not h["completed"] or not w["completed"]:
+        return None
+    return {col: (h[col] / w[col] if w[col] > 0 else math.inf) for col in INDEX_COLUMNS}
+
+
+def sensitivity(rows, campaign):
+    """How each Table 2 ratio H/W moves with each factor. One-at-a-time designs: the ratios at
+    each level of each factor, the others at the base. Other designs: Spearman's rank
+    correlation of each factor with log(H/W) over the paired samples."""
+    from .sampling import oat_layout
+    by = {(r["sample"], r["controller"]): r for r in rows}
+    if campaign.design == "oat":
+        out = {"design": "oat", "base": _ratios(by, 0), "factors": {}}
+        for i, entry in enumerate(oat_layout(campaign)):
+            if entry is not None:
+                f, level = entry
+                out["factors"].setdefault(f.target, []).append({"value": level, "ratios": _ratios(by, i)})
+        return out
+    out = {"design": campaign.design, "spearman": {}}
+    samples = sorted({s for s, _ in by})
+    pairs = [(s, _ratios(by, s)) for s in samples]
+    pairs = [(s, r) for s, r in pairs if r is not None]
+    for f in campaign.factors:
+        x = np.array([by[(s, CONTROLLERS[0])][f.target] for s, _ in pairs], dtype=object)
+        if len(pairs) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
+            continue
+        x = x.astype(float)
+        out["spearman"][f.target] = {col: _spearman(x, np.log([r[col] for _, r in pairs])) for col in INDEX_COLUMNS}
+    return out
+
+
+def _spearman(x, y):
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
+        return None
+    rx, ry = (np.argsort(np.argsort(v[ok])).astype(float) for v in (x, y))
+    return float(np.corrcoef(rx, ry)[0, 1])
+
+
+def sensitivity_markdown(sens):
+    if not sens:
+        return []
+    cols = [_index_name(c) for c in INDEX_COLUMNS]
+    lines = ["", "## Sensitivity of Table 2's ratios H/W", ""]
+    if sens["design"] == "oat":
+        lines += ["One factor at a time, the others at the base scenario; '-' where a run diverged. "
+                  "The paper's ratios all exceed 1.", "",
+                  "| factor | value | " + " | ".join(cols) + " | rows the paper's way |",
+                  "|---|---|" + "---|" * len(cols) + "---|"]
+
+        def line(name, value, ratios):
+            if ratios is None:
+                return f"| {name} | {value} | " + " | ".join("-" for _ in cols) + " | - |"
+            rs = [ratios[c] for c in INDEX_COLUMNS]
+            return (f"| {name} | {value} | " + " | ".join(f"{r:.3g}" for r in rs) +
+                    f" | {sum(r > 1 for r in rs)} of {len(rs)} |")
+        lines.append(line("(base)", "", sens["base"]))
+        for name, levels in sens["factors"].items():
+            for lv in levels:
+                v = lv["value"]
+                lines.append(line(name, f"{v:.4g}" if isinstance(v, float) else v, lv["ratios"]))
+        return lines
+    lines += ["Spearman's rank correlation of each factor with log(H/W) over the paired samples "
+              "(positive: the factor pushes the row the paper's way).", "",
+              "| factor | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for name, rho in sens["spearman"].items():
+        lines.append(f"| {name} | " + " | ".join("" if rho[c] is None else f"{rho[c]:+.2f}" for c in INDEX_COLUMNS)
+                     + " |")
+    return lines
+
+
+def markdown(summary, name):
+    lines = [f"# Campaign {name}", "", f"{summary['runs']} runs of {summary['samples']} samples.", "",
+             "## Each controller", "",
+             "Over the runs that completed; a diverged run's indexes cover only the time before it and "
+             "are left out.", "",
+             "| controller | index | runs | median | mean | p5 | p95 |", "|---|---|---|---|---|---|---|"]
+    for c, s in summary["controllers"].items():
+        for col, st in s["indexes"].items():
+            if st["n"]:
+                lines.append(f"| {c} | {col} | {st['n']} | {st['median']:.4g} | {st['mean']:.4g} | "
+                             f"{st['p5']:.4g} | {st['p95']:.4g} |")
+            else:
+                lines.append(f"| {c} | {col} | 0 | | | | |")
+    lines += ["", "| controller | runs | diverged | divergence rate |", "|---|---|---|---|"]
+    for c, s in summary["controllers"].items():
+        rate = "" if s["divergence_rate"] is None else f"{100 * s['divergence_rate']:.1f} %"
+        lines.append(f"| {c} | {s['runs']} | {s['diverged']} | {rate} |")
+    if summary["paired"]:
+        lines += ["", "## Table 2, paired", "",
+                  "Over the samples both controllers completed: how often W-infinity's index is below "
+                  "H-infinity's (the paper's way) and the median ratio H/W, with bootstrap 95 % intervals.", "",
+                  "| index | pairs | W-inf better | 95 % CI | median H/W | 95 % CI | paper's H/W |",
+                  "|---|---|---|---|---|---|---|"]
+        for col, p in summary["paired"].items():
+            if "winf_better" in p:
+                ratio = (f"{p['ratio_median']:.3g} | {p['ratio_ci95'][0]:.3g} - {p['ratio_ci95'][1]:.3g}"
+                         if "ratio_median" in p else " | ")
+                lines.append(f"| {col} | {p['pairs']} | {100 * p['winf_better']:.0f} % | "
+                             f"{100 * p['winf_better_ci95'][0]:.0f} - {100 * p['winf_better_ci95'][1]:.0f} % | "
+                             f"{ratio} | {p['paper_ratio']:g} |")
+            else:
+                lines.append(f"| {col} | 0 | | | | | {p['paper_ratio']:g} |")
+    lines += sensitivity_markdown(summary.get("sensitivity"))
+    return "\n".join(lines) + "\n"

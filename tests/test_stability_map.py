@@ -1,0 +1,90 @@
+"""Stability maps (docs/campaigns.md#stability-maps): each point is what `uam-cosim stability`
+computes there, and the delay a free-running link applies is the master's."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim import scenario, stability
+from cosim.campaign import stability_map as sm
+from cosim.campaign.definition import CampaignError
+from cosim.link import LinkSettings, SerialLink
+
+
+@pytest.fixture(scope="module")
+def base():
+    return scenario.to_table(scenario.load("paper"))
+
+
+def test_map_points_equal_the_stability_command_at_the_same_points(base):
+    m = sm.stability_map(base, sm.axis("controller.Ts", 0.002, 0.012, 2), sm.axis("controller.hinf.gamma", 12, 30, 2),
+                         ["hinf", "winf"])
+    for i, gamma in enumerate([12.0, 30.0]):
+        for j, Ts in enumerate([0.002, 0.012]):
+            assert m.radius["hinf"][i, j] == stability.spectral_radius(stability.linearize("hinf", gamma=gamma), Ts)
+            assert m.radius["winf"][i, j] == stability.spectral_radius(stability.linearize("winf"), Ts)
+    assert m.radius["hinf"][0, 0] != m.radius["hinf"][1, 0]      # gamma moves H-infinity's loop
+
+
+def test_the_arm_pose_axis_linearizes_at_that_pose(base):
+    m = sm.stability_map(base, sm.axis("start.q[7]", -2.0, -1.0, 2), sm.axis("controller.Ts", 0.004, 0.006, 2), ["winf"])
+    assert m.radius["winf"][1, 0] == stability.spectral_radius(stability.linearize("winf", b=(0.0, -2.0, 0.0)), 0.006)
+
+
+def test_a_free_running_link_applies_its_delay_in_whole_ticks(base):
+    base = dict(base, link={**base["link"], "mode": "free-running"})
+    m = sm.stability_map(base, sm.axis("link.baud", 115200, 921600, 2), sm.axis("controller.Ts", 0.004, 0.008, 2),
+                         ["hinf"])
+    lin = stability.linearize("hinf")
+    for j, baud in enumerate([115200.0, 921600.0]):
+        delay = SerialLink(LinkSettings(mode="free-running", baud=baud)).nominal_delay()
+        applied = math.ceil(round(delay / 1e-3, 9)) * 1e-3
+        for i, Ts in enumerate([0.004, 0.008]):
+            assert m.radius["hinf"][i, j] == stability.spectral_radius(lin, Ts, applied / Ts)
+    # 115200 baud: 10.5 ms on the wire and computing, 11 ms applied; faster links wait less
+    assert sm.link_delay_samples(scenario.parse(base)) == pytest.approx(0.011 / 0.004)
+
+
+def test_a_point_outside_the_scenario_limits_is_refused_naming_it(base):
+    with pytest.raises(CampaignError, match=r"controller.hinf.gamma = 5.*must exceed"):
+        sm.stability_map(base, sm.axis("controller.hinf.gamma", 5, 20, 2), sm.axis("controller.Ts", 0.004, 0.006, 2),
+                         ["hinf"])
+    with pytest.raises(CampaignError, match="has no 'Tss'"):
+        sm.stability_map(base, sm.axis("controller.Tss", 1, 2, 2), sm.axis("controller.Ts", 0.004, 0.006, 2), ["hinf"])
+
+
+@pytest.mark.parametrize("text", ["controller.Ts", "controller.Ts=0.01:0.001:5", "controller.Ts=0:1:5:log",
+                                  "controller.Ts=0.001:0.01:1", "controller.Ts=a:b:c"])
+def test_a_bad_axis_is_refused(text):
+    with pytest.raises(CampaignError, match="axis"):
+        sm.parse_axis(text)
+
+
+def test_flown_runs_agree_with_the_map_where_it_is_decisive():
+    """A slowly unstable loop (radius just above 1) is undecided over a short flight."""
+    m = sm.StabilityMap(sm.Axis("a", [0.0, 1.0]), sm.Axis("b", [0.0]), {"winf": np.array([[0.999, 1.0001]])})
+    flown = {"winf": [(0.0, 0.0, False), (1.0, 0.0, True), (1.0, 0.0, False)]}
+    assert sm.agreement(m, flown, stop_time=1.0, Ts=0.004)["winf"] == {"runs": 3, "decisive": 1, "agree": 1,
+                                                                       "undecided": 2}
+    # over 1000 s the same mode grows e^25-fold: decisive, and a completed run there disagrees
+    assert sm.agreement(m, flown, stop_time=1000.0, Ts=0.004)["winf"] == {"runs": 3, "decisive": 3, "agree": 2,
+                                                                          "undecided": 0}
+
+
+def test_the_stability_map_command_writes_the_map(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "stability-map", "paper", "--x",
+                           "controller.Ts=0.004:0.012:3", "--y", "controller.hinf.gamma=15:25:2", "--out",
+                           str(tmp_path), "--quiet"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    import json
+    (folder,) = tmp_path.iterdir()
+    m = json.loads((folder / "map.json").read_text())
+    assert m["x"]["values"] == [0.004, 0.008, 0.012]
+    assert m["spectral_radius"]["winf"][0][2] > 1 > m["spectral_radius"]["winf"][0][0]   # W-inf: 12 ms is too slow
+    assert (folder / "map.png").stat().st_size > 10_000
+    bad = subprocess.run([sys.executable, "-m", "cosim.cli", "stability-map", "paper", "--x", "controller.Ts=1",
+                          "--y", "controller.hinf.gamma=15:25:2", "--out", str(tmp_path / "no")],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "TARGET=LOW:HIGH:POINTS" in bad.stderr and not (tmp_path / "no").exists()
