@@ -110,8 +110,8 @@ static int valid_state(ModelInstance *inst, const char *function, const fmi2Byte
         double v;
         memcpy(&v, p, sizeof v);
         if (!isfinite(v)) {
-            log_error(inst, "%s: the FMU state holds internal value %zu = %g: not a finite number",
-                      function, i, v);
+            log_error(inst, "%s: the FMU state holds internal value %llu = %g: not a finite number",
+                      function, (unsigned long long)i, v);
             return 0;
         }
     }
@@ -142,7 +142,8 @@ static StateNode *new_state(ModelInstance *inst, const char *function)
 {
     StateNode *node = inst->cb.allocateMemory(1, sizeof(StateNode) + fmu_state_size());
     if (!node) {
-        log_error(inst, "%s: out of memory for %zu bytes", function, fmu_state_size());
+        log_error(inst, "%s: out of memory for %llu bytes", function,
+                  (unsigned long long)fmu_state_size());
         return NULL;
     }
     node->next = inst->states;
@@ -212,8 +213,8 @@ fmi2Status fmu_state_serialize(ModelInstance *inst, fmi2FMUstate state, fmi2Byte
 {
     if (!fmu_state_owned(inst, "fmi2SerializeFMUstate", state)) return fmi2Error;
     if (size < fmu_state_size()) {
-        log_error(inst, "fmi2SerializeFMUstate: size = %zu is less than the %zu bytes needed",
-                  size, fmu_state_size());
+        log_error(inst, "fmi2SerializeFMUstate: size = %llu is less than the %llu bytes needed",
+                  (unsigned long long)size, (unsigned long long)fmu_state_size());
         return fmi2Error;
     }
     memcpy(data, ((StateNode *)state)->bytes, fmu_state_size());

@@ -48,9 +48,9 @@ fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2S
         size_t k = 0, count = sizeof log_category_names / sizeof log_category_names[0];
         while (k < count && !(names[i] && strcmp(names[i], log_category_names[k].name) == 0)) k++;
         if (k == count) {
-            log_error(inst, "fmi2SetDebugLogging: categories[%zu] = '%s' is not a log category "
+            log_error(inst, "fmi2SetDebugLogging: categories[%llu] = '%s' is not a log category "
                             "(logEvents, logStatusError, logAll)",
-                      i, names[i] ? names[i] : "(null)");
+                      (unsigned long long)i, names[i] ? names[i] : "(null)");
             return fmi2Error;
         }
         bits |= log_category_names[k].bits;

@@ -29,8 +29,9 @@ static int hex_digit(char c)
     return -1;
 }
 
-/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded. 0 for anything
-   else: another scheme, a '%' without two hex digits, an encoded NUL, a path too long. */
+/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded; on Windows
+   file:///C:/a/b -> C:/a/b (RFC 8089, E.2: the drive letter follows the root's slash). 0 for
+   anything else: another scheme, a '%' without two hex digits, an encoded NUL, a path too long. */
 static int uri_to_path(const char *uri, char *path, size_t size)
 {
     const char *p = uri;
@@ -51,6 +52,11 @@ static int uri_to_path(const char *uri, char *path, size_t size)
         }
     }
     path[k] = '\0';
+#ifdef _WIN32
+    if (k >= 3 && path[0] == '/' && path[2] == ':' &&
+        ((path[1] >= 'A' && path[1] <= 'Z') || (path[1] >= 'a' && path[1] <= 'z')))
+        memmove(path, path + 1, k);    /* k bytes: the rest and its terminating NUL */
+#endif
     return *p == '\0';
 }
 
