@@ -13,9 +13,17 @@ def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
     results = []
     for name in names:
         result = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None)
-        log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}")
+        log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}{_missing_note(result.missing)}")
         results.append(result)
     return results
+
+
+def _missing_note(missing):
+    """One clause for the platforms a build left out, with the package that brings each."""
+    if not missing:
+        return ""
+    return "; without " + ", ".join(f"{p.folder} ({p.compiler} not found: apt-get install {p.package})"
+                                    for p in missing)
 
 
 def fmus(force=False):

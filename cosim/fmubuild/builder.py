@@ -1,11 +1,11 @@
 """Build one FMU from its definition: generate C with CasADi, write modelDescription.xml and
-the C tables, compile the linux64 binary, and zip a binary + source FMU.
+the C tables, compile the binaries (linux64, and win64 and aarch64-linux where their cross
+compilers are installed: platforms.py), and zip a binary + source FMU.
 
 Every build works in a private temporary folder, holds a lock on its target, and puts only
 the finished archive in place (one rename), so a reader sees the old FMU or the new one,
 never a half-built tree, and nothing but the archive is ever written next to it."""
 from dataclasses import dataclass
-from functools import cache
 import hashlib
 import os
 from pathlib import Path
@@ -26,6 +26,7 @@ from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: 
 from .file_lock import exclusive, lock_file_for
 from .function_indexes import function_index_macros
 from .model_description import model_description
+from .platforms import HOST, PLATFORMS, available, compiler_version
 from .source_closure import python_sources
 from .variables import expand, first_vr
 
@@ -45,6 +46,7 @@ class BuildResult:
     name: str
     path: Path
     rebuilt: bool
+    missing: tuple = ()     # the platforms left out: (Platform, ...) whose compiler is not installed
 
 
 def _check_parameter_block(definition):
@@ -68,12 +70,16 @@ def _c_files(definition):
         [c_sources_dir() / s for s in definition.C_SOURCES]
 
 
-@cache
-def _compiler_version():
-    proc = subprocess.run(["gcc", "--version"], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise BuildError(f"gcc --version failed: {proc.stderr}")
-    return proc.stdout.splitlines()[0]
+def _compiler_version(compiler=HOST.compiler):
+    try:
+        return compiler_version(compiler)
+    except (OSError, RuntimeError) as e:
+        raise BuildError(str(e)) from None
+
+
+def buildable_platforms():
+    """The platforms whose compiler is here (the host's always: it is required)."""
+    return [p for p in PLATFORMS if p is HOST or available(p)]
 
 
 def _digest_files(h, files, root):
@@ -83,13 +89,16 @@ def _digest_files(h, files, root):
         h.update(Path(f).read_bytes())
 
 
-def inputs_digest(definition, resources):
+def inputs_digest(definition, resources, platforms):
     """Hash of everything an FMU is built from: its C sources, the Python modules its code and
     description come from (followed through their imports), the files in its resources/ (the
-    mission table) and the tools (fmpy's for the FMI headers). Parameters' defaults live in those
-    modules."""
-    h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} fmpy {fmpy.__version__} {_compiler_version()}".encode())
+    mission table), the tools (fmpy's for the FMI headers) and the platforms built, each with
+    its compiler's version and flags: an FMU built without a cross compiler is out of date once
+    that compiler is installed. Parameters' defaults live in those modules."""
+    h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} fmpy {fmpy.__version__}".encode())
     h.update(" ".join(OWN_CFLAGS + GENERATED_CFLAGS).encode())
+    for p in platforms:
+        h.update(f"\0{p.folder} {_compiler_version(p.compiler)} {' '.join(p.compile_flags + p.link_flags)}".encode())
     # fmu/ sits in the checkout and cosim/_c_sources in an installed package: both under PACKAGE_DIR.parent
     _digest_files(h, python_sources(definition.__file__, __file__), PACKAGE_DIR.parent)
     _digest_files(h, _c_files(definition), c_sources_dir())
@@ -131,6 +140,7 @@ def _generate_c(definition, out_dir):
     for f in functions:
         cg.add(f)
     cg.generate(str(out_dir) + os.sep)
+    _keep_generated_internal(out_dir / "model_generated.c")
     sizes = {
         "SCRATCH_ARG": max(f.sz_arg() for f in functions),
         "SCRATCH_RES": max(f.sz_res() for f in functions),
@@ -140,16 +150,27 @@ def _generate_c(definition, out_dir):
     return [f"#define {k} {v}" for k, v in sizes.items()] + function_index_macros(definition, functions)
 
 
-def _compile(sources_dir, own_sources, generated_sources, binary, obj_dir):
+# CasADi marks each generated function CASADI_SYMBOL_EXPORT, __declspec(dllexport) on Windows:
+# defined empty ahead of its own default, the DLL exports the fmi2 functions only, as the .so does.
+INTERNAL_GENERATED = ("/* uam-cosim: the generated functions stay inside the FMU's binary */\n"
+                      "#define CASADI_SYMBOL_EXPORT\n")
+
+
+def _keep_generated_internal(generated_c):
+    generated_c.write_text(INTERNAL_GENERATED + generated_c.read_text())
+
+
+def _compile(platform, sources_dir, own_sources, generated_sources, binary, obj_dir):
     objects = []
     obj_dir.mkdir()
     for src, flags in [(s, OWN_CFLAGS) for s in own_sources] + [(s, GENERATED_CFLAGS) for s in generated_sources]:
         obj = obj_dir / (Path(src).stem + ".o")
-        cmd = ["gcc", "-c", "-O2", "-fPIC", "-fvisibility=hidden", "-std=c99", *flags,
+        cmd = [platform.compiler, "-c", "-O2", "-std=c99", *platform.compile_flags, *flags,
                f"-I{sources_dir}", f"-I{FMI_HEADERS}", str(sources_dir / src), "-o", str(obj)]
         _run(cmd)
         objects.append(str(obj))
-    _run(["gcc", "-shared", "-o", str(binary), *objects, "-lm"])
+    binary.parent.mkdir(parents=True)
+    _run([platform.compiler, "-o", str(binary), *objects, *platform.link_flags])
 
 
 def _run(cmd):
@@ -185,9 +206,9 @@ def _archive(tree, fmu_path, digest):
         tmp.unlink(missing_ok=True)
 
 
-def _build_tree(definition, work, obj_dir):
-    """Sources, generated C, modelDescription.xml and the binary into `work` (resources/ is
-    already there for an FMU that has them)."""
+def _build_tree(definition, work, obj_dir, platforms):
+    """Sources, generated C, modelDescription.xml and a binary per platform into `work`
+    (resources/ is already there for an FMU that has them)."""
     sources = work / "sources"
     sources.mkdir()
     for f in _c_files(definition):
@@ -201,9 +222,10 @@ def _build_tree(definition, work, obj_dir):
     (sources / "model_variables.h").write_text(header)
     (sources / "time_grid.h").write_text(time_grid.c_header())
     (work / "modelDescription.xml").write_text(xml)
-    binary = work / "binaries" / "linux64" / f"{definition.IDENTIFIER}.so"
-    binary.parent.mkdir(parents=True)
-    _compile(sources, own, generated, binary, obj_dir)
+    obj_dir.mkdir()
+    for p in platforms:
+        binary = work / "binaries" / p.folder / f"{definition.IDENTIFIER}{p.suffix}"
+        _compile(p, sources, own, generated, binary, obj_dir / p.folder)
 
 
 def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
@@ -230,14 +252,16 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
             if has_resources:
                 (work / "resources").mkdir()
                 definition.resources(scenario, work / "resources")
-            digest = inputs_digest(definition, work / "resources")
+            platforms = buildable_platforms()
+            missing = tuple(p for p in PLATFORMS if p not in platforms)
+            digest = inputs_digest(definition, work / "resources", platforms)
             if not force and recorded_digest(fmu_path) == digest:
-                return BuildResult(name, fmu_path, False)
-            _build_tree(definition, work, scratch / "obj")
+                return BuildResult(name, fmu_path, False, missing)
+            _build_tree(definition, work, scratch / "obj", platforms)
             _archive(work, fmu_path, digest)
         finally:
             shutil.rmtree(scratch)
-    return BuildResult(name, fmu_path, True)
+    return BuildResult(name, fmu_path, True, missing)
 
 
 def build_link_codec(out_dir=None):
@@ -245,7 +269,7 @@ def build_link_codec(out_dir=None):
     its source, flags and compiler: an existing file of that name is the right one."""
     out_dir = Path(out_dir) if out_dir else build_home()
     h = hashlib.sha256(CODEC_SOURCE.read_bytes())
-    h.update(" ".join(CODEC_CFLAGS + [_compiler_version()]).encode())
+    h.update(" ".join(CODEC_CFLAGS + [_compiler_version(HOST.compiler)]).encode())
     lib = out_dir / f"link_codec-{h.hexdigest()[:16]}.so"
     if lib.exists():
         return lib

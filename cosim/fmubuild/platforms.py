@@ -1,0 +1,61 @@
+"""The platforms an FMU's binaries are built for: the folder under binaries/, the compiler and
+the flags that make each binary need nothing beyond the platform's own C runtime.
+
+linux64 is the host and required. The cross compilers are optional: without one, that platform's
+binary is left out (the build says so), and the FMU's inputs digest records which were built,
+so the FMU is rebuilt once the compiler is installed.
+
+The aarch64 Linux folder: FMI 2.0 names only win32/win64/linux32/linux64/darwin32/darwin64, and
+linux64 holds the x86_64 binary, so the ARM one goes under the FMI 3.0 platform tuple,
+aarch64-linux, the folder FMPy's own FMI 2.0 container importer (native/container-fmu,
+fmi2.rs: PLATFORM = "aarch64-linux" on aarch64 Linux) loads. FMPy's Python loader (fmpy.fmi1
+and fmi2: binaries/<fmpy.platform>, which is "linux64" on aarch64 too) and the FMI Library
+(FMI_PLATFORM "linux64" for any LP64 Linux) look in linux64 on ARM as well: README, "Platforms",
+says how their users load it."""
+from dataclasses import dataclass
+from functools import cache
+import shutil
+import subprocess
+
+
+@dataclass(frozen=True)
+class Platform:
+    folder: str            # binaries/<folder>/<model identifier><suffix>
+    compiler: str
+    suffix: str
+    package: str           # the Debian package that provides the compiler
+    compile_flags: tuple   # besides the project's -O2 -std=c99 and warning flags
+    link_flags: tuple
+
+
+PLATFORMS = (
+    Platform("linux64", "gcc", ".so", "gcc", ("-fPIC", "-fvisibility=hidden"), ("-shared", "-lm")),
+    # -static-libgcc: no libgcc_s DLL beside the FMU (the win32-thread compiler needs no
+    # winpthread either); FMI2_Export is __declspec(dllexport) on _WIN32, so the DLL exports the
+    # fmi2 functions and nothing else. __USE_MINGW_ANSI_STDIO: mingw's own printf/scanf, linked
+    # in, so the mission table reads with correctly rounded conversions on any Windows version
+    # (msvcrt.dll's scanf differs between versions), and C99 formats print as they do on Linux.
+    Platform("win64", "x86_64-w64-mingw32-gcc", ".dll", "gcc-mingw-w64-x86-64",
+             ("-D__USE_MINGW_ANSI_STDIO=1",), ("-shared", "-static-libgcc", "-Wl,--no-insert-timestamp")),
+    Platform("aarch64-linux", "aarch64-linux-gnu-gcc", ".so", "gcc-aarch64-linux-gnu",
+             ("-fPIC", "-fvisibility=hidden"), ("-shared", "-lm")),
+)
+HOST = PLATFORMS[0]
+
+
+def by_folder(folder):
+    return next(p for p in PLATFORMS if p.folder == folder)
+
+
+def available(platform):
+    """True if the platform's compiler is on PATH."""
+    return shutil.which(platform.compiler) is not None
+
+
+@cache
+def compiler_version(compiler):
+    """The first line of `compiler --version` (an input of every binary it makes)."""
+    proc = subprocess.run([compiler, "--version"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{compiler} --version failed: {proc.stderr}")
+    return proc.stdout.splitlines()[0]
