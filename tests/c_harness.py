@@ -38,9 +38,14 @@ def compile_fmu_sources(fmu, work, flags=()):
     return objects
 
 
+# The harness files a main needs besides itself.
+HARNESS_PARTS = {"closed_loop.c": ["lockstep.c"]}
+
+
 def link_harness(main, objects, work, flags=()):
-    """tests/c/<main> linked with the FMUs' objects into work/<stem>."""
+    """tests/c/<main> (and the parts it uses) linked with the FMUs' objects into work/<stem>."""
     exe = Path(work) / Path(main).stem
+    sources = [HARNESS_DIR / f for f in [main, *HARNESS_PARTS.get(main, [])]]
     _run(["gcc", *BASE_FLAGS, *OWN_CFLAGS, *flags, f"-I{HARNESS_DIR}", f"-I{FMI_HEADERS}",
-          str(HARNESS_DIR / main), *map(str, objects), "-lm", "-o", str(exe)])
+          *map(str, sources), *map(str, objects), "-lm", "-o", str(exe)])
     return exe

@@ -76,7 +76,7 @@ def test_closed_loop_in_one_program_matches_fmpy(fmus, objects, tmp_path):
     proc = subprocess.run([str(exe), *guids, uri, str(TS), str(SAMPLES), *map(str, vrs)],
                           input=" ".join(repr(float(v)) for v in q0), capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    linked = np.loadtxt(proc.stdout.splitlines())
+    linked = np.loadtxt(proc.stdout.splitlines())[:, :19]     # t, q, qd (then Gamma and the references)
     python = _python_loop(fmus, q0, unzip)
     assert linked.shape == python.shape == (SAMPLES + 1, 19)
     # The same C, compiled with the same flags, on the same inputs: the two agree to round-off
