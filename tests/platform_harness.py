@@ -28,8 +28,10 @@ class Target:
 
 
 def _wine():
-    """wine64 where Debian puts it on PATH, else wine (Debian 12: /usr/bin/wine runs 64-bit)."""
-    return shutil.which("wine64") or shutil.which("wine")
+    """wine64 or wine on PATH (Debian 12's /usr/bin/wine runs 64-bit programs), else the wine64
+    loader that Debian's wine64 package installs off PATH."""
+    loader = Path("/usr/lib/wine/wine64")
+    return shutil.which("wine64") or shutil.which("wine") or (str(loader) if loader.exists() else None)
 
 
 TARGETS = {
