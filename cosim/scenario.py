@@ -161,35 +161,43 @@ class _Reader:
             self.fail(self.path(extra[0]), f"unknown field (known: {', '.join(sorted(allowed))})")
 
 
+def find_file(name_or_path, built_in, kind, error):
+    """A built-in file's name ('paper') or a path to a TOML file; `error` (an exception class)
+    names what is wrong."""
+    p = Path(name_or_path)
+    if p.suffix != ".toml" and (built_in / f"{name_or_path}.toml").exists():
+        return built_in / f"{name_or_path}.toml"
+    if not p.exists():
+        known = ", ".join(sorted(f.stem for f in built_in.glob("*.toml")))
+        raise error(f"{kind} {name_or_path}: no such file, and not a built-in {kind} ({known})")
+    if not p.is_file():
+        raise error(f"{kind} {name_or_path}: is a directory, not a {kind} file")
+    return p
+
+
+def read_toml(path, kind, error, max_bytes=MAX_FILE_BYTES):
+    """A TOML file's table: refused (as `error`) when too large, not UTF-8, not TOML or unreadable."""
+    try:
+        size = path.stat().st_size
+        if size > max_bytes:
+            raise error(f"{kind} {path}: {size:,} bytes, more than the {max_bytes:,} a {kind} file may have")
+        return tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise error(f"{kind} {path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{kind} {path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise error(f"{kind} {path}: cannot read it: {e.strerror or e}") from None
+
+
 def resolve(name_or_path):
     """A built-in scenario name ('paper') or a path to a TOML file."""
-    p = Path(name_or_path)
-    if p.suffix != ".toml" and (BUILT_IN / f"{name_or_path}.toml").exists():
-        return BUILT_IN / f"{name_or_path}.toml"
-    if not p.exists():
-        known = ", ".join(sorted(f.stem for f in BUILT_IN.glob("*.toml")))
-        raise ScenarioError(f"scenario {name_or_path}: no such file, and not a built-in scenario ({known})")
-    if not p.is_file():
-        raise ScenarioError(f"scenario {name_or_path}: is a directory, not a scenario file")
-    return p
+    return find_file(name_or_path, BUILT_IN, "scenario", ScenarioError)
 
 
 def load(name_or_path):
     path = resolve(name_or_path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ScenarioError(f"scenario {path}: {size:,} bytes, more than the {MAX_FILE_BYTES:,} a scenario "
-                                "file may have")
-        text = path.read_bytes().decode("utf-8")
-        table = tomllib.loads(text)
-    except UnicodeDecodeError as e:
-        raise ScenarioError(f"scenario {path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"scenario {path}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise ScenarioError(f"scenario {path}: cannot read it: {e.strerror or e}") from None
-    return parse(table, str(path))
+    return parse(read_toml(path, "scenario", ScenarioError), str(path))
 
 
 @functools.cache

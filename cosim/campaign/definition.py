@@ -12,10 +12,9 @@ import copy
 import math
 from pathlib import Path
 import re
-import tomllib
 
 from .. import scenario as scenario_module
-from ..scenario import SAFE_NAME, ScenarioError, _Reader
+from ..scenario import SAFE_NAME, ScenarioError, _Reader, find_file, read_toml
 from ..tuning import CONTROLLERS
 
 BUILT_IN = Path(__file__).resolve().parent.parent / "campaigns"
@@ -70,28 +69,13 @@ class Campaign:
 
 
 def resolve(name_or_path):
-    p = Path(name_or_path)
-    if p.suffix != ".toml" and (BUILT_IN / f"{name_or_path}.toml").exists():
-        return BUILT_IN / f"{name_or_path}.toml"
-    if not p.is_file():
-        known = ", ".join(sorted(f.stem for f in BUILT_IN.glob("*.toml")))
-        raise CampaignError(f"campaign {name_or_path}: no such file, and not a built-in campaign ({known})")
-    return p
+    """A built-in campaign name ('robustness') or a path to a TOML file."""
+    return find_file(name_or_path, BUILT_IN, "campaign", CampaignError)
 
 
 def load(name_or_path):
     path = resolve(name_or_path)
-    try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            raise CampaignError(f"campaign {path}: more than the {MAX_FILE_BYTES:,} bytes a campaign file may have")
-        table = tomllib.loads(path.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise CampaignError(f"campaign {path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise CampaignError(f"campaign {path}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise CampaignError(f"campaign {path}: cannot read it: {e.strerror or e}") from None
-    return parse(table, str(path), base_dir=path.parent)
+    return parse(read_toml(path, "campaign", CampaignError, MAX_FILE_BYTES), str(path), base_dir=path.parent)
 
 
 class _CampaignReader(_Reader):
