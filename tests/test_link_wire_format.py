@@ -63,3 +63,37 @@ def test_an_escape_of_a_byte_that_needs_none_is_rejected():
     assert np.array_equal(decode_frame(good, COMMAND_FRAME, 7), values)
     with pytest.raises(FrameError, match="invalid escape sequence"):
         decode_frame(bad, COMMAND_FRAME, 7)
+
+
+def test_a_corrupted_closing_flag_is_rejected():
+    """A bit error in the last byte leaves type, payload and checksum intact: only the closing
+    flag shows the frame is not whole, so the decoder must read it."""
+    import pytest
+    from cosim.link import FrameError
+    good = frame_by_hand(COMMAND_FRAME, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    for bad in (good[:-1] + bytes([0x7E ^ 0x01]), good[:-1] + bytes([0x00])):
+        with pytest.raises(FrameError, match="flag"):
+            decode_frame(bad, COMMAND_FRAME, 7)
+
+
+def test_a_frame_of_the_other_type_is_rejected_even_with_a_right_checksum():
+    """The type byte tells the directions apart: a state frame's type on a command's body, with
+    its checksum recomputed, is not a command."""
+    import pytest
+    from cosim.link import FrameError
+    values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
+    wrong = frame_by_hand(STATE_FRAME, values)            # 7 values: a command's length
+    with pytest.raises(FrameError, match="type"):
+        decode_frame(wrong, COMMAND_FRAME, 7)
+
+
+def test_the_longest_frame_is_the_longest_sent_not_the_last():
+    """max_wire_time on a faulty link: a frame that needs many escapes, then plain ones."""
+    from cosim.link import LinkSettings, SerialLink
+    link = SerialLink(LinkSettings(drop_rate=1e-9))     # faulty: the counting path that encodes apart
+    channel = link.downlink
+    channel.send(ESCAPED * 3 + [1.0])
+    long_bytes = len(encode_frame(COMMAND_FRAME, ESCAPED * 3 + [1.0]))
+    channel.send([1.0] * 7)
+    assert len(encode_frame(COMMAND_FRAME, [1.0] * 7)) < long_bytes
+    assert channel.stats.max_wire_time == long_bytes * link.settings.byte_time()
