@@ -1,7 +1,8 @@
 """The first 15 s of the paper's mission for both controllers against references produced by
 tests/references/generate.py (reviewed: the climb to 1 m, the first path leg starting at 10 s).
 
-Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6. Why: the link rounds every
+Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6 (cosim/regression.py, the tube
+`uam-cosim regress` uses). Why: the link rounds every
 measurement and command to float32, so a change of 1e-12 in the start state (or an ulp of
 difference in libm elsewhere) flips some roundings. `python3 tests/mission_regression.py`
 re-measures it; on 2026-12-14 it moved W-infinity's roll rate by 4.4e-6, 0.38 of its tube
@@ -13,17 +14,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mission_regression import KEPT, paper_first_seconds, tube
+from mission_regression import KEPT, outside_tube, paper_first_seconds
 
 REFERENCES = Path(__file__).resolve().parent / "references"
 
 
 def reference(controller):
     return np.loadtxt(REFERENCES / f"paper_15s_{controller}.csv", delimiter=",", skiprows=1)
-
-
-def outside_tube(got, ref):
-    return np.abs(got - ref) - tube(ref)
 
 
 @pytest.mark.parametrize("controller", ["hinf", "winf"])
