@@ -1,5 +1,5 @@
-"""Command line: uam-cosim {run, compare, campaign, build, plot, export-ssp, export-mission,
-stability} (a thin layer over the library).
+"""Command line: uam-cosim {run, compare, campaign, regress, build, plot, export-ssp,
+export-mission, export-crosscheck, stability, stability-map} (a thin layer over the library).
 
 Exit codes:
   0    done
@@ -13,6 +13,8 @@ Exit codes:
        are absent from runs.parquet and `--resume FOLDER` flies them again
   4    results not completely written (disk full, permission, ...) after the flight: every
        run written before the fault is kept, the message names what was lost
+  5    regress: a signal left its tolerance tube around the reference, or the run ended before
+       the reference does (the run, regress.json and a figure per failing signal are kept)
   130  interrupted (Ctrl-C), and
   143  terminated (SIGTERM): runs already written are kept, the one in progress is removed,
        no temporary folder is left behind
@@ -29,6 +31,7 @@ import traceback
 from .tuning import CONTROLLERS
 
 EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
+EXIT_REGRESSION = 5
 # A compare with several faults reports the most serious one first.
 SEVERITY = (EXIT_INTERNAL, EXIT_WRITE_FAILED, EXIT_DIVERGED, EXIT_OK)
 
@@ -80,12 +83,14 @@ def _load_flight(args):
 def _bad_input_errors():
     """The exceptions that mean the user's input is wrong (exit 2), whatever raises them."""
     from .link import LinkTooSlow
+    from .regression_reference import ReferenceError
     from .results import OutputError
     from .rrt import PlanningError
     from .saved_runs import DamagedResults
     from .scenario import ScenarioError
     from .ssp import SspExportError
-    return ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults
+    return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
+            ReferenceError)
 
 
 def _one_line(e):
@@ -164,6 +169,31 @@ def cmd_run(args):
         print(json.dumps(indexes, indent=2))
     print(target)
     return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, EXIT_DIVERGED if result.diverged else EXIT_OK})
+
+
+def cmd_regress(args):
+    from .regress import regress
+
+    def fly(target, s, controller, mission):
+        _fly_and_write(target, s, controller, _fmus(quiet=args.quiet), mission, _no_mission_figures(args))
+    try:
+        outcome = regress(args, fly, _load_flight)
+    except OSError as e:
+        print(f"error: {_write_problem(args.reference if args.update else 'regress', e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    print("\n".join(outcome.lines))
+    if outcome.folder is not None:
+        print(outcome.folder)
+    if outcome.diverged:
+        print(f"the run diverged: {outcome.diverged}", file=sys.stderr)
+    if not outcome.passed:
+        return EXIT_DIVERGED if args.update else EXIT_REGRESSION
+    return EXIT_DIVERGED if outcome.diverged else EXIT_OK
+
+
+def _no_mission_figures(args):
+    """regress keeps the run's series and run.json; its figures are the failing signals' tubes."""
+    return argparse.Namespace(**{**vars(args), "no_figures": True})
 
 
 def table2_markdown(rows, completed):
@@ -538,6 +568,32 @@ def parser():
     sm.add_argument("--out", default="results", help="folder for the results (default: results/)")
     sm.add_argument("--quiet", action="store_true", help="no progress bar")
     sm.set_defaults(func=cmd_stability_map)
+    rg = sub.add_parser("regress", help="compare a flight with a reference inside a tolerance tube",
+                        description="Fly SCENARIO (as long as the reference runs), or take a results folder's "
+                                    "timeseries.csv, and check every signal of the reference inside its tube "
+                                    "|y - y_ref| <= absolute + of_range range(y_ref) + of_value |y_ref| (the "
+                                    "reference's '# tube' lines, docs/regression.md). Prints the worst signals and "
+                                    "writes a results folder with the run, regress.json and figures/tube-SIGNAL.png "
+                                    "for each failing signal; exit 5 on a failure. --update writes the reference "
+                                    "instead, with the versions that made it.",
+                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    rg.add_argument("scenario", help="a built-in scenario ('paper'), a scenario TOML file, or a run's results folder")
+    rg.add_argument("--reference", required=True, metavar="REF.csv", help="the reference to compare with (or to write)")
+    rg.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
+    rg.add_argument("--update", action="store_true",
+                    help="write REF.csv from this flight (replaces only a reference made by --update)")
+    rg.add_argument("--every", type=_workers, default=10, help="--update keeps every N-th sample")
+    rg.add_argument("--absolute", type=_finite, help="--update: the tube's absolute term (default 1e-6)")
+    rg.add_argument("--of-range", type=_finite, help="--update: the tube's term relative to the signal's range "
+                                                      "(default 2e-3)")
+    rg.add_argument("--of-value", type=_finite, help="--update: the tube's term relative to |y_ref| (default 0)")
+    rg.add_argument("--rationale", help="--update: why the tube is that wide (required with a tube of your own)")
+    rg.add_argument("--out", default="results", help="folder for the results")
+    rg.add_argument("--stop-time", type=_seconds, help="--update: stop earlier than the scenario does (s)")
+    rg.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
+    rg.add_argument("--no-figures", action="store_true", help="draw no tube figures")
+    rg.add_argument("--quiet", action="store_true", help="no progress bar")
+    rg.set_defaults(func=cmd_regress)
     b = sub.add_parser("build", help="build the FMUs from source", description="Build the FMUs from source (skips up-to-date ones) and print their paths.")
     b.add_argument("names", nargs="*", metavar="NAME",
                    help=f"the FMUs to build (default: all of {', '.join(FMU_NAMES)})")

@@ -1,0 +1,167 @@
+"""`uam-cosim regress`: a flight (flown here, or a results folder's timeseries.csv) against a
+regression reference, in the tube of cosim/regression.py; or, with --update, a new reference.
+
+Every input is checked before anything is flown or written: a bad one raises ReferenceError
+(exit 2, nothing written)."""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import regression_reference as refs
+from .columns import COLUMNS
+from .regression import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
+from .regression_reference import ReferenceError
+
+WORST_SHOWN = 10
+
+
+@dataclass
+class Outcome:
+    passed: bool = True
+    diverged: str = ""
+    lines: list = field(default_factory=list)     # what to print
+    folder: Path = None                           # the results folder written, if any
+    reference: Path = None                        # the reference written by --update
+
+
+def check_update_target(path):
+    """--update writes a .csv that is absent, or one this command made (which it replaces)."""
+    if path.suffix != ".csv":
+        raise ReferenceError(f"regress: --reference {path} must end in .csv")
+    if path.is_dir():
+        raise ReferenceError(f"regress: --reference {path} is a folder; give a file name ending in .csv")
+    if path.exists() and not refs.made_by_this_command(path):
+        raise ReferenceError(f"regress: --reference {path} exists and was not made by `uam-cosim regress --update`; "
+                             "it is not replaced: remove it or choose another name")
+    if not path.parent.is_dir():
+        raise ReferenceError(f"regress: --reference {path}: the folder {path.parent} does not exist")
+
+
+def read_reference(path):
+    names, times, values, tubes, header = refs.read(path)
+    unknown = [n for n in names if n not in COLUMNS]
+    if unknown:
+        raise ReferenceError(f"--reference {path}: {unknown[0]} is not a column of timeseries.csv "
+                             f"(cosim/columns.py names them)")
+    return names, times, values, tubes, header
+
+
+def update_tube(args):
+    given = {k: getattr(args, k) for k in ("absolute", "of_range", "of_value") if getattr(args, k) is not None}
+    try:
+        tube = Tube(**{**vars(MISSION_TUBE), **given})
+    except ValueError as e:
+        raise ReferenceError(f"regress --update: {e}") from None
+    if args.rationale:
+        return tube, [args.rationale]
+    if not given:
+        return tube, [MISSION_RATIONALE]
+    raise ReferenceError("regress --update: a tube of your own (--absolute, --of-range, --of-value) needs "
+                         "--rationale saying why it is that wide")
+
+
+def read_series(folder):
+    from .results import read_timeseries
+    series = folder / "timeseries.csv"
+    if not series.is_file():
+        raise ReferenceError(f"regress: {folder} has no timeseries.csv (give a run's results folder or a scenario)")
+    try:
+        data, diverged = read_timeseries(series)
+    except (OSError, ValueError) as e:
+        raise ReferenceError(f"regress: {series} cannot be read: {e}") from None
+    if data.shape[1] != len(COLUMNS) or len(data) < 1:
+        raise ReferenceError(f"regress: {series} has {data.shape[1]} columns, a time series has {len(COLUMNS)}")
+    return data, diverged
+
+
+def regress(args, fly, scenario_loader):
+    """fly(target, scenario, controller, mission) flies into the results folder target;
+    scenario_loader(args) is the scenario with the command line's overrides."""
+    from . import results
+    source = Path(args.scenario)
+    ref_path = Path(args.reference)
+    if args.update:
+        check_update_target(ref_path)
+        tube, rationale = update_tube(args)
+        reference = None
+    else:
+        reference = read_reference(ref_path)
+    outcome = Outcome()
+    if source.is_dir():
+        if args.controller or args.stop_time is not None or args.link:
+            raise ReferenceError("regress: --controller, --stop-time and --link apply to a scenario, "
+                                 f"not to the results folder {source}")
+        data, outcome.diverged = read_series(source)
+        if args.update and outcome.diverged:
+            raise ReferenceError(f"regress --update: the run in {source} diverged ({outcome.diverged}); a "
+                                 "reference is made from a complete run")
+        made_from = f"results folder {source.name}"
+        stem = f"{source.name}-regress"
+        target_cm = None if args.update else results.results_folder(args.out, stem)
+    else:
+        from .mission import Mission
+        s = scenario_loader(args)
+        controller = args.controller or s.controller
+        if reference is not None:
+            end = float(reference[1][-1])
+            if s.stop_time < end - 1e-9:
+                raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
+                                     f"stops at {s.stop_time:g} s")
+            s.stop_time = end        # fly only as long as the reference
+        mission = Mission(s)
+        made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
+        target_cm = results.results_folder(args.out, f"{s.name}-{controller}-regress")
+        data = None
+    if target_cm is None:
+        return _update(outcome, ref_path, data, args.every, tube, rationale, made_from)
+    with target_cm as target:
+        outcome.folder = target
+        if data is None:
+            fly(target, s, controller, mission)
+            data, outcome.diverged = read_series(target)
+        if args.update:
+            return _update(outcome, ref_path, data, args.every, tube, rationale, made_from)
+        _check(outcome, target, data, reference, ref_path, args.no_figures)
+    return outcome
+
+
+def _update(outcome, ref_path, data, every, tube, rationale, made_from):
+    if outcome.diverged:
+        outcome.passed = False
+        outcome.lines.append(f"no reference written: the run diverged ({outcome.diverged})")
+        return outcome
+    kept = data[::every]
+    if kept[-1, 0] != data[-1, 0]:
+        kept = np.vstack([kept, data[-1]])     # the reference ends where the run does
+    names = COLUMNS[1:]
+    outcome.reference = refs.write(ref_path, names, kept[:, 0], kept[:, 1:], [tube] * len(names), rationale,
+                                   f"{made_from}, every {every} sample(s)")
+    outcome.lines.append(f"wrote {ref_path} ({len(kept)} samples of {len(names)} signals)")
+    return outcome
+
+
+def _check(outcome, target, data, reference, ref_path, no_figures):
+    from .regression_figures import save_tube_figures
+    from .results import write_json
+    names, times, values, tubes, header = reference
+    index = [COLUMNS.index(n) for n in names]
+    c = compare(data[:, 0], data[:, index], times, values, names, tubes)
+    outcome.passed = c.passed
+    if not c.covers:
+        outcome.lines.append(f"FAILED: the run ends at {c.run_end:g} s, the reference at {times[-1]:g} s"
+                             + (f" (diverged: {outcome.diverged})" if outcome.diverged else ""))
+    failed = c.failed
+    outcome.lines.append(f"{'PASSED' if c.passed else 'FAILED'}: {len(names) - len(failed)} of {len(names)} "
+                         f"signals inside their tube ({ref_path})")
+    outcome.lines.append(f"{'signal':<18} {'worst/tube':>11} {'at t (s)':>9} {'run':>14} {'reference':>14} outside")
+    for s in c.signals[:max(WORST_SHOWN, len(failed))]:
+        outcome.lines.append(f"{s.name:<18} {s.worst:>11.3g} {s.time:>9.3f} {s.got:>14.7g} {s.ref:>14.7g} "
+                             f"{s.outside}/{len(times)}")
+    write_json(target / "regress.json", {
+        "reference": str(ref_path), "passed": c.passed, "covers": c.covers, "run_end": c.run_end,
+        "reference_end": float(times[-1]), "reference_versions": header.get("versions", {}),
+        "signals": [vars(s) | {"passed": s.passed} for s in c.signals]})
+    if failed and not no_figures:
+        written = save_tube_figures(target / "figures", c, [s.name for s in failed])
+        outcome.lines.append(f"{len(written)} figure(s) of the failing signals in their tube: {target / 'figures'}")

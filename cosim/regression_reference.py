@@ -1,0 +1,119 @@
+"""A regression reference file as `uam-cosim regress --update` writes it: a CSV (first column
+time, one column per signal, named as in timeseries.csv) after a header of '#' lines:
+
+    # uam-cosim regression reference
+    # made-from: paper winf, 0 .. 15 s, every 10th sample
+    # versions: {"uam-cosim": ..., "casadi": ..., "compiler": ..., "libc": ..., ...}
+    # rationale: why the tube is as wide as it is (one or more lines)
+    # tube q.phi: absolute=1e-06 of_range=0.002 of_value=0
+    # ...one tube line per signal, edit them to widen or narrow a signal's tube...
+    time,q.phi,...
+
+The first line marks a file made by the command: --update replaces such a file and refuses any
+other (docs/regression.md)."""
+import json
+import os
+from pathlib import Path
+import platform
+
+import numpy as np
+
+from .regression import Tube
+
+MARK = "# uam-cosim regression reference"
+
+
+class ReferenceError(ValueError):
+    """The reference cannot be used; the message names the file and what is wrong."""
+
+
+def versions():
+    """The versions that make a flight's numbers: the project's, the Python side's, the C
+    compiler that built the FMUs' binaries and the C library whose libm they call."""
+    from .fmubuild.platforms import HOST, compiler_version
+    from .results import versions as python_versions
+    libc, libc_version = platform.libc_ver()
+    try:
+        compiler = compiler_version(HOST.compiler)
+    except (OSError, RuntimeError) as e:
+        compiler = f"unknown ({e})"
+    return {**python_versions(), "compiler": compiler, "libc": f"{libc} {libc_version}".strip() or "unknown",
+            "machine": platform.machine(), "system": platform.system()}
+
+
+def made_by_this_command(path):
+    try:
+        with open(path) as f:
+            return f.readline().rstrip("\n") == MARK
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
+def read(path):
+    """(names, times, values (samples x signals), tubes, header dict) of a reference file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ReferenceError(f"--reference {path}: no such file")
+    if not made_by_this_command(path):
+        raise ReferenceError(f"--reference {path}: not a regression reference (its first line is not "
+                             f"{MARK!r}; `uam-cosim regress ... --update` makes one)")
+    header, tubes, names, header_lines = {"rationale": []}, {}, None, 0
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            if not line.startswith("#"):
+                names = [c.strip().strip('"') for c in line.strip().split(",")]
+                header_lines = n
+                break
+            text = line[1:].strip()
+            key, _, value = text.partition(":")
+            if text.startswith("tube "):
+                tubes[key[len("tube "):].strip()] = _tube(value, path, n)
+            elif key == "rationale":
+                header["rationale"].append(value.strip())
+            elif key == "versions":
+                header["versions"] = json.loads(value)
+            elif key == "made-from":
+                header["made-from"] = value.strip()
+    if not names or names[0] != "time" or len(names) < 2:
+        raise ReferenceError(f"--reference {path}: the column header must be time followed by the signals")
+    try:
+        data = np.loadtxt(path, delimiter=",", comments="#", skiprows=header_lines, ndmin=2)
+    except ValueError as e:
+        raise ReferenceError(f"--reference {path}: {e}") from None
+    if data.shape[0] < 1 or data.shape[1] != len(names):
+        raise ReferenceError(f"--reference {path}: {data.shape[1]} columns of numbers under {len(names)} names")
+    if np.any(np.diff(data[:, 0]) <= 0):
+        raise ReferenceError(f"--reference {path}: the times do not increase")
+    signals = names[1:]
+    missing = [s for s in signals if s not in tubes]
+    if missing:
+        raise ReferenceError(f"--reference {path}: no tube line for {missing[0]} ('# tube {missing[0]}: ...')")
+    return signals, data[:, 0], data[:, 1:], [tubes[s] for s in signals], header
+
+
+def _tube(text, path, line):
+    try:
+        fields = dict(item.split("=", 1) for item in text.split())
+        return Tube(**{k: float(v) for k, v in fields.items()})
+    except (ValueError, TypeError) as e:
+        raise ReferenceError(f"--reference {path}, line {line}: a tube is 'absolute=A of_range=R of_value=V' "
+                             f"({e})") from None
+
+
+def write(path, names, times, values, tubes, rationale, made_from):
+    """Write the reference atomically (a temporary file renamed over it)."""
+    path = Path(path)
+    lines = [MARK, f"# made-from: {made_from}", f"# versions: {json.dumps(versions(), sort_keys=True)}"]
+    lines += [f"# rationale: {r}" for r in rationale]
+    lines += [f"# tube {n}: absolute={t.absolute:g} of_range={t.of_range:g} of_value={t.of_value:g}"
+              for n, t in zip(names, tubes)]
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "x") as f:
+            f.write("\n".join(lines) + "\n" + ",".join(["time", *names]) + "\n")
+            np.savetxt(f, np.column_stack([times, values]), delimiter=",", fmt="%.17g")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path

@@ -1,0 +1,136 @@
+"""uam-cosim regress: a reference made by --update passes, a physical change fails naming its
+signals, a results folder is an input too, and bad input exits 2 with nothing written."""
+import json
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_REGRESSION, main
+from cosim.regression_reference import MARK
+
+PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
+FLIGHT = ["--controller", "hinf", "--quiet"]
+
+
+def run_cli(argv, capsys):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("reference")
+    ref = folder / "paper-hinf.csv"
+    assert main(["regress", "paper", "--reference", str(ref), "--update", "--stop-time", "1.5",
+                 "--out", str(folder / "results"), *FLIGHT]) == EXIT_OK
+    return ref
+
+
+def heavier(tmp_path, factor=1.01):
+    """The paper's scenario with the body mass (plant and controller models alike) times factor."""
+    path = tmp_path / "heavier.toml"
+    path.write_text(PAPER.read_text().replace("ground_contact = true", f"ground_contact = true\nm_q = {2.24 * factor!r}"))
+    return str(path)
+
+
+def nothing_in(folder):
+    return not folder.exists() or not any(folder.iterdir())
+
+
+def test_update_records_the_versions_and_the_tube(reference):
+    lines = reference.read_text().splitlines()
+    assert lines[0] == MARK
+    versions = json.loads(next(line for line in lines if line.startswith("# versions:"))[len("# versions:"):])
+    for tool in ("uam-cosim", "casadi", "compiler", "libc"):
+        assert versions[tool] and "unknown" not in versions[tool], tool
+    assert any(line.startswith("# rationale: ") for line in lines)
+    assert "# tube q.z: absolute=1e-06 of_range=0.002 of_value=0" in lines
+
+
+def test_the_same_flight_passes(reference, tmp_path, capsys):
+    code, out, _ = run_cli(["regress", "paper", "--reference", str(reference), "--out", str(tmp_path), *FLIGHT], capsys)
+    assert code == EXIT_OK, out
+    assert "PASSED: 90 of 90 signals" in out
+    report = json.loads(next(tmp_path.glob("*/regress.json")).read_text())
+    assert report["passed"] and report["reference_end"] == 1.5 and report["run_end"] == 1.5
+    assert not list(tmp_path.glob("*/figures"))
+
+
+def test_one_percent_more_mass_fails_and_names_the_signals(reference, tmp_path, capsys):
+    code, out, _ = run_cli(["regress", heavier(tmp_path), "--reference", str(reference),
+                            "--out", str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_REGRESSION
+    report = json.loads(next((tmp_path / "r").glob("*/regress.json")).read_text())
+    failed = [s["name"] for s in report["signals"] if not s["passed"]]
+    assert "Gamma_sent.1" in failed and "FAILED" in out
+    worst = report["signals"][0]
+    assert worst["worst"] > 1 and f"\n{worst['name']} " in out
+    figures = next((tmp_path / "r").glob("*/figures"))
+    assert sorted(p.name for p in figures.iterdir()) == sorted(f"tube-{n}.png" for n in failed)
+
+
+def test_a_results_folder_is_checked_without_flying(reference, tmp_path, capsys):
+    assert main(["run", "paper", "--stop-time", "1.5", "--out", str(tmp_path / "run"), "--no-figures", *FLIGHT]) == 0
+    folder = next((tmp_path / "run").iterdir())
+    code, out, _ = run_cli(["regress", str(folder), "--reference", str(reference), "--out", str(tmp_path / "r")], capsys)
+    assert code == EXIT_OK, out
+    written = next((tmp_path / "r").iterdir())
+    assert written.name.startswith(folder.name + "-regress") and sorted(p.name for p in written.iterdir()) == ["regress.json"]
+
+
+def test_a_results_folder_of_another_flight_fails(reference, tmp_path, capsys):
+    assert main(["run", "paper", "--stop-time", "1.5", "--out", str(tmp_path / "run"), "--no-figures",
+                 "--controller", "winf", "--quiet"]) == 0
+    folder = next((tmp_path / "run").iterdir())
+    code, _, _ = run_cli(["regress", str(folder), "--reference", str(reference), "--out", str(tmp_path / "r"),
+                          "--no-figures"], capsys)
+    assert code == EXIT_REGRESSION
+
+
+def test_update_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys):
+    other = tmp_path / "mine.csv"
+    other.write_text("time,q.z\n0,0\n")
+    code, _, err = run_cli(["regress", "paper", "--reference", str(other), "--update", "--stop-time", "0.1",
+                            "--out", str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_BAD_INPUT and "not made by `uam-cosim regress --update`" in err
+    assert other.read_text() == "time,q.z\n0,0\n" and nothing_in(tmp_path / "r")
+
+
+def _reference_with_a_foreign_column(tmp_path, reference):
+    path = tmp_path / "renamed.csv"
+    path.write_text(reference.read_text().replace("# tube q.z:", "# tube height:").replace(",q.z,", ",height,"))
+    return path
+
+
+def _folder_without_series(tmp_path, reference):
+    folder = tmp_path / "paper-hinf-20260101-000000-000000"
+    folder.mkdir()
+    (folder / "run.json").write_text("{}")
+    return folder
+
+
+@pytest.mark.parametrize("case, message", [
+    ("missing reference", "no such file"),
+    ("foreign column", "height is not a column of timeseries.csv"),
+    ("plain CSV", "not a regression reference"),
+    ("no time series", "has no timeseries.csv"),
+    ("reference longer than the flight", "the reference runs to 1.5 s"),
+])
+def test_bad_input_exits_2_and_writes_nothing(reference, tmp_path, capsys, case, message):
+    scenario, ref, extra = "paper", reference, FLIGHT
+    if case == "missing reference":
+        ref = tmp_path / "absent.csv"
+    elif case == "foreign column":
+        ref = _reference_with_a_foreign_column(tmp_path, reference)
+    elif case == "plain CSV":
+        ref = tmp_path / "plain.csv"
+        ref.write_text("time,q.z\n0,0\n")
+    elif case == "no time series":
+        scenario, extra = str(_folder_without_series(tmp_path, reference)), []
+    else:
+        extra = FLIGHT + ["--stop-time", "1"]
+    out = tmp_path / "results"
+    code, _, err = run_cli(["regress", scenario, "--reference", str(ref), "--out", str(out), *extra], capsys)
+    assert code == EXIT_BAD_INPUT and message in err, err
+    assert nothing_in(out)
