@@ -82,6 +82,7 @@ def _load_flight(args):
 
 def _bad_input_errors():
     """The exceptions that mean the user's input is wrong (exit 2), whatever raises them."""
+    from .crosscheck import CrossCheckError
     from .link import LinkTooSlow
     from .regression_reference import ReferenceError
     from .results import OutputError
@@ -90,7 +91,7 @@ def _bad_input_errors():
     from .scenario import ScenarioError
     from .ssp import SspExportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError)
+            ReferenceError, CrossCheckError)
 
 
 def _one_line(e):
@@ -449,6 +450,22 @@ def cmd_export_mission(args):
     return EXIT_OK
 
 
+def cmd_export_crosscheck(args):
+    from .crosscheck import CrossCheckError, export_crosscheck, host_platform
+    out = Path(args.out)
+    if out.exists():
+        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
+    if not out.parent.is_dir():
+        raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
+    host_platform()          # an unsupported host is bad input, before the FMUs are built
+    try:
+        print(export_crosscheck(out, _fmus(quiet=True)))
+    except OSError as e:
+        print(f"error: {_write_problem(str(out), e)}; nothing was kept", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    return EXIT_OK
+
+
 def cmd_stability(args):
     from .parameters import parameter_vector
     from .stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
@@ -621,6 +638,15 @@ def parser():
     m.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
     m.add_argument("--out", help="the .fmu file to write, not there yet (default: mission-SCENARIO.fmu)")
     m.set_defaults(func=cmd_export_mission)
+    xc = sub.add_parser("export-crosscheck", help="the four FMUs with reference results in the FMI Cross-Check layout",
+                        description="Write OUT/fmus/2.0/cs/PLATFORM/uam-cosim/VERSION/MODEL/ for the plant, hinf, winf "
+                                    "and mission FMUs: MODEL.fmu, MODEL_in.csv (a short stimulus, where the FMU has "
+                                    "inputs), MODEL_ref.csv (FMPy's result from it), MODEL_ref.opt and README.md, and "
+                                    "OUT/README.md. Only the platform the references are computed on (this "
+                                    "machine's) is written. `python -m fmpy.cross_check.validate_vendor_repo OUT` "
+                                    "checks the folder.")
+    xc.add_argument("out", metavar="OUT", help="the folder to write, not there yet")
+    xc.set_defaults(func=cmd_export_crosscheck)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "
                                     "spectral radius at Ts and how many samples of command delay each law tolerates.")

@@ -110,7 +110,7 @@ def test_interrupted_write_leaves_no_results_folder(tmp_path):
 
 
 def test_help_on_every_command(capsys):
-    for command in ("run", "compare", "regress", "build", "plot", "stability"):
+    for command in ("run", "compare", "regress", "build", "plot", "export-crosscheck", "stability"):
         with pytest.raises(SystemExit) as e:
             parser().parse_args([command, "--help"])
         assert e.value.code == 0

@@ -1,0 +1,182 @@
+"""`uam-cosim export-crosscheck OUT`: the four FMUs in the FMI Cross-Check layout,
+
+    OUT/fmus/2.0/cs/<platform>/uam-cosim/<version>/<model>/
+        <model>.fmu  <model>_ref.csv  <model>_ref.opt  [<model>_in.csv]  README.md
+
+each FMU simulated standalone by FMPy from the short stimulus of its _in.csv (the mission FMU
+has no inputs) with the FMU's own start values, the reference being FMPy's result. The rules
+(modelica/fmi-cross-check, FMI-CROSS-CHECK-RULES.md): CSV names quoted and exactly the
+model description's, first column time, at most about 10 variables, files under 1 MB, FMUs
+under 10 MB; the .opt's StartTime, StopTime, StepSize and RelTol (fmpy.util.read_ref_opt_file
+reads it back before the folder is kept).
+
+A reference is placed only under the platform it was produced on: the host's (linux64 on an
+x86_64 Linux). The FMUs also carry win64 and aarch64-linux binaries, but no reference was
+computed by those binaries here, and the cross-check has no folder name for ARM Linux; the
+folder's README says so."""
+from dataclasses import dataclass
+from pathlib import Path
+import platform
+import shutil
+
+import numpy as np
+
+from . import __version__
+
+TOOL = "uam-cosim"
+STEP = 0.004            # the controllers' sampling period Ts, a multiple of the plant's 1 ms
+CROSS_CHECK_PLATFORMS = ("c-code", "darwin64", "linux32", "linux64", "win32", "win64")
+
+
+class CrossCheckError(ValueError):
+    """OUT cannot be written; the message names it."""
+
+
+@dataclass
+class Case:
+    model: str
+    stop_time: float
+    output_interval: float
+    outputs: list           # at most ~10 of the important outputs, as the rules recommend
+    description: str
+    inputs: np.ndarray = None   # structured: time + every input of the FMU
+
+
+def host_platform():
+    """The cross-check platform name of the machine the references are computed on."""
+    system, machine = platform.system(), platform.machine().lower()
+    if system == "Linux" and machine in ("x86_64", "amd64"):
+        return "linux64"
+    if system == "Windows" and machine in ("amd64", "x86_64"):
+        return "win64"
+    if system == "Darwin" and machine == "x86_64":
+        return "darwin64"
+    raise CrossCheckError(f"export-crosscheck: the FMI cross-check has no platform folder for {system} {machine}")
+
+
+def _table(names, rows):
+    """A structured array (time first, then names) from rows of numbers; repeated times are steps."""
+    dtype = [("time", float)] + [(n, float) for n in names]
+    return np.array([tuple(r) for r in rows], dtype=dtype)
+
+
+def _hover():
+    from .equilibrium import hover_equilibrium
+    q, gamma = hover_equilibrium(position=(0.0, 0.0, 1.0))
+    return np.asarray(q, float), np.asarray(gamma, float)
+
+
+def plant_case():
+    """From rest on the floor (the FMU's start), the rotors at 5 % above the hover thrust, and
+    rotor 1 stepped up by 0.05 N at 1 s: lift-off, then a roll and pitch."""
+    _, gamma = _hover()
+    names = [f"Gamma[{k}]" for k in range(1, 8)] + [f"delta[{k}]" for k in range(1, 10)]
+    lift = np.concatenate([gamma[:4] * 1.05, gamma[4:]])
+    stepped = lift + np.eye(7)[0] * 0.05
+    rows = [[t, *g, *np.zeros(9)] for t, g in ((0.0, lift), (1.0, lift), (1.0, stepped), (2.0, stepped))]
+    outputs = [f"q[{k}]" for k in (1, 2, 4, 5, 6, 7, 8, 9)] + ["qd[6]", "p_ee[3]"]
+    return Case("plant", 2.0, STEP, outputs, plant_case.__doc__, _table(names, rows))
+
+
+def controller_case(law):
+    """The measured state held at the hover at 1 m; the height reference stepped to 1.2 m at
+    0.5 s (its rate and acceleration zero): the commands and the tracking errors as the law,
+    its integral included, answers."""
+    q, _ = _hover()
+    names = ([f"q[{k}]" for k in range(1, 10)] + [f"qd[{k}]" for k in range(1, 10)]
+             + [f"q_r[{k}]" for k in range(1, 8)] + [f"qd_r[{k}]" for k in range(1, 8)]
+             + [f"qdd_r[{k}]" for k in range(1, 8)])
+    ref = q[2:].copy()
+    stepped = ref + np.eye(7)[3] * 0.2
+    rows = [[t, *q, *np.zeros(9), *r, *np.zeros(14)] for t, r in ((0.0, ref), (0.5, ref), (0.5, stepped), (2.0, stepped))]
+    outputs = [f"Gamma[{k}]" for k in range(1, 8)] + ["e[2]", "e[3]", "e[4]"]
+    return Case(law, 2.0, STEP, outputs, controller_case.__doc__, _table(names, rows))
+
+
+def mission_case():
+    """No inputs: the paper's reference (resources/) over its climb to 1 m and the start of
+    the first path leg at 10 s."""
+    outputs = [f"q_r[{k}]" for k in range(1, 8)] + ["qd_r[2]", "qd_r[3]", "qd_r[4]"]
+    return Case("mission", 12.0, 0.02, outputs, mission_case.__doc__)
+
+
+def cases():
+    return [plant_case(), controller_case("hinf"), controller_case("winf"), mission_case()]
+
+
+def simulate(fmu, case):
+    import fmpy
+    return fmpy.simulate_fmu(str(fmu), step_size=STEP, stop_time=case.stop_time, output_interval=case.output_interval,
+                             input=case.inputs, output=case.outputs, validate=True)
+
+
+def _write_opt(path, case):
+    path.write_text(f"StartTime, 0.0\nStopTime, {case.stop_time!r}\nStepSize, {STEP!r}\nRelTol, 0.0001\n"
+                    f"OutputIntervalLength, {case.output_interval!r}\n")
+
+
+def _carries(fmu, folder):
+    import zipfile
+    with zipfile.ZipFile(fmu) as z:
+        return any(n.startswith(f"binaries/{folder}/") for n in z.namelist())
+
+
+def _binaries(fmu):
+    import zipfile
+    with zipfile.ZipFile(fmu) as z:
+        return sorted({n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2})
+
+
+def _model_readme(case, fmu, host):
+    inputs = f"`{case.model}_in.csv` (linear between rows, a repeated time is a step)" if case.inputs is not None \
+        else "none (the FMU has no inputs)"
+    return (f"# {case.model}\n\n{' '.join(case.description.split())}\n\n"
+            f"- Simulated by FMPy standalone, fixed communication step {STEP:g} s, 0 .. {case.stop_time:g} s, "
+            f"outputs every {case.output_interval:g} s, every parameter at its start value.\n"
+            f"- Inputs: {inputs}.\n"
+            f"- Reference: `{case.model}_ref.csv`, computed by this FMU's {host} binary.\n"
+            f"- Binaries in the FMU: {', '.join(_binaries(fmu))}; the FMU carries its C sources too.\n")
+
+
+def _top_readme(host, fmus):
+    others = sorted({b for f in fmus.values() for b in _binaries(f)} - {host})
+    return (f"# uam-cosim {__version__}: FMI 2.0 co-simulation FMUs for the FMI Cross-Check\n\n"
+            f"`fmus/2.0/cs/{host}/{TOOL}/{__version__}/` holds the plant, the two control laws (hinf, winf) and the "
+            f"mission, each with the stimulus it was simulated with (`_in.csv`), FMPy's result (`_ref.csv`) and the "
+            f"options that reproduce it (`_ref.opt`).\n\n"
+            f"Platforms: results for **{host}** only, the platform on which they were produced (FMPy "
+            f"loading each FMU's {host} binary). The FMUs also carry {', '.join(others) or 'no other'} "
+            f"binaries, but no reference was computed by those binaries when this folder was written, and a "
+            f"reference is listed only under a platform whose binary produced it; the cross-check has no "
+            f"platform folder for ARM Linux (aarch64-linux) at all.\n\n"
+            f"Check the folder with `python -m fmpy.cross_check.validate_vendor_repo OUT`.\n")
+
+
+def export_crosscheck(out, fmus):
+    """Write the folder OUT (which must not exist) from fmus {name: path}. Returns OUT."""
+    from fmpy.util import read_ref_opt_file, write_csv
+    from .results import atomic_folder
+    out = Path(out)
+    if out.exists():
+        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
+    if not out.parent.is_dir():
+        raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
+    host = host_platform()
+    for name, fmu in fmus.items():
+        if not _carries(fmu, host):
+            raise CrossCheckError(f"export-crosscheck: {fmu} carries no {host} binary")
+    with atomic_folder(out) as tmp:
+        base = tmp / "fmus" / "2.0" / "cs" / host / TOOL / __version__
+        for case in cases():
+            folder = base / case.model
+            folder.mkdir(parents=True)
+            fmu = folder / f"{case.model}.fmu"
+            shutil.copyfile(fmus[case.model], fmu)
+            if case.inputs is not None:
+                write_csv(folder / f"{case.model}_in.csv", case.inputs)
+            write_csv(folder / f"{case.model}_ref.csv", simulate(fmu, case))
+            _write_opt(folder / f"{case.model}_ref.opt", case)
+            read_ref_opt_file(folder / f"{case.model}_ref.opt")
+            (folder / "README.md").write_text(_model_readme(case, fmu, host))
+        (tmp / "README.md").write_text(_top_readme(host, fmus))
+    return out

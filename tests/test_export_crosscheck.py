@@ -1,0 +1,84 @@
+"""uam-cosim export-crosscheck: a folder in the FMI Cross-Check layout that FMPy's own
+validator of vendor repositories accepts, whose references FMPy reproduces from the inputs."""
+from pathlib import Path
+
+import pytest
+
+from cosim import __version__
+from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, main
+from cosim.crosscheck import STEP, host_platform
+
+MODELS = ("hinf", "mission", "plant", "winf")
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("xc") / "crosscheck"
+    assert main(["export-crosscheck", str(out)]) == EXIT_OK
+    return out
+
+
+def model_dir(out, model):
+    return out / "fmus" / "2.0" / "cs" / host_platform() / "uam-cosim" / __version__ / model
+
+
+def test_layout_has_every_model_under_the_host_platform_only(exported):
+    assert [p.name for p in (exported / "fmus" / "2.0" / "cs").iterdir()] == [host_platform()]
+    for model in MODELS:
+        files = sorted(p.name for p in model_dir(exported, model).iterdir())
+        expected = {f"{model}.fmu", f"{model}_ref.csv", f"{model}_ref.opt", "README.md"}
+        if model != "mission":           # the mission FMU has no inputs
+            expected.add(f"{model}_in.csv")
+        assert files == sorted(expected), model
+    readme = (exported / "README.md").read_text()
+    assert f"results for **{host_platform()}** only" in readme and "win64" in readme and "aarch64-linux" in readme
+
+
+def test_fmpy_validate_vendor_repo_reports_no_problem(exported):
+    from fmpy.cross_check.validate_vendor_repo import validate_repo
+    fmu_count, result_count, problems = validate_repo(str(exported))
+    assert (fmu_count, result_count, problems) == (len(MODELS), 0, [])
+
+
+def test_fmpy_validator_sees_a_broken_option_file(exported, tmp_path):
+    """The check above looks at these files: a copy with a StopTime before StartTime fails it."""
+    import shutil
+    from fmpy.cross_check.validate_vendor_repo import validate_repo
+    copy = tmp_path / "copy"
+    shutil.copytree(exported, copy)
+    opt = model_dir(copy, "plant") / "plant_ref.opt"
+    opt.write_text(opt.read_text().replace("StopTime, 2.0", "StopTime, -1.0"))
+    _, _, problems = validate_repo(str(copy))
+    assert len(problems) == 1 and "plant_ref.opt" in problems[0]
+
+
+@pytest.mark.filterwarnings("ignore:Please import:DeprecationWarning")   # FMPy's scipy.ndimage.filters
+@pytest.mark.parametrize("model", MODELS)
+def test_an_importer_reproduces_the_reference_from_the_inputs(exported, model):
+    """What an importing tool does: simulate MODEL.fmu as MODEL_ref.opt says, with MODEL_in.csv,
+    and compare with MODEL_ref.csv by FMPy's cross-check criterion; here bit for bit too."""
+    import fmpy
+    import numpy as np
+    from fmpy.cross_check import validate_result
+    from fmpy.util import read_csv, read_ref_opt_file
+    folder = model_dir(exported, model)
+    opt = read_ref_opt_file(str(folder / f"{model}_ref.opt"))
+    assert opt["StepSize"] == STEP
+    ref = read_csv(folder / f"{model}_ref.csv")
+    inputs = folder / f"{model}_in.csv"
+    result = fmpy.simulate_fmu(str(folder / f"{model}.fmu"), step_size=opt["StepSize"], stop_time=opt["StopTime"],
+                               output_interval=opt["OutputIntervalLength"], output=list(ref.dtype.names[1:]),
+                               input=read_csv(inputs) if inputs.exists() else None)
+    assert validate_result(result, ref, opt["StartTime"], opt["StopTime"]) is None
+    for name in ref.dtype.names:
+        np.testing.assert_array_equal(result[name], ref[name], err_msg=name)
+    assert np.ptp([ref[n] for n in ref.dtype.names[1:]], axis=1).max() > 0     # something moves
+
+
+def test_an_existing_out_is_never_overwritten(tmp_path, capsys):
+    out = tmp_path / "taken"
+    out.mkdir()
+    (out / "mine.txt").write_text("keep")
+    assert main(["export-crosscheck", str(out)]) == EXIT_BAD_INPUT
+    assert "exists already" in capsys.readouterr().err
+    assert [p.name for p in out.iterdir()] == ["mine.txt"]
