@@ -383,6 +383,17 @@ def _workers(text):
     return value
 
 
+def _samples(text):
+    """argparse type: a positive whole number of samples."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of samples, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return value
+
+
 def cmd_build(args):
     from .artifacts import FMU_NAMES
     unknown = [n for n in args.names if n not in FMU_NAMES]
@@ -592,21 +603,22 @@ def parser():
                                     "reference's '# tube' lines, docs/regression.md). Prints the worst signals and "
                                     "writes a results folder with the run, regress.json and figures/tube-SIGNAL.png "
                                     "for each failing signal; exit 5 on a failure. --update writes the reference "
-                                    "instead, with the versions that made it.",
-                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                    "instead, with the versions that made it.")
     rg.add_argument("scenario", help="a built-in scenario ('paper'), a scenario TOML file, or a run's results folder")
     rg.add_argument("--reference", required=True, metavar="REF.csv", help="the reference to compare with (or to write)")
     rg.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     rg.add_argument("--update", action="store_true",
                     help="write REF.csv from this flight (replaces only a reference made by --update)")
-    rg.add_argument("--every", type=_workers, default=10, help="--update keeps every N-th sample")
+    rg.add_argument("--every", type=_samples, default=10, metavar="N",
+                    help="--update: keep every N-th sample of the run (default 10)")
     rg.add_argument("--absolute", type=_finite, help="--update: the tube's absolute term (default 1e-6)")
     rg.add_argument("--of-range", type=_finite, help="--update: the tube's term relative to the signal's range "
                                                       "(default 2e-3)")
     rg.add_argument("--of-value", type=_finite, help="--update: the tube's term relative to |y_ref| (default 0)")
     rg.add_argument("--rationale", help="--update: why the tube is that wide (required with a tube of your own)")
-    rg.add_argument("--out", default="results", help="folder for the results")
-    rg.add_argument("--stop-time", type=_seconds, help="--update: stop earlier than the scenario does (s)")
+    rg.add_argument("--out", default="results", help="folder for the results (default: results/)")
+    rg.add_argument("--stop-time", type=_seconds, help="stop earlier than the scenario does (s, on the 1 ms grid); "
+                                                       "without --update it must not stop before the reference")
     rg.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
     rg.add_argument("--no-figures", action="store_true", help="draw no tube figures")
     rg.add_argument("--quiet", action="store_true", help="no progress bar")
