@@ -12,6 +12,7 @@ from . import regression_reference as refs
 from .columns import COLUMNS
 from .regression import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
 from .regression_reference import ReferenceError
+from .time_grid import tolerance
 
 WORST_SHOWN = 10
 
@@ -105,7 +106,7 @@ def regress(args, fly, scenario_loader):
         controller = args.controller or s.controller
         if reference is not None:
             end = float(reference[1][-1])
-            if s.stop_time < end - 1e-9:
+            if s.stop_time < end - tolerance(end):
                 raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
                                      f"stops at {s.stop_time:g} s")
             s.stop_time = end        # fly only as long as the reference

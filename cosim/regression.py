@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .time_grid import tolerance
+
 
 @dataclass(frozen=True)
 class Tube:
@@ -88,7 +90,7 @@ class Comparison:
 
     @property
     def covers(self):
-        return bool(self.run_end >= self.times[-1] - 1e-9)
+        return bool(self.run_end >= self.times[-1] - tolerance(self.times[-1]))
 
     @property
     def passed(self):
@@ -104,7 +106,7 @@ def compare(run_time, run, ref_time, ref, names, tubes):
     (ref_time, ref) in its tube. The run is read at the reference's times."""
     run_time, run = np.asarray(run_time, float), np.asarray(run, float)
     ref_time, ref = np.asarray(ref_time, float), np.asarray(ref, float)
-    inside = ref_time <= run_time[-1] + 1e-9
+    inside = ref_time <= run_time[-1] + tolerance(run_time[-1])
     got = np.full_like(ref, np.nan)
     for j in range(ref.shape[1]):
         got[inside, j] = np.interp(ref_time[inside], run_time, run[:, j])
