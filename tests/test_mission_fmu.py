@@ -102,3 +102,31 @@ def test_percent_escapes_in_the_resource_uri_are_decoded(fmus, tmp_path):
     with FmuInstance(fmus["mission"], unzip_dir=str(folder)) as m:
         m.initialize()
         assert m.get("q_r")[3] == pytest.approx(Mission(scenario.load("paper")).sample([0.0])[0][0][3])
+
+
+@pytest.mark.parametrize("form", ["file://localhost{}", "file:{}", "file://{}"])
+def test_every_file_uri_form_of_the_resources_loads_the_table(fmus, tmp_path, form):
+    """file://localhost/a/b, file:/a/b and file:///a/b name the same folder (RFC 8089): an
+    importer may pass any of them, and the table must be found from any working folder."""
+    import ctypes
+    import os
+    from fmu_errors import raw
+    folder = tmp_path / "unpacked"
+    extract(str(fmus["mission"]), str(folder))
+    uri = form.format((folder / "resources").as_posix())
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    cwd = os.getcwd()
+    os.chdir(elsewhere)    # a path that lost its leading slash would be looked up here
+    try:
+        with FmuInstance(fmus["mission"], unzip_dir=str(folder)) as m:
+            instantiate = raw(m, "fmi2Instantiate", restype=ctypes.c_void_p,
+                              argtypes=[ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p,
+                                        ctypes.c_void_p, ctypes.c_int, ctypes.c_int])
+            free = raw(m, "fmi2FreeInstance", restype=None, argtypes=[ctypes.c_void_p])
+            component = instantiate(b"uri-form", 1, m.model_description.guid.encode(), uri.encode(),
+                                    ctypes.byref(m._callbacks), 0, 0)
+            assert component is not None, f"{uri}: {m.messages[-1:]}"
+            free(component)
+    finally:
+        os.chdir(cwd)
