@@ -122,3 +122,16 @@ def test_stability_prints_delay_margins(capsys):
     assert code == 0
     assert "hinf" in out and "tolerates a command delay of 2 sample(s) (8 ms)" in out
     assert "winf" in out and "tolerates a command delay of 0 sample(s)" in out
+
+
+def test_the_baud_rate_stability_asks_for_makes_the_delay_the_law_tolerates(capsys):
+    """At the baud rate `stability` prints, a free-running link's nominal delay (both frames with
+    their start and stop bits, plus the computation) is the delay margin it printed."""
+    import re
+    from cosim.link import LinkSettings, SerialLink
+    assert main(["stability", "--controllers", "hinf"]) == 0
+    out = capsys.readouterr().out
+    margin_ms = float(re.search(r"tolerates a command delay of \d+ sample\(s\) \(([\d.]+) ms\)", out).group(1))
+    baud = float(re.search(r"needs at least ([\d,]+) baud", out).group(1).replace(",", ""))
+    delay = SerialLink(LinkSettings(mode="free-running", baud=baud)).nominal_delay()
+    assert delay == pytest.approx(margin_ms * 1e-3, abs=1e-6)      # the printed baud is rounded to 1

@@ -72,8 +72,9 @@ def test_lock_step_the_plant_integrates_sample_k_command_over_k_to_k_plus_1(fmus
 
 
 # baud, computation (s): d ticks of 1 ms, each with at least 0.25 ms to spare for the bytes
-# that escaping adds (10.85 us each at 921600 baud, 43.4 us at 230400)
-FREE_RUNNING = [(2_000_000.0, 0.0002, 1), (921_600.0, 0.0013, 3), (230_400.0, 0.0017, 7)]
+# that escaping adds (10.85 us each at 921600 baud, 43.4 us at 230400). d = 4 is one whole
+# sample at Ts = 4 ms: each command arrives exactly at the next sampling instant.
+FREE_RUNNING = [(2_000_000.0, 0.0002, 1), (921_600.0, 0.0013, 3), (921_600.0, 0.0025, 4), (230_400.0, 0.0017, 7)]
 
 
 @pytest.mark.parametrize("baud, compute_time, d", FREE_RUNNING)
