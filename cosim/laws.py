@@ -53,3 +53,15 @@ def sample_function(name, law, n_tuning):
     gamma = computed_torque(x["q"], x["qd"], a, x["p"])
     return ca.Function(name, {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS, SAMPLE_OUTPUTS,
                        {"cse": True})
+
+
+def sample_forward(sample):
+    """The forward-mode derivative of a law's sample function, generated beside it: inputs the
+    sample's inputs, its outputs (out_<name>) and one seed per input (fwd_<name>), outputs one
+    sensitivity per output (fwd_<name>). fmi2GetDirectionalDerivative hands the FMU one seed on
+    the knowns (the inputs) per call and asks for J * seed on the unknowns (the outputs): importers
+    build a Jacobian a column per call, with a unit seed on one input and every output requested.
+    One forward sweep gives exactly that column for all outputs at a few times the cost of the
+    law; reverse mode would need one sweep per requested output (14 for Gamma and e), and the full
+    Jacobian (39 columns) per call would be 39 columns' work for the one asked for."""
+    return sample.forward(1)

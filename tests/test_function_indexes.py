@@ -62,7 +62,20 @@ def test_a_sample_function_lacking_an_input_the_core_sets_is_a_build_error(monke
 def test_the_core_passes_exactly_the_laws_signature():
     core = (ROOT / "fmu/common/sampled_controller.c").read_text()
     assert tuple(re.findall(r"s->arg\[SAMPLE_IN_(\w+)\]", core)) == laws.SAMPLE_INPUTS
-    assert tuple(re.findall(r"s->res\[SAMPLE_OUT_(\w+)\]", core)) == laws.SAMPLE_OUTPUTS
+    # compute_sample and directional_derivative each set the three results
+    assert tuple(re.findall(r"s->res\[SAMPLE_OUT_(\w+)\]", core)) == laws.SAMPLE_OUTPUTS * 2
+
+
+def test_the_core_passes_the_forward_derivative_every_argument_it_adds():
+    """The forward derivative's own arguments (nominal outputs and seeds) are each set once; its
+    first inputs are the sample's, set by set_sample_inputs (a STATIC_CHECK holds the indexes)."""
+    from cosim import hinf
+    forward = laws.sample_forward(hinf.sample())
+    core = (ROOT / "fmu/common/sampled_controller.c").read_text()
+    added = [n for n in forward.name_in() if n not in laws.SAMPLE_INPUTS]
+    assert forward.name_in()[:len(laws.SAMPLE_INPUTS)] == list(laws.SAMPLE_INPUTS)
+    assert re.findall(r"s->arg\[SAMPLE_FWD_IN_(\w+)\]", core) == added
+    assert re.findall(r"s->res\[SAMPLE_FWD_OUT_(\w+)\]", core) == forward.name_out()
 
 
 def test_no_hand_written_argument_position():

@@ -24,7 +24,7 @@ from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
 from .file_lock import exclusive, lock_file_for
-from .function_indexes import function_index_macros
+from .function_indexes import function_index_macros, generated_functions
 from .model_description import model_description
 from .platforms import HOST, PLATFORMS, available, compiler_version
 from .source_closure import python_sources
@@ -131,7 +131,7 @@ def made_by_uam_cosim(path):
 def _generate_c(definition, out_dir):
     """Generate the model's functions into out_dir; the #define lines the hand-written C
     needs for them (buffer sizes, argument indexes), or [] for a model without any."""
-    functions = definition.functions()
+    functions = generated_functions(definition)
     if not functions:
         return []
     # CasADi's helpers (sq, fmax, casadi_version, ...) are global: a per-model prefix keeps the

@@ -4,8 +4,10 @@ Function cannot disagree on which pointer goes where).
 
 A function `f` gets F_IN_<input>, F_N_IN, F_OUT_<output>, F_N_OUT (F = f upper-cased). The
 law's sample function, the one the definition names SAMPLE_FUNCTION, gets the names the shared
-controller core uses whatever the law: SAMPLE_FUNCTION (the C function), SAMPLE_IN_*, SAMPLE_OUT_*."""
-from ..laws import SAMPLE_INPUTS, SAMPLE_OUTPUTS
+controller core uses whatever the law: SAMPLE_FUNCTION (the C function), SAMPLE_IN_*, SAMPLE_OUT_*;
+its forward derivative, which the build generates beside it (generated_functions), gets
+SAMPLE_FWD_FUNCTION, SAMPLE_FWD_IN_*, SAMPLE_FWD_OUT_* (fmi2GetDirectionalDerivative's)."""
+from ..laws import SAMPLE_INPUTS, SAMPLE_OUTPUTS, sample_forward
 from .c_tables import c_name
 from .definitions import BuildError
 
@@ -30,6 +32,21 @@ def _index_lines(prefix, f):
     return lines
 
 
+def provides_directional_derivative(definition):
+    """A sampled controller answers fmi2GetDirectionalDerivative (fmu/common/sampled_controller.c)
+    from its sample function's forward derivative; the other FMUs do not."""
+    return getattr(definition, "SAMPLE_FUNCTION", None) is not None
+
+
+def generated_functions(definition):
+    """The definition's functions, and the forward derivative of its sample function generated
+    from that very Function (so the derivative and the law cannot disagree)."""
+    functions = list(definition.functions())
+    if provides_directional_derivative(definition):
+        functions += [sample_forward(f) for f in functions if f.name() == definition.SAMPLE_FUNCTION]
+    return functions
+
+
 def function_index_macros(definition, functions):
     """#define lines for the generated header; BuildError if the sample function named by the
     definition is missing or does not have the core's signature."""
@@ -44,6 +61,9 @@ def function_index_macros(definition, functions):
             _check_sample_signature(definition.IDENTIFIER, f)
             lines.append(f"#define SAMPLE_FUNCTION {sample_name}")
             lines += _index_lines("SAMPLE", f)
+        elif sample_name is not None and f.name() == f"fwd1_{sample_name}":
+            lines.append(f"#define SAMPLE_FWD_FUNCTION {f.name()}")
+            lines += _index_lines("SAMPLE_FWD", f)
         else:
             lines += _index_lines(c_name(f.name()).upper(), f)
     return lines

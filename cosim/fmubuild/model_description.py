@@ -2,6 +2,7 @@
 import uuid
 from xml.sax.saxutils import quoteattr
 
+from .function_indexes import provides_directional_derivative
 from .variables import UNITS, expand
 
 SOURCE_NAMESPACE = uuid.UUID("6f1d2b4e-0c1a-4d6e-9a55-2b7c9f6e8a10")
@@ -51,8 +52,9 @@ def model_description(definition, source_files, generation_tool):
             outputs.append(f'      <Unknown index="{s.index}" dependencies="{" ".join(map(str, deps))}"/>')
         if s.var.causality in ("output", "calculatedParameter"):
             initial.append(f'      <Unknown index="{s.index}"/>')
+    derivatives = "true" if provides_directional_derivative(definition) else "false"
     sources = "\n".join(f'        <File name="{f}"/>' for f in source_files)
-    body = f"""  <CoSimulation modelIdentifier="{definition.IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="false" providesDirectionalDerivative="false" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false">
+    body = f"""  <CoSimulation modelIdentifier="{definition.IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="false" providesDirectionalDerivative="{derivatives}" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false">
     <SourceFiles>
 {sources}
     </SourceFiles>

@@ -428,7 +428,27 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     return finish(inst, fmu_state_deserialize(inst, serializedState, size, FMUstate));
 }
 
-/* ---- capabilities this FMU does not have ------------------------------------------- */
+/* ---- directional derivatives ------------------------------------------------------ */
+
+/* 1 if every value reference is a Real variable of this causality; else logs which is not. */
+static int all_of_causality(ModelInstance *inst, const char *fn, const char *argument,
+                            const fmi2ValueReference vr[], size_t n, Causality causality,
+                            const char *what)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= model_info.n_real) {
+            log_error(inst, "%s: %s[%llu] = %u is not a Real variable", fn, argument,
+                      (unsigned long long)i, vr[i]);
+            return 0;
+        }
+        if (model_info.reals[vr[i]].causality != causality) {
+            log_error(inst, "%s: %s[%llu] = %u (%s) is not %s", fn, argument,
+                      (unsigned long long)i, vr[i], model_info.reals[vr[i]].name, what);
+            return 0;
+        }
+    }
+    return 1;
+}
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
@@ -436,12 +456,44 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         fmi2Real dvUnknown[])
 {
     BEGIN("fmi2GetDirectionalDerivative", MASK_GET);
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown;
-    (void)dvKnown; (void)dvUnknown;
-    log_error(inst, "fmi2GetDirectionalDerivative: not provided "
-                    "(providesDirectionalDerivative is false)");
-    return finish(inst, fmi2Error);
+    if (!model_info.directional_derivative) {
+        log_error(inst, "fmi2GetDirectionalDerivative: not provided "
+                        "(providesDirectionalDerivative is false)");
+        return finish(inst, fmi2Error);
+    }
+    ASSERT_ARRAY(vUnknown_ref, nUnknown, dvUnknown);
+    ASSERT_ARRAY(vKnown_ref, nKnown, dvKnown);
+    /* The knowns are distinct inputs, so there can be no more of them than Real variables: a
+       larger count is a count that does not match its arrays (checked before reading them). */
+    if (nKnown > model_info.n_real) {
+        log_error(inst, "%s: nKnown = %llu exceeds the %llu Real variables", fn,
+                  (unsigned long long)nKnown, (unsigned long long)model_info.n_real);
+        return finish(inst, fmi2Error);
+    }
+    if (!all_of_causality(inst, fn, "vUnknown_ref", vUnknown_ref, nUnknown, CAUSALITY_OUTPUT,
+                          "an output") ||
+        !all_of_causality(inst, fn, "vKnown_ref", vKnown_ref, nKnown, CAUSALITY_INPUT, "an input"))
+        return finish(inst, fmi2Error);
+    for (size_t i = 0; i < nKnown; i++) {
+        if (!isfinite(dvKnown[i])) {
+            log_error(inst, "%s: dvKnown[%llu] = %g (seed of %s) is not a finite number", fn,
+                      (unsigned long long)i, dvKnown[i], model_info.reals[vKnown_ref[i]].name);
+            return finish(inst, fmi2Error);
+        }
+        for (size_t j = 0; j < i; j++) {
+            if (vKnown_ref[j] == vKnown_ref[i]) {
+                log_error(inst, "%s: vKnown_ref lists %s twice (indexes %llu and %llu): its seed "
+                                "is ambiguous", fn, model_info.reals[vKnown_ref[i]].name,
+                          (unsigned long long)j, (unsigned long long)i);
+                return finish(inst, fmi2Error);
+            }
+        }
+    }
+    return finish(inst, model_info.directional_derivative(inst, vUnknown_ref, nUnknown, vKnown_ref,
+                                                          nKnown, dvKnown, dvUnknown));
 }
+
+/* ---- capabilities this FMU does not have ------------------------------------------- */
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
                                        size_t nvr, const fmi2Integer order[],

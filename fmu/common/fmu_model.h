@@ -92,6 +92,13 @@ typedef struct {
        inst->model_data (fmi2Error refuses the instantiation), and release it. */
     fmi2Status (*load_resources)(ModelInstance *inst, const char *resource_location);
     void (*free_resources)(ModelInstance *inst);
+    /* Optional (NULL: providesDirectionalDerivative="false"): derivative[i] = sum over j of
+       d unknown[i] / d known[j] * seed[j]. The wrapper has checked the state, the pointers,
+       that each unknown is an output and each known an input, and that no known is listed
+       twice; seed and derivative may be the same array (read every seed before writing). */
+    fmi2Status (*directional_derivative)(ModelInstance *inst, const fmi2ValueReference unknown[],
+                                         size_t n_unknown, const fmi2ValueReference known[],
+                                         size_t n_known, const double seed[], double derivative[]);
 } ModelInfo;
 
 extern const ModelInfo model_info;

@@ -7,6 +7,9 @@
 /* compute_sample sets these many arguments and results (the build checks their names). */
 STATIC_CHECK(sample_inputs_all_set, SAMPLE_N_IN == 11);
 STATIC_CHECK(sample_outputs_all_set, SAMPLE_N_OUT == 3);
+/* directional_derivative sets these many arguments and results of the forward derivative. */
+STATIC_CHECK(forward_inputs_all_set, SAMPLE_FWD_N_IN == 25);
+STATIC_CHECK(forward_outputs_all_set, SAMPLE_FWD_N_OUT == 3);
 
 static double sample_time(const ModelInstance *inst, double k)
 {
@@ -20,13 +23,20 @@ static int sample_due(const ModelInstance *inst)
            time_tolerance(inst->time);
 }
 
-static fmi2Status compute_sample(ModelInstance *inst, const char *function)
+/* The sample function's inputs, as the next uncommitted sample reads them: the current
+   inputs, and the integral state and error of the last committed sample (*first: none yet).
+   The forward derivative takes the same inputs, at the same indexes (the build checks it). */
+STATIC_CHECK(forward_takes_the_sample_inputs_first,
+             SAMPLE_FWD_IN_q == SAMPLE_IN_q && SAMPLE_FWD_IN_qd == SAMPLE_IN_qd &&
+             SAMPLE_FWD_IN_q_r == SAMPLE_IN_q_r && SAMPLE_FWD_IN_qd_r == SAMPLE_IN_qd_r &&
+             SAMPLE_FWD_IN_qdd_r == SAMPLE_IN_qdd_r && SAMPLE_FWD_IN_int_prev == SAMPLE_IN_int_prev &&
+             SAMPLE_FWD_IN_e_prev == SAMPLE_IN_e_prev && SAMPLE_FWD_IN_first == SAMPLE_IN_first &&
+             SAMPLE_FWD_IN_Ts == SAMPLE_IN_Ts && SAMPLE_FWD_IN_p == SAMPLE_IN_p &&
+             SAMPLE_FWD_IN_tuning == SAMPLE_IN_tuning);
+
+static void set_sample_inputs(ModelInstance *inst, Scratch *s, double *first)
 {
-    Scratch *s = inst->scratch;
-    double first = inst->internal[CTRL_N_SAMPLES] == 0 ? 1.0 : 0.0;
-    double gamma[N_Gamma], e[N_e];
-    /* Inputs are checked when set; this guards a state restored from elsewhere. */
-    if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
+    *first = inst->internal[CTRL_N_SAMPLES] == 0 ? 1.0 : 0.0;
     s->arg[SAMPLE_IN_q] = &inst->r[VR_q];
     s->arg[SAMPLE_IN_qd] = &inst->r[VR_qd];
     s->arg[SAMPLE_IN_q_r] = &inst->r[VR_q_r];
@@ -34,10 +44,20 @@ static fmi2Status compute_sample(ModelInstance *inst, const char *function)
     s->arg[SAMPLE_IN_qdd_r] = &inst->r[VR_qdd_r];
     s->arg[SAMPLE_IN_int_prev] = &inst->internal[CTRL_INT];
     s->arg[SAMPLE_IN_e_prev] = &inst->internal[CTRL_E_PREV];
-    s->arg[SAMPLE_IN_first] = &first;
+    s->arg[SAMPLE_IN_first] = first;
     s->arg[SAMPLE_IN_Ts] = &inst->r[VR_Ts];
     s->arg[SAMPLE_IN_p] = &inst->r[VR_m_q];
     s->arg[SAMPLE_IN_tuning] = &inst->r[controller_law.tuning_vr];
+}
+
+static fmi2Status compute_sample(ModelInstance *inst, const char *function)
+{
+    Scratch *s = inst->scratch;
+    double first;
+    double gamma[N_Gamma], e[N_e];
+    /* Inputs are checked when set; this guards a state restored from elsewhere. */
+    if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
+    set_sample_inputs(inst, s, &first);
     s->res[SAMPLE_OUT_Gamma] = gamma;
     s->res[SAMPLE_OUT_e] = e;
     s->res[SAMPLE_OUT_int] = &inst->internal[CTRL_INT_NEXT];
@@ -68,6 +88,91 @@ static fmi2Status update_outputs(ModelInstance *inst)
         if (status > fmi2Warning) return status;
     }
     return sample_due(inst) ? compute_sample(inst, "fmi2GetReal") : fmi2OK;
+}
+
+/* fmi2GetDirectionalDerivative: the derivative of the command of the next uncommitted sample
+   (the one at the current time if it is a sample instant, else the next one) with respect to
+   the inputs held until it, at the current inputs and the integral state it will start from
+   (docs/interfaces.md#directional-derivatives). At a sample instant that is the derivative of
+   Gamma and e as fmi2GetReal returns them; between samples the held outputs do not move with
+   the inputs, and this is the feedthrough they will have at the next sample. The integral is
+   part of it: int_k = int_{k-1} + Ts/2 (e_k + e_{k-1}) moves with q and q_r (from the second
+   sample on; the first sample's integral is 0).
+
+   One forward sweep of the generated fwd1_<law>_sample per call: see cosim.laws.sample_forward
+   for why forward mode. Its nominal outputs are computed first (the sweep may read them). */
+/* Is vr one of the n variables from first on? (Unsigned: a vr below first wraps to a large value.) */
+static int in_block(fmi2ValueReference vr, fmi2ValueReference first, fmi2ValueReference n)
+{
+    return (fmi2ValueReference)(vr - first) < n;
+}
+
+static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueReference unknown[],
+                                         size_t n_unknown, const fmi2ValueReference known[],
+                                         size_t n_known, const double seed[], double derivative[])
+{
+    const char *function = "fmi2GetDirectionalDerivative";
+    Scratch *s = inst->scratch;
+    double first, d_inputs[N_MEASURED] = {0};
+    double gamma[N_Gamma], e[N_e], integral[N_e], d_gamma[N_Gamma], d_e[N_e];
+    for (size_t j = 0; j < n_known; j++) {   /* every seed is read before a result is written */
+        if (!in_block(known[j], VR_q, N_MEASURED)) {
+            log_error(inst, "%s: %s is not one of the law's inputs q, qd, q_r, qd_r, qdd_r",
+                      function, model_info.reals[known[j]].name);
+            return fmi2Error;
+        }
+        d_inputs[known[j] - VR_q] = seed[j];
+    }
+    for (size_t i = 0; i < n_unknown; i++) {
+        if (!in_block(unknown[i], VR_Gamma, N_Gamma) && !in_block(unknown[i], VR_e, N_e)) {
+            log_error(inst, "%s: %s is not one of the law's outputs Gamma, e", function,
+                      model_info.reals[unknown[i]].name);
+            return fmi2Error;
+        }
+    }
+    if (inst->state == STATE_INITIALIZATION) {   /* the calculated parameters, as fmi2GetReal */
+        fmi2Status status = controller_law.prepare(inst, function);
+        if (status > fmi2Warning) return status;
+    }
+    if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
+    set_sample_inputs(inst, s, &first);
+    s->res[SAMPLE_OUT_Gamma] = gamma;
+    s->res[SAMPLE_OUT_e] = e;
+    s->res[SAMPLE_OUT_int] = integral;
+    controller_law.sample(s->arg, s->res, s->iw, s->w, 0);
+    /* The sample's inputs stay where set_sample_inputs put them (the same indexes). */
+    s->arg[SAMPLE_FWD_IN_out_Gamma] = gamma;
+    s->arg[SAMPLE_FWD_IN_out_e] = e;
+    s->arg[SAMPLE_FWD_IN_out_int] = integral;
+    s->arg[SAMPLE_FWD_IN_fwd_q] = &d_inputs[0];
+    s->arg[SAMPLE_FWD_IN_fwd_qd] = &d_inputs[N_q];
+    s->arg[SAMPLE_FWD_IN_fwd_q_r] = &d_inputs[N_q + N_qd];
+    s->arg[SAMPLE_FWD_IN_fwd_qd_r] = &d_inputs[N_q + N_qd + N_q_r];
+    s->arg[SAMPLE_FWD_IN_fwd_qdd_r] = &d_inputs[N_q + N_qd + N_q_r + N_qd_r];
+    /* NULL seeds are zero (CasADi's convention): the state, Ts, parameters and tuning are
+       not knowns. A NULL result is not computed. */
+    s->arg[SAMPLE_FWD_IN_fwd_int_prev] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_e_prev] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_first] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_Ts] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_p] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_tuning] = NULL;
+    s->res[SAMPLE_FWD_OUT_fwd_Gamma] = d_gamma;
+    s->res[SAMPLE_FWD_OUT_fwd_e] = d_e;
+    s->res[SAMPLE_FWD_OUT_fwd_int] = NULL;
+    SAMPLE_FWD_FUNCTION(s->arg, s->res, s->iw, s->w, 0);
+    for (int i = 0; i < N_Gamma; i++) {
+        if (!isfinite(gamma[i]) || !isfinite(d_gamma[i])) {
+            log_error(inst, "%s: the law gave %s = %g, derivative %g at t = %.17g (singular model "
+                            "or state)", function, model_info.reals[VR_Gamma + i].name, gamma[i],
+                      d_gamma[i], inst->time);
+            return fmi2Error;
+        }
+    }
+    for (size_t i = 0; i < n_unknown; i++)
+        derivative[i] = in_block(unknown[i], VR_Gamma, N_Gamma) ? d_gamma[unknown[i] - VR_Gamma]
+                                                                 : d_e[unknown[i] - VR_e];
+    return fmi2OK;
 }
 
 /* A step may cross sample instants (FMI allows any step; the Compliance Checker's default is
@@ -131,4 +236,5 @@ const ModelInfo model_info = {
     .initialize = initialize,
     .update_outputs = update_outputs,
     .do_step = do_step,
+    .directional_derivative = directional_derivative,
 };
