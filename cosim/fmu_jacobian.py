@@ -32,21 +32,43 @@ class DirectionalJacobian:
         return J
 
 
+class CentralDifferenceJacobian:
+    """d outputs / d inputs by central differences through fmi2SetReal / fmi2GetReal, one input
+    at a time by steps[j], with pre-allocated buffers (so a timing measures the FMU, not
+    Python); the inputs are left as they were."""
+
+    def __init__(self, instance, unknowns, knowns, steps):
+        self.instance = instance
+        self.get_vr = (fmi2ValueReference * len(unknowns))(*[instance.variable(n).valueReference for n in unknowns])
+        self.knowns = [(fmi2ValueReference * 1)(instance.variable(n).valueReference) for n in knowns]
+        self.steps = np.asarray(steps, dtype=float)
+        self.value = (fmi2Real * 1)()
+        self.plus, self.minus = (fmi2Real * len(unknowns))(), (fmi2Real * len(unknowns))()
+        self.shape = (len(unknowns), len(knowns))
+        self._set, self._get = instance.slave.fmi2SetReal, instance.slave.fmi2GetReal
+
+    def __call__(self):
+        """(J, F): F[i, j] = max(|f_i(x + h_j)|, |f_i(x - h_j)|)."""
+        c, n = self.instance.component, self.shape[0]
+        J, F = np.empty(self.shape), np.empty(self.shape)
+        for j, vr in enumerate(self.knowns):
+            self._get(c, vr, 1, self.value)
+            x = self.value[0]
+            up, down = x + self.steps[j], x - self.steps[j]     # the step as stored, not as intended
+            self.value[0] = up
+            self._set(c, vr, 1, self.value)
+            self._get(c, self.get_vr, n, self.plus)
+            self.value[0] = down
+            self._set(c, vr, 1, self.value)
+            self._get(c, self.get_vr, n, self.minus)
+            self.value[0] = x
+            self._set(c, vr, 1, self.value)
+            plus, minus = np.ctypeslib.as_array(self.plus), np.ctypeslib.as_array(self.minus)
+            J[:, j] = (plus - minus) / (up - down)
+            F[:, j] = np.maximum(np.abs(plus), np.abs(minus))
+        return J, F
+
+
 def finite_difference_jacobian(instance, unknowns, knowns, steps):
-    """Central differences of the outputs, one input at a time by steps[j]; the inputs are left
-    as they were. Returns (J, F): F[i, j] = max(|f_i(x + h_j)|, |f_i(x - h_j)|), the size the
-    rounding error of each difference scales with."""
-    get = [instance.variable(n).valueReference for n in unknowns]
-    J, F = np.empty((len(unknowns), len(knowns))), np.empty((len(unknowns), len(knowns)))
-    for j, name in enumerate(knowns):
-        vr = [instance.variable(name).valueReference]
-        x = instance.slave.getReal(vr)[0]
-        up, down = x + steps[j], x - steps[j]     # the step as stored, not as intended
-        instance.slave.setReal(vr, [up])
-        plus = np.array(instance.slave.getReal(get))
-        instance.slave.setReal(vr, [down])
-        minus = np.array(instance.slave.getReal(get))
-        instance.slave.setReal(vr, [x])
-        J[:, j] = (plus - minus) / (up - down)
-        F[:, j] = np.maximum(np.abs(plus), np.abs(minus))
-    return J, F
+    """CentralDifferenceJacobian, once."""
+    return CentralDifferenceJacobian(instance, unknowns, knowns, steps)()
