@@ -47,9 +47,10 @@ def test_hover_feedthrough_is_the_linearized_law(fmus, law):
 
 
 @pytest.mark.parametrize("law", ["hinf", "winf"])
-def test_outputs_dependencies_cover_every_nonzero_derivative(fmus, law):
-    """Each output's nonzero derivatives (at a generic point, after a sample so the integral
-    counts) are wrt inputs its <Unknown dependencies> lists; and Gamma's list is not empty."""
+def test_outputs_dependencies_are_the_nonzero_derivatives(fmus, law):
+    """Each output's <Unknown dependencies> are exactly the inputs its derivative is nonzero
+    for (at a generic point, after a sample so that the integral counts): Gamma on all 39,
+    e[i] on q_c[i] and q_r[i] alone."""
     rng = np.random.default_rng(3)
     with FmuInstance(fmus[law]) as ctrl:
         md = ctrl.model_description
@@ -64,5 +65,10 @@ def test_outputs_dependencies_cover_every_nonzero_derivative(fmus, law):
         J = DirectionalJacobian(ctrl, outputs, inputs)()
     for i, out in enumerate(outputs):
         used = {inputs[j] for j in np.nonzero(J[i])[0]}
-        assert used <= declared[out], (out, used - declared[out])
-        assert used, out
+        assert used == declared[out], (out, used ^ declared[out])
+
+
+def test_the_controlled_coordinates_named_in_the_dependencies_are_the_models():
+    from cosim import model
+    from cosim.fmubuild.controller_variables import CONTROLLED_Q
+    assert CONTROLLED_Q == [f"q[{k + 1}]" for k in model.CONTROLLED]

@@ -4,6 +4,9 @@ from .model_parameters import (GAMMA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNIT
 from .variables import Variable
 
 MEASURED = ["q", "qd", "q_r", "qd_r", "qdd_r"]
+# q_c, the controlled coordinates psi, x, y, z, b1, b2, b3 (cosim.model.CONTROLLED, which needs
+# CasADi to import): e[i] = q_c[i] - q_r[i] depends on these two inputs alone.
+CONTROLLED_Q = [f"q[{k}]" for k in range(3, 10)]
 
 
 def controller_io_variables():
@@ -19,7 +22,8 @@ def controller_io_variables():
         Variable("Gamma", "output", "discrete", "control input held between samples: f1..f4, tau1..tau3",
                  unit=GAMMA_UNITS, size=7, depends_on=MEASURED),
         Variable("e", "output", "discrete", "tracking error q_c - q_cr at the last sample (yaw wrapped)",
-                 unit=QC_UNITS, size=7, depends_on=["q", "q_r"]),
+                 unit=QC_UNITS, size=7,
+                 element_depends_on=[[q_c, f"q_r[{i + 1}]"] for i, q_c in enumerate(CONTROLLED_Q)]),
         Variable("Ts", "parameter", "fixed", "sampling period; a whole multiple of the communication step",
                  start=[0.004], unit="s", positive=True),
         *model_parameter_variables(),

@@ -47,6 +47,8 @@ def model_description(definition, source_files, generation_tool):
     for s in scalars:
         if s.var.causality == "output":
             deps = []
+            if s.var.element_depends_on is not None:
+                deps = [index_of[n] for n in s.var.element_depends_on[s.element]]
             for d in s.var.depends_on:
                 deps += [index_of[n] for n in _element_names_of(definition, d)]
             outputs.append(f'      <Unknown index="{s.index}" dependencies="{" ".join(map(str, deps))}"/>')

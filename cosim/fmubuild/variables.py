@@ -40,6 +40,8 @@ class Variable:
     min: float = -math.inf
     max: float = math.inf
     depends_on: list = field(default_factory=list)  # inputs an output depends on directly
+    # Or, where each element depends on its own few: one list of input element names per element.
+    element_depends_on: list = None
 
     def element_names(self):
         if self.size == 1 and not self.name.endswith("]"):

@@ -214,6 +214,40 @@ static void targeted_mission(const Target *t)
     }
 }
 
+/* fmi2GetDirectionalDerivative on a controller: q[1] is its first input (value reference 0) and
+   Gamma[1] its first output, after the 39 inputs (cosim/fmubuild/controller_variables.py). */
+#define CTRL_VR_Q1 0u
+#define CTRL_VR_GAMMA1 39u
+
+static void targeted_derivatives(const Target *t, fmi2Component c)
+{
+    const FmuApi *f = t->api;
+    fmi2ValueReference unknown[2] = {CTRL_VR_GAMMA1, CTRL_VR_GAMMA1 + 1}, known[2] = {CTRL_VR_Q1, CTRL_VR_Q1};
+    double both[2] = {1.0, 0.0}, seed[2] = {1.0, 1.0}, out[2] = {0.0, 0.0}, nan = NAN;
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, known, 1, both, both), "dd aliased") ==
+               fmi2OK, "seed and result may be one array");
+    expect(check(f->GetDirectionalDerivative(c, NULL, 0, NULL, 0, NULL, NULL), "dd empty") == fmi2OK,
+           "no unknowns, no knowns");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, known, SIZE_MAX, seed, out), "dd huge") ==
+               fmi2Error, "more knowns than variables refused before reading them");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->SetupExperiment(c, 0, 0, 0.0, 0, 0), "fmi2SetupExperiment");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, known, 1, seed, out), "dd instantiated") ==
+               fmi2Error, "refused before initialization");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, known, 2, seed, out), "dd twice") ==
+               fmi2Error, "a known listed twice refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, known, 1, &nan, out), "dd NaN") ==
+               fmi2Error, "a NaN seed refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    expect(check(f->GetDirectionalDerivative(c, known, 1, unknown, 1, seed, out), "dd swapped") ==
+               fmi2Error, "an input as unknown refused");
+}
+
 static void targeted_controller(const Target *t)
 {
     fmi2Component c = ready(t);
@@ -222,6 +256,7 @@ static void targeted_controller(const Target *t)
            "a step spanning samples");
     expect(check(t->api->DoStep(c, 0.02, 0.006, 1), "step ending between samples") == fmi2OK,
            "a step ending between samples");
+    targeted_derivatives(t, c);
     t->api->FreeInstance(c);
 }
 
