@@ -63,5 +63,11 @@ def sample_forward(sample):
     build a Jacobian a column per call, with a unit seed on one input and every output requested.
     One forward sweep gives exactly that column for all outputs at a few times the cost of the
     law; reverse mode would need one sweep per requested output (14 for Gamma and e), and the full
-    Jacobian (39 columns) per call would be 39 columns' work for the one asked for."""
-    return sample.forward(1)
+    Jacobian (39 columns) per call would be 39 columns' work for the one asked for.
+
+    Named <sample>_fwd, so that it carries the FMU's identifier like every global symbol of the
+    FMU's sources (CasADi's own name for it, fwd1_<sample>, would not)."""
+    forward = sample.forward(1)
+    args = forward.sx_in()
+    return ca.Function(f"{sample.name()}_fwd", args, forward.call(args), forward.name_in(), forward.name_out(),
+                       {"cse": True})

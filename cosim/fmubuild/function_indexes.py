@@ -61,7 +61,7 @@ def function_index_macros(definition, functions):
             _check_sample_signature(definition.IDENTIFIER, f)
             lines.append(f"#define SAMPLE_FUNCTION {sample_name}")
             lines += _index_lines("SAMPLE", f)
-        elif sample_name is not None and f.name() == f"fwd1_{sample_name}":
+        elif sample_name is not None and f.name() == f"{sample_name}_fwd":
             lines.append(f"#define SAMPLE_FWD_FUNCTION {f.name()}")
             lines += _index_lines("SAMPLE_FWD", f)
         else:

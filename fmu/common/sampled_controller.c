@@ -99,7 +99,7 @@ static fmi2Status update_outputs(ModelInstance *inst)
    part of it: int_k = int_{k-1} + Ts/2 (e_k + e_{k-1}) moves with q and q_r (from the second
    sample on; the first sample's integral is 0).
 
-   One forward sweep of the generated fwd1_<law>_sample per call: see cosim.laws.sample_forward
+   One forward sweep of the generated <law>_sample_fwd per call: see cosim.laws.sample_forward
    for why forward mode. Its nominal outputs are computed first (the sweep may read them). */
 /* Is vr one of the n variables from first on? (Unsigned: a vr below first wraps to a large value.) */
 static int in_block(fmi2ValueReference vr, fmi2ValueReference first, fmi2ValueReference n)
