@@ -5,6 +5,7 @@ compilers are installed: platforms.py), and zip a binary + source FMU.
 Every build works in a private temporary folder, holds a lock on its target, and puts only
 the finished archive in place (one rename), so a reader sees the old FMU or the new one,
 never a half-built tree, and nothing but the archive is ever written next to it."""
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 import hashlib
 import os
@@ -160,17 +161,31 @@ def _keep_generated_internal(generated_c):
     generated_c.write_text(INTERNAL_GENERATED + generated_c.read_text())
 
 
-def _compile(platform, sources_dir, own_sources, generated_sources, binary, obj_dir):
-    objects = []
-    obj_dir.mkdir()
-    for src, flags in [(s, OWN_CFLAGS) for s in own_sources] + [(s, GENERATED_CFLAGS) for s in generated_sources]:
-        obj = obj_dir / (Path(src).stem + ".o")
-        cmd = [platform.compiler, "-c", "-O2", "-std=c99", *platform.compile_flags, *flags,
-               f"-I{sources_dir}", f"-I{FMI_HEADERS}", str(sources_dir / src), "-o", str(obj)]
-        _run(cmd)
-        objects.append(str(obj))
-    binary.parent.mkdir(parents=True)
-    _run([platform.compiler, "-o", str(binary), *objects, *platform.link_flags])
+def _compile(platforms, sources_dir, own_sources, generated_sources, binaries, obj_dir):
+    """Every platform's objects, compiled side by side on the machine's cores (the generated
+    C, which takes longest, first), then each platform's binary linked. binaries: {platform: path}."""
+    jobs, objects = [], {}
+    for platform in platforms:
+        folder = obj_dir / platform.folder
+        folder.mkdir()
+        objects[platform] = []
+        for src, flags in [(s, GENERATED_CFLAGS) for s in generated_sources] + [(s, OWN_CFLAGS) for s in own_sources]:
+            obj = folder / (Path(src).stem + ".o")
+            jobs.append((src in generated_sources, [platform.compiler, "-c", "-O2", "-std=c99", *platform.compile_flags,
+                                                    *flags, f"-I{sources_dir}", f"-I{FMI_HEADERS}",
+                                                    str(sources_dir / src), "-o", str(obj)]))
+            objects[platform].append(str(obj))
+    jobs.sort(key=lambda job: not job[0])
+    with ThreadPoolExecutor(max_workers=_cores()) as pool:
+        for done in [pool.submit(_run, cmd) for _, cmd in jobs]:
+            done.result()                    # the first failure, as a BuildError
+    for platform in platforms:
+        binaries[platform].parent.mkdir(parents=True)
+        _run([platform.compiler, "-o", str(binaries[platform]), *objects[platform], *platform.link_flags])
+
+
+def _cores():
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _run(cmd):
@@ -223,9 +238,8 @@ def _build_tree(definition, work, obj_dir, platforms):
     (sources / "time_grid.h").write_text(time_grid.c_header())
     (work / "modelDescription.xml").write_text(xml)
     obj_dir.mkdir()
-    for p in platforms:
-        binary = work / "binaries" / p.folder / f"{definition.IDENTIFIER}{p.suffix}"
-        _compile(p, sources, own, generated, binary, obj_dir / p.folder)
+    binaries = {p: work / "binaries" / p.folder / f"{definition.IDENTIFIER}{p.suffix}" for p in platforms}
+    _compile(platforms, sources, own, generated, binaries, obj_dir)
 
 
 def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
