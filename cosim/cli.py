@@ -372,26 +372,17 @@ def cmd_stability_map(args):
     return EXIT_OK
 
 
-def _workers(text):
-    """argparse type: a positive number of workers."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of workers, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
-    return value
-
-
-def _samples(text):
-    """argparse type: a positive whole number of samples."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of samples, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
-    return value
+def _at_least_one(what):
+    """argparse type: a whole number of `what`, at least 1."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number of {what}, got {text!r}") from None
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+        return value
+    return parse
 
 
 def cmd_build(args):
@@ -575,7 +566,7 @@ def parser():
                     help="fly only the runs missing from FOLDER, an earlier folder of this same campaign")
     cp.add_argument("--engine", choices=["dask", "local"], default="dask",
                     help="dask (default): a Dask LocalCluster or --scheduler; local: a process pool, for debugging")
-    cp.add_argument("--workers", type=_workers, help="worker processes of the local cluster (default: one per core)")
+    cp.add_argument("--workers", type=_at_least_one("workers"), help="worker processes of the local cluster (default: one per core)")
     cp.add_argument("--scheduler", metavar="ADDRESS",
                     help="a running Dask scheduler, e.g. tcp://HOST:8786 (its workers need uam-cosim installed)")
     cp.add_argument("--keep-series", action="store_true", help="also keep every run's time series (series/*.parquet)")
@@ -609,7 +600,7 @@ def parser():
     rg.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     rg.add_argument("--update", action="store_true",
                     help="write REF.csv from this flight (replaces only a reference made by --update)")
-    rg.add_argument("--every", type=_samples, default=10, metavar="N",
+    rg.add_argument("--every", type=_at_least_one("samples"), default=10, metavar="N",
                     help="--update: keep every N-th sample of the run (default 10)")
     rg.add_argument("--absolute", type=_finite, help="--update: the tube's absolute term (default 1e-6)")
     rg.add_argument("--of-range", type=_finite, help="--update: the tube's term relative to the signal's range "

@@ -6,24 +6,11 @@
  *             VR_PLANT_Q VR_PLANT_GAMMA VR_PLANT_DELTA VR_PLANT_Q0
  *             VR_CTRL_Q VR_CTRL_GAMMA VR_MISSION_Q_R VR_MISSION_DELTA
  * with q0[9] on stdin. The arrays are contiguous value references from the first given. */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "fmu_api.h"
 #include "lockstep.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s %d %s] ", name, (int)status, category);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
 
 int main(int argc, char **argv)
 {
@@ -31,7 +18,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: see the comment at the top of closed_loop.c\n");
         return 2;
     }
-    const fmi2CallbackFunctions cb = {.logger = logger, .allocateMemory = calloc, .freeMemory = free};
+    const fmi2CallbackFunctions cb = {.logger = stderr_logger, .allocateMemory = calloc, .freeMemory = free};
     LoopRefs refs;
     loop_refs(argv + 7, &refs);
     double q0[9];

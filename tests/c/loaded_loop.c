@@ -6,24 +6,11 @@
  *             VR_PLANT_Q VR_PLANT_GAMMA VR_PLANT_DELTA VR_PLANT_Q0
  *             VR_CTRL_Q VR_CTRL_GAMMA VR_MISSION_Q_R VR_MISSION_DELTA Q0_1 ... Q0_9
  * Each *_DIR is an unzipped FMU; the arrays are contiguous value references from the first. */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "fmu_loader.h"
 #include "lockstep.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s %d %s] ", name, (int)status, category);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
 
 int main(int argc, char **argv)
 {
@@ -32,7 +19,7 @@ int main(int argc, char **argv)
         return 2;
     }
     static const char *const ids[3] = {"mission", "hinf", "plant"};
-    const fmi2CallbackFunctions cb = {.logger = logger, .allocateMemory = calloc, .freeMemory = free};
+    const fmi2CallbackFunctions cb = {.logger = stderr_logger, .allocateMemory = calloc, .freeMemory = free};
     LoopRefs refs;
     loop_refs(argv + 10, &refs);
     double q0[9];

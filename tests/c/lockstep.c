@@ -1,3 +1,4 @@
+#include <stdarg.h>
 #include <stdlib.h>
 
 #include "lockstep.h"
@@ -75,4 +76,16 @@ int fly_lockstep(const FmuApi *apis[3], fmi2Component insts[3], const LoopRefs *
             if (failed("fmi2DoStep", apis[j]->DoStep(insts[j], t, Ts, 1))) return 6;
     }
     return 0;
+}
+
+void stderr_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    va_list args;
+    (void)env;
+    fprintf(stderr, "[%s %d %s] ", name, (int)status, category);
+    va_start(args, message);
+    vfprintf(stderr, message, args);
+    va_end(args);
+    fputc('\n', stderr);
 }

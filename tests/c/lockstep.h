@@ -23,6 +23,10 @@ void loop_refs(char **argv, LoopRefs *refs);
 int fly_lockstep(const FmuApi *apis[3], fmi2Component insts[3], const LoopRefs *refs,
                  const double q0[9], double Ts, long samples, FILE *out, char sep);
 
+/* An fmi2CallbackLogger that prints each message to stderr, "[instance status category] text". */
+void stderr_logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...);
+
 /* The column names of those rows, separated by `sep`, with a newline. */
 void lockstep_header(FILE *out, char sep);
 
