@@ -109,8 +109,9 @@ def main():
             print(f"{workers} worker(s): {wall:.2f} s, {n / wall:.2f} runs/s; loop in the workers {own / n * 1e3:.0f} "
                   f"ms/run")
             if workers == 1:
-                print(f"  engine overhead per run: {(wall - own) / own * 100:+.1f} % of the run's own time "
-                      f"(goal <= 5 %); against the run alone: {(wall - alone_wall) / alone_wall * 100:+.1f} %")
+                print(f"  engine overhead: {(wall - alone_wall) / alone_wall * 100:+.1f} % against the same runs "
+                      f"alone (goal <= 5 %); Dask and each run's reset and set-up take "
+                      f"{(wall - own) / own * 100:.1f} % on top of the loop itself")
             per_worker = list(zip(*[list(m.values()) for m in memory]))
             for k, series in enumerate(per_worker):
                 print(f"  worker {k} resident memory after warm-up / half / end: "
