@@ -16,19 +16,15 @@ from pathlib import Path
 import sys
 import time
 
+from ..machine import cores
 from . import worker
 from .store import row
-
-ENGINES = ("dask", "local")
-
 
 @dataclass
 class Outcome:
     done: int = 0            # runs finished in this call
     diverged: int = 0
     failed: list = field(default_factory=list)   # (sample, controller, message)
-    skipped: int = 0         # already in the folder (resume)
-    wall_time: float = 0.0
 
 
 class CampaignProgress:
@@ -71,12 +67,10 @@ def run_tasks(tasks, store, fmus, engine="dask", workers=None, client=None, sche
     `workers` processes (default: as many as cores). Returns an Outcome."""
     outcome = Outcome()
     progress = progress or CampaignProgress("", len(tasks), enabled=False)
-    start = time.perf_counter()
     if not tasks:
         return outcome
     run = _run_local if engine == "local" else _run_dask
     run(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress)
-    outcome.wall_time = time.perf_counter() - start
     progress.update(outcome, final=True)
     return outcome
 
@@ -86,10 +80,6 @@ def _record(store, sample, controller, result, outcome):
     if store.add(row(sample, controller, result), series):
         outcome.done += 1
         outcome.diverged += bool(result["diverged"])
-
-
-def _default_workers():
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
 def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
@@ -105,7 +95,7 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
         if scheduler:
             client = Client(scheduler)
         else:
-            cluster = LocalCluster(n_workers=workers or _default_workers(), threads_per_worker=1, processes=True,
+            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)
             client = Client(cluster)
     try:
@@ -146,7 +136,7 @@ def _same_machine(client):
 def _run_local(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
     payloads = fmu_payloads(fmus, remote=False)
     context = multiprocessing.get_context("spawn")   # a clean interpreter: no state of ours copied
-    with ProcessPoolExecutor(max_workers=workers or _default_workers(), mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=workers or cores(), mp_context=context) as pool:
         futures = {pool.submit(worker.fly, s.scenario, c, {n: payloads[n] for n in ("plant", c)}, keep_series):
                    (s, c) for s, c in tasks}
         try:

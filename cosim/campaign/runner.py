@@ -47,5 +47,4 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
     outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
                         keep_series=keep_series, progress=progress)
-    outcome.skipped = len(samples) * len(campaign.controllers) - len(tasks)
     return outcome, store

@@ -86,7 +86,6 @@ def linearization_inputs(s, law):
     if s.controller_model:
         raise CampaignError("a stability map linearizes the loop with the controllers' model equal to the "
                             "plant's: drop [controller.model] from the base scenario")
-    from ..stability import LAWS  # noqa: F401 (CasADi is loaded for the map, not for reading the file)
     kwargs = dict(b=tuple(s.q0[6:9]), p=parameter_vector(s.parameter_set, **s.plant_overrides),
                   joint_friction=tuple(s.plant_only.get("joint_friction", (0.0, 0.0, 0.0))),
                   **controller_tuning(s, law))

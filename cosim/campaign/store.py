@@ -83,8 +83,7 @@ class RunStore:
         return True
 
     def _write(self):
-        table = pa.Table.from_pylist(sorted(self.rows, key=lambda r: (r["sample"], r["controller"])),
-                                     schema=self.schema)
+        table = self.table()
         tmp = self.path.with_name(f".{RUN_FILE}.{os.getpid()}.tmp")
         try:
             pq.write_table(table, tmp)

@@ -75,8 +75,3 @@ def fly(scenario, controller, fmus, keep_series=False):
                                    and "rejected" in ch),
             "series": result.data if keep_series else None}
 
-
-def process_memory():
-    """This process's peak resident memory, MiB (for the engine's memory benchmark)."""
-    import resource
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

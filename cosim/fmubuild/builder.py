@@ -20,6 +20,7 @@ import casadi as ca
 import fmpy
 
 from .. import __version__, time_grid
+from ..machine import cores
 from ..build_paths import CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
@@ -176,16 +177,12 @@ def _compile(platforms, sources_dir, own_sources, generated_sources, binaries, o
                                                     str(sources_dir / src), "-o", str(obj)]))
             objects[platform].append(str(obj))
     jobs.sort(key=lambda job: not job[0])
-    with ThreadPoolExecutor(max_workers=_cores()) as pool:
+    with ThreadPoolExecutor(max_workers=cores()) as pool:
         for done in [pool.submit(_run, cmd) for _, cmd in jobs]:
             done.result()                    # the first failure, as a BuildError
     for platform in platforms:
         binaries[platform].parent.mkdir(parents=True)
         _run([platform.compiler, "-o", str(binaries[platform]), *objects[platform], *platform.link_flags])
-
-
-def _cores():
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def _run(cmd):
