@@ -31,6 +31,12 @@ def fmus(force=False):
     return {r.name: r.path for r in build_all(force=force, log=lambda *_: None)}
 
 
+def firmware(force=False):
+    """The PIL firmware ELF (cosim/fmubuild/firmware.py), built if needed."""
+    from .fmubuild.firmware import build_firmware
+    return build_firmware(force=force, log=lambda *_: None)
+
+
 def mission_fmu(scenario, out_dir, fmu_name="mission"):
     """A mission FMU that plays `scenario`, built into out_dir; its path."""
     from .fmubuild.builder import build_fmu

@@ -12,6 +12,7 @@ BUILD_DIR_ENV = "UAM_COSIM_BUILD_DIR"
 PACKAGE_DIR = Path(__file__).resolve().parent
 CHECKOUT = PACKAGE_DIR.parent
 CODEC_SOURCE = PACKAGE_DIR / "link_codec.c"
+CODEC_HEADER = PACKAGE_DIR / "link_codec.h"
 
 
 def is_checkout():
@@ -22,6 +23,11 @@ def is_checkout():
 def c_sources_dir():
     """The folder with common/, plant/, hinf/, winf/, mission/ (each FMU's definition and C)."""
     return CHECKOUT / "fmu" if is_checkout() else PACKAGE_DIR / "_c_sources"
+
+
+def firmware_sources_dir():
+    """The PIL firmware's C (firmware/ in a checkout, cosim/_firmware_sources installed)."""
+    return CHECKOUT / "firmware" if is_checkout() else PACKAGE_DIR / "_firmware_sources"
 
 
 def build_home():

@@ -84,6 +84,7 @@ def _bad_input_errors():
     """The exceptions that mean the user's input is wrong (exit 2), whatever raises them."""
     from .crosscheck import CrossCheckError
     from .link import LinkTooSlow
+    from .pil.session import TargetError
     from .regression_reference import ReferenceError
     from .results import OutputError
     from .rrt import PlanningError
@@ -91,7 +92,7 @@ def _bad_input_errors():
     from .scenario import ScenarioError
     from .ssp import SspExportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError)
+            ReferenceError, CrossCheckError, TargetError)
 
 
 def _one_line(e):
@@ -113,7 +114,7 @@ def _fly_and_write(target, s, controller, fmus, mission, args):
     problems = []
     with results.atomic_folder(target) as folder:
         result, _ = run_scenario(s, controller, fmus, progress=bar, mission=mission,
-                                 series_path=folder / "timeseries.csv")
+                                 series_path=folder / "timeseries.csv", target=getattr(args, "target", "host"))
         _report(controller, result)
         indexes = result.indexes if len(result.data) > 1 else {}
         results.write_json(folder / "run.json", results.run_metadata(s, controller, result, indexes))
@@ -151,12 +152,25 @@ def _write_problem(what, e):
     return f"{what}: not written ({_one_line(e)})"
 
 
+def _prepare_target(args):
+    """A board target's tools and firmware, checked and built before anything flies or is written."""
+    from .pil.session import parse_target
+    kind, _ = parse_target(args.target)
+    if kind == "qemu":
+        from .pil import qemu
+        if not qemu.available():
+            raise UsageError(f"--target qemu: qemu-system-arm not found (apt-get install {qemu.PACKAGE})")
+        from .artifacts import firmware
+        firmware()
+
+
 def cmd_run(args):
     from .mission import Mission
     from .results import results_folder
     s = _load_flight(args)
     controller = args.controller or s.controller
     mission = Mission(s)
+    _prepare_target(args)
     with results_folder(args.out, f"{s.name}-{controller}") as target:
         fmus = _fmus(quiet=args.quiet)
         try:
@@ -236,6 +250,7 @@ def cmd_compare(args):
     from .mission import Mission
     s = _load_flight(args)
     mission = Mission(s)
+    _prepare_target(args)
     with results.results_folder(args.out, f"{s.name}-compare") as target:
         fmus = _fmus(quiet=args.quiet)
         runs, indexes, codes, problems = {}, {}, set(), []
@@ -395,6 +410,15 @@ def cmd_build(args):
         raise UsageError(f"build: --out {out} is a file, not a folder")
     for path in _fmus(force=args.force, quiet=args.quiet, out_dir=out, names=args.names).values():
         print(path)
+    if args.firmware:
+        from .fmubuild.firmware import build_firmware, size_report
+        elf = build_firmware(force=args.force, log=lambda *_: None)
+        size = size_report(elf)
+        if not args.quiet:
+            print(f"firmware: flash {size['flash_bytes']} of {size['flash_total']} bytes, static RAM "
+                  f"{size['static_ram_bytes']} + stack {size['stack_bytes']} of {size['ram_total']} bytes",
+                  file=sys.stderr)
+        print(elf)
     return EXIT_OK
 
 
@@ -500,6 +524,15 @@ def _baud_needed(max_delay):
             f"computation, within {max_delay * 1e3:g} ms); 115200 baud gives {link.nominal_delay() * 1e3:.1f} ms")
 
 
+def _target(text):
+    from .pil.session import TargetError, parse_target
+    try:
+        parse_target(text)
+    except TargetError as e:
+        raise argparse.ArgumentTypeError(str(e).split(": ", 1)[1]) from None
+    return text
+
+
 def _seconds(text):
     """argparse type: a finite, positive time in seconds."""
     try:
@@ -542,6 +575,10 @@ def parser():
         sp.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
+        sp.add_argument("--target", type=_target, default="host", metavar="host|qemu|serial:PORT",
+                        help="where the control law runs: host (the controller FMU, default), qemu (the float32 "
+                             "firmware on an emulated STM32F405, started here) or serial:PORT (a board running "
+                             "that firmware, e.g. serial:/dev/ttyUSB0); docs/pil.md")
 
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
@@ -621,6 +658,9 @@ def parser():
     b.add_argument("--quiet", action="store_true", help="print only the FMUs' paths")
     b.add_argument("--out", help="folder for the FMUs (default: the build home: build/ in a checkout, "
                                  "else ~/.cache/uam-cosim/VERSION; UAM_COSIM_BUILD_DIR overrides)")
+    b.add_argument("--firmware", action="store_true",
+                   help="also build the PIL firmware (both laws in float32 for the STM32F405/407, with "
+                        "arm-none-eabi-gcc) into <build home>/firmware/: the ELF, its map and size.json")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
                         description="Figures 2-4 from a run folder, or overlaid from a compare folder.")

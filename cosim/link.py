@@ -170,11 +170,20 @@ class Channel:
                     self.has_good, self.first_good = True, self._counters[0] - 1
                 return n
         n = self._encode(self._type, src, self._n, self._frame_ptr)
+        self.carry(bytes(self._frame[:n]))
+        ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
+        return n
+
+    def carry(self, frame):
+        """One frame through this direction: counted, dropped or corrupted as the settings
+        say, decoded into the receiver's buffer (`received`) when good. Returns the bytes as
+        they reach the receiver, None for a dropped frame. (send_at uses it for frames it
+        makes; the PIL board's frames come ready-made: cosim/pil/board.py.)"""
         c = self._counters
         c[0] += 1
-        c[1] += n
-        c[2] = max(c[2], n)
-        status = self._receive_faulty(bytes(self._frame[:n])) if self.faulty else 7
+        c[1] += len(frame)
+        c[2] = max(c[2], len(frame))
+        status, arrived = self._through_faults(frame) if self.faulty else (self._decode(frame), frame)
         if status == 0:
             if not self.has_good:
                 self.has_good, self.first_good = True, c[0] - 1
@@ -185,13 +194,22 @@ class Channel:
             self.longest_gap = max(self.longest_gap, self.gap)
             reason = REASONS.get(status, "dropped") if status > 0 else "dropped"
             self.reasons[reason] = self.reasons.get(reason, 0) + 1
-        ctypes.memmove(destination, self._received.ctypes.data, 8 * self.n_values)
-        return n
+        return arrived
 
-    def _receive_faulty(self, frame):
+    @property
+    def received(self):
+        """The receiver's values: the last good frame's, or the initial ones before any."""
+        return self._received
+
+    def _decode(self, frame):
+        return self._lib.link_decode(_bytes_arg(frame), len(frame), self.frame_type, self.n_values,
+                                     ctypes.cast(self._out_ptr, ctypes.POINTER(ctypes.c_double)))
+
+    def _through_faults(self, frame):
+        """(decoder status, the bytes as they arrive); status -1 and None for a dropped frame."""
         if self.rng.random() < self.settings.drop_rate:
             self.dropped += 1
-            return -1
+            return -1, None
         n_bits = 8 * len(frame)
         flips = self.rng.binomial(n_bits, self.settings.bit_error_rate)
         if flips:
@@ -199,8 +217,7 @@ class Channel:
             for bit in self.rng.choice(n_bits, size=flips, replace=False):
                 data[bit // 8] ^= 1 << (bit % 8)
             frame = bytes(data)
-        return self._lib.link_decode(_bytes_arg(frame), len(frame), self.frame_type, self.n_values,
-                                     ctypes.cast(self._out_ptr, ctypes.POINTER(ctypes.c_double)))
+        return self._decode(frame), frame
 
 
 class SerialLink:
@@ -216,7 +233,7 @@ class SerialLink:
 
     def nominal_frame_bytes(self):
         """Frame sizes before escaping: flags, type, payload, checksum (77 and 33)."""
-        return 2 + 1 + 4 * 18 + 2, 2 + 1 + 4 * 7 + 2
+        return tuple(2 + 1 + 4 * channel.n_values + 2 for channel in (self.uplink, self.downlink))
 
     def nominal_delay(self):
         """State frame + computation + command frame, unescaped sizes (about 10.6 ms)."""

@@ -68,6 +68,7 @@ class LoopResult:
     fmu_time: float = 0.0
     indexes: dict = field(default_factory=dict)   # Table 2's, over every sample
     keep_every: int = 1
+    target: dict = field(default_factory=dict)    # a board's figures (cosim/pil/target.py)
 
 
 class Progress:
@@ -134,15 +135,18 @@ def _fill_references(rec, first, n_samples, Ts, mission):
 
 
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
-             series=None):
+             series=None, target=None):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
     breakpoints (a cosim.mission.Mission). series: None keeps the whole time series in
     result.data; otherwise series.write(block) receives it as it is made, in consecutive blocks
     of rows (COLUMNS), and result.data keeps every result.keep_every-th sample (at most
-    MAX_KEPT_ROWS rows). The loop's own record holds CHUNK samples."""
-    link = link or SerialLink()
+    MAX_KEPT_ROWS rows). The loop's own record holds CHUNK samples.
+
+    target: the controller runs on a board (cosim.pil.target.PilTarget, whose link is used):
+    each exchange goes through it, and `controller` is its float64 shadow on the same inputs."""
+    link = target.link if target is not None else (link or SerialLink())
     n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
@@ -173,6 +177,9 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         plant_gamma.set_from
 
     n_samples = n_stop // n_ts + 1
+    if target is not None:
+        target.begin(controller, n_ts * h, n_samples)
+        shadow = target.exchange
     n_rec = min(n_samples, CHUNK)
     rec = np.full((n_rec, REC_WIDTH), np.nan)
     out = _Output(series, n_samples, n_ts * h, mission, free_running)
@@ -211,15 +218,20 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
             c1 = clock()
             if sample % CHECK_EVERY == 0:
                 _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), t)
-            bytes_up = uplink(row, row + OFF_MEASURED)
-            c2 = clock()
-            ctrl_set(row + OFF_CTRL_IN)
-            ctrl_get(row + OFF_CTRL_OUT)
-            c3 = clock()
-            fmu_time += (c1 - c0) + (c3 - c2)
-            bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
+            if target is None:
+                bytes_up = uplink(row, row + OFF_MEASURED)
+                c2 = clock()
+                ctrl_set(row + OFF_CTRL_IN)
+                ctrl_get(row + OFF_CTRL_OUT)
+                c3 = clock()
+                fmu_time += (c1 - c0) + (c3 - c2)
+                bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
+                compute_k = compute
+            else:   # the board computes; its own computation time when it is known
+                bytes_up, bytes_down, board_compute = shadow(sample, rec[i], ctrl_set, ctrl_get, row + OFF_CTRL_IN)
+                compute_k = compute if board_compute is None else board_compute
             if free_running:  # the frames actually sent, escapes included, in whole ticks
-                arrival = tick + math.ceil(round(((bytes_up + bytes_down) * byte_time + compute) / h, 9))
+                arrival = tick + math.ceil(round(((bytes_up + bytes_down) * byte_time + compute_k) / h, 9))
                 result.delay = max(result.delay, (arrival - tick) * h)
                 in_flight.append((arrival, rec[i, REC_RECEIVED].copy()))
                 while in_flight and in_flight[0][0] <= tick:

@@ -157,6 +157,7 @@ def run_metadata(scenario, controller, result, indexes):
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},
         "fmu_guids": result.guids, "versions": versions(),
         "wall_time_s": result.wall_time,
+        "target": result.target or {"target": "host"},
     }
 
 

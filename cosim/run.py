@@ -56,16 +56,26 @@ def initialized_instances(scenario, controller, fmus):
         yield plant, ctrl
 
 
-def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None):
+def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
+                 target="host"):
     """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission).
     series_path: the time series is streamed to that CSV file as the run goes, and the
-    result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory."""
+    result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory.
+    target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',
+    'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow."""
     mission = mission or Mission(scenario)
     series = TimeseriesWriter(series_path) if series_path is not None else None
     try:
         with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
-            result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
-                              link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
+            if target in (None, "host"):
+                result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
+                                  link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
+            else:
+                from .pil.session import pil_target
+                with pil_target(target, controller, mission, scenario.link) as board:
+                    result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
+                                      profile=profile, series=series, target=board)
+                    result.target = {"target": target, **board.summary()}
             result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
     except BaseException:
         if series is not None:
@@ -74,3 +84,4 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
     if series is not None:
         series.finish(result.divergence if result.diverged else "")
     return result, mission
+

@@ -21,7 +21,7 @@ import fmpy
 
 from .. import __version__, time_grid
 from ..machine import cores
-from ..build_paths import CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
+from ..build_paths import CODEC_HEADER, CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
@@ -279,7 +279,7 @@ def build_link_codec(out_dir=None):
     """The master's frame codec (cosim/link_codec.c) as a shared library named by the hash of
     its source, flags and compiler: an existing file of that name is the right one."""
     out_dir = Path(out_dir) if out_dir else build_home()
-    h = hashlib.sha256(CODEC_SOURCE.read_bytes())
+    h = hashlib.sha256(CODEC_SOURCE.read_bytes() + CODEC_HEADER.read_bytes())
     h.update(" ".join(CODEC_CFLAGS + [_compiler_version(HOST.compiler)]).encode())
     lib = out_dir / f"link_codec-{h.hexdigest()[:16]}.so"
     if lib.exists():
@@ -289,7 +289,7 @@ def build_link_codec(out_dir=None):
         if not lib.exists():
             tmp = _unique_sibling(lib)
             try:
-                _run(["gcc", *CODEC_CFLAGS, str(CODEC_SOURCE), "-o", str(tmp)])
+                _run(["gcc", *CODEC_CFLAGS, f"-I{CODEC_HEADER.parent}", str(CODEC_SOURCE), "-o", str(tmp)])
                 os.replace(tmp, lib)
             finally:
                 tmp.unlink(missing_ok=True)

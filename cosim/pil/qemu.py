@@ -1,0 +1,125 @@
+"""The emulated board: qemu-system-arm's netduinoplus2 (an STM32F405, Cortex-M4F) running the
+firmware ELF, its USART1 on a Unix socket that this process listens on, in a folder of its
+own (so no port is guessed and no other program can take it first; a Unix socket costs QEMU
+a little less per byte than TCP).
+
+QEMU is always stopped: on leaving the context (a finished run, an error, Ctrl-C or SIGTERM,
+which the CLI turns into the same path) it is killed and reaped, and it is started with the
+parent-death signal set, so even a master killed with SIGKILL leaves no QEMU behind."""
+import ctypes
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+from .transport import SocketTransport, TransportError
+
+MACHINE = "netduinoplus2"
+PACKAGE = "qemu-system-arm"
+CONNECT_TIMEOUT = 20.0    # s for QEMU to start and connect
+PR_SET_PDEATHSIG = 1
+
+
+class QemuError(RuntimeError):
+    pass
+
+
+def available():
+    return shutil.which("qemu-system-arm") is not None
+
+
+def _die_with_parent():
+    """In the child, before exec: SIGKILL when the master dies, however it dies (Linux)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass
+
+
+class QemuBoard:
+    """with QemuBoard(elf) as board: board.transport is the emulated USART1.
+    icount: run with -icount shift=0 (one instruction per virtual nanosecond, deterministic),
+    so the firmware's SysTick counts instructions (docs/pil.md#instructions)."""
+
+    def __init__(self, elf, icount=False):
+        if not available():
+            raise QemuError(f"qemu-system-arm not found: --target qemu needs it (apt-get install {PACKAGE})")
+        self.elf, self.icount = elf, icount
+        self.process, self.transport = None, None
+
+    def command(self, socket_path):
+        cmd = ["qemu-system-arm", "-M", MACHINE, "-nographic", "-monitor", "none", "-nodefaults",
+               "-kernel", str(self.elf), "-chardev", f"socket,id=usart1,path={socket_path}",
+               "-serial", "chardev:usart1"]
+        if self.icount:
+            cmd += ["-icount", "shift=0"]
+        return cmd
+
+    def __enter__(self):
+        self._folder = tempfile.mkdtemp(prefix="uam-pil-")
+        socket_path = os.path.join(self._folder, "usart1")
+        listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            listener.bind(socket_path)
+            listener.listen(1)
+            listener.settimeout(0.2)
+            preexec = _die_with_parent if sys.platform.startswith("linux") else None
+            self.process = subprocess.Popen(self.command(socket_path), stdin=subprocess.DEVNULL,
+                                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                            preexec_fn=preexec)
+            deadline = time.monotonic() + CONNECT_TIMEOUT
+            while True:
+                try:
+                    conn, _ = listener.accept()
+                    break
+                except socket.timeout:
+                    if self.process.poll() is not None:
+                        raise QemuError(f"qemu-system-arm exited ({self.process.returncode}) before connecting: "
+                                        f"{self._stderr()}") from None
+                    if time.monotonic() > deadline:
+                        raise QemuError(f"qemu-system-arm did not connect within {CONNECT_TIMEOUT:g} s") from None
+            conn.settimeout(None)
+            self.transport = SocketTransport(conn)
+        except BaseException:
+            self.stop()
+            raise
+        finally:
+            listener.close()
+        return self
+
+    def _stderr(self):
+        try:
+            return self.process.stderr.read().decode(errors="replace").strip()[-500:]
+        except (OSError, ValueError):
+            return ""
+
+    def alive(self):
+        return self.process is not None and self.process.poll() is None
+
+    def stop(self):
+        if self.transport is not None:
+            try:
+                self.transport.close()
+            except OSError:
+                pass
+            self.transport = None
+        if self.process is not None:
+            if self.process.poll() is None:
+                self.process.kill()
+            self.process.wait()
+            if self.process.stderr:
+                self.process.stderr.close()
+            self.process = None
+        if getattr(self, "_folder", None):
+            shutil.rmtree(self._folder, ignore_errors=True)
+            self._folder = None
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+__all__ = ["QemuBoard", "QemuError", "TransportError", "available"]

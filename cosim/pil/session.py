@@ -1,0 +1,54 @@
+"""A board to fly a law on, from a --target spec: `qemu` (the firmware on QEMU's
+netduinoplus2, started and stopped here) or `serial:PORT` (a board already running the same
+firmware on a serial port, e.g. serial:/dev/ttyUSB0)."""
+from contextlib import contextmanager
+
+from .board import Board
+from .target import PilTarget
+
+TARGETS = ("host", "qemu", "serial:PORT")
+
+
+class TargetError(ValueError):
+    pass
+
+
+def parse_target(spec):
+    """('host' | 'qemu' | 'serial', port or None); TargetError for anything else."""
+    if spec in (None, "host"):
+        return "host", None
+    if spec == "qemu":
+        return "qemu", None
+    if spec.startswith("serial:") and len(spec) > len("serial:"):
+        return "serial", spec[len("serial:"):]
+    raise TargetError(f"--target {spec!r}: expected host, qemu or serial:PORT (e.g. serial:/dev/ttyUSB0)")
+
+
+@contextmanager
+def pil_target(spec, law, mission, settings, elf=None, timeout=None):
+    """A PilTarget for `law` on the board `spec` names; the board (QEMU) stopped on leaving.
+    Free-running on QEMU runs it under -icount, so the firmware's own computation time is
+    known (its instruction count) and applied as the command's delay."""
+    kind, port = parse_target(spec)
+    if kind == "host":
+        raise TargetError("the host target has no board")
+    icount = kind == "qemu" and settings.mode == "free-running"
+    if kind == "qemu":
+        from .qemu import QemuBoard
+        if elf is None:
+            from ..artifacts import firmware
+            elf = firmware()
+        with QemuBoard(elf, icount=icount) as emulated:
+            yield PilTarget(_board(emulated.transport, timeout), law, mission, settings, icount=icount)
+    else:
+        from .transport import SerialTransport
+        transport = SerialTransport(port)
+        try:
+            transport.write(bytes([0x7E]))     # end whatever frame the board may be reading
+            yield PilTarget(_board(transport, timeout), law, mission, settings)
+        finally:
+            transport.close()
+
+
+def _board(transport, timeout):
+    return Board(transport) if timeout is None else Board(transport, timeout)
