@@ -9,6 +9,9 @@
 #define CORE_CLOCK_HZ 168000000u
 #define BAUD 115200u
 
+/* The core at CORE_CLOCK_HZ on a real board (clock.c). */
+void clock_init(void);
+
 void usart_init(void);
 /* The next received byte; waits (asleep) until one comes. */
 uint8_t usart_read(void);

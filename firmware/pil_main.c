@@ -194,6 +194,7 @@ int main(void)
     static uint8_t frame[LINK_MAX_FRAME];
     size_t len = 1;
     int too_long = 0;
+    clock_init();
     usart_init();
     ticks_init();
     frame[0] = 0x7E;

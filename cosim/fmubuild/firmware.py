@@ -34,7 +34,7 @@ COMMON_FLAGS = [*TARGET, "-O2", "-std=c99", "-ffunction-sections", "-fdata-secti
 OWN_FLAGS = COMMON_FLAGS + ["-Wpedantic"]
 GENERATED_FLAGS = COMMON_FLAGS + ["-Wno-unused-parameter", "-include", "float_math.h"]
 LINK_FLAGS = [*TARGET, "-nostartfiles", "-specs=nano.specs", "-Wl,--gc-sections"]
-FIRMWARE_SOURCES = ["startup.c", "usart.c", "ticks.c", "reference.c", "pil_main.c"]
+FIRMWARE_SOURCES = ["startup.c", "clock.c", "usart.c", "ticks.c", "reference.c", "pil_main.c"]
 LAWS = ("hinf", "winf")
 # The AEABI's software double routines (and libgcc's names for them): none may be linked.
 DOUBLE_ROUTINE = re.compile(r"^(__aeabi_(d[a-z0-9]+|[fil2]*2d|l2d|ul2d|ui2d|f2d)|__(add|sub|mul|div|neg|extendsf|"
