@@ -57,12 +57,13 @@ def initialized_instances(scenario, controller, fmus):
 
 
 def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
-                 target="host"):
+                 target="host", board_timeout=None):
     """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission).
     series_path: the time series is streamed to that CSV file as the run goes, and the
     result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory.
     target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',
-    'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow."""
+    'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow; board_timeout: s to
+    wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT)."""
     mission = mission or Mission(scenario)
     series = TimeseriesWriter(series_path) if series_path is not None else None
     try:
@@ -72,7 +73,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
                                   link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
             else:
                 from .pil.session import pil_target
-                with pil_target(target, controller, mission, scenario.link) as board:
+                with pil_target(target, controller, mission, scenario.link, timeout=board_timeout) as board:
                     result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
                                       profile=profile, series=series, target=board)
                     result.target = {"target": target, **board.summary()}

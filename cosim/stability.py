@@ -77,6 +77,10 @@ class Linearization:
                 Phi[n + 14 + 7 * j:n + 21 + 7 * j] = command(j)
         return Phi
 
+    def held_input(self, Ts):
+        """dx_{k+1} / dGamma_k: how a command held over one period moves the plant's state."""
+        return self._held(Ts)[1]
+
     def _held(self, T):
         """(e^{A T}, int_0^T e^{A s} ds B): the plant over T with its input held."""
         n, m = self.B.shape

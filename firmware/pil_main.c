@@ -4,7 +4,8 @@
  * send the reference's quintic for a new stretch and sends the measurement; the board answers
  * with the law's command, computed in float32 from the same CasADi-generated C as the FMUs.
  *
- * A frame the codec rejects (checksum, length, escape) is counted; in flight the board still
+ * A frame the codec rejects (checksum, length, escape), or a state frame of the wrong length,
+ * is counted, and the count goes back in every command frame; in flight the board still
  * runs that sample on the measurement it holds, at the next sample index, as the FMU
  * controller does with the link model's held values (cosim/link.py). */
 #include <math.h>
@@ -117,7 +118,7 @@ static void command(float k, uint32_t began)
     const float Ts = board.setup[PIL_SETUP_TS];
     float q_r[PIL_CHANNELS], qd_r[PIL_CHANNELS], qdd_r[PIL_CHANNELS];
     float reply[PIL_COMMAND_VALUES];
-    float *gamma = &reply[1], *e = &reply[1 + PIL_N_GAMMA], integral[PIL_N_E];
+    float *gamma = &reply[1], e[PIL_N_E], integral[PIL_N_E];
     const float *arg[LAWS_ARG];
     float *res[LAWS_RES];
     reference_at(&board.reference, k, Ts, q_r, qd_r, qdd_r);
@@ -137,14 +138,14 @@ static void command(float k, uint32_t began)
     res[SAMPLE_OUT_int] = integral;
     board.law->sample(arg, res, iw, w, 0);
     memcpy(board.integral, integral, sizeof integral);
-    memcpy(board.e_prev, e, sizeof integral);
+    memcpy(board.e_prev, e, sizeof e);
     board.first = 0.0f;
     board.next_k = k + 1.0f;
     reply[0] = k;
-    reply[1 + PIL_N_GAMMA + PIL_N_E] = board.rejected;
+    reply[1 + PIL_N_GAMMA] = board.rejected;
     uint32_t ticks = ticks_since(began);
     if (ticks > board.most_ticks) board.most_ticks = ticks;
-    reply[2 + PIL_N_GAMMA + PIL_N_E] = (float)ticks;
+    reply[2 + PIL_N_GAMMA] = (float)ticks;
     send(PIL_COMMAND, reply, PIL_COMMAND_VALUES);
 }
 
@@ -161,7 +162,10 @@ static void handle(const uint8_t *frame, size_t len, uint32_t began)
     uint8_t type = 0;
     size_t n = 0;
     float v[LINK_MAX_VALUES];
-    if (link_decode_any(frame, len, &type, &n, v) != LINK_OK) {
+    int status = link_decode_any(frame, len, &type, &n, v);
+    /* A state frame of the wrong length is rejected as the host's link rejects it. */
+    if (status == LINK_OK && type == PIL_STATE && n != PIL_STATE_VALUES) status = LINK_BAD_LENGTH;
+    if (status != LINK_OK) {
         board.rejected += 1.0f;
         if (board.law) command(board.next_k, began);
         else acknowledge(0, 0.0f, PIL_ERROR_REJECTED);

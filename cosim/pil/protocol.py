@@ -17,7 +17,7 @@ STATE = 0x24        # [k, q, qd]: the measurement of sample k
 STATUS = 0x25       # []: the board's counters
 # board -> host
 ACK = 0x31          # [type acknowledged, value, error]
-COMMAND = 0x32      # [k, Gamma, e, frames rejected, ticks]
+COMMAND = 0x32      # [k, Gamma, frames rejected, ticks]
 REPORT = 0x33       # [frames good, frames rejected, stack used, stack size, most ticks, law]
 
 LAWS = {"hinf": 1, "winf": 2}
@@ -25,7 +25,7 @@ N_Q, N_GAMMA, N_E = 9, 7, 7
 CHANNELS, ORDER = 7, 6                   # the reference: psi, x, y, z, b1, b2, b3; quintics
 SETUP_CHUNK = 60                         # values per SETUP frame (a link frame holds 64)
 STATE_VALUES = 1 + 2 * N_Q
-COMMAND_VALUES = 1 + N_GAMMA + N_E + 2
+COMMAND_VALUES = 1 + N_GAMMA + 2
 REFERENCE_VALUES = 2 + CHANNELS * ORDER
 REPORT_VALUES = 6
 ACK_VALUES = 3

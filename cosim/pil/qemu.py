@@ -45,21 +45,26 @@ class QemuBoard:
     icount: run with -icount shift=0 (one instruction per virtual nanosecond, deterministic),
     so the firmware's SysTick counts instructions (docs/pil.md#instructions)."""
 
-    def __init__(self, elf, icount=False):
+    def __init__(self, elf, icount=False, pty=False):
         if not available():
             raise QemuError(f"qemu-system-arm not found: --target qemu needs it (apt-get install {PACKAGE})")
-        self.elf, self.icount = elf, icount
-        self.process, self.transport = None, None
+        self.elf, self.icount, self.pty = elf, icount, pty
+        self.process, self.transport, self.pty_path = None, None, None
 
-    def command(self, socket_path):
+    def command(self, chardev):
         cmd = ["qemu-system-arm", "-M", MACHINE, "-nographic", "-monitor", "none", "-nodefaults",
-               "-kernel", str(self.elf), "-chardev", f"socket,id=usart1,path={socket_path}",
-               "-serial", "chardev:usart1"]
+               "-kernel", str(self.elf), "-chardev", chardev, "-serial", "chardev:usart1"]
         if self.icount:
             cmd += ["-icount", "shift=0"]
         return cmd
 
+    def _popen(self, chardev, **streams):
+        preexec = _die_with_parent if sys.platform.startswith("linux") else None
+        return subprocess.Popen(self.command(chardev), stdin=subprocess.DEVNULL, preexec_fn=preexec, **streams)
+
     def __enter__(self):
+        if self.pty:
+            return self._start_on_pty()
         self._folder = tempfile.mkdtemp(prefix="uam-pil-")
         socket_path = os.path.join(self._folder, "usart1")
         listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -67,10 +72,8 @@ class QemuBoard:
             listener.bind(socket_path)
             listener.listen(1)
             listener.settimeout(0.2)
-            preexec = _die_with_parent if sys.platform.startswith("linux") else None
-            self.process = subprocess.Popen(self.command(socket_path), stdin=subprocess.DEVNULL,
-                                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                            preexec_fn=preexec)
+            self.process = self._popen(f"socket,id=usart1,path={socket_path}", stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.PIPE)
             deadline = time.monotonic() + CONNECT_TIMEOUT
             while True:
                 try:
@@ -89,6 +92,20 @@ class QemuBoard:
             raise
         finally:
             listener.close()
+        return self
+
+    def _start_on_pty(self):
+        """USART1 on a pseudo-terminal QEMU makes (self.pty_path): the emulated board seen as a
+        serial port, for the serial transport (no self.transport then)."""
+        try:
+            self.process = self._popen("pty,id=usart1", stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            line = self.process.stderr.readline().decode(errors="replace")   # "char device redirected to ..."
+            if "redirected to " not in line:
+                raise QemuError(f"qemu-system-arm did not make a pseudo-terminal: {line.strip()} {self._stderr()}")
+            self.pty_path = line.split("redirected to ", 1)[1].split()[0]
+        except BaseException:
+            self.stop()
+            raise
         return self
 
     def _stderr(self):

@@ -81,6 +81,7 @@ class PilTarget:
         self.exchange_time = 0.0
         self.samples = 0
         self._stretch = -1
+        self.board_rejected = 0         # the count the board's last command frame reported
 
     def begin(self, controller_fmu, Ts, n_samples):
         """Configure the board from the controller FMU (initialized for the scenario)."""
@@ -128,10 +129,12 @@ class PilTarget:
         shadow_set(row_address)                         # the float64 law on what the board holds
         shadow_get(self.shadow.ctypes.data)
         frame, reply = self.board.command(k)
-        gamma, e = reply[1:1 + P.N_GAMMA], reply[1 + P.N_GAMMA:1 + P.N_GAMMA + P.N_E]
+        gamma = reply[1:1 + P.N_GAMMA]
         if not np.all(np.isfinite(gamma)):
             raise Diverged(f"the firmware's law gave a non-finite command {gamma.tolist()}")
-        row[REC_SENT], row[REC_ERROR] = gamma, e
+        # Commands out, nothing else (docs/pil.md#what-crosses-the-link): the error recorded is
+        # the shadow's, on the same measurement.
+        row[REC_SENT], row[REC_ERROR] = gamma, self.shadow[P.N_GAMMA:]
         difference = np.abs(gamma - self.shadow[:P.N_GAMMA])
         np.maximum(self.max_difference, difference, out=self.max_difference)
         scale = np.max(np.abs(self.shadow[:P.N_GAMMA]))
@@ -154,6 +157,7 @@ class PilTarget:
             report, error = None, str(e)
         ticks = self.ticks[:self.samples]
         out = {"law": self.law, "samples": self.samples, "board": report, "board_error": error,
+               "rejected_in_last_command": self.board_rejected,
                "stale_replies": self.board.stale_replies, "resyncs": self.board.resyncs,
                "exchange_time_mean": self.exchange_time / self.samples if self.samples else None,
                "command_difference_max": self.max_difference.tolist(),

@@ -57,8 +57,7 @@ class SerialTransport:
     def write(self, data):
         import serial
         try:
-            self.port.write(data)
-            self.port.flush()
+            self.port.write(data)   # no flush (tcdrain): a pty whose other end is not read yet would block it
         except (serial.SerialException, OSError) as e:
             raise TransportError(f"serial port {self.name}: {e}") from None
 

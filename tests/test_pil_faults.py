@@ -1,0 +1,178 @@
+"""The board under bad frames and a dead link: it rejects what the codec rejects and says how
+many; the master never hangs on it, keeps the data, and never leaves QEMU running."""
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pil_harness import short_scenario, tools_or_skip
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def elf(fmus):
+    tools_or_skip()
+    from cosim.artifacts import firmware
+    return firmware()
+
+
+@pytest.fixture
+def started_board(elf, fmus):
+    """A Board with hinf started from the paper scenario's controller FMU."""
+    from cosim.mission import Mission
+    from cosim.pil.board import Board
+    from cosim.pil.qemu import QemuBoard
+    from cosim.pil.target import setup_vector
+    from cosim.run import initialized_instances
+    s = short_scenario(1.0)
+    with QemuBoard(elf) as emulated, initialized_instances(s, "hinf", fmus) as (_, ctrl):
+        board = Board(emulated.transport, timeout=0.5)
+        board.configure("hinf", setup_vector(ctrl, "hinf", s.Ts))
+        mission = Mission(s)
+        c = mission.polynomial.c
+        board.reference(0, 0.0, c[:, 0, :].T.ravel())
+        yield board, ctrl.port("q", "qd").get().copy()
+
+
+def _state(k, x):
+    from cosim.link import encode_frame
+    from cosim.pil import protocol as P
+    return encode_frame(P.STATE, [k, *x])
+
+
+def test_the_board_rejects_bad_checksum_and_length_and_counts_them_in_its_replies(started_board):
+    from cosim.link import encode_frame
+    from cosim.pil import protocol as P
+    board, x = started_board
+    board.send(_state(0, x))
+    _, first = board.command(0)
+    assert first[-2] == 0
+    bad_checksum = bytearray(_state(1, x))
+    bad_checksum[10] ^= 0x04                       # one payload bit
+    truncated = _state(2, x)[:-2] + bytes([0x7E])  # a checksum byte lost
+    short_state = encode_frame(P.STATE, [3, *x[:-1]])   # well formed, one value short
+    for k, frame in ((1, bytes(bad_checksum)), (2, truncated), (3, short_state)):
+        board.send(frame)
+        _, reply = board.command(k)                # the board runs that sample on what it holds
+        assert reply[-2] == k, f"after {k} bad frames the board reports {reply[-2]:.0f}"
+        assert np.allclose(reply[1:8], first[1:8], rtol=1e-3), "held measurement, same command"
+    board.send(_state(4, x))
+    _, reply = board.command(4)
+    assert reply[-2] == 3
+    report = board.report()
+    assert report["frames_rejected"] == 3
+
+
+def test_a_lost_closing_flag_costs_one_wait_not_the_run(started_board):
+    board, x = started_board
+    board.send(_state(0, x)[:-1])                  # the closing flag never arrives
+    _, reply = board.command(0)                    # one flag sent after the timeout ends it
+    assert board.resyncs == 1 and reply[-2] == 0
+
+
+def test_injected_faults_reach_the_board_as_the_host_link_counts_them(fmus, elf):
+    """The host decodes the very bytes it sends: the board rejects exactly those frames, and
+    one more per frame that a corrupted byte split in two (each such split leaves one stale
+    answer, which the host reads past)."""
+    from cosim.run import run_scenario
+    for settings in ({"drop_rate": 0.05, "seed": 3}, {"bit_error_rate": 2e-4, "seed": 5}):
+        s = short_scenario(1.0, **settings)
+        result, _ = run_scenario(s, "hinf", fmus, target="qemu")
+        up = result.link["uplink"]
+        board = result.target["board"]
+        assert up["rejected"] > 0
+        assert board["frames_rejected"] == up["rejected"] + result.target["stale_replies"], (settings, board, up)
+        assert result.target["rejected_in_last_command"] <= board["frames_rejected"]
+
+
+def _qemu_children(pid):
+    """QEMU processes among the descendants of pid (Linux /proc)."""
+    found, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        for task in Path(f"/proc/{p}/task").glob("*"):
+            try:
+                kids = [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            for c in kids:
+                todo.append(c)
+                try:
+                    if b"qemu-system-arm" in Path(f"/proc/{c}/cmdline").read_bytes():
+                        found.append(c)
+                except OSError:
+                    pass
+    return found
+
+
+def _gone(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state in ("Z", "X")
+
+
+def test_a_board_that_stops_answering_ends_the_run_with_its_data_and_no_qemu_left(fmus, elf):
+    from cosim.run import run_scenario
+    s = short_scenario(20.0)
+    frozen = []
+
+    def freeze():   # SIGSTOP the emulator 1 s into the flight: it holds the socket, answers nothing
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not frozen:
+            kids = _qemu_children(os.getpid())
+            if kids:
+                time.sleep(1.0)
+                os.kill(kids[0], signal.SIGSTOP)
+                frozen.append(kids[0])
+            time.sleep(0.05)
+
+    t = threading.Thread(target=freeze)
+    t.start()
+    started = time.monotonic()
+    result, _ = run_scenario(s, "hinf", fmus, target="qemu", board_timeout=0.3)
+    t.join()
+    assert frozen
+    assert result.diverged and "did not answer" in result.divergence, result.divergence
+    assert 0.02 < result.stop_time < 19.0 and len(result.data) == round(result.stop_time / s.Ts) + 1   # kept
+    assert time.monotonic() - started < 15
+    assert result.target["board"] is None and "did not answer" in result.target["board_error"]
+    deadline = time.monotonic() + 5
+    while not _gone(frozen[0]) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _gone(frozen[0]), "QEMU still running after the failed run"
+
+
+@pytest.mark.parametrize("how, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130), (signal.SIGKILL, -9)])
+def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "paper", "--controller", "hinf",
+                             "--target", "qemu", "--out", str(tmp_path), "--quiet", "--no-figures"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline, kids = time.monotonic() + 120, []
+        while time.monotonic() < deadline and not kids and proc.poll() is None:
+            kids = _qemu_children(proc.pid)
+            time.sleep(0.1)
+        assert kids, proc.stderr.read().decode() if proc.poll() is not None else "QEMU never started"
+        time.sleep(1.0)                            # flying
+        proc.send_signal(how)
+        assert proc.wait(timeout=30) == code
+        deadline = time.monotonic() + 5
+        while not all(_gone(k) for k in kids) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert all(_gone(k) for k in kids), f"QEMU {kids} outlived the master ({how.name})"
+        if how != signal.SIGKILL:
+            assert not any(tmp_path.glob("paper-hinf-*")), "the interrupted run must not be left half-written"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
