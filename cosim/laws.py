@@ -65,9 +65,5 @@ def sample_forward(sample):
     law; reverse mode would need one sweep per requested output (14 for Gamma and e), and the full
     Jacobian (39 columns) per call would be 39 columns' work for the one asked for.
 
-    Named <sample>_fwd, so that it carries the FMU's identifier like every global symbol of the
-    FMU's sources (CasADi's own name for it, fwd1_<sample>, would not)."""
-    forward = sample.forward(1)
-    args = forward.sx_in()
-    return ca.Function(f"{sample.name()}_fwd", args, forward.call(args), forward.name_in(), forward.name_out(),
-                       {"cse": True})
+    Named <sample>_fwd (model.forward_function)."""
+    return model.forward_function(sample)

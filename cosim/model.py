@@ -287,6 +287,19 @@ def ground_force(q, qd, k_ground, c_ground):
     return ca.if_else(z < 0, push, 0)
 
 
+def ground_event_indicators(x, env):
+    """Where ground_force switches, as Model Exchange event indicators (docs/interfaces.md#plant-model-exchange):
+    z, whose sign if_else tests (the force jumps there while z' < 0), and the spring-damper's
+    -k z - c z', the argument of fmax (its kink). With the floor off (env[0] = 0) nothing
+    switches: both are 1, which never crosses zero."""
+    z, zd = x[5], x[N_DOF + 5]
+    switches = ca.vertcat(z, -env[1] * z - env[2] * zd)
+    return ca.if_else(env[0] != 0, switches, ca.DM.ones(2))
+
+
+N_EVENT_INDICATORS = 2
+
+
 # The plant-only terms, which no controller's model carries: the floor and the joints' viscous
 # friction (docs/model.md#ground, docs/model.md#joint-friction).
 ENVIRONMENT = ("ground_contact", "k_ground", "c_ground", "joint_friction[1]", "joint_friction[2]",
@@ -332,6 +345,17 @@ def state_derivative():
     env = ca.SX.sym("env", N_ENVIRONMENT)
     qdd = forward_dynamics(x[:N_DOF], x[N_DOF:], gamma, delta, p, env)
     return ca.Function("state_derivative", [x, gamma, delta, p, env], [ca.vertcat(x[N_DOF:], qdd)])
+
+
+def forward_function(f):
+    """f's forward-mode derivative, one direction, as a Function named <f>_fwd: inputs f's
+    inputs, its outputs (out_<name>) and one seed per input (fwd_<name>), outputs one
+    sensitivity per output (fwd_<name>). The name carries f's own prefix, as every global symbol
+    of an FMU's sources does (CasADi's name for it, fwd1_<f>, would not)."""
+    forward = f.forward(1)
+    args = forward.sx_in()
+    return ca.Function(f"{f.name()}_fwd", args, forward.call(args), forward.name_in(), forward.name_out(),
+                       {"cse": True})
 
 
 def rk4_state_step(x, gamma, delta, p, env, h):
