@@ -120,7 +120,7 @@ def test_sources_compile_with_mingw_as_shipped(fmus, name, tmp_path):
     table = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(dll)], capture_output=True, text=True,
                            check=True).stdout
     linked = _exports(table)
-    assert "fmi2Instantiate" in linked and all(s.startswith("fmi2") for s in linked) and len(linked) == 34, linked
+    assert "fmi2Instantiate" in linked and all(s.startswith("fmi2") for s in linked) and len(linked) == 44, linked
 
 
 @pytest.mark.parametrize("folder", ["linux64", *CROSS])

@@ -2,10 +2,10 @@
 import math
 import re
 
-from .variables import expand
+from .variables import continuous_states, expand
 
 C_CAUSALITY = {"parameter": "CAUSALITY_PARAMETER", "calculatedParameter": "CAUSALITY_CALCULATED_PARAMETER",
-               "input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT"}
+               "input": "CAUSALITY_INPUT", "output": "CAUSALITY_OUTPUT", "local": "CAUSALITY_LOCAL"}
 C_VARIABILITY = {"fixed": "VARIABILITY_FIXED", "tunable": "VARIABILITY_TUNABLE",
                  "discrete": "VARIABILITY_DISCRETE", "continuous": "VARIABILITY_CONTINUOUS"}
 
@@ -56,5 +56,12 @@ def variables_header(definition, guid):
         lines.append(f'    {{.name = "{s.name}", .causality = {C_CAUSALITY[v.causality]}, '
                      f".variability = {C_VARIABILITY[v.variability]}, .start = {int(bool(s.start))}}},")
     lines.append('    {.name = "", .causality = CAUSALITY_OUTPUT, .variability = VARIABILITY_FIXED}};')
+    # Model Exchange: the continuous states (one block from VR_STATES) and each one's derivative.
+    states, derivatives = continuous_states(definition.VARIABLES)
+    lines.append(f"#define N_STATES {len(states)}")
+    lines.append(f"#define VR_STATES {states[0].vr if states else 0}")
+    lines.append(f"#define N_EVENT_INDICATORS {getattr(definition, 'EVENT_INDICATORS', 0)}")
+    lines.append("static const fmi2ValueReference model_derivatives[N_STATES + 1] = {"
+                 + "".join(f"{d.vr}, " for d in derivatives) + "0};")
     lines.append("#endif")
     return "\n".join(lines) + "\n"

@@ -10,6 +10,7 @@ SAMPLE_FWD_FUNCTION, SAMPLE_FWD_IN_*, SAMPLE_FWD_OUT_* (fmi2GetDirectionalDeriva
 from ..laws import SAMPLE_INPUTS, SAMPLE_OUTPUTS, sample_forward
 from .c_tables import c_name
 from .definitions import BuildError
+from .variables import continuous_states
 
 
 def _check_sample_signature(identifier, f):
@@ -32,9 +33,13 @@ def _index_lines(prefix, f):
     return lines
 
 
-def provides_directional_derivative(definition):
-    """A sampled controller answers fmi2GetDirectionalDerivative (fmu/common/sampled_controller.c)
-    from its sample function's forward derivative; the other FMUs do not."""
+def provides_directional_derivative(definition, interface="CoSimulation"):
+    """In co-simulation a sampled controller answers fmi2GetDirectionalDerivative
+    (fmu/common/sampled_controller.c) from its sample function's forward derivative; in Model
+    Exchange an FMU with continuous states does, from its derivatives' forward derivative
+    (fmu/plant/plant_model.c). Nothing else does."""
+    if interface == "ModelExchange":
+        return bool(continuous_states(definition.VARIABLES)[0])
     return getattr(definition, "SAMPLE_FUNCTION", None) is not None
 
 
@@ -42,7 +47,7 @@ def generated_functions(definition):
     """The definition's functions, and the forward derivative of its sample function generated
     from that very Function (so the derivative and the law cannot disagree)."""
     functions = list(definition.functions())
-    if provides_directional_derivative(definition):
+    if provides_directional_derivative(definition, "CoSimulation"):
         functions += [sample_forward(f) for f in functions if f.name() == definition.SAMPLE_FUNCTION]
     return functions
 
@@ -55,6 +60,11 @@ def function_index_macros(definition, functions):
     if sample_name is not None and sample_name not in names:
         raise BuildError(f"{definition.IDENTIFIER}: SAMPLE_FUNCTION {sample_name!r} is not among the generated "
                          f"functions ({', '.join(names)})")
+    indicators = [f for f in functions if f.name() == f"{definition.IDENTIFIER}_event_indicators"]
+    declared = getattr(definition, "EVENT_INDICATORS", 0)
+    if indicators and indicators[0].numel_out(0) != declared:
+        raise BuildError(f"{definition.IDENTIFIER}: EVENT_INDICATORS = {declared}, and the generated "
+                         f"{indicators[0].name()} gives {indicators[0].numel_out(0)}")
     lines = []
     for f in functions:
         if f.name() == sample_name:

@@ -13,6 +13,7 @@ def model_parameter_variables(set_name="default"):
 
 Q_UNITS = ["rad"] * 3 + ["m"] * 3 + ["rad"] * 3
 QD_UNITS = ["rad/s"] * 3 + ["m/s"] * 3 + ["rad/s"] * 3
+QDD_UNITS = ["rad/s2"] * 3 + ["m/s2"] * 3 + ["rad/s2"] * 3
 GAMMA_UNITS = ["N"] * 4 + ["N.m"] * 3
 DELTA_UNITS = ["N.m"] * 3 + ["N"] * 3 + ["N.m"] * 3
 QC_UNITS = ["rad"] + ["m"] * 3 + ["rad"] * 3

@@ -29,7 +29,7 @@ UNITS = {
 class Variable:
     """One variable, or an array of `size` scalars named name[1]..name[size]."""
     name: str
-    causality: str            # parameter | calculatedParameter | input | output
+    causality: str            # parameter | calculatedParameter | input | output | local
     variability: str          # fixed | tunable | discrete | continuous
     description: str
     start: list = None        # one value per element, or None (initial="calculated")
@@ -42,6 +42,9 @@ class Variable:
     depends_on: list = field(default_factory=list)  # inputs an output depends on directly
     # Or, where each element depends on its own few: one list of input element names per element.
     element_depends_on: list = None
+    # Model Exchange: the variable whose time derivative this one is, element by element (its
+    # elements are then the continuous states, in declaration order).
+    derivative_of: str = None
 
     def element_names(self):
         if self.size == 1 and not self.name.endswith("]"):
@@ -90,3 +93,22 @@ def first_vr(scalars, name):
         if s.var.name == name:
             return s.vr
     raise KeyError(name)
+
+
+def continuous_states(variables):
+    """(states, derivatives): the scalars that are Model Exchange states, in value-reference
+    order, and for each the scalar that is its derivative; ([], []) for a co-simulation-only
+    FMU. The wrapper reads the states as one block, so they must be adjacent."""
+    by_name = {s.name: s for s in expand(variables)}
+    pairs = []
+    for var in variables:
+        if var.derivative_of is not None:
+            of = next(v for v in variables if v.name == var.derivative_of)
+            if of.size != var.size:
+                raise ValueError(f"{var.name} has {var.size} elements, {of.name} {of.size}")
+            pairs += [(by_name[x], by_name[d]) for x, d in zip(of.element_names(), var.element_names())]
+    pairs.sort(key=lambda pair: pair[0].vr)
+    vrs = [x.vr for x, _ in pairs]
+    if vrs and vrs != list(range(vrs[0], vrs[0] + len(vrs))):
+        raise ValueError("the continuous states must be adjacent Real variables")
+    return [x for x, _ in pairs], [d for _, d in pairs]

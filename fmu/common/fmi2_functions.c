@@ -1,21 +1,27 @@
-/* The FMI 2.0 co-simulation API, shared by every FMU of the project.
+/* The FMI 2.0 API, shared by every FMU of the project: co-simulation for all, Model Exchange
+ * for a model with continuous states (ModelInfo.n_states > 0).
  *
  * The state machine is a table: each function names the states in which it may be
- * called, and one check at its top logs and refuses an illegal call. Any fmi2Error moves
- * the instance to the error state, from which only fmi2SetFMUstate, fmi2Reset, getters
- * and fmi2FreeInstance lead on (FMI 2.0, section 2.1.3). */
+ * called (and, if it belongs to one interface, that interface), and one check at its top
+ * logs and refuses an illegal call. Any fmi2Error moves the instance to the error state,
+ * from which only fmi2SetFMUstate, fmi2Reset, getters and fmi2FreeInstance lead on (FMI 2.0,
+ * sections 2.1.3, 3.2.3 and 4.2.4). */
 #include <math.h>
 #include <string.h>
 
 #include "fmu_model.h"
 #include "fmu_state.h"
 
-#define ALL_BUT_START (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_STEP_COMPLETE | \
-                       STATE_STEP_FAILED | STATE_TERMINATED | STATE_ERROR)
+#define ALL_BUT_START (STATES_CO_SIMULATION | STATES_MODEL_EXCHANGE)
+/* After initialization: stepping (co-simulation), or in event or continuous-time mode. */
+#define INITIALIZED (STATE_STEP_COMPLETE | STATE_EVENT_MODE | STATE_CONTINUOUS_TIME)
 #define MASK_GET (STATE_INITIALIZATION | STATE_STEP_COMPLETE | STATE_STEP_FAILED | \
-                  STATE_TERMINATED | STATE_ERROR)
-#define MASK_SET (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_STEP_COMPLETE)
+                  STATE_EVENT_MODE | STATE_CONTINUOUS_TIME | STATE_TERMINATED | STATE_ERROR)
+#define MASK_SET (STATE_INSTANTIATED | STATE_INITIALIZATION | INITIALIZED)
 #define MASK_STATUS (STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_TERMINATED)
+/* Model Exchange (FMI 2.0, 3.2.3): what may be read once initialization has begun. */
+#define MASK_ME_GET (STATE_INITIALIZATION | STATE_EVENT_MODE | STATE_CONTINUOUS_TIME | \
+                     STATE_TERMINATED | STATE_ERROR)
 
 static const char *state_name(InstanceState s)
 {
@@ -27,6 +33,8 @@ static const char *state_name(InstanceState s)
     case STATE_STEP_FAILED: return "step failed";
     case STATE_TERMINATED: return "terminated";
     case STATE_ERROR: return "error";
+    case STATE_EVENT_MODE: return "event mode";
+    case STATE_CONTINUOUS_TIME: return "continuous-time mode";
     }
     return "unknown";
 }
@@ -46,11 +54,34 @@ static int allowed(ModelInstance *inst, const char *fn, int mask)
     return 0;
 }
 
+/* The functions of one interface are refused, with the reason, on an instance of the other. */
+static int of_interface(ModelInstance *inst, const char *fn, fmi2Type type)
+{
+    if (!inst || inst->type == type) return 1;
+    log_error(inst, "%s: a %s function, and this instance is %s", fn,
+              type == fmi2ModelExchange ? "Model Exchange" : "co-simulation",
+              inst->type == fmi2ModelExchange ? "Model Exchange" : "co-simulation");
+    inst->state = STATE_ERROR;
+    return 0;
+}
+
 #define BEGIN(fn_name, mask)                                      \
     ModelInstance *inst = (ModelInstance *)c;                     \
     const char *fn = fn_name;                                     \
     (void)fn;                                                     \
     if (!allowed(inst, fn, (mask))) return fmi2Error
+
+/* BEGIN for a function of one interface only. */
+#define BEGIN_OF(fn_name, mask, type)                             \
+    BEGIN(fn_name, mask);                                         \
+    if (!of_interface(inst, fn, (type))) return fmi2Error
+
+/* The values changed: outputs and derivatives are recomputed when next read. */
+static void values_changed(ModelInstance *inst)
+{
+    inst->outputs_dirty = 1;
+    inst->derivatives_dirty = 1;
+}
 
 #define ASSERT_NOT_NULL(p)                                        \
     do {                                                          \
@@ -90,7 +121,7 @@ static void set_start_values(ModelInstance *inst)
     if (model_info.n_internal) memset(inst->internal, 0, model_info.n_internal * sizeof(double));
     inst->start_time = 0;
     inst->time = 0;
-    inst->outputs_dirty = 1;
+    values_changed(inst);
     inst->terminated_by_model = 0;
     inst->state = STATE_INSTANTIATED;
 }
@@ -118,7 +149,10 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     const char *name = instanceName ? instanceName : "";
     const char *why = NULL;
     if (!instanceName || !instanceName[0]) why = "instanceName is empty";
-    else if (fmuType != fmi2CoSimulation) why = "fmuType is not fmi2CoSimulation";
+    else if (fmuType == fmi2ModelExchange && model_info.n_states == 0)
+        why = "fmuType is fmi2ModelExchange, and this FMU is co-simulation only";
+    else if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange)
+        why = "fmuType is neither fmi2ModelExchange nor fmi2CoSimulation";
     else if (!fmuGUID || strcmp(fmuGUID, model_info.guid) != 0) why = "fmuGUID does not match";
     if (why) {
         if (functions->logger)
@@ -130,6 +164,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     ModelInstance *inst = functions->allocateMemory(1, sizeof(ModelInstance));
     if (!inst) return NULL;
     inst->cb = *functions;
+    inst->type = fmuType;
     inst->log_categories = loggingOn ? LOG_ALL_CATEGORIES : 0;
     size_t name_len = strlen(instanceName) + 1;
     inst->name = functions->allocateMemory(name_len, 1);
@@ -152,7 +187,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     set_start_values(inst);
-    log_event(inst, "fmi2Instantiate: %s instantiated", model_info.identifier);
+    log_event(inst, "fmi2Instantiate: %s instantiated for %s", model_info.identifier,
+              fmuType == fmi2ModelExchange ? "Model Exchange" : "co-simulation");
     return inst;
 }
 
@@ -188,7 +224,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 {
     BEGIN("fmi2EnterInitializationMode", STATE_INSTANTIATED);
     inst->state = STATE_INITIALIZATION;
-    inst->outputs_dirty = 1;
+    values_changed(inst);
     return fmi2OK;
 }
 
@@ -197,14 +233,16 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     BEGIN("fmi2ExitInitializationMode", STATE_INITIALIZATION);
     fmi2Status status = model_info.initialize(inst);
     if (status > fmi2Warning) return finish(inst, status);
-    inst->state = STATE_STEP_COMPLETE;
-    inst->outputs_dirty = 1;
+    /* Model Exchange goes on in event mode, where the importer iterates fmi2NewDiscreteStates. */
+    inst->state = inst->type == fmi2ModelExchange ? STATE_EVENT_MODE : STATE_STEP_COMPLETE;
+    values_changed(inst);
     return status;
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
 {
-    BEGIN("fmi2Terminate", STATE_STEP_COMPLETE | STATE_STEP_FAILED);
+    BEGIN("fmi2Terminate", STATE_STEP_COMPLETE | STATE_STEP_FAILED | STATE_EVENT_MODE |
+                               STATE_CONTINUOUS_TIME);
     inst->state = STATE_TERMINATED;
     return fmi2OK;
 }
@@ -226,6 +264,30 @@ static fmi2Status refresh_outputs(ModelInstance *inst)
     return status;
 }
 
+/* Bring the derivative variables up to date (after the outputs: initialization sets the state). */
+static fmi2Status refresh_derivatives(ModelInstance *inst)
+{
+    fmi2Status status = refresh_outputs(inst);
+    if (status > fmi2Warning || !inst->derivatives_dirty || inst->state == STATE_ERROR) return status;
+    fmi2Status computed = model_info.derivatives(inst);
+    if (computed <= fmi2Warning) inst->derivatives_dirty = 0;
+    return computed > status ? computed : status;
+}
+
+static int is_state(fmi2ValueReference vr)
+{
+    return (fmi2ValueReference)(vr - model_info.states_vr) < model_info.n_states;
+}
+
+/* Is vr a derivative that is not itself a state (so only the derivatives hook writes it)? */
+static int is_computed_derivative(fmi2ValueReference vr)
+{
+    if (is_state(vr)) return 0;
+    for (size_t i = 0; i < model_info.n_states; i++)
+        if (model_info.derivative_vr[i] == vr) return 1;
+    return 0;
+}
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[])
 {
@@ -237,7 +299,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
             return finish(inst, fmi2Error);
         }
     }
-    fmi2Status status = refresh_outputs(inst);
+    int derivatives = 0;
+    for (size_t i = 0; i < nvr && model_info.n_states && inst->derivatives_dirty; i++)
+        derivatives |= is_computed_derivative(vr[i]);
+    fmi2Status status = derivatives ? refresh_derivatives(inst) : refresh_outputs(inst);
     if (status > fmi2Warning) return finish(inst, status);
     for (size_t i = 0; i < nvr; i++) value[i] = inst->r[vr[i]];
     return status;
@@ -291,9 +356,14 @@ static const char *why_not_settable(const ModelInstance *inst, Causality causali
 {
     if (causality == CAUSALITY_OUTPUT) return "is an output";
     if (causality == CAUSALITY_CALCULATED_PARAMETER) return "is a calculated parameter";
+    if (causality == CAUSALITY_LOCAL) return "is a local variable, computed by the model";
     if (causality == CAUSALITY_PARAMETER && variability == VARIABILITY_FIXED &&
-        inst->state == STATE_STEP_COMPLETE)
+        (inst->state & INITIALIZED))
         return "is a fixed parameter and cannot change after initialization";
+    /* Between events only continuous-time inputs move (FMI 2.0, 3.2.3). */
+    if (inst->state == STATE_CONTINUOUS_TIME &&
+        !(causality == CAUSALITY_INPUT && variability == VARIABILITY_CONTINUOUS))
+        return "is not a continuous-time input, and the instance is in continuous-time mode";
     return NULL;
 }
 
@@ -322,7 +392,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         }
     }
     for (size_t i = 0; i < nvr; i++) inst->r[vr[i]] = value[i];
-    if (nvr > 0) inst->outputs_dirty = 1;
+    if (nvr > 0) values_changed(inst);
     return fmi2OK;
 }
 
@@ -345,7 +415,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
         }
     }
     for (size_t i = 0; i < nvr; i++) inst->b[vr[i]] = value[i] ? 1 : 0;
-    if (nvr > 0) inst->outputs_dirty = 1;
+    if (nvr > 0) values_changed(inst);
     return fmi2OK;
 }
 
@@ -430,20 +500,34 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 
 /* ---- directional derivatives ------------------------------------------------------ */
 
-/* 1 if every value reference is a Real variable of this causality; else logs which is not. */
-static int all_of_causality(ModelInstance *inst, const char *fn, const char *argument,
-                            const fmi2ValueReference vr[], size_t n, Causality causality,
-                            const char *what)
+static int is_derivative(fmi2ValueReference vr)
 {
+    for (size_t i = 0; i < model_info.n_states; i++)
+        if (model_info.derivative_vr[i] == vr) return 1;
+    return 0;
+}
+
+/* 1 if every value reference is a Real variable that may be a known (an input; in Model
+   Exchange also a state) or, with unknown set, an unknown (an output; in Model Exchange also a
+   derivative); else logs which is not. */
+static int all_may_be(ModelInstance *inst, const char *fn, const char *argument,
+                      const fmi2ValueReference vr[], size_t n, int unknown)
+{
+    int me = inst->type == fmi2ModelExchange;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= model_info.n_real) {
             log_error(inst, "%s: %s[%llu] = %u is not a Real variable", fn, argument,
                       (unsigned long long)i, vr[i]);
             return 0;
         }
-        if (model_info.reals[vr[i]].causality != causality) {
+        Causality causality = model_info.reals[vr[i]].causality;
+        int ok = unknown ? causality == CAUSALITY_OUTPUT || (me && is_derivative(vr[i]))
+                         : causality == CAUSALITY_INPUT || (me && is_state(vr[i]));
+        if (!ok) {
             log_error(inst, "%s: %s[%llu] = %u (%s) is not %s", fn, argument,
-                      (unsigned long long)i, vr[i], model_info.reals[vr[i]].name, what);
+                      (unsigned long long)i, vr[i], model_info.reals[vr[i]].name,
+                      unknown ? (me ? "an output or a state derivative" : "an output")
+                              : (me ? "an input or a state" : "an input"));
             return 0;
         }
     }
@@ -456,9 +540,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                         fmi2Real dvUnknown[])
 {
     BEGIN("fmi2GetDirectionalDerivative", MASK_GET);
-    if (!model_info.directional_derivative) {
-        log_error(inst, "fmi2GetDirectionalDerivative: not provided "
-                        "(providesDirectionalDerivative is false)");
+    unsigned interface = inst->type == fmi2ModelExchange ? INTERFACE_MODEL_EXCHANGE
+                                                         : INTERFACE_CO_SIMULATION;
+    if (!model_info.directional_derivative || !(model_info.directional_derivative_in & interface)) {
+        log_error(inst, "fmi2GetDirectionalDerivative: not provided in %s "
+                        "(providesDirectionalDerivative is false there)",
+                  interface == INTERFACE_MODEL_EXCHANGE ? "Model Exchange" : "co-simulation");
         return finish(inst, fmi2Error);
     }
     ASSERT_ARRAY(vUnknown_ref, nUnknown, dvUnknown);
@@ -470,9 +557,8 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                   (unsigned long long)nKnown, (unsigned long long)model_info.n_real);
         return finish(inst, fmi2Error);
     }
-    if (!all_of_causality(inst, fn, "vUnknown_ref", vUnknown_ref, nUnknown, CAUSALITY_OUTPUT,
-                          "an output") ||
-        !all_of_causality(inst, fn, "vKnown_ref", vKnown_ref, nKnown, CAUSALITY_INPUT, "an input"))
+    if (!all_may_be(inst, fn, "vUnknown_ref", vUnknown_ref, nUnknown, 1) ||
+        !all_may_be(inst, fn, "vKnown_ref", vKnown_ref, nKnown, 0))
         return finish(inst, fmi2Error);
     for (size_t i = 0; i < nKnown; i++) {
         if (!isfinite(dvKnown[i])) {
@@ -499,7 +585,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[])
 {
-    BEGIN("fmi2SetRealInputDerivatives", MASK_SET);
+    BEGIN_OF("fmi2SetRealInputDerivatives", MASK_SET, fmi2CoSimulation);
     (void)vr; (void)nvr; (void)order; (void)value;
     log_error(inst, "fmi2SetRealInputDerivatives: not provided "
                     "(canInterpolateInputs is false)");
@@ -510,7 +596,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         size_t nvr, const fmi2Integer order[],
                                         fmi2Real value[])
 {
-    BEGIN("fmi2GetRealOutputDerivatives", MASK_GET);
+    BEGIN_OF("fmi2GetRealOutputDerivatives", MASK_GET, fmi2CoSimulation);
     (void)vr; (void)nvr; (void)order; (void)value;
     log_error(inst, "fmi2GetRealOutputDerivatives: not provided "
                     "(maxOutputDerivativeOrder is 0)");
@@ -519,7 +605,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
-    BEGIN("fmi2CancelStep", ALL_BUT_START);
+    BEGIN_OF("fmi2CancelStep", ALL_BUT_START, fmi2CoSimulation);
     log_error(inst, "fmi2CancelStep: no step is in progress (steps are synchronous)");
     return finish(inst, fmi2Error);
 }
@@ -529,7 +615,7 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
-    BEGIN("fmi2DoStep", STATE_STEP_COMPLETE);
+    BEGIN_OF("fmi2DoStep", STATE_STEP_COMPLETE, fmi2CoSimulation);
     (void)noSetFMUStatePriorToCurrentPoint;
     double t = currentCommunicationPoint, h = communicationStepSize;
     if (!isfinite(h) || h <= 0) {
@@ -543,20 +629,20 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     }
     fmi2Status status = model_info.do_step(inst, h);
     if (status == fmi2Discard) inst->state = STATE_STEP_FAILED;
-    inst->outputs_dirty = 1;
+    values_changed(inst);
     return finish(inst, status);
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    BEGIN("fmi2GetStatus", MASK_STATUS);
+    BEGIN_OF("fmi2GetStatus", MASK_STATUS, fmi2CoSimulation);
     (void)s; (void)value;
     return fmi2Discard;  /* fmi2DoStepStatus exists only for asynchronous steps */
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    BEGIN("fmi2GetRealStatus", MASK_STATUS);
+    BEGIN_OF("fmi2GetRealStatus", MASK_STATUS, fmi2CoSimulation);
     ASSERT_NOT_NULL(value);
     if (s != fmi2LastSuccessfulTime) return fmi2Discard;
     *value = inst->time;
@@ -565,14 +651,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    BEGIN("fmi2GetIntegerStatus", MASK_STATUS);
+    BEGIN_OF("fmi2GetIntegerStatus", MASK_STATUS, fmi2CoSimulation);
     (void)s; (void)value;
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    BEGIN("fmi2GetBooleanStatus", MASK_STATUS);
+    BEGIN_OF("fmi2GetBooleanStatus", MASK_STATUS, fmi2CoSimulation);
     ASSERT_NOT_NULL(value);
     if (s != fmi2Terminated) return fmi2Discard;
     *value = inst->terminated_by_model ? fmi2True : fmi2False;
@@ -581,7 +667,141 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    BEGIN("fmi2GetStringStatus", MASK_STATUS);
+    BEGIN_OF("fmi2GetStringStatus", MASK_STATUS, fmi2CoSimulation);
     (void)s; (void)value;
     return fmi2Discard;
+}
+
+/* ---- Model Exchange (FMI 2.0, chapter 3) --------------------------------------------- */
+
+/* The model has no discrete states and no time events: an event only stops the integrator
+   where the right-hand side switches (the event indicators), and there is nothing to update. */
+
+/* nx must be the model's count: the arrays are that long. */
+static int count_matches(ModelInstance *inst, const char *fn, const char *what, size_t n,
+                         size_t expected)
+{
+    if (n == expected) return 1;
+    log_error(inst, "%s: %s = %llu, and this FMU has %llu", fn, what, (unsigned long long)n,
+              (unsigned long long)expected);
+    return 0;
+}
+
+fmi2Status fmi2EnterEventMode(fmi2Component c)
+{
+    BEGIN_OF("fmi2EnterEventMode", STATE_EVENT_MODE | STATE_CONTINUOUS_TIME, fmi2ModelExchange);
+    inst->state = STATE_EVENT_MODE;
+    return fmi2OK;
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *fmi2eventInfo)
+{
+    BEGIN_OF("fmi2NewDiscreteStates", STATE_EVENT_MODE, fmi2ModelExchange);
+    ASSERT_NOT_NULL(fmi2eventInfo);
+    fmi2eventInfo->newDiscreteStatesNeeded = fmi2False;
+    fmi2eventInfo->terminateSimulation = fmi2False;
+    fmi2eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+    fmi2eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    fmi2eventInfo->nextEventTimeDefined = fmi2False;
+    fmi2eventInfo->nextEventTime = 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
+{
+    BEGIN_OF("fmi2EnterContinuousTimeMode", STATE_EVENT_MODE, fmi2ModelExchange);
+    inst->state = STATE_CONTINUOUS_TIME;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
+                                       fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode,
+                                       fmi2Boolean *terminateSimulation)
+{
+    BEGIN_OF("fmi2CompletedIntegratorStep", STATE_CONTINUOUS_TIME, fmi2ModelExchange);
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ASSERT_NOT_NULL(enterEventMode);
+    ASSERT_NOT_NULL(terminateSimulation);
+    *enterEventMode = fmi2False;
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
+{
+    BEGIN_OF("fmi2SetTime", STATE_EVENT_MODE | STATE_CONTINUOUS_TIME, fmi2ModelExchange);
+    if (!isfinite(time)) {
+        log_error(inst, "fmi2SetTime: time = %g is not finite", time);
+        return finish(inst, fmi2Error);
+    }
+    inst->time = time;
+    values_changed(inst);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
+{
+    BEGIN_OF("fmi2SetContinuousStates", STATE_CONTINUOUS_TIME, fmi2ModelExchange);
+    if (!count_matches(inst, fn, "nx", nx, model_info.n_states)) return finish(inst, fmi2Error);
+    ASSERT_NOT_NULL(x);
+    /* Check every value before storing any, so a refused call changes nothing. */
+    for (size_t i = 0; i < nx; i++) {
+        const RealVariable *var = &model_info.reals[model_info.states_vr + i];
+        char why[96];
+        if (real_out_of_range(var, x[i], why, sizeof why)) {
+            log_error(inst, "fmi2SetContinuousStates: x[%llu] = %g (%s) refused: %s",
+                      (unsigned long long)i, x[i], var->name, why);
+            return finish(inst, fmi2Error);
+        }
+    }
+    memcpy(&inst->r[model_info.states_vr], x, nx * sizeof(double));
+    values_changed(inst);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
+{
+    BEGIN_OF("fmi2GetContinuousStates", MASK_ME_GET, fmi2ModelExchange);
+    if (!count_matches(inst, fn, "nx", nx, model_info.n_states)) return finish(inst, fmi2Error);
+    ASSERT_NOT_NULL(x);
+    fmi2Status status = refresh_outputs(inst);   /* in initialization mode, the initial state */
+    if (status > fmi2Warning) return finish(inst, status);
+    memcpy(x, &inst->r[model_info.states_vr], nx * sizeof(double));
+    return status;
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
+{
+    BEGIN_OF("fmi2GetDerivatives", MASK_ME_GET, fmi2ModelExchange);
+    if (!count_matches(inst, fn, "nx", nx, model_info.n_states)) return finish(inst, fmi2Error);
+    ASSERT_NOT_NULL(derivatives);
+    fmi2Status status = refresh_derivatives(inst);
+    if (status > fmi2Warning) return finish(inst, status);   /* fmi2Discard: not finite here */
+    for (size_t i = 0; i < nx; i++) derivatives[i] = inst->r[model_info.derivative_vr[i]];
+    return status;
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
+{
+    BEGIN_OF("fmi2GetEventIndicators", MASK_ME_GET, fmi2ModelExchange);
+    if (!count_matches(inst, fn, "ni", ni, model_info.n_event_indicators))
+        return finish(inst, fmi2Error);
+    if (ni == 0) return fmi2OK;
+    ASSERT_NOT_NULL(eventIndicators);
+    fmi2Status status = refresh_outputs(inst);
+    if (status > fmi2Warning) return finish(inst, status);
+    fmi2Status computed = model_info.event_indicators(inst, eventIndicators);
+    return finish(inst, computed > status ? computed : status);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
+{
+    BEGIN_OF("fmi2GetNominalsOfContinuousStates", STATE_INSTANTIATED | MASK_ME_GET,
+             fmi2ModelExchange);
+    if (!count_matches(inst, fn, "nx", nx, model_info.n_states)) return finish(inst, fmi2Error);
+    ASSERT_NOT_NULL(x_nominal);
+    /* No state declares a nominal: FMI's default, 1, for each. */
+    for (size_t i = 0; i < nx; i++) x_nominal[i] = 1.0;
+    return fmi2OK;
 }

@@ -43,7 +43,8 @@ typedef enum {
     CAUSALITY_PARAMETER,
     CAUSALITY_CALCULATED_PARAMETER,
     CAUSALITY_INPUT,
-    CAUSALITY_OUTPUT
+    CAUSALITY_OUTPUT,
+    CAUSALITY_LOCAL
 } Causality;
 
 typedef enum {
@@ -99,7 +100,28 @@ typedef struct {
     fmi2Status (*directional_derivative)(ModelInstance *inst, const fmi2ValueReference unknown[],
                                          size_t n_unknown, const fmi2ValueReference known[],
                                          size_t n_known, const double seed[], double derivative[]);
+    /* The interfaces whose element says providesDirectionalDerivative="true" (INTERFACE_* bits).
+       In co-simulation the unknowns are outputs and the knowns inputs; in Model Exchange the
+       unknowns may also be derivatives and the knowns states. */
+    unsigned directional_derivative_in;
+    /* Model Exchange (n_states = 0: co-simulation only, and fmi2Instantiate refuses it). The
+       states are the n_states Real variables from states_vr on; derivative_vr[i] is the value
+       reference of state i's derivative, a variable too (it may itself be a state). */
+    size_t n_states;
+    fmi2ValueReference states_vr;
+    const fmi2ValueReference *derivative_vr;
+    size_t n_event_indicators;
+    /* Write the derivative variables for the current time, states and inputs (called lazily,
+       before a get that needs them); fmi2Discard where they are not finite. */
+    fmi2Status (*derivatives)(ModelInstance *inst);
+    /* z[0 .. n_event_indicators - 1] at the current time, states and inputs. */
+    fmi2Status (*event_indicators)(ModelInstance *inst, double z[]);
 } ModelInfo;
+
+enum {
+    INTERFACE_CO_SIMULATION = 1 << 0,
+    INTERFACE_MODEL_EXCHANGE = 1 << 1
+};
 
 extern const ModelInfo model_info;
 
@@ -110,8 +132,16 @@ typedef enum {
     STATE_STEP_COMPLETE = 1 << 3,
     STATE_STEP_FAILED = 1 << 4,
     STATE_TERMINATED = 1 << 5,
-    STATE_ERROR = 1 << 6
+    STATE_ERROR = 1 << 6,
+    STATE_EVENT_MODE = 1 << 7,        /* Model Exchange only */
+    STATE_CONTINUOUS_TIME = 1 << 8    /* Model Exchange only */
 } InstanceState;
+
+/* The states an instance of each interface can be in (an FMU state restores only into these). */
+#define STATES_CO_SIMULATION (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_STEP_COMPLETE | \
+                              STATE_STEP_FAILED | STATE_TERMINATED | STATE_ERROR)
+#define STATES_MODEL_EXCHANGE (STATE_INSTANTIATED | STATE_INITIALIZATION | STATE_EVENT_MODE | \
+                               STATE_CONTINUOUS_TIME | STATE_TERMINATED | STATE_ERROR)
 
 /* Log categories of modelDescription.xml, as bits of ModelInstance.log_categories. Errors are
  * reported whatever the setting: each explains an fmi2Error. */
@@ -129,6 +159,7 @@ struct ModelInstance {
     unsigned log_categories;     /* LOG_* bits enabled */
     unsigned notices_logged;     /* bits a model uses to log a notice once per instance */
     StateNode *states;           /* every FMU state made for this instance, freed with it */
+    fmi2Type type;               /* fmi2CoSimulation or fmi2ModelExchange, for its lifetime */
     InstanceState state;
     double start_time;
     double time;
@@ -138,6 +169,7 @@ struct ModelInstance {
     void *scratch;
     void *model_data;    /* constant data loaded from resources/, not part of the FMU state */
     int outputs_dirty;
+    int derivatives_dirty;     /* the derivative variables are not those of the current values */
     int terminated_by_model;   /* reported by fmi2GetBooleanStatus(fmi2Terminated) */
 };
 

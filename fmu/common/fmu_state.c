@@ -59,8 +59,9 @@ static void write_state(const ModelInstance *inst, unsigned char *data)
     }
 }
 
-/* NULL if the header is one of this model's states, else why not. */
-static const char *invalid_header(const fmi2Byte *data, size_t size)
+/* NULL if the header is one of this model's states that this instance's interface can be
+   in, else why not. */
+static const char *invalid_header(const ModelInstance *inst, const fmi2Byte *data, size_t size)
 {
     StateHeader h;
     if (size < sizeof h) return "shorter than its header";
@@ -79,10 +80,17 @@ static const char *invalid_header(const fmi2Byte *data, size_t size)
     switch (h.machine_state) {
     case STATE_INSTANTIATED: case STATE_INITIALIZATION: case STATE_STEP_COMPLETE:
     case STATE_STEP_FAILED: case STATE_TERMINATED: case STATE_ERROR:
-        return NULL;
+    case STATE_EVENT_MODE: case STATE_CONTINUOUS_TIME:
+        break;
     default:
         return "in an unknown machine state";
     }
+    /* A co-simulation step state means nothing to Model Exchange, and event mode nothing to
+       co-simulation; the states both interfaces share restore into either. */
+    if (!(h.machine_state & (inst->type == fmi2ModelExchange ? STATES_MODEL_EXCHANGE
+                                                             : STATES_CO_SIMULATION)))
+        return "in a machine state of the other interface";
+    return NULL;
 }
 
 /* 1 if the bytes are a state this instance may take on: a valid header, every Real within
@@ -90,7 +98,7 @@ static const char *invalid_header(const fmi2Byte *data, size_t size)
 static int valid_state(ModelInstance *inst, const char *function, const fmi2Byte *data,
                        size_t size)
 {
-    const char *why = invalid_header(data, size);
+    const char *why = invalid_header(inst, data, size);
     if (why) {
         log_error(inst, "%s: the FMU state is %s", function, why);
         return 0;
@@ -182,6 +190,7 @@ fmi2Status fmu_state_set(ModelInstance *inst, fmi2FMUstate state)
     }
     inst->state = (InstanceState)h.machine_state;
     inst->outputs_dirty = h.outputs_dirty;
+    inst->derivatives_dirty = 1;   /* not saved: recomputed from the restored values */
     inst->terminated_by_model = h.terminated_by_model;
     inst->start_time = h.start_time;
     inst->time = h.time;

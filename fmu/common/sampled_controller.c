@@ -237,4 +237,5 @@ const ModelInfo model_info = {
     .update_outputs = update_outputs,
     .do_step = do_step,
     .directional_derivative = directional_derivative,
+    .directional_derivative_in = INTERFACE_CO_SIMULATION,
 };

@@ -1,8 +1,10 @@
-"""The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 (docs/model.md,
-docs/interfaces.md#plant). Declares the FMU's variables and the functions CasADi generates for it."""
+"""The plant FMU: the 9-DOF aerial manipulator integrated by fixed-step RK4 in co-simulation, and
+its equations of motion as a Model Exchange interface in the same archive (docs/model.md,
+docs/interfaces.md#plant, docs/interfaces.md#plant-model-exchange). Declares the FMU's variables
+and the functions CasADi generates for it."""
 
 from cosim.parameters import N_MODEL_PARAMETERS
-from cosim.fmubuild.model_parameters import (DELTA_UNITS, GAMMA_UNITS, Q_UNITS, QD_UNITS,
+from cosim.fmubuild.model_parameters import (DELTA_UNITS, GAMMA_UNITS, Q_UNITS, QD_UNITS, QDD_UNITS,
                                              model_parameter_variables)
 from cosim.fmubuild.variables import Variable
 
@@ -26,7 +28,10 @@ VARIABLES = [
     # q and qd are adjacent: together they are the state vector of the generated step.
     Variable("q", "output", "continuous", "generalized coordinates phi, theta, psi, x, y, z, b1, b2, b3",
              unit=Q_UNITS, size=9),
-    Variable("qd", "output", "continuous", "generalized velocities (rates of q)", unit=QD_UNITS, size=9),
+    # Model Exchange: the states are q and qd, and q' is qd itself (der(q) = qd: the model's
+    # quasi-velocities stay inside the equations); qdd is der(qd).
+    Variable("qd", "output", "continuous", "generalized velocities (rates of q)", unit=QD_UNITS, size=9,
+             derivative_of="q"),
     Variable("p_ee", "output", "continuous", "end-effector position (origin of l3), inertial frame",
              unit="m", size=3),
     Variable("q0", "parameter", "fixed", "initial generalized coordinates", start=[0.0] * 9,
@@ -42,11 +47,21 @@ VARIABLES = [
     Variable("c_ground", "parameter", "fixed", "floor damping", start=[200.0], unit="N.s/m", min=0.0),
     Variable("joint_friction", "parameter", "fixed", "viscous friction of joints 1..3 (torque -c b')",
              start=[0.0] * 3, unit="N.m.s/rad", min=0.0, size=3),
+    # Last, so that adding it moved no other value reference.
+    Variable("qdd", "local", "continuous", "generalized accelerations q'' at the current state and inputs "
+             "(der(qd))", unit=QDD_UNITS, size=9, derivative_of="qd"),
 ]
 
 
+# Model Exchange's event indicators: where the floor's force switches (model.ground_event_indicators).
+EVENT_INDICATORS = 2
+
+
 def functions():
-    """plant_rk4_step(x, Gamma, delta, p, env, h) -> x_next; plant_end_effector(q, p) -> p_ee."""
+    """plant_rk4_step(x, Gamma, delta, p, env, h) -> x_next; plant_end_effector(q, p) -> p_ee;
+    for Model Exchange plant_derivatives(x, Gamma, delta, p, env) -> xdot (the very function the
+    RK4 step evaluates), its forward derivative and the end effector's, and
+    plant_event_indicators(x, env) -> z."""
     import casadi as ca       # here, not at the top: reading the variables needs no CasADi
 
     from cosim import model
@@ -57,10 +72,43 @@ def functions():
     env = ca.SX.sym("env", model.N_ENVIRONMENT)
     h = ca.SX.sym("h")
     q = ca.SX.sym("q", model.N_DOF)
+    derivatives = ca.Function("plant_derivatives", [x, gamma, delta, p, env],
+                              [model.state_derivative()(x, gamma, delta, p, env)],
+                              ["x", "Gamma", "delta", "p", "env"], ["xdot"], {"cse": True})
+    end_effector = ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
+                               ["q", "p"], ["p_ee"], {"cse": True})
     return [
         ca.Function("plant_rk4_step", [x, gamma, delta, p, env, h],
                     [model.rk4_state_step(x, gamma, delta, p, env, h)],
                     ["x", "Gamma", "delta", "p", "env", "h"], ["x_next"], {"cse": True}),
-        ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
-                    ["q", "p"], ["p_ee"], {"cse": True}),
+        end_effector,
+        derivatives,
+        model.forward_function(derivatives),
+        model.forward_function(end_effector),
+        ca.Function("plant_event_indicators", [x, env], [model.ground_event_indicators(x, env)],
+                    ["x", "env"], ["z"], {"cse": True}),
     ]
+
+
+def dependencies():
+    """ModelStructure's dependencies of each output and derivative on the knowns (inputs and, for
+    Model Exchange, states), from the structural sparsity of the generated functions."""
+    import casadi as ca
+
+    from cosim import model
+    x = ca.SX.sym("x", model.N_STATE)
+    gamma = ca.SX.sym("Gamma", model.N_INPUTS)
+    delta = ca.SX.sym("delta", model.N_DOF)
+    p = ca.SX.sym("p", N_MODEL_PARAMETERS)
+    env = ca.SX.sym("env", model.N_ENVIRONMENT)
+    knowns = [f"q[{i}]" for i in range(1, 10)] + [f"qd[{i}]" for i in range(1, 10)] + \
+        [f"Gamma[{i}]" for i in range(1, 8)] + [f"delta[{i}]" for i in range(1, 10)]
+    xdot = model.state_derivative()(x, gamma, delta, p, env)
+    p_ee = model.end_effector_position(x[:model.N_DOF], p)
+    unknowns = [f"qd[{i}]" for i in range(1, 10)] + [f"qdd[{i}]" for i in range(1, 10)] + \
+        [f"p_ee[{i}]" for i in range(1, 4)]
+    jac = ca.jacobian(ca.vertcat(xdot, p_ee), ca.vertcat(x, gamma, delta)).sparsity()
+    out = {name: [knowns[j] for j in range(len(knowns)) if jac.has_nz(i, j)] for i, name in enumerate(unknowns)}
+    # The states as outputs are themselves; qd's entry above is qd's as der(q), the same.
+    out.update({f"q[{i}]": [f"q[{i}]"] for i in range(1, 10)})
+    return out

@@ -1,4 +1,6 @@
-/* The plant FMU's model: state = (q, qd) outputs, stepped by the generated RK4. */
+/* The plant FMU's model: state = (q, qd) outputs, stepped by the generated RK4 in
+ * co-simulation; in Model Exchange the importer integrates the generated derivatives, the very
+ * function each RK4 stage evaluates (docs/interfaces.md#plant-model-exchange). */
 #include <math.h>
 #include <string.h>
 
@@ -14,11 +16,32 @@ STATIC_CHECK(environment_size, N_joint_friction == 3);
 STATIC_CHECK(rk4_step_outputs_all_set, PLANT_RK4_STEP_N_OUT == 1);
 STATIC_CHECK(end_effector_inputs_all_set, PLANT_END_EFFECTOR_N_IN == 2);
 STATIC_CHECK(end_effector_outputs_all_set, PLANT_END_EFFECTOR_N_OUT == 1);
+STATIC_CHECK(derivatives_inputs_all_set, PLANT_DERIVATIVES_N_IN == 5);
+STATIC_CHECK(derivatives_outputs_all_set, PLANT_DERIVATIVES_N_OUT == 1);
+STATIC_CHECK(derivatives_forward_inputs_all_set, PLANT_DERIVATIVES_FWD_N_IN == 11);
+STATIC_CHECK(derivatives_forward_outputs_all_set, PLANT_DERIVATIVES_FWD_N_OUT == 1);
+STATIC_CHECK(end_effector_forward_inputs_all_set, PLANT_END_EFFECTOR_FWD_N_IN == 5);
+STATIC_CHECK(end_effector_forward_outputs_all_set, PLANT_END_EFFECTOR_FWD_N_OUT == 1);
+STATIC_CHECK(event_indicators_inputs_all_set, PLANT_EVENT_INDICATORS_N_IN == 2);
+STATIC_CHECK(event_indicators_outputs_all_set, PLANT_EVENT_INDICATORS_N_OUT == 1);
+/* The states are q then qd, and der(q) is qd itself: only der(qd) = qdd is computed. */
+STATIC_CHECK(states_are_q_and_qd, VR_STATES == VR_q && VR_qd == VR_q + N_q && N_STATES == 2 * N_q);
+#define N_ENV 6
+#define N_X (2 * N_q)
 
 typedef struct {
     Scratch call;
     double x_next[2 * N_q];
 } PlantScratch;
+
+/* The plant-only terms in the order of cosim/model.py ENVIRONMENT. */
+static void environment(const ModelInstance *inst, double env[N_ENV])
+{
+    env[0] = inst->b[VR_ground_contact] ? 1.0 : 0.0;
+    env[1] = inst->r[VR_k_ground];
+    env[2] = inst->r[VR_c_ground];
+    for (int i = 0; i < N_joint_friction; i++) env[3 + i] = inst->r[VR_joint_friction + i];
+}
 
 static fmi2Status compute_end_effector(ModelInstance *inst)
 {
@@ -40,9 +63,11 @@ static fmi2Status initialize(ModelInstance *inst)
 
 static fmi2Status update_outputs(ModelInstance *inst)
 {
-    /* Before the first step the state is the initial one; then it only changes in a step. */
+    /* Before the first step the state is the initial one; then in co-simulation it changes
+       only in a step, which brings p_ee up to date, and in Model Exchange when the importer
+       sets it. */
     if (inst->state == STATE_INITIALIZATION) return initialize(inst);
-    return fmi2OK;
+    return inst->type == fmi2ModelExchange ? compute_end_effector(inst) : fmi2OK;
 }
 
 static fmi2Status do_step(ModelInstance *inst, double h)
@@ -62,10 +87,8 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     if (!check_finite(inst, "fmi2DoStep", &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
         !check_finite(inst, "fmi2DoStep", &inst->r[VR_delta], N_delta, VR_delta))
         return fmi2Error;
-    /* The plant-only terms in the order of cosim/model.py ENVIRONMENT. */
-    double env[6] = {inst->b[VR_ground_contact] ? 1.0 : 0.0, inst->r[VR_k_ground], inst->r[VR_c_ground],
-                     inst->r[VR_joint_friction], inst->r[VR_joint_friction + 1],
-                     inst->r[VR_joint_friction + 2]};
+    double env[N_ENV];
+    environment(inst, env);
     double *x = &inst->r[VR_q];  /* q and qd are adjacent */
     s->arg[PLANT_RK4_STEP_IN_x] = x;
     s->arg[PLANT_RK4_STEP_IN_Gamma] = &inst->r[VR_Gamma];
@@ -93,6 +116,130 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     return compute_end_effector(inst);
 }
 
+/* ---- Model Exchange ------------------------------------------------------------------- */
+
+/* xdot = f(x, Gamma, delta, p, env) at the current values; 0 (and logs) if not finite. */
+static int state_derivative(ModelInstance *inst, const char *function, double xdot[N_X])
+{
+    Scratch *s = &((PlantScratch *)inst->scratch)->call;
+    double env[N_ENV];
+    environment(inst, env);
+    /* Inputs are checked when set; this guards a state restored from elsewhere. */
+    if (!check_finite(inst, function, &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
+        !check_finite(inst, function, &inst->r[VR_delta], N_delta, VR_delta))
+        return 0;
+    s->arg[PLANT_DERIVATIVES_IN_x] = &inst->r[VR_q];
+    s->arg[PLANT_DERIVATIVES_IN_Gamma] = &inst->r[VR_Gamma];
+    s->arg[PLANT_DERIVATIVES_IN_delta] = &inst->r[VR_delta];
+    s->arg[PLANT_DERIVATIVES_IN_p] = &inst->r[VR_m_q];
+    s->arg[PLANT_DERIVATIVES_IN_env] = env;
+    s->res[PLANT_DERIVATIVES_OUT_xdot] = xdot;
+    plant_derivatives(s->arg, s->res, s->iw, s->w, 0);
+    for (int i = 0; i < N_X; i++) {
+        if (!isfinite(xdot[i])) {
+            /* A singular attitude (theta = +-pi/2) or a state beyond the model: the importer
+               may retry with a shorter step (fmi2Discard, FMI 2.0 section 2.1.3). */
+            log_error(inst, "%s: the derivative of %s is %g at t = %.17g (singular state)",
+                      function, model_info.reals[VR_q + i].name, xdot[i], inst->time);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static fmi2Status derivatives(ModelInstance *inst)
+{
+    double xdot[N_X];
+    if (!state_derivative(inst, "fmi2GetDerivatives", xdot)) return fmi2Discard;
+    memcpy(&inst->r[VR_qdd], &xdot[N_q], N_qdd * sizeof(double));
+    return fmi2OK;
+}
+
+static fmi2Status event_indicators(ModelInstance *inst, double z[])
+{
+    Scratch *s = &((PlantScratch *)inst->scratch)->call;
+    double env[N_ENV];
+    environment(inst, env);
+    s->arg[PLANT_EVENT_INDICATORS_IN_x] = &inst->r[VR_q];
+    s->arg[PLANT_EVENT_INDICATORS_IN_env] = env;
+    s->res[PLANT_EVENT_INDICATORS_OUT_z] = z;
+    plant_event_indicators(s->arg, s->res, s->iw, s->w, 0);
+    return fmi2OK;
+}
+
+/* Is vr one of the n variables from first on? (Unsigned: a vr below first wraps to a large value.) */
+static int in_block(fmi2ValueReference vr, fmi2ValueReference first, fmi2ValueReference n)
+{
+    return (fmi2ValueReference)(vr - first) < n;
+}
+
+/* fmi2GetDirectionalDerivative (Model Exchange): the unknowns are derivatives (qd as der(q),
+   qdd) and outputs (q, qd, p_ee), the knowns states (q, qd) and inputs (Gamma, delta). One
+   forward sweep of the generated plant_derivatives_fwd gives d xdot for the one seed a call
+   carries (see cosim.laws.sample_forward for why forward mode), plant_end_effector_fwd d p_ee
+   when asked for; the states as outputs move with their own seeds. */
+static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueReference unknown[],
+                                         size_t n_unknown, const fmi2ValueReference known[],
+                                         size_t n_known, const double seed[], double derivative[])
+{
+    const char *function = "fmi2GetDirectionalDerivative";
+    Scratch *s = &((PlantScratch *)inst->scratch)->call;
+    /* The seeds in the order x, Gamma, delta; the knowns are states and inputs (the wrapper
+       checked), and every seed is read before a result is written. */
+    double d_known[N_X + N_Gamma + N_delta] = {0};
+    for (size_t j = 0; j < n_known; j++) {
+        fmi2ValueReference vr = known[j];
+        if (in_block(vr, VR_q, N_X)) d_known[vr - VR_q] = seed[j];
+        else if (in_block(vr, VR_Gamma, N_Gamma)) d_known[N_X + vr - VR_Gamma] = seed[j];
+        else d_known[N_X + N_Gamma + vr - VR_delta] = seed[j];
+    }
+    if (inst->state == STATE_INITIALIZATION) {   /* the initial state, as fmi2GetReal */
+        fmi2Status status = initialize(inst);
+        if (status > fmi2Warning) return status;
+    }
+    double env[N_ENV], xdot[N_X], d_xdot[N_X], p_ee[N_p_ee], d_p_ee[N_p_ee];
+    if (!state_derivative(inst, function, xdot)) return fmi2Discard;
+    environment(inst, env);
+    /* The nominal inputs stay where state_derivative put them (the same indexes). */
+    s->arg[PLANT_DERIVATIVES_FWD_IN_out_xdot] = xdot;
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_x] = &d_known[0];
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_Gamma] = &d_known[N_X];
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_delta] = &d_known[N_X + N_Gamma];
+    /* NULL seeds are zero (CasADi's convention): parameters and environment are not knowns. */
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_p] = NULL;
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_env] = NULL;
+    s->res[PLANT_DERIVATIVES_FWD_OUT_fwd_xdot] = d_xdot;
+    plant_derivatives_fwd(s->arg, s->res, s->iw, s->w, 0);
+    int wants_p_ee = 0;
+    for (size_t i = 0; i < n_unknown; i++) wants_p_ee |= in_block(unknown[i], VR_p_ee, N_p_ee);
+    if (wants_p_ee) {
+        compute_end_effector(inst);
+        memcpy(p_ee, &inst->r[VR_p_ee], sizeof p_ee);
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_q] = &inst->r[VR_q];
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_p] = &inst->r[VR_m_q];
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_out_p_ee] = p_ee;
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_fwd_q] = &d_known[0];
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_fwd_p] = NULL;
+        s->res[PLANT_END_EFFECTOR_FWD_OUT_fwd_p_ee] = d_p_ee;
+        plant_end_effector_fwd(s->arg, s->res, s->iw, s->w, 0);
+    }
+    for (int i = 0; i < N_X; i++) {
+        if (!isfinite(d_xdot[i])) {
+            log_error(inst, "%s: the derivative of der(%s) is %g at t = %.17g (singular state)",
+                      function, model_info.reals[VR_q + i].name, d_xdot[i], inst->time);
+            return fmi2Discard;
+        }
+    }
+    for (size_t i = 0; i < n_unknown; i++) {
+        fmi2ValueReference vr = unknown[i];
+        if (in_block(vr, VR_q, N_q)) derivative[i] = d_known[vr - VR_q];      /* q itself */
+        else if (in_block(vr, VR_qd, N_qd)) derivative[i] = d_xdot[vr - VR_qd];   /* = its seed */
+        else if (in_block(vr, VR_qdd, N_qdd)) derivative[i] = d_xdot[N_q + vr - VR_qdd];
+        else derivative[i] = d_p_ee[vr - VR_p_ee];
+    }
+    return fmi2OK;
+}
+
 const ModelInfo model_info = {
     .identifier = MODEL_IDENTIFIER,
     .guid = MODEL_GUID,
@@ -105,4 +252,12 @@ const ModelInfo model_info = {
     .initialize = initialize,
     .update_outputs = update_outputs,
     .do_step = do_step,
+    .directional_derivative = directional_derivative,
+    .directional_derivative_in = INTERFACE_MODEL_EXCHANGE,
+    .n_states = N_STATES,
+    .states_vr = VR_STATES,
+    .derivative_vr = model_derivatives,
+    .n_event_indicators = N_EVENT_INDICATORS,
+    .derivatives = derivatives,
+    .event_indicators = event_indicators,
 };

@@ -1,6 +1,7 @@
 /* The fmi2 functions of one FMU as a table, so a harness drives any FMU through the same
  * code: filled from prefixed objects linked in (fmu_api.h) or from a loaded binary
- * (fmu_loader.h). */
+ * (fmu_loader.h). Every FMU has all 44: the shared wrapper carries the Model Exchange
+ * functions too, and refuses them on a co-simulation instance. */
 #ifndef FMU_TABLE_H
 #define FMU_TABLE_H
 
@@ -15,7 +16,10 @@
     X(p, SerializedFMUstateSize) X(p, SerializeFMUstate) X(p, DeSerializeFMUstate) \
     X(p, GetDirectionalDerivative) X(p, SetRealInputDerivatives) \
     X(p, GetRealOutputDerivatives) X(p, DoStep) X(p, CancelStep) X(p, GetStatus) \
-    X(p, GetRealStatus) X(p, GetIntegerStatus) X(p, GetBooleanStatus) X(p, GetStringStatus)
+    X(p, GetRealStatus) X(p, GetIntegerStatus) X(p, GetBooleanStatus) X(p, GetStringStatus) \
+    X(p, EnterEventMode) X(p, NewDiscreteStates) X(p, EnterContinuousTimeMode) \
+    X(p, CompletedIntegratorStep) X(p, SetTime) X(p, SetContinuousStates) X(p, GetDerivatives) \
+    X(p, GetEventIndicators) X(p, GetContinuousStates) X(p, GetNominalsOfContinuousStates)
 
 #define FMU_FIELD(p, f) fmi2##f##TYPE *f;
 
