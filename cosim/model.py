@@ -289,11 +289,12 @@ def ground_force(q, qd, k_ground, c_ground):
 
 def ground_event_indicators(x, env):
     """Where ground_force switches, as Model Exchange event indicators (docs/interfaces.md#plant-model-exchange):
-    z, whose sign if_else tests (the force jumps there while z' < 0), and the spring-damper's
-    -k z - c z', the argument of fmax (its kink). With the floor off (env[0] = 0) nothing
-    switches: both are 1, which never crosses zero."""
+    z, whose sign if_else tests (the force jumps there while z' < 0), and max(z, -k z - c z'),
+    which crosses zero only where the spring-damper's -k z - c z' does with z < 0 (fmax's kink
+    in the floor; above it, max(z, ...) >= z > 0, so a fall raises no event before contact).
+    With the floor off (env[0] = 0) nothing switches: both are 1, which never crosses zero."""
     z, zd = x[5], x[N_DOF + 5]
-    switches = ca.vertcat(z, -env[1] * z - env[2] * zd)
+    switches = ca.vertcat(z, ca.fmax(z, -env[1] * z - env[2] * zd))
     return ca.if_else(env[0] != 0, switches, ca.DM.ones(2))
 
 

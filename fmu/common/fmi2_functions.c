@@ -71,10 +71,11 @@ static int of_interface(ModelInstance *inst, const char *fn, fmi2Type type)
     (void)fn;                                                     \
     if (!allowed(inst, fn, (mask))) return fmi2Error
 
-/* BEGIN for a function of one interface only. */
+/* BEGIN for a function of one interface only: that is checked first, the better reason. */
 #define BEGIN_OF(fn_name, mask, type)                             \
-    BEGIN(fn_name, mask);                                         \
-    if (!of_interface(inst, fn, (type))) return fmi2Error
+    ModelInstance *inst = (ModelInstance *)c;                     \
+    const char *fn = fn_name;                                     \
+    if (!inst || !of_interface(inst, fn, (type)) || !allowed(inst, fn, (mask))) return fmi2Error
 
 /* The values changed: outputs and derivatives are recomputed when next read. */
 static void values_changed(ModelInstance *inst)

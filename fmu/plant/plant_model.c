@@ -26,6 +26,13 @@ STATIC_CHECK(event_indicators_inputs_all_set, PLANT_EVENT_INDICATORS_N_IN == 2);
 STATIC_CHECK(event_indicators_outputs_all_set, PLANT_EVENT_INDICATORS_N_OUT == 1);
 /* The states are q then qd, and der(q) is qd itself: only der(qd) = qdd is computed. */
 STATIC_CHECK(states_are_q_and_qd, VR_STATES == VR_q && VR_qd == VR_q + N_q && N_STATES == 2 * N_q);
+/* The forward derivatives take their functions' inputs first, at the same indexes. */
+STATIC_CHECK(derivatives_forward_takes_the_inputs_first,
+             PLANT_DERIVATIVES_FWD_IN_x == PLANT_DERIVATIVES_IN_x &&
+             PLANT_DERIVATIVES_FWD_IN_Gamma == PLANT_DERIVATIVES_IN_Gamma &&
+             PLANT_DERIVATIVES_FWD_IN_delta == PLANT_DERIVATIVES_IN_delta &&
+             PLANT_DERIVATIVES_FWD_IN_p == PLANT_DERIVATIVES_IN_p &&
+             PLANT_DERIVATIVES_FWD_IN_env == PLANT_DERIVATIVES_IN_env);
 #define N_ENV 6
 #define N_X (2 * N_q)
 
@@ -118,11 +125,13 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 
 /* ---- Model Exchange ------------------------------------------------------------------- */
 
-/* xdot = f(x, Gamma, delta, p, env) at the current values; 0 (and logs) if not finite. */
-static int state_derivative(ModelInstance *inst, const char *function, double xdot[N_X])
+/* xdot = f(x, Gamma, delta, p, env) at the current values, env filled here and left pointed
+   to by the scratch's arguments (the forward derivative takes the same); 0 (and logs) if not
+   finite. */
+static int state_derivative(ModelInstance *inst, const char *function, double env[N_ENV],
+                            double xdot[N_X])
 {
     Scratch *s = &((PlantScratch *)inst->scratch)->call;
-    double env[N_ENV];
     environment(inst, env);
     /* Inputs are checked when set; this guards a state restored from elsewhere. */
     if (!check_finite(inst, function, &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
@@ -139,7 +148,8 @@ static int state_derivative(ModelInstance *inst, const char *function, double xd
         if (!isfinite(xdot[i])) {
             /* A singular attitude (theta = +-pi/2) or a state beyond the model: the importer
                may retry with a shorter step (fmi2Discard, FMI 2.0 section 2.1.3). */
-            log_error(inst, "%s: the derivative of %s is %g at t = %.17g (singular state)",
+            log_error(inst, "%s: the derivative of %s is %g at t = %.17g (a singular attitude "
+                            "or a state beyond the model's range)",
                       function, model_info.reals[VR_q + i].name, xdot[i], inst->time);
             return 0;
         }
@@ -149,8 +159,8 @@ static int state_derivative(ModelInstance *inst, const char *function, double xd
 
 static fmi2Status derivatives(ModelInstance *inst)
 {
-    double xdot[N_X];
-    if (!state_derivative(inst, "fmi2GetDerivatives", xdot)) return fmi2Discard;
+    double env[N_ENV], xdot[N_X];
+    if (!state_derivative(inst, "fmi2GetDerivatives", env, xdot)) return fmi2Discard;
     memcpy(&inst->r[VR_qdd], &xdot[N_q], N_qdd * sizeof(double));
     return fmi2OK;
 }
@@ -198,8 +208,7 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
         if (status > fmi2Warning) return status;
     }
     double env[N_ENV], xdot[N_X], d_xdot[N_X], p_ee[N_p_ee], d_p_ee[N_p_ee];
-    if (!state_derivative(inst, function, xdot)) return fmi2Discard;
-    environment(inst, env);
+    if (!state_derivative(inst, function, env, xdot)) return fmi2Discard;
     /* The nominal inputs stay where state_derivative put them (the same indexes). */
     s->arg[PLANT_DERIVATIVES_FWD_IN_out_xdot] = xdot;
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_x] = &d_known[0];
@@ -225,7 +234,8 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     }
     for (int i = 0; i < N_X; i++) {
         if (!isfinite(d_xdot[i])) {
-            log_error(inst, "%s: the derivative of der(%s) is %g at t = %.17g (singular state)",
+            log_error(inst, "%s: the derivative of der(%s) is %g at t = %.17g (a singular "
+                            "attitude or a state beyond the model's range)",
                       function, model_info.reals[VR_q + i].name, d_xdot[i], inst->time);
             return fmi2Discard;
         }
