@@ -1,7 +1,7 @@
 """The FMUs' own sources (each built .fmu's sources/) under AddressSanitizer, UndefinedBehavior-
 Sanitizer (float-cast overflow included, every report fatal) and LeakSanitizer, driven by
 tests/c/hostile_calls.c: the targeted calls of known defects, then seeded random call
-sequences. Any report fails the test. The same harness without sanitizers runs under
+sequences, the plant's Model Exchange calls among them. Any report fails the test. The same harness without sanitizers runs under
 valgrind --leak-check=full."""
 import os
 from pathlib import Path
@@ -30,7 +30,10 @@ def _arguments(fmus, work):
         md = read_model_description(str(fmus[name]))
         reals = [v for v in md.modelVariables if v.type == "Real"]
         h_int = next((v.valueReference for v in reals if v.name == "h_int"), 0)
-        args += [md.guid, str(len(reals)), str(h_int)]
+        states = [d.variable.derivative for d in md.derivatives]      # Model Exchange's, if any
+        args += [md.guid, str(len(reals)), str(h_int), str(len(states)),
+                 str(states[0].valueReference if states else 0),
+                 str(md.derivatives[-1].variable.valueReference if states else 0), str(md.numberOfEventIndicators)]
     return args
 
 

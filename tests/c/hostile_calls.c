@@ -3,10 +3,14 @@
  * call sequences (wrong states, unknown value references, NULL arrays, NaN, huge and tiny
  * values, steps off the grid, FMU states: reused, stale, foreign, corrupted). Any sanitizer
  * report aborts the program; a status outside fmi2OK..fmi2Error or a broken promise below
- * exits 1. Prints "calls N" at the end.
+ * exits 1. An FMU with continuous states (the plant) is driven through both interfaces: each
+ * new instance is Model Exchange or co-simulation at random, and Model Exchange's calls join
+ * the random ones; the others are asked for Model Exchange too, and must refuse it.
+ * Prints "calls N" at the end.
  *
- * hostile_calls SEED CALLS_PER_FMU MISSION_URI GUID_PLANT N_REAL VR_H_INT GUID_HINF N_REAL 0
- *               GUID_WINF N_REAL 0 GUID_MISSION N_REAL 0 [-v]   (-v: print the FMUs' log) */
+ * hostile_calls SEED CALLS_PER_FMU MISSION_URI then, for plant, hinf, winf and mission in turn,
+ *               GUID N_REAL VR_H_INT N_STATES VR_FIRST_STATE VR_LAST_DERIVATIVE N_EVENT_INDICATORS
+ *               [-v]   (-v: print the FMUs' log; 0 where an FMU has no such variable) */
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -73,29 +77,42 @@ static void expect(int ok, const char *what)
     }
 }
 
+#define PER_FMU 7
+#define MAX_STATES 64
+
 typedef struct {
     const FmuApi *api;
     const char *guid;
     const char *uri;
     unsigned n_real;
     fmi2ValueReference h_int;   /* the plant's */
+    size_t n_states;            /* Model Exchange: 0 for co-simulation only */
+    fmi2ValueReference first_state, last_derivative;
+    size_t n_indicators;
 } Target;
+
+static fmi2Component instantiate_as(const Target *t, fmi2Type type, const char *guid, const char *uri)
+{
+    calls++;
+    return t->api->Instantiate(t->api->id, type, guid, uri, &callbacks, 0, 0);
+}
 
 static fmi2Component instantiate(const Target *t, const char *guid, const char *uri)
 {
-    calls++;
-    return t->api->Instantiate(t->api->id, fmi2CoSimulation, guid, uri, &callbacks, 0, 0);
+    return instantiate_as(t, fmi2CoSimulation, guid, uri);
 }
 
-static fmi2Component ready(const Target *t)
+static fmi2Component ready_as(const Target *t, fmi2Type type)
 {
-    fmi2Component c = instantiate(t, t->guid, t->uri);
+    fmi2Component c = instantiate_as(t, type, t->guid, t->uri);
     if (!c) return NULL;
     check(t->api->SetupExperiment(c, 0, 0, 0.0, 0, 0), "fmi2SetupExperiment");
     check(t->api->EnterInitializationMode(c), "fmi2EnterInitializationMode");
     check(t->api->ExitInitializationMode(c), "fmi2ExitInitializationMode");
     return c;
 }
+
+static fmi2Component ready(const Target *t) { return ready_as(t, fmi2CoSimulation); }
 
 /* ---- the targeted calls ------------------------------------------------------------- */
 
@@ -260,14 +277,127 @@ static void targeted_controller(const Target *t)
     t->api->FreeInstance(c);
 }
 
+/* Model Exchange on an FMU that has it: the state machine's refusals, each interface's
+   functions refused on the other's instance, and an FMU state that only the other interface
+   can be in. On one that has not, fmi2Instantiate refuses it. */
+static void targeted_model_exchange(const Target *t)
+{
+    const FmuApi *f = t->api;
+    if (t->n_states == 0) {
+        fmi2Component c = instantiate_as(t, fmi2ModelExchange, t->guid, t->uri);
+        expect(c == NULL, "Model Exchange refused by a co-simulation-only FMU");
+        if (c) f->FreeInstance(c);
+        return;
+    }
+    double x[MAX_STATES], dx[MAX_STATES], z[MAX_STATES], nan = NAN, one = 1.0, d = 0;
+    fmi2EventInfo info;
+    fmi2Boolean enter = 1, stop = 1;
+    fmi2Component c = ready_as(t, fmi2ModelExchange);
+    expect(c != NULL, "a Model Exchange instance");
+    if (!c) return;
+    expect(check(f->DoStep(c, 0.0, 1e-3, 1), "step in ME") == fmi2Error, "fmi2DoStep refused in ME");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    expect(check(f->GetContinuousStates(c, x, t->n_states), "x in init") == fmi2OK,
+           "the initial states read in initialization mode");
+    check(f->ExitInitializationMode(c), "exit");
+    expect(check(f->SetContinuousStates(c, x, t->n_states), "x in event mode") == fmi2Error,
+           "fmi2SetContinuousStates refused in event mode");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    expect(check(f->NewDiscreteStates(c, &info), "new discrete states") == fmi2OK &&
+               !info.newDiscreteStatesNeeded && !info.terminateSimulation,
+           "no discrete state, no event iteration");
+    expect(check(f->NewDiscreteStates(c, NULL), "NULL event info") == fmi2Error, "NULL refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    check(f->EnterContinuousTimeMode(c), "continuous");
+    expect(check(f->SetContinuousStates(c, x, t->n_states), "x") == fmi2OK &&
+               check(f->GetDerivatives(c, dx, t->n_states), "dx") == fmi2OK &&
+               check(f->GetEventIndicators(c, z, t->n_indicators), "z") == fmi2OK &&
+               check(f->CompletedIntegratorStep(c, 1, &enter, &stop), "completed") == fmi2OK &&
+               !enter && !stop,
+           "continuous-time mode: states, derivatives, indicators, a completed step");
+    fmi2ValueReference state = t->first_state, derivative = t->last_derivative;
+    expect(check(f->GetDirectionalDerivative(c, &derivative, 1, &state, 1, &one, &d), "dd ME") ==
+               fmi2OK, "a derivative's derivative with respect to a state");
+    expect(check(f->SetTime(c, nan), "NaN time") == fmi2Error, "a NaN time refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    check(f->EnterContinuousTimeMode(c), "continuous");
+    x[0] = nan;
+    expect(check(f->SetContinuousStates(c, x, t->n_states), "NaN state") == fmi2Error,
+           "a NaN state refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    check(f->EnterContinuousTimeMode(c), "continuous");
+    expect(check(f->GetDerivatives(c, dx, t->n_states + 1), "nx + 1") == fmi2Error,
+           "a wrong nx refused");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "enter");
+    check(f->ExitInitializationMode(c), "exit");
+    check(f->EnterContinuousTimeMode(c), "continuous");
+    expect(check(f->SetReal(c, &t->h_int, 1, &one), "parameter between events") == fmi2Error,
+           "a parameter refused in continuous-time mode");
+
+    /* a co-simulation instance: Model Exchange's functions refused, and its stepping state
+       refused by the Model Exchange instance */
+    fmi2Component cs = ready(t);
+    if (cs) {
+        static unsigned char data[BUFFER_BYTES];
+        fmi2FMUstate s = NULL, got = NULL;
+        size_t size = 0;
+        expect(check(f->GetDerivatives(cs, dx, t->n_states), "ME call on CS") == fmi2Error,
+               "fmi2GetDerivatives refused on a co-simulation instance");
+        f->FreeInstance(cs);
+        cs = ready(t);
+        if (cs) {
+            expect(check(f->GetDirectionalDerivative(cs, &derivative, 1, &state, 1, &one, &d),
+                         "dd CS") == fmi2Error, "no directional derivative in co-simulation");
+            check(f->Reset(cs), "fmi2Reset");
+            check(f->EnterInitializationMode(cs), "enter");
+            check(f->ExitInitializationMode(cs), "exit");
+            check(f->GetFMUstate(cs, &s), "fmi2GetFMUstate");
+            check(f->SerializedFMUstateSize(cs, s, &size), "size");
+            if (size <= BUFFER_BYTES) {
+                check(f->SerializeFMUstate(cs, s, (fmi2Byte *)data, size), "serialize");
+                check(f->Reset(c), "fmi2Reset");
+                expect(check(f->DeSerializeFMUstate(c, (fmi2Byte *)data, size, &got),
+                             "CS state into ME") == fmi2Error,
+                       "a co-simulation step state refused by Model Exchange");
+            }
+            f->FreeInstance(cs);
+        }
+    }
+    f->FreeInstance(c);
+}
+
 /* ---- random call sequences ---------------------------------------------------------- */
 
 static double any_value(void) { return VALUES[pick(N_VALUES)]; }
 
+/* A state vector for fmi2SetContinuousStates: mostly near hover, sometimes hostile. */
+static void any_states(double *x, size_t n)
+{
+    for (size_t i = 0; i < n; i++) x[i] = pick(4) ? 0.3 * ((double)pick(2001) / 1000.0 - 1.0) : any_value();
+    if (n > 5 && pick(2)) x[5] = 1.0 + x[5];   /* z: above the floor, or in it */
+}
+
+static fmi2Component random_instance(const Target *t, const char *guid)
+{
+    /* Every FMU is asked for Model Exchange now and then; only one with states accepts. */
+    fmi2Type type = pick(t->n_states ? 2 : 8) == 0 ? fmi2ModelExchange : fmi2CoSimulation;
+    return instantiate_as(t, type, guid, t->uri);
+}
+
 static void random_calls(const Target *t, long n)
 {
     const FmuApi *f = t->api;
-    fmi2Component c = instantiate(t, t->guid, t->uri);
+    fmi2Component c = random_instance(t, t->guid);
     fmi2FMUstate slots[N_SLOTS] = {NULL, NULL, NULL, NULL};
     fmi2FMUstate stale = NULL;
     static unsigned char data[BUFFER_BYTES];
@@ -275,7 +405,7 @@ static void random_calls(const Target *t, long n)
     double now = 0;
     for (long i = 0; i < n; i++) {
         if (!c) {
-            c = instantiate(t, pick(8) ? t->guid : "{bad}", t->uri);
+            c = random_instance(t, pick(8) ? t->guid : "{bad}");
             for (int k = 0; k < N_SLOTS; k++) slots[k] = NULL;   /* freed with the old instance */
             stale = NULL;
             continue;
@@ -291,7 +421,10 @@ static void random_calls(const Target *t, long n)
         size_t nvr = pick(4);
         unsigned slot = pick(N_SLOTS);
         fmi2FMUstate *s = &slots[slot];
-        switch (pick(24)) {
+        static double x[MAX_STATES];
+        size_t nx = pick(4) ? t->n_states : pick(MAX_STATES);   /* the buffers hold any of them */
+        size_t nz = pick(4) ? t->n_indicators : pick(MAX_STATES);
+        switch (pick(28)) {
         case 0: check(f->SetupExperiment(c, (fmi2Boolean)pick(2), any_value(), any_value(),
                                          (fmi2Boolean)pick(2), any_value()), "setup"); break;
         case 1: check(f->EnterInitializationMode(c), "enter"); break;
@@ -375,6 +508,30 @@ static void random_calls(const Target *t, long n)
             check(f->CancelStep(c), "cancel");
             break;
         }
+        case 24: {
+            fmi2EventInfo info;
+            check(f->EnterEventMode(c), "enterEventMode");
+            check(f->NewDiscreteStates(c, pick(8) ? &info : NULL), "newDiscreteStates");
+            check(f->EnterContinuousTimeMode(c), "enterContinuousTimeMode");
+            break;
+        }
+        case 25: {
+            fmi2Boolean enter, stop;
+            check(f->SetTime(c, pick(3) ? now + 1e-3 * pick(10) : any_value()), "setTime");
+            check(f->CompletedIntegratorStep(c, (fmi2Boolean)pick(2), pick(8) ? &enter : NULL,
+                                             pick(8) ? &stop : NULL), "completedIntegratorStep");
+            break;
+        }
+        case 26:
+            any_states(x, MAX_STATES);
+            check(f->SetContinuousStates(c, pick(16) ? x : NULL, nx), "setContinuousStates");
+            check(f->GetDerivatives(c, pick(16) ? x : NULL, nx), "getDerivatives");
+            break;
+        case 27:
+            check(f->GetContinuousStates(c, pick(16) ? x : NULL, nx), "getContinuousStates");
+            check(f->GetEventIndicators(c, pick(16) ? x : NULL, nz), "getEventIndicators");
+            check(f->GetNominalsOfContinuousStates(c, pick(16) ? x : NULL, nx), "nominals");
+            break;
         default:
             calls++;
             f->FreeInstance(c);   /* states the caller held are freed with it */
@@ -389,21 +546,30 @@ static void random_calls(const Target *t, long n)
 
 int main(int argc, char **argv)
 {
-    if (argc != 16 && argc != 17) {
+    if (argc != 4 + 4 * PER_FMU && argc != 5 + 4 * PER_FMU) {
         fprintf(stderr, "usage: see the comment at the top of hostile_calls.c\n");
         return 2;
     }
     rng_state = strtoull(argv[1], NULL, 10);
-    quiet = argc != 17;
+    quiet = argc != 5 + 4 * PER_FMU;
     long per_fmu = atol(argv[2]);
     const char *mission_uri = argv[3];
     const FmuApi *apis[4] = {&fmu_plant, &fmu_hinf, &fmu_winf, &fmu_mission};
     Target targets[4];
     for (int k = 0; k < 4; k++) {
         targets[k].api = apis[k];
-        targets[k].guid = argv[4 + 3 * k];
-        targets[k].n_real = (unsigned)atol(argv[5 + 3 * k]);
-        targets[k].h_int = (fmi2ValueReference)atol(argv[6 + 3 * k]);
+        char **a = argv + 4 + PER_FMU * k;
+        targets[k].guid = a[0];
+        targets[k].n_real = (unsigned)atol(a[1]);
+        targets[k].h_int = (fmi2ValueReference)atol(a[2]);
+        targets[k].n_states = (size_t)atol(a[3]);
+        targets[k].first_state = (fmi2ValueReference)atol(a[4]);
+        targets[k].last_derivative = (fmi2ValueReference)atol(a[5]);
+        targets[k].n_indicators = (size_t)atol(a[6]);
+        if (targets[k].n_states > MAX_STATES || targets[k].n_indicators > MAX_STATES) {
+            fprintf(stderr, "more than %d states or event indicators\n", MAX_STATES);
+            return 2;
+        }
         targets[k].uri = k == 3 ? mission_uri : "";
     }
     for (int k = 0; k < 4; k++) targeted(&targets[k], &targets[(k + 1) % 4]);
@@ -411,6 +577,7 @@ int main(int argc, char **argv)
     targeted_controller(&targets[1]);
     targeted_controller(&targets[2]);
     targeted_mission(&targets[3]);
+    for (int k = 0; k < 4; k++) targeted_model_exchange(&targets[k]);
     for (int k = 0; k < 4; k++) random_calls(&targets[k], per_fmu);
     printf("calls %ld\nfailures %d\n", calls, failures);
     return failures ? 1 : 0;
