@@ -11,8 +11,8 @@ import weakref
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real)
 from fmpy.fmi1 import FMICallException
 
 _LIBC = ctypes.CDLL(None)
@@ -102,9 +102,11 @@ class Port:
 
 
 class FmuInstance:
-    """Instantiate an FMU (co-simulation), collect its log, set and get by name."""
+    """Instantiate an FMU (co-simulation, or Model Exchange with interface="ModelExchange"),
+    collect its log, set and get by name."""
 
-    def __init__(self, fmu_path, instance_name=None, unzip_dir=None, logging_on=False, echo_log=False):
+    def __init__(self, fmu_path, instance_name=None, unzip_dir=None, logging_on=False, echo_log=False,
+                 interface="CoSimulation"):
         self.path = Path(fmu_path)
         if not self.path.exists():
             raise FileNotFoundError(f"FMU not found: {self.path} (run 'python build.py')")
@@ -115,9 +117,16 @@ class FmuInstance:
         self.variables = _element_names(md)
         self.messages = []
         self.echo_log = echo_log
-        self.name = instance_name or md.coSimulation.modelIdentifier
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip_dir,
-                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        element = md.modelExchange if interface == "ModelExchange" else md.coSimulation
+        if element is None:
+            raise ValueError(f"{self.path.name} has no {interface} interface")
+        self.name = instance_name or element.modelIdentifier
+        kind = FMU2Model if interface == "ModelExchange" else FMU2Slave
+        self.slave = kind(guid=md.guid, unzipDirectory=self.unzip_dir, modelIdentifier=element.modelIdentifier,
+                          instanceName=self.name)
+        self.n_states = len(md.derivatives)
+        self._x = (fmi2Real * max(1, self.n_states))()
+        self._z = (fmi2Real * max(1, md.numberOfEventIndicators))()
         self._key = next(_KEYS)
         _INSTANCES[self._key] = self
         self._callbacks = fmi2CallbackFunctions()
@@ -181,6 +190,40 @@ class FmuInstance:
 
     def terminate(self):
         self._call("terminate")
+
+    # -- Model Exchange ------------------------------------------------------------------
+    def enter_continuous_time_mode(self):
+        """From event mode (after initialization or an event): the event iteration, which for
+        an FMU without discrete states ends at once, then continuous-time mode."""
+        while self._call("newDiscreteStates")[0]:
+            pass
+        self._call("enterContinuousTimeMode")
+
+    def model_exchange_call(self, function, buffer, n):
+        """One of the vector calls (fmi2SetContinuousStates, fmi2GetDerivatives, ...) on a
+        buffer of n doubles; the status, as the FMU returned it (fmpy's own wrapper raises)."""
+        return raw_function(self.slave.dll, function)(ctypes.c_void_p(self.component), buffer, ctypes.c_size_t(n))
+
+    def set_states(self, x):
+        self._x[:] = np.asarray(x, dtype=float)
+        status = self.model_exchange_call("fmi2SetContinuousStates", self._x, self.n_states)
+        if status > 1:
+            self._raise("fmi2SetContinuousStates", status)
+
+    def _vector(self, function, buffer, n):
+        status = self.model_exchange_call(function, buffer, n)
+        if status > 1:
+            self._raise(function, status)
+        return np.array(buffer[:n])
+
+    def states(self):
+        return self._vector("fmi2GetContinuousStates", self._x, self.n_states)
+
+    def derivatives(self):
+        return self._vector("fmi2GetDerivatives", self._x, self.n_states)
+
+    def event_indicators(self):
+        return self._vector("fmi2GetEventIndicators", self._z, self.model_description.numberOfEventIndicators)
 
     def free(self):
         if self.component is not None:

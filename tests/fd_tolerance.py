@@ -26,20 +26,26 @@ def _outputs_at(instance, get_vr, vr, value):
     return np.array(instance.slave.getReal(get_vr))
 
 
+def tolerance_of(evaluate, x, steps, wide_steps):
+    """tol[i, j] for the central difference of the unknowns by known j at steps[j] (see above),
+    where evaluate(j, v) sets known j to v and gives the unknowns (a last evaluate(j, x[j]) puts
+    each known back before the next)."""
+    basis = np.vander(FIT_POINTS, 4)
+    columns = []
+    for j, (h, H) in enumerate(zip(steps, wide_steps)):
+        samples = np.array([evaluate(j, x[j] + t * h) for t in FIT_POINTS])
+        residual = samples - basis @ np.linalg.lstsq(basis, samples, rcond=None)[0]
+        nu = np.abs(residual).max(axis=0)
+        f = {m: evaluate(j, x[j] + m * H) for m in (-2, -1, 1, 2)}
+        third = (f[2] - 2 * f[1] + 2 * f[-1] - f[-2]) / (2 * H ** 3)
+        evaluate(j, x[j])
+        columns.append(SAFETY * (h ** 2 * np.abs(third) / 6 + nu / h))
+    return np.array(columns).T
+
+
 def central_difference_tolerance(instance, unknowns, knowns, steps, wide_steps):
     """tol[i, j] for the central difference of unknown i by known j at steps[j] (see above)."""
     get_vr = [instance.variable(n).valueReference for n in unknowns]
-    basis = np.vander(FIT_POINTS, 4)
-    tol = np.empty((len(unknowns), len(knowns)))
-    for j, name in enumerate(knowns):
-        vr = instance.variable(name).valueReference
-        x = instance.slave.getReal([vr])[0]
-        h, H = steps[j], wide_steps[j]
-        samples = np.array([_outputs_at(instance, get_vr, vr, x + t * h) for t in FIT_POINTS])
-        residual = samples - basis @ np.linalg.lstsq(basis, samples, rcond=None)[0]
-        nu = np.abs(residual).max(axis=0)
-        f = {m: _outputs_at(instance, get_vr, vr, x + m * H) for m in (-2, -1, 1, 2)}
-        third = (f[2] - 2 * f[1] + 2 * f[-1] - f[-2]) / (2 * H ** 3)
-        instance.slave.setReal([vr], [x])
-        tol[:, j] = SAFETY * (h ** 2 * np.abs(third) / 6 + nu / h)
-    return tol
+    vrs = [instance.variable(n).valueReference for n in knowns]
+    x = np.array(instance.slave.getReal(vrs))
+    return tolerance_of(lambda j, v: _outputs_at(instance, get_vr, vrs[j], v), x, steps, wide_steps)

@@ -41,6 +41,22 @@ def test_binary_needs_old_glibc_only_and_exports_only_fmi2(fmus, name):
                               text=True, check=True).stdout.split()
     symbols = [s for s in exported[2::3]]
     assert symbols and all(s.startswith("fmi2") for s in symbols), [s for s in symbols if not s.startswith("fmi2")]
+    # Every FMU carries the whole FMI 2.0 API: the shared wrapper's Model Exchange functions are
+    # in each binary, and refuse a co-simulation instance.
+    assert sorted(symbols) == sorted(FMI2_FUNCTIONS), set(symbols) ^ set(FMI2_FUNCTIONS)
+
+
+FMI2_FUNCTIONS = [f"fmi2{f}" for f in (
+    "GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment "
+    "EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean GetString "
+    "SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate SerializedFMUstateSize "
+    "SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative "
+    # co-simulation
+    "SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus "
+    "GetIntegerStatus GetBooleanStatus GetStringStatus "
+    # Model Exchange
+    "EnterEventMode NewDiscreteStates EnterContinuousTimeMode CompletedIntegratorStep SetTime "
+    "SetContinuousStates GetDerivatives GetEventIndicators GetContinuousStates GetNominalsOfContinuousStates").split()]
 
 
 @pytest.mark.parametrize("name", ALL)
