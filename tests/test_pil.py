@@ -63,3 +63,28 @@ def test_the_flight_stays_within_the_float32_bound_of_the_float64_loop(flights, 
 def _columns():
     from cosim.columns import COLUMNS
     return COLUMNS
+
+
+def test_free_running_on_qemu_counts_the_firmwares_instructions_and_applies_its_delay(fmus):
+    """Under -icount the board's SysTick counts instructions: the same count on every run (a
+    sample's computation is all instructions, no I/O inside) but for the counter's resolution
+    (one tick, 1 / 0.168 instructions, in where the count starts), and the command's arrival
+    is the frames' wire time plus that computation, in whole 1-ms ticks."""
+    tools_or_skip()
+    import math
+    from cosim.pil.target import CORE_CLOCK, CYCLES_PER_INSTRUCTION, TICKS_PER_INSTRUCTION
+    from cosim.run import run_scenario
+    runs = []
+    for _ in range(2):
+        s = short_scenario(0.5, mode="free-running", baud=921600.0)
+        result, _ = run_scenario(s, "winf", fmus, target="qemu")
+        assert not result.diverged, result.divergence
+        runs.append(result)
+    counts = [r.target["instructions_per_sample"] for r in runs]
+    for key in ("min", "mean", "max"):
+        assert abs(counts[0][key] - counts[1][key]) <= 1 / TICKS_PER_INSTRUCTION + 1e-9, (key, counts)
+    assert 1e3 < counts[0]["min"] <= counts[0]["max"] < 1e6
+    compute = counts[0]["max"] * CYCLES_PER_INSTRUCTION / CORE_CLOCK
+    up, down = (runs[0].link[d]["max_wire_time"] for d in ("uplink", "downlink"))
+    assert runs[0].link["delay_applied"] <= math.ceil(round((up + down + compute) / 1e-3, 9)) * 1e-3 + 1e-12
+    assert runs[0].link["delay_applied"] >= math.ceil(round(compute / 1e-3, 9)) * 1e-3
