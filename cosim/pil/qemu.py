@@ -33,10 +33,25 @@ def available():
 
 
 def _die_with_parent():
-    """In the child, before exec: SIGKILL when the master dies, however it dies (Linux)."""
+    """In the child, before exec: SIGKILL when the master dies, however it dies; and all of
+    QEMU on one CPU (Linux)."""
     try:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
     except (OSError, AttributeError):
+        pass
+    _one_cpu()
+
+
+def _one_cpu():
+    """Every received byte passes from QEMU's I/O thread to its vCPU thread and back (the
+    USART holds one byte): on one CPU those hand-offs are plain context switches, across two
+    they are cross-CPU wake-ups, a third slower per byte (docs/pil.md#speed). The last CPU
+    this process may use, so the master keeps the first."""
+    try:
+        allowed = sorted(os.sched_getaffinity(0))
+        if len(allowed) > 1:
+            os.sched_setaffinity(0, {allowed[-1]})
+    except (AttributeError, OSError):
         pass
 
 

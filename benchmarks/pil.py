@@ -1,0 +1,75 @@
+"""The paper mission in PIL: both laws as float32 firmware on QEMU's STM32F405, against the
+float64 FMUs (docs/pil.md#what-it-shows). Prints, per law: whether it completes, the PIL
+mission's wall time and time per exchange, Table 2 from PIL next to Table 2 from the FMUs,
+the largest command difference per sample (firmware against the float64 law on the same
+inputs), the stack used, and the instructions per sample under -icount shift=0 with the
+cycle estimate and its share of a 4-ms sample at 168 MHz; then the firmware's flash and RAM.
+
+    python3 benchmarks/pil.py [--stop-time S] [--icount-time S]
+"""
+import argparse
+import time
+
+from cosim import scenario
+from cosim.artifacts import firmware, fmus
+from cosim.fmubuild.firmware import size_report
+from cosim.indexes import table2
+from cosim.pil.target import CYCLES_PER_INSTRUCTION
+from cosim.run import run_scenario
+
+
+def fly(law, stop_time, target, mode="lock-step", baud=None):
+    s = scenario.load("paper")
+    s.stop_time = stop_time
+    s.link.mode = mode
+    if baud:
+        s.link.baud = baud
+    start = time.perf_counter()
+    result, _ = run_scenario(s, law, fmus(), target=target)
+    return result, time.perf_counter() - start
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--stop-time", type=float, default=120.0, help="mission seconds flown (default: all 120)")
+    ap.add_argument("--icount-time", type=float, default=2.0,
+                    help="seconds flown free-running under -icount to count instructions (default 2)")
+    args = ap.parse_args()
+    elf = firmware()
+    results = {}
+    for law in ("hinf", "winf"):
+        pil, wall = fly(law, args.stop_time, "qemu")
+        host, host_wall = fly(law, args.stop_time, "host")
+        counted, _ = fly(law, args.icount_time, "qemu", mode="free-running", baud=921600.0)
+        t = pil.target
+        ips = counted.target["instructions_per_sample"]
+        results[law] = (pil, host)
+        print(f"{law}: PIL {'completed' if not pil.diverged else 'DIVERGED ' + pil.divergence} "
+              f"{pil.stop_time:g} s in {wall:.1f} s wall (FMUs: {host_wall:.1f} s); "
+              f"{t['exchange_time_mean'] * 1e3:.2f} ms per exchange over {t['samples']} samples")
+        print(f"  largest command difference per sample: {max(t['command_difference_max']):.3g} N "
+              f"({t['command_difference_relative_max']:.3g} of |Gamma|); per input "
+              + ", ".join(f"{v:.2g}" for v in t["command_difference_max"]))
+        print(f"  board: {t['board']['frames_good']} frames, {t['board']['frames_rejected']} rejected, "
+              f"stack {t['board']['stack_used_bytes']} of {t['board']['stack_bytes']} bytes")
+        cycles = ips["max"] * CYCLES_PER_INSTRUCTION
+        print(f"  instructions per sample (-icount shift=0, {counted.target['samples']} samples): mean "
+              f"{ips['mean']:.0f}, max {ips['max']:.0f}; at {CYCLES_PER_INSTRUCTION} cycles each "
+              f"{cycles:.0f} cycles = {cycles / 168e6 * 1e6:.1f} us, {cycles / 168e6 / 0.004:.2%} of a 4-ms sample "
+              f"at 168 MHz (1 to 2 cycles each: {ips['max'] / 168e6 / 0.004:.2%} to "
+              f"{2 * ips['max'] / 168e6 / 0.004:.2%})")
+    if all(not p.diverged and not h.diverged for p, h in results.values()):
+        pil_rows = table2(results["hinf"][0].indexes, results["winf"][0].indexes)
+        host_rows = table2(results["hinf"][1].indexes, results["winf"][1].indexes)
+        print("\n| index | H-inf FMU | H-inf PIL | W-inf FMU | W-inf PIL | ratio FMU | ratio PIL | paper |")
+        print("|---|---|---|---|---|---|---|---|")
+        for (name, h, w, ratio, paper), (_, hp, wp, ratio_p, _) in zip(host_rows, pil_rows):
+            print(f"| {name} | {h:.4g} | {hp:.4g} | {w:.4g} | {wp:.4g} | {ratio:.3g} | {ratio_p:.3g} | {paper:.3g} |")
+    size = size_report(elf)
+    print(f"\nfirmware {elf}: flash {size['flash_bytes']} bytes ({size['flash_bytes'] / size['flash_total']:.1%} of 1 MB), "
+          f"static RAM {size['static_ram_bytes']} bytes + stack reserve {size['stack_bytes']} "
+          f"({(size['static_ram_bytes'] + size['stack_bytes']) / size['ram_total']:.1%} of 128 KB)")
+
+
+if __name__ == "__main__":
+    main()
