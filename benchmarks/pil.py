@@ -1,5 +1,5 @@
 """The paper mission in PIL: both laws as float32 firmware on QEMU's STM32F405, against the
-float64 FMUs (docs/pil.md#what-it-shows). Prints, per law: whether it completes, the PIL
+float64 FMUs (docs/pil.md#how-close-float32-flies). Prints, per law: whether it completes, the PIL
 mission's wall time and time per exchange, Table 2 from PIL next to Table 2 from the FMUs,
 the largest command difference per sample (firmware against the float64 law on the same
 inputs), the stack used, and the instructions per sample under -icount shift=0 with the

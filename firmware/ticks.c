@@ -1,6 +1,6 @@
 /* SysTick as a free-running 24-bit down-counter at the core clock. Under QEMU with
  * -icount shift=0 one instruction is one nanosecond of virtual time, so the ticks of a
- * computation, divided by 0.168, are its instruction count (docs/pil.md#instructions). */
+ * computation, divided by 0.168, are its instruction count (docs/pil.md#instructions-per-sample). */
 #include "board.h"
 
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)

@@ -1,4 +1,4 @@
-"""A board to fly a law on, from a --target spec: `qemu` (the firmware on QEMU's
+"""A board to fly a law on, from the --target option: `qemu` (the firmware on QEMU's
 netduinoplus2, started and stopped here) or `serial:PORT` (a board already running the same
 firmware on a serial port, e.g. serial:/dev/ttyUSB0)."""
 from contextlib import contextmanager
@@ -13,23 +13,23 @@ class TargetError(ValueError):
     pass
 
 
-def parse_target(spec):
+def parse_target(target):
     """('host' | 'qemu' | 'serial', port or None); TargetError for anything else."""
-    if spec in (None, "host"):
+    if target in (None, "host"):
         return "host", None
-    if spec == "qemu":
+    if target == "qemu":
         return "qemu", None
-    if spec.startswith("serial:") and len(spec) > len("serial:"):
-        return "serial", spec[len("serial:"):]
-    raise TargetError(f"--target {spec!r}: expected host, qemu or serial:PORT (e.g. serial:/dev/ttyUSB0)")
+    if target.startswith("serial:") and len(target) > len("serial:"):
+        return "serial", target[len("serial:"):]
+    raise TargetError(f"--target {target!r}: expected host, qemu or serial:PORT (e.g. serial:/dev/ttyUSB0)")
 
 
 @contextmanager
-def pil_target(spec, law, mission, settings, elf=None, timeout=None):
-    """A PilTarget for `law` on the board `spec` names; the board (QEMU) stopped on leaving.
+def pil_target(target, law, mission, settings, elf=None, timeout=None):
+    """A PilTarget for `law` on the board `target` names; the board (QEMU) stopped on leaving.
     Free-running on QEMU runs it under -icount, so the firmware's own computation time is
     known (its instruction count) and applied as the command's delay."""
-    kind, port = parse_target(spec)
+    kind, port = parse_target(target)
     if kind == "host":
         raise TargetError("the host target has no board")
     icount = kind == "qemu" and settings.mode == "free-running"

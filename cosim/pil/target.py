@@ -1,4 +1,4 @@
-"""The controller as firmware on a board, seen from the master (docs/pil.md#the-loop).
+"""The controller as firmware on a board, seen from the master (docs/pil.md#the-protocol).
 
 Per sample the master hands the plant's state to `exchange`: the state frame [k, q, qd]
 crosses the uplink (the link's faults applied here, on the host, to the very bytes the
@@ -27,9 +27,9 @@ ICOUNT_NS_PER_INSTRUCTION = 1.0   # -icount shift=0
 # SysTick counts the core clock in virtual time: under -icount shift=0 an instruction is 1 ns,
 # so one instruction is this many ticks.
 TICKS_PER_INSTRUCTION = CORE_CLOCK * ICOUNT_NS_PER_INSTRUCTION * 1e-9
-# The cycle estimate's cycles per instruction (docs/pil.md#instructions): the generated laws are
-# straight-line loads, stores and single-cycle FPU operations from flash with the ART
-# accelerator; 1.5 is taken, 1 and 2 bound it.
+# The cycle estimate's cycles per instruction (docs/pil.md#instructions-per-sample): the
+# generated laws are straight-line loads, stores and single-cycle FPU operations from flash
+# with the ART accelerator; 1.5 is taken, 1 and 2 bound it.
 CYCLES_PER_INSTRUCTION = 1.5
 # A dropped state frame still reaches the board as a frame it rejects (two flags around one
 # byte): the board is clocked by frames in lock-step, and runs that sample on what it holds.
@@ -132,8 +132,8 @@ class PilTarget:
         gamma = reply[1:1 + P.N_GAMMA]
         if not np.all(np.isfinite(gamma)):
             raise Diverged(f"the firmware's law gave a non-finite command {gamma.tolist()}")
-        # Commands out, nothing else (docs/pil.md#what-crosses-the-link): the error recorded is
-        # the shadow's, on the same measurement.
+        # Commands out, nothing else (docs/pil.md#what-crosses-the-link-per-sample-and-why):
+        # the error recorded is the shadow's, on the same measurement.
         row[REC_SENT], row[REC_ERROR] = gamma, self.shadow[P.N_GAMMA:]
         difference = np.abs(gamma - self.shadow[:P.N_GAMMA])
         np.maximum(self.max_difference, difference, out=self.max_difference)

@@ -1,4 +1,4 @@
-/* Calibrates the firmware's instruction count (docs/pil.md#instructions): under QEMU's
+/* Calibrates the firmware's instruction count (docs/pil.md#instructions-per-sample): under QEMU's
  * -icount shift=0, SysTick at the core clock should advance 0.168 ticks per instruction.
  * Runs LOOPS iterations of a two-instruction loop between two SysTick reads and sends the
  * ticks on USART1 as four little-endian bytes. */
