@@ -411,15 +411,40 @@ def cmd_build(args):
     for path in _fmus(force=args.force, quiet=args.quiet, out_dir=out, names=args.names).values():
         print(path)
     if args.firmware:
-        from .fmubuild.firmware import build_firmware, size_report
-        elf = build_firmware(force=args.force, log=lambda *_: None)
-        size = size_report(elf)
-        if not args.quiet:
-            print(f"firmware: flash {size['flash_bytes']} of {size['flash_total']} bytes, static RAM "
-                  f"{size['static_ram_bytes']} + stack {size['stack_bytes']} of {size['ram_total']} bytes",
-                  file=sys.stderr)
+        elf = _build_firmware(args)
         print(elf)
     return EXIT_OK
+
+
+def _build_firmware(args):
+    """The ELF, and its size report with the stack each law used in a short flight on QEMU
+    (the stack is painted at reset; the board reports its high-water mark)."""
+    from .fmubuild.firmware import build_firmware, size_report, write_size_report
+    from .pil import qemu
+    elf = build_firmware(force=args.force, log=lambda *_: None)
+    size = size_report(elf)
+    if qemu.available():
+        size["stack_used_bytes"] = _stack_used(elf)
+        write_size_report(elf, size)
+    if not args.quiet:
+        used = ", ".join(f"{law} {n} bytes" for law, n in size.get("stack_used_bytes", {}).items())
+        print(f"firmware: flash {size['flash_bytes']} of {size['flash_total']} bytes, static RAM "
+              f"{size['static_ram_bytes']} + stack {size['stack_bytes']} of {size['ram_total']} bytes"
+              + (f"; stack used in 1 s of the paper mission: {used}" if used else
+                 " (qemu-system-arm not found: stack use not measured)"), file=sys.stderr)
+    return elf
+
+
+def _stack_used(elf):
+    from . import scenario
+    from .run import run_scenario
+    s = scenario.load("paper")
+    s.stop_time = 1.0
+    used = {}
+    for law in CONTROLLERS:
+        result, _ = run_scenario(s, law, _fmus(quiet=True), target="qemu")
+        used[law] = result.target["board"]["stack_used_bytes"] if result.target.get("board") else None
+    return used
 
 
 def cmd_plot(args):

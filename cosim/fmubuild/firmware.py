@@ -132,6 +132,14 @@ def size_report(elf):
             "stack_bytes": sections.get(".stack", 0), "ram_total": 128 * 1024, "sections": sections}
 
 
+def write_size_report(elf, size):
+    """size.json beside the ELF (replaced whole: it is the build's own file)."""
+    path = Path(elf).parent / "size.json"
+    tmp = path.with_name(f".size.json.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(size, indent=1) + "\n")
+    os.replace(tmp, path)
+
+
 def build_firmware(force=False, home=None, log=print):
     """The firmware ELF, built if its inputs changed; its path. BuildError without the compiler."""
     if not available():
