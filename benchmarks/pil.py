@@ -16,6 +16,7 @@ from cosim.fmubuild.firmware import size_report
 from cosim.indexes import table2
 from cosim.pil.target import CYCLES_PER_INSTRUCTION
 from cosim.run import run_scenario
+from cosim.tuning import CONTROLLERS
 
 
 def fly(law, stop_time, target, mode="lock-step", baud=None):
@@ -37,7 +38,7 @@ def main():
     args = ap.parse_args()
     elf = firmware()
     results = {}
-    for law in ("hinf", "winf"):
+    for law in CONTROLLERS:
         pil, wall = fly(law, args.stop_time, "qemu")
         host, host_wall = fly(law, args.stop_time, "host")
         counted, _ = fly(law, args.icount_time, "qemu", mode="free-running", baud=921600.0)

@@ -19,6 +19,7 @@ import tempfile
 from .. import __version__
 from ..build_paths import CODEC_HEADER, CODEC_SOURCE, build_home, firmware_sources_dir
 from ..laws import SAMPLE_INPUTS, SAMPLE_OUTPUTS
+from ..tuning import CONTROLLERS
 from .definitions import BuildError
 from .file_lock import exclusive, lock_file_for
 from .source_closure import python_sources
@@ -35,7 +36,6 @@ OWN_FLAGS = COMMON_FLAGS + ["-Wpedantic"]
 GENERATED_FLAGS = COMMON_FLAGS + ["-Wno-unused-parameter", "-include", "float_math.h"]
 LINK_FLAGS = [*TARGET, "-nostartfiles", "-specs=nano.specs", "-Wl,--gc-sections"]
 FIRMWARE_SOURCES = ["startup.c", "clock.c", "usart.c", "ticks.c", "reference.c", "pil_main.c"]
-LAWS = ("hinf", "winf")
 # The AEABI's software double routines (and libgcc's names for them): none may be linked.
 DOUBLE_ROUTINE = re.compile(r"^(__aeabi_(d[a-z0-9]+|[fil2]*2d|l2d|ul2d|ui2d|f2d)|__(add|sub|mul|div|neg|extendsf|"
                             r"truncdf|fix|fixuns|float|floatun)[a-z]*df[0-9]*|__(eq|ne|lt|le|gt|ge|un)df2)$")
@@ -57,19 +57,23 @@ def _run(cmd, cwd=None):
 
 
 def _law_functions():
-    from .. import hinf, winf
+    """Each law's sample function, in CONTROLLERS' order (the firmware's table of laws)."""
+    import importlib
     from ..pil.protocol import TUNING_SIZES, TUNING_VARIABLES
-    if (tuple(TUNING_VARIABLES["hinf"]) != tuple(hinf.TUNING)
-            or tuple(TUNING_VARIABLES["winf"]) != tuple(n for n, _ in winf.LAW_TUNING)):
+    laws = {name: importlib.import_module(f"cosim.{name}") for name in CONTROLLERS}
+    if (tuple(TUNING_VARIABLES["hinf"]) != tuple(laws["hinf"].TUNING)
+            or tuple(TUNING_VARIABLES["winf"]) != tuple(n for n, _ in laws["winf"].LAW_TUNING)):
         raise BuildError("cosim/pil/protocol.py's TUNING_VARIABLES are not the laws' tuning vectors")
-    functions = [hinf.sample(), winf.sample()]
-    for name, f in zip(LAWS, functions):
+    functions = []
+    for name, law in laws.items():
+        f = law.sample()
         if tuple(f.name_in()) != SAMPLE_INPUTS or tuple(f.name_out()) != SAMPLE_OUTPUTS:
             raise BuildError(f"{f.name()}: its arguments are not the controller core's {SAMPLE_INPUTS}")
         n_tuning = f.size1_in(SAMPLE_INPUTS.index("tuning"))
         if n_tuning != TUNING_SIZES[name]:
             raise BuildError(f"{f.name()} takes {n_tuning} tuning values, cosim/pil/protocol.py says "
                              f"{TUNING_SIZES[name]}")
+        functions.append(f)
     return functions
 
 
