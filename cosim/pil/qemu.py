@@ -112,11 +112,15 @@ class QemuBoard:
     def _start_on_pty(self):
         """USART1 on a pseudo-terminal QEMU makes (self.pty_path): the emulated board seen as a
         serial port, for the serial transport (no self.transport then)."""
+        import select
         try:
-            self.process = self._popen("pty,id=usart1", stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-            line = self.process.stderr.readline().decode(errors="replace")   # "char device redirected to ..."
+            # QEMU names the pty on stdout: "char device redirected to /dev/pts/N (label usart1)"
+            self.process = self._popen("pty,id=usart1", stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            ready, _, _ = select.select([self.process.stdout], [], [], CONNECT_TIMEOUT)
+            line = self.process.stdout.readline().decode(errors="replace") if ready else ""
             if "redirected to " not in line:
-                raise QemuError(f"qemu-system-arm did not make a pseudo-terminal: {line.strip()} {self._stderr()}")
+                raise QemuError(f"qemu-system-arm did not name a pseudo-terminal within {CONNECT_TIMEOUT:g} s: "
+                                f"{line.strip()} {self._stderr() if self.process.poll() is not None else ''}")
             self.pty_path = line.split("redirected to ", 1)[1].split()[0]
         except BaseException:
             self.stop()
@@ -143,8 +147,9 @@ class QemuBoard:
             if self.process.poll() is None:
                 self.process.kill()
             self.process.wait()
-            if self.process.stderr:
-                self.process.stderr.close()
+            for stream in (self.process.stdout, self.process.stderr):
+                if stream:
+                    stream.close()
             self.process = None
         if getattr(self, "_folder", None):
             shutil.rmtree(self._folder, ignore_errors=True)
