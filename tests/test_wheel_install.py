@@ -26,7 +26,7 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     src = tmp_path / "src"
     src.mkdir()
     shutil.copy(ROOT / "pyproject.toml", src)
-    for folder in ("cosim", "fmu"):
+    for folder in ("cosim", "fmu", "firmware"):
         shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__"))
     _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", tmp_path / "dist", src])
     wheel, = (tmp_path / "dist").glob("uam_cosim-*.whl")

@@ -24,9 +24,10 @@ from .transport import TransportError
 
 CORE_CLOCK = 168e6            # Hz, the STM32F407's
 ICOUNT_NS_PER_INSTRUCTION = 1.0   # -icount shift=0
+NS_PER_S = 1e9
 # SysTick counts the core clock in virtual time: under -icount shift=0 an instruction is 1 ns,
-# so one instruction is this many ticks.
-TICKS_PER_INSTRUCTION = CORE_CLOCK * ICOUNT_NS_PER_INSTRUCTION * 1e-9
+# so one instruction is this many ticks (0.168; tests/test_firmware.py measures it).
+TICKS_PER_INSTRUCTION = CORE_CLOCK * ICOUNT_NS_PER_INSTRUCTION / NS_PER_S
 # The cycle estimate's cycles per instruction (docs/pil.md#instructions-per-sample): the
 # generated laws are straight-line loads, stores and single-cycle FPU operations from flash
 # with the ART accelerator; 1.5 is taken, 1 and 2 bound it.
