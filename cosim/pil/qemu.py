@@ -8,6 +8,7 @@ which the CLI turns into the same path) it is killed and reaped, and it is start
 parent-death signal set, so even a master killed with SIGKILL leaves no QEMU behind."""
 import ctypes
 import os
+import select
 import shutil
 import signal
 import socket
@@ -111,21 +112,39 @@ class QemuBoard:
 
     def _start_on_pty(self):
         """USART1 on a pseudo-terminal QEMU makes (self.pty_path): the emulated board seen as a
-        serial port, for the serial transport (no self.transport then)."""
+        serial port, for the serial transport (no self.transport then). QEMU names the pty on
+        stdout or stderr depending on its version (7.2: stdout), so both are read, as one
+        stream, for at most CONNECT_TIMEOUT seconds."""
         try:
-            self.process = self._popen("pty,id=usart1", stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-            line = self.process.stderr.readline().decode(errors="replace")   # "char device redirected to ..."
-            if "redirected to " not in line:
-                raise QemuError(f"qemu-system-arm did not make a pseudo-terminal: {line.strip()} {self._stderr()}")
-            self.pty_path = line.split("redirected to ", 1)[1].split()[0]
+            self.process = self._popen("pty,id=usart1", stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            self.pty_path = self._pty_name(self.process.stdout, CONNECT_TIMEOUT)
         except BaseException:
             self.stop()
             raise
         return self
 
+    @staticmethod
+    def _pty_name(stream, within):
+        """The pty in QEMU's "char device redirected to /dev/pts/N (label usart1)" line, read
+        from stream for at most `within` seconds."""
+        deadline, seen, marker = time.monotonic() + within, b"", b"redirected to "
+        while marker not in seen or b"\n" not in seen.split(marker, 1)[1]:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise QemuError(f"qemu-system-arm did not name a pseudo-terminal within {within:g} s: "
+                                f"{seen.decode(errors='replace').strip()[-500:]}")
+            if not select.select([stream], [], [], left)[0]:
+                continue
+            chunk = os.read(stream.fileno(), 4096)
+            if not chunk:
+                raise QemuError("qemu-system-arm did not make a pseudo-terminal: "
+                                f"{seen.decode(errors='replace').strip()[-500:]}")
+            seen += chunk
+        return seen.split(marker, 1)[1].split()[0].decode(errors="replace")
+
     def _stderr(self):
         try:
-            return self.process.stderr.read().decode(errors="replace").strip()[-500:]
+            return (self.process.stderr or self.process.stdout).read().decode(errors="replace").strip()[-500:]
         except (OSError, ValueError):
             return ""
 
@@ -143,8 +162,9 @@ class QemuBoard:
             if self.process.poll() is None:
                 self.process.kill()
             self.process.wait()
-            if self.process.stderr:
-                self.process.stderr.close()
+            for stream in (self.process.stderr, self.process.stdout):
+                if stream:
+                    stream.close()
             self.process = None
         if getattr(self, "_folder", None):
             shutil.rmtree(self._folder, ignore_errors=True)
