@@ -34,10 +34,13 @@ def started_board(elf, fmus):
     s = short_scenario(1.0)
     with QemuBoard(elf) as emulated, initialized_instances(s, "hinf", fmus) as (_, ctrl):
         board = Board(emulated.transport, timeout=0.5)
-        board.configure("hinf", setup_vector(ctrl, "hinf", s.Ts))
-        mission = Mission(s)
-        c = mission.polynomial.c
-        board.reference(0, 0.0, c[:, 0, :].T.ravel())
+        setup, c = setup_vector(ctrl, "hinf", s.Ts), Mission(s).polynomial.c
+
+        def restart():   # a fresh START of the same flight
+            board.configure("hinf", setup)
+            board.reference(0, 0.0, c[:, 0, :].T.ravel())
+        restart()
+        board.restart = restart
         yield board, ctrl.port("q", "qd").get().copy()
 
 
@@ -78,18 +81,49 @@ def test_a_lost_closing_flag_costs_one_wait_not_the_run(started_board):
 
 
 def test_injected_faults_reach_the_board_as_the_host_link_counts_them(fmus, elf):
-    """The host decodes the very bytes it sends: the board rejects exactly those frames, and
-    one more per frame that a corrupted byte split in two (each such split leaves one stale
-    answer, which the host reads past)."""
+    """The host decodes the very bytes it sends: the board rejects exactly those frames, one
+    per rejected state frame, even where a bit error made a flag inside the frame or took the
+    closing one (seed 2 has both): no stale answer, no wait for a reply that cannot come."""
     from cosim.run import run_scenario
-    for settings in ({"drop_rate": 0.05, "seed": 3}, {"bit_error_rate": 2e-4, "seed": 5}):
+    for settings in ({"drop_rate": 0.05, "seed": 3}, {"bit_error_rate": 5e-4, "seed": 2}):
         s = short_scenario(1.0, **settings)
-        result, _ = run_scenario(s, "hinf", fmus, target="qemu")
+        result, _ = run_scenario(s, "hinf", fmus, target="qemu", board_timeout=0.5)
         up = result.link["uplink"]
         board = result.target["board"]
         assert up["rejected"] > 0
-        assert board["frames_rejected"] == up["rejected"] + result.target["stale_replies"], (settings, board, up)
+        assert board["frames_rejected"] == up["rejected"], (settings, board, up)
+        assert result.target["stale_replies"] == 0 and result.target["resyncs"] == 0, (settings, result.target)
         assert result.target["rejected_in_last_command"] <= board["frames_rejected"]
+
+
+def _flight(board, x, second):
+    """Five samples with `second` as sample 1's bytes; the commands."""
+    from cosim.link import encode_frame
+    from cosim.pil import protocol as P
+    out = []
+    for k in range(5):
+        board.send(second if k == 1 else encode_frame(P.STATE, [k, *(x + 0.02 * k)]))
+        out.append(board.command(k)[1][1:1 + P.N_GAMMA])
+    return np.array(out)
+
+
+def test_a_state_frame_split_by_a_flipped_bit_is_one_rejected_sample(started_board):
+    """A bit error that makes a 0x7E inside a state frame: the host's decoder rejects one
+    frame, so the board must run that sample once on what it holds, as for a dropped frame,
+    not twice (its second answer would be taken for the next sample's command)."""
+    from cosim.link import encode_frame
+    from cosim.pil import protocol as P
+    from cosim.pil.target import DROPPED_FRAME, one_frame
+    board, x = started_board
+    dropped = _flight(board, x, DROPPED_FRAME)
+    split = bytearray(encode_frame(P.STATE, [1, *(x + 0.02)]))
+    split[20] = 0x7E
+    unclosed = bytearray(encode_frame(P.STATE, [1, *(x + 0.02)]))
+    unclosed[-1] ^= 0x01
+    for faulted in (bytes(split), bytes(unclosed)):
+        board.restart()
+        assert np.array_equal(_flight(board, x, one_frame(faulted)), dropped)
+        assert board.stale_replies == 0 and board.resyncs == 0
 
 
 def _qemu_children(pid):

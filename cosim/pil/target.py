@@ -2,7 +2,8 @@
 
 Per sample the master hands the plant's state to `exchange`: the state frame [k, q, qd]
 crosses the uplink (the link's faults applied here, on the host, to the very bytes the
-board receives), the board answers with its float32 command, and the command frame crosses
+board receives; a frame they split in two or left unclosed reaches it as one frame, see
+one_frame), the board answers with its float32 command, and the command frame crosses
 the downlink to the plant. The controller FMU runs beside it on the inputs the board holds,
 as a float64 shadow: the largest difference between the two commands per sample is the cost
 of float32 on the target, free of any difference between the trajectories.
@@ -34,6 +35,23 @@ CYCLES_PER_INSTRUCTION = 1.5
 # A dropped state frame still reaches the board as a frame it rejects (two flags around one
 # byte): the board is clocked by frames in lock-step, and runs that sample on what it holds.
 DROPPED_FRAME = bytes([0x7E, 0x00, 0x7E])
+FLAG = 0x7E
+
+
+def one_frame(arrived):
+    """The bytes the board is sent for a state frame that crossed the uplink as `arrived`: one
+    frame to the board's framer, as it is one frame to the host's decoder. A bit error can
+    make a flag inside the frame (the board would take it for two frames, answer both and
+    run its law twice in one sample, the second answer then taken for the next sample's) or
+    turn the closing flag into data (the board would wait for the next flag: a reply timeout
+    per such frame). Both are frames the host's decoder rejects, and the board rejects the
+    bytes sent for them just as well: inner flags become 0x00, and a closing flag is put back."""
+    if arrived is None:
+        return DROPPED_FRAME
+    if arrived[-1] == FLAG and FLAG not in arrived[1:-1]:
+        return arrived
+    inner = arrived[1:-1] if arrived[-1] == FLAG else arrived[1:]
+    return arrived[:1] + inner.replace(bytes([FLAG]), b"\x00") + bytes([FLAG])
 
 
 class PilLink(SerialLink):
@@ -123,7 +141,7 @@ class PilTarget:
         values[0] = k
         values[1:] = row[REC_STATE]
         arrived = up.carry(encode_frame(P.STATE, values))
-        wire = DROPPED_FRAME if arrived is None else arrived
+        wire = one_frame(arrived)
         row[REC_MEASURED] = up.received[1:]
         self.board.send(wire)
         shadow_set(row_address)                         # the float64 law on what the board holds
