@@ -187,7 +187,9 @@ def test_a_board_that_stops_answering_ends_the_run_with_its_data_and_no_qemu_lef
 
 @pytest.mark.parametrize("how, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130), (signal.SIGKILL, -9)])
 def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    temp = tmp_path / "t"       # the master's temporary folders (QEMU's socket's), to see none is left
+    temp.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "paper", "--controller", "hinf",
                              "--target", "qemu", "--out", str(tmp_path), "--quiet", "--no-figures"],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -204,6 +206,7 @@ def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
         while not all(_gone(k) for k in kids) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert all(_gone(k) for k in kids), f"QEMU {kids} outlived the master ({how.name})"
+        assert not list(temp.glob("uam-pil-*")), f"a temporary folder outlived the master ({how.name})"
         if how != signal.SIGKILL:
             assert not any(tmp_path.glob("paper-hinf-*")), "the interrupted run must not be left half-written"
     finally:

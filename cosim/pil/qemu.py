@@ -1,7 +1,7 @@
 """The emulated board: qemu-system-arm's netduinoplus2 (an STM32F405, Cortex-M4F) running the
 firmware ELF, its USART1 on a Unix socket that this process listens on, in a folder of its
 own (so no port is guessed and no other program can take it first; a Unix socket costs QEMU
-a little less per byte than TCP).
+a little less per byte than TCP), removed as soon as QEMU has connected.
 
 QEMU is always stopped: on leaving the context (a finished run, an error, Ctrl-C or SIGTERM,
 which the CLI turns into the same path) it is killed and reaped, and it is started with the
@@ -103,6 +103,8 @@ class QemuBoard:
                         raise QemuError(f"qemu-system-arm did not connect within {CONNECT_TIMEOUT:g} s") from None
             conn.settimeout(None)
             self.transport = SocketTransport(conn)
+            self._remove_folder()   # connected: the socket's name is no longer needed, and a
+            # master killed with SIGKILL then leaves no folder behind
         except BaseException:
             self.stop()
             raise
@@ -166,6 +168,9 @@ class QemuBoard:
                 if stream:
                     stream.close()
             self.process = None
+        self._remove_folder()
+
+    def _remove_folder(self):
         if getattr(self, "_folder", None):
             shutil.rmtree(self._folder, ignore_errors=True)
             self._folder = None
