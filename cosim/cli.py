@@ -73,10 +73,15 @@ def _load(args):
 
 
 def _load_flight(args):
-    """The scenario of a run or compare: a link too slow for Ts is bad input, before flying."""
+    """The scenario of a run or compare: a link too slow for Ts is bad input, before flying
+    (with a board, for the PIL frames, which are longer: cosim/pil/target.py)."""
     from .link import SerialLink
     s = _load(args)
-    SerialLink(s.link).check_period(s.Ts)
+    if getattr(args, "target", "host") in (None, "host"):
+        SerialLink(s.link).check_period(s.Ts)
+    else:
+        from .pil.target import PilLink
+        PilLink(s.link).check_period(s.Ts)
     return s
 
 
@@ -155,13 +160,30 @@ def _write_problem(what, e):
 def _prepare_target(args):
     """A board target's tools and firmware, checked and built before anything flies or is written."""
     from .pil.session import parse_target
-    kind, _ = parse_target(args.target)
+    kind, port = parse_target(args.target)
+    if kind == "serial":
+        _check_serial_port(port)
     if kind == "qemu":
         from .pil import qemu
         if not qemu.available():
             raise UsageError(f"--target qemu: qemu-system-arm not found (apt-get install {qemu.PACKAGE})")
         from .artifacts import firmware
         firmware()
+
+
+def _check_serial_port(port):
+    """--target serial:PORT names a character device (on POSIX; elsewhere pyserial's names, e.g. COM3)."""
+    import os
+    import stat
+    if os.name != "posix":
+        return
+    try:
+        mode = os.stat(port).st_mode
+    except OSError as e:
+        raise UsageError(f"--target serial:{port}: {e.strerror}") from None
+    if not stat.S_ISCHR(mode):
+        what = "a folder" if stat.S_ISDIR(mode) else "a regular file" if stat.S_ISREG(mode) else "not a device"
+        raise UsageError(f"--target serial:{port}: {what}, not a serial port (e.g. /dev/ttyUSB0)")
 
 
 def cmd_run(args):

@@ -35,3 +35,40 @@ def test_a_serial_port_that_is_not_there_is_a_clear_error(fmus, tmp_path):
     from cosim.run import run_scenario
     with pytest.raises(TransportError, match="serial port .*nothing-here"):
         run_scenario(short_scenario(0.1), "hinf", fmus, target=f"serial:{tmp_path / 'nothing-here'}")
+
+
+@pytest.mark.parametrize("what", ["regular file", "folder", "missing"])
+def test_a_serial_port_that_is_no_device_is_bad_input_before_anything_flies(tmp_path, capsys, what):
+    """exit 2 (cosim/cli.py): the argument is wrong; nothing is written, no internal error."""
+    from cosim.cli import EXIT_BAD_INPUT, main
+    port = tmp_path / "port"
+    if what == "regular file":
+        port.write_text("")
+    elif what == "folder":
+        port.mkdir()
+    out = tmp_path / "out"
+    code = main(["run", "paper", "--controller", "hinf", "--target", f"serial:{port}", "--out", str(out),
+                 "--quiet", "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT, err
+    assert f"serial:{port}" in err and "internal error" not in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_free_running_too_slow_for_the_pil_frames_is_bad_input_naming_them(tmp_path, capsys):
+    """At 200000 baud the FMU loop's 77-byte state frame fits in Ts = 4 ms, the board's 81-byte
+    one does not: exit 2 before any board is started, with the PIL frame's size and baud."""
+    from pathlib import Path
+    from cosim.cli import EXIT_BAD_INPUT, main
+    text = (Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml").read_text()
+    text = text.replace('mode = "lock-step"', 'mode = "free-running"').replace("baud = 115200", "baud = 200000")
+    scenario = tmp_path / "fast.toml"
+    scenario.write_text(text)
+    out = tmp_path / "out"
+    for target in ("qemu", "serial:/dev/ttyUSB-none"):
+        code = main(["run", str(scenario), "--controller", "hinf", "--target", target, "--out", str(out),
+                     "--quiet", "--no-figures"])
+        err = capsys.readouterr().err
+        assert code == EXIT_BAD_INPUT, err
+        assert "81 bytes" in err and "202500 baud" in err, err
+        assert not out.exists()
