@@ -90,6 +90,10 @@ static void start(const float *v, size_t n)
         return;
     }
     int size = PIL_SETUP_TUNING + law->n_tuning;
+    if (v[1] != (float)size) {   /* the host's setup vector is not this firmware's layout */
+        acknowledge(PIL_START, v[1], PIL_ERROR_SIZE);
+        return;
+    }
     for (int i = 0; i < size; i++) {
         if (!board.set[i]) {
             acknowledge(PIL_START, (float)i, PIL_ERROR_INCOMPLETE);

@@ -213,3 +213,18 @@ def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_a_start_with_another_setup_size_is_refused(started_board):
+    """START [law, values set]: a host whose setup vector has another layout (a board flashed
+    from another version) must not fly on a setup read at the wrong offsets."""
+    from cosim.pil import protocol as P
+    from cosim.pil.board import BoardError
+    board, x = started_board
+    size = P.setup_size("hinf")
+    for wrong in (size - 1, size + 1, 0.5, float("nan")):
+        with pytest.raises(BoardError, match="setup vector's size"):
+            board.request(P.START, [P.LAWS["hinf"], wrong], "a start")
+    board.request(P.START, [P.LAWS["hinf"], size], "a start")
+    board.send(_state(0, x))
+    assert board.command(0)[1][0] == 0

@@ -36,7 +36,9 @@ ACK_ERRORS = {1: ("REJECTED", "the frame was rejected (checksum, length or escap
               4: ("INCOMPLETE", "not every setup value was set"),
               5: ("NOT_FINITE", "a setup value is not finite"),
               6: ("NOT_STARTED", "a reference or state before START"),
-              7: ("TYPE", "unknown frame type or length")}
+              7: ("TYPE", "unknown frame type or length"),
+              8: ("SIZE", "the setup vector's size is not the firmware's (a firmware from another "
+                          "version of cosim/pil/protocol.py?)")}
 
 # The tuning vector per law: the FMU's variables it is read from, in the order the law takes
 # them (fmu/<law>/definition.py), and its size (the build checks both against the FMUs).
