@@ -1,13 +1,14 @@
 """The emulated board: qemu-system-arm's netduinoplus2 (an STM32F405, Cortex-M4F) running the
 firmware ELF, its USART1 on a Unix socket that this process listens on, in a folder of its
 own (so no port is guessed and no other program can take it first; a Unix socket costs QEMU
-a little less per byte than TCP).
+a little less per byte than TCP), removed as soon as QEMU has connected.
 
 QEMU is always stopped: on leaving the context (a finished run, an error, Ctrl-C or SIGTERM,
 which the CLI turns into the same path) it is killed and reaped, and it is started with the
 parent-death signal set, so even a master killed with SIGKILL leaves no QEMU behind."""
 import ctypes
 import os
+import select
 import shutil
 import signal
 import socket
@@ -58,7 +59,7 @@ def _one_cpu():
 class QemuBoard:
     """with QemuBoard(elf) as board: board.transport is the emulated USART1.
     icount: run with -icount shift=0 (one instruction per virtual nanosecond, deterministic),
-    so the firmware's SysTick counts instructions (docs/pil.md#instructions-per-sample)."""
+    so the firmware's SysTick counts instructions (docs/pil.md#instructions)."""
 
     def __init__(self, elf, icount=False, pty=False):
         if not available():
@@ -102,6 +103,8 @@ class QemuBoard:
                         raise QemuError(f"qemu-system-arm did not connect within {CONNECT_TIMEOUT:g} s") from None
             conn.settimeout(None)
             self.transport = SocketTransport(conn)
+            self._remove_folder()   # connected: the socket's name is no longer needed, and a
+            # master killed with SIGKILL then leaves no folder behind
         except BaseException:
             self.stop()
             raise
@@ -111,25 +114,39 @@ class QemuBoard:
 
     def _start_on_pty(self):
         """USART1 on a pseudo-terminal QEMU makes (self.pty_path): the emulated board seen as a
-        serial port, for the serial transport (no self.transport then)."""
-        import select
+        serial port, for the serial transport (no self.transport then). QEMU names the pty on
+        stdout or stderr depending on its version (7.2: stdout), so both are read, as one
+        stream, for at most CONNECT_TIMEOUT seconds."""
         try:
-            # QEMU names the pty on stdout: "char device redirected to /dev/pts/N (label usart1)"
-            self.process = self._popen("pty,id=usart1", stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-            ready, _, _ = select.select([self.process.stdout], [], [], CONNECT_TIMEOUT)
-            line = self.process.stdout.readline().decode(errors="replace") if ready else ""
-            if "redirected to " not in line:
-                raise QemuError(f"qemu-system-arm did not name a pseudo-terminal within {CONNECT_TIMEOUT:g} s: "
-                                f"{line.strip()} {self._stderr() if self.process.poll() is not None else ''}")
-            self.pty_path = line.split("redirected to ", 1)[1].split()[0]
+            self.process = self._popen("pty,id=usart1", stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            self.pty_path = self._pty_name(self.process.stdout, CONNECT_TIMEOUT)
         except BaseException:
             self.stop()
             raise
         return self
 
+    @staticmethod
+    def _pty_name(stream, within):
+        """The pty in QEMU's "char device redirected to /dev/pts/N (label usart1)" line, read
+        from stream for at most `within` seconds."""
+        deadline, seen, marker = time.monotonic() + within, b"", b"redirected to "
+        while marker not in seen or b"\n" not in seen.split(marker, 1)[1]:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise QemuError(f"qemu-system-arm did not name a pseudo-terminal within {within:g} s: "
+                                f"{seen.decode(errors='replace').strip()[-500:]}")
+            if not select.select([stream], [], [], left)[0]:
+                continue
+            chunk = os.read(stream.fileno(), 4096)
+            if not chunk:
+                raise QemuError("qemu-system-arm did not make a pseudo-terminal: "
+                                f"{seen.decode(errors='replace').strip()[-500:]}")
+            seen += chunk
+        return seen.split(marker, 1)[1].split()[0].decode(errors="replace")
+
     def _stderr(self):
         try:
-            return self.process.stderr.read().decode(errors="replace").strip()[-500:]
+            return (self.process.stderr or self.process.stdout).read().decode(errors="replace").strip()[-500:]
         except (OSError, ValueError):
             return ""
 
@@ -147,10 +164,13 @@ class QemuBoard:
             if self.process.poll() is None:
                 self.process.kill()
             self.process.wait()
-            for stream in (self.process.stdout, self.process.stderr):
+            for stream in (self.process.stderr, self.process.stdout):
                 if stream:
                     stream.close()
             self.process = None
+        self._remove_folder()
+
+    def _remove_folder(self):
         if getattr(self, "_folder", None):
             shutil.rmtree(self._folder, ignore_errors=True)
             self._folder = None
