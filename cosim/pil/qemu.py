@@ -59,7 +59,7 @@ def _one_cpu():
 class QemuBoard:
     """with QemuBoard(elf) as board: board.transport is the emulated USART1.
     icount: run with -icount shift=0 (one instruction per virtual nanosecond, deterministic),
-    so the firmware's SysTick counts instructions (docs/pil.md#instructions)."""
+    so the firmware's SysTick counts instructions (docs/pil.md#instructions-per-sample)."""
 
     def __init__(self, elf, icount=False, pty=False):
         if not available():

@@ -56,7 +56,7 @@ def one_frame(arrived):
 
 
 class PilLink(SerialLink):
-    """The link with the PIL frames: [k, q, qd] up, [k, Gamma, e, rejected, ticks] down."""
+    """The link with the PIL frames: [k, q, qd] up, [k, Gamma, rejected, ticks] down."""
 
     def __init__(self, settings):
         super().__init__(settings)
@@ -141,8 +141,8 @@ class PilTarget:
         values = np.empty(P.STATE_VALUES)
         values[0] = k
         values[1:] = row[REC_STATE]
-        arrived = up.carry(encode_frame(P.STATE, values))
-        wire = one_frame(arrived)
+        sent = encode_frame(P.STATE, values)
+        wire = one_frame(up.carry(sent))
         row[REC_MEASURED] = up.received[1:]
         self.board.send(wire)
         shadow_set(row_address)                         # the float64 law on what the board holds
@@ -166,7 +166,7 @@ class PilTarget:
         self.exchange_time += time.perf_counter() - t0
         self.samples += 1
         compute = self.ticks[k] / TICKS_PER_INSTRUCTION * CYCLES_PER_INSTRUCTION / CORE_CLOCK if self.icount else None
-        return len(wire), len(frame), compute
+        return len(sent), len(frame), compute     # the wire time of what was sent, as on the host
 
     def summary(self):
         """What run.json's "target" holds."""
