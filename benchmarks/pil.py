@@ -20,13 +20,15 @@ from cosim.tuning import CONTROLLERS
 
 
 def fly(law, stop_time, target, mode="lock-step", baud=None):
+    """(result, wall time of the run: FMU instances, QEMU's start and the board's setup included)."""
     s = scenario.load("paper")
     s.stop_time = stop_time
     s.link.mode = mode
     if baud:
         s.link.baud = baud
+    built = fmus()                      # built (or found) before the clock starts
     start = time.perf_counter()
-    result, _ = run_scenario(s, law, fmus(), target=target)
+    result, _ = run_scenario(s, law, built, target=target)
     return result, time.perf_counter() - start
 
 
@@ -37,6 +39,7 @@ def main():
                     help="seconds flown free-running under -icount to count instructions (default 2)")
     args = ap.parse_args()
     elf = firmware()
+    fmus()
     results = {}
     for law in CONTROLLERS:
         pil, wall = fly(law, args.stop_time, "qemu")
