@@ -6,6 +6,7 @@ closing flag was lost on the wire ends there, and the board answers it); if stil
 comes, the board is taken as dead: BoardError, and the master ends the run with the data it
 has (cosim/master.py)."""
 import math
+import time
 
 import numpy as np
 
@@ -36,7 +37,9 @@ class Board:
 
     # -- frames --
     def _next_frame(self, timeout):
-        """The next complete frame (flags included), or None after `timeout` seconds."""
+        """The next complete frame (flags included), or None when none is whole `timeout`
+        seconds from now (bytes that never make a frame do not extend the wait)."""
+        deadline = time.monotonic() + timeout
         while True:
             start = self._pending.find(FLAG)
             if start > 0:
@@ -52,7 +55,8 @@ class Board:
                     return frame
             else:
                 self._pending.clear()
-            data = self.transport.read(timeout)
+            left = deadline - time.monotonic()
+            data = self.transport.read(left) if left > 0 else b""
             if not data:
                 return None
             self._pending += data
@@ -90,7 +94,6 @@ class Board:
     def wait_ready(self, within=READY_TIMEOUT):
         """Ask for the board's status until it answers (it may still be booting, and bytes sent
         before its USART is on are lost); then nothing is pending."""
-        import time
         deadline = time.monotonic() + within
         while time.monotonic() < deadline:
             self.transport.write(bytes([FLAG]) + encode_frame(P.STATUS, []))
