@@ -446,7 +446,7 @@ def _build_firmware(args):
     elf = build_firmware(force=args.force, log=lambda *_: None)
     size = size_report(elf)
     if qemu.available():
-        size["stack_used_bytes"] = _stack_used(elf)
+        size["stack_used_bytes"] = _stack_used()
         write_size_report(elf, size)
     if not args.quiet:
         used = ", ".join(f"{law} {n} bytes" for law, n in size.get("stack_used_bytes", {}).items())
@@ -457,14 +457,15 @@ def _build_firmware(args):
     return elf
 
 
-def _stack_used(elf):
+def _stack_used():
+    """The stack each law used (painted, reported by the board) in 1 s of the paper mission on QEMU."""
     from . import scenario
     from .run import run_scenario
     s = scenario.load("paper")
     s.stop_time = 1.0
-    used = {}
+    used, fmus = {}, _fmus(quiet=True)
     for law in CONTROLLERS:
-        result, _ = run_scenario(s, law, _fmus(quiet=True), target="qemu")
+        result, _ = run_scenario(s, law, fmus, target="qemu")
         used[law] = result.target["board"]["stack_used_bytes"] if result.target.get("board") else None
     return used
 

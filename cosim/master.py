@@ -179,7 +179,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     n_samples = n_stop // n_ts + 1
     if target is not None:
         target.begin(controller, n_ts * h, n_samples)
-        shadow = target.exchange
+        board_exchange = target.exchange
     n_rec = min(n_samples, CHUNK)
     rec = np.full((n_rec, REC_WIDTH), np.nan)
     out = _Output(series, n_samples, n_ts * h, mission, free_running)
@@ -228,7 +228,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 bytes_down = downlink(row + OFF_CTRL_OUT, row + OFF_RECEIVED)
                 compute_k = compute
             else:   # the board computes; its own computation time when it is known
-                bytes_up, bytes_down, board_compute = shadow(sample, rec[i], ctrl_set, ctrl_get, row + OFF_CTRL_IN)
+                bytes_up, bytes_down, board_compute = board_exchange(sample, rec[i], ctrl_set, ctrl_get,
+                                                                     row + OFF_CTRL_IN)
                 compute_k = compute if board_compute is None else board_compute
             if free_running:  # the frames actually sent, escapes included, in whole ticks
                 arrival = tick + math.ceil(round(((bytes_up + bytes_down) * byte_time + compute_k) / h, 9))

@@ -39,6 +39,11 @@ DROPPED_FRAME = bytes([0x7E, 0x00, 0x7E])
 FLAG = 0x7E
 
 
+def cycles(ticks):
+    """The cycle estimate at 168 MHz of a computation that took `ticks` under -icount."""
+    return ticks / TICKS_PER_INSTRUCTION * CYCLES_PER_INSTRUCTION
+
+
 def one_frame(arrived):
     """The bytes the board is sent for a state frame that crossed the uplink as `arrived`: one
     frame to the board's framer, as it is one frame to the host's decoder. A bit error can
@@ -96,7 +101,7 @@ class PilTarget:
         self.shadow = np.zeros(P.N_GAMMA + P.N_E)
         self.max_difference = np.zeros(P.N_GAMMA)
         self.max_relative = 0.0
-        self.ticks = []                 # per sample
+        self.ticks = np.zeros(0, dtype=np.int64)   # per sample, sized by begin
         self.exchange_time = 0.0
         self.samples = 0
         self._stretch = -1
@@ -129,9 +134,7 @@ class PilTarget:
         down, the board's computation time in s or None when it is not known)."""
         try:
             return self._exchange(k, row, shadow_set, shadow_get, row_address)
-        except TransportError as e:     # QEMU gone, the port unplugged: the run ends, its data kept
-            raise BoardError(f"t = {k * self.Ts:.3f} s: {e}") from None
-        except BoardError as e:
+        except (BoardError, TransportError) as e:   # QEMU gone, the port unplugged: the run ends, its data kept
             raise BoardError(f"t = {k * self.Ts:.3f} s: {e}") from None
 
     def _exchange(self, k, row, shadow_set, shadow_get, row_address):
@@ -165,7 +168,7 @@ class PilTarget:
         row[REC_RECEIVED] = down.received[1:1 + P.N_GAMMA]
         self.exchange_time += time.perf_counter() - t0
         self.samples += 1
-        compute = self.ticks[k] / TICKS_PER_INSTRUCTION * CYCLES_PER_INSTRUCTION / CORE_CLOCK if self.icount else None
+        compute = cycles(self.ticks[k]) / CORE_CLOCK if self.icount else None
         return len(sent), len(frame), compute     # the wire time of what was sent, as on the host
 
     def summary(self):
@@ -185,7 +188,7 @@ class PilTarget:
             instructions = ticks / TICKS_PER_INSTRUCTION
             out["instructions_per_sample"] = {"mean": float(instructions.mean()), "max": float(instructions.max()),
                                               "min": float(instructions.min())}
-            cycles = instructions.max() * CYCLES_PER_INSTRUCTION
-            out["cycles_estimate_max"] = float(cycles)
-            out["share_of_sample_at_168MHz"] = float(cycles / CORE_CLOCK / self.Ts)
+            most = cycles(ticks.max())
+            out["cycles_estimate_max"] = float(most)
+            out["share_of_sample_at_168MHz"] = float(most / CORE_CLOCK / self.Ts)
         return out
