@@ -94,6 +94,7 @@ def regress(args, fly, scenario_loader):
             raise ReferenceError("regress: --controller, --stop-time and --link apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
+        controller = _same_controller(reference, folder_controller(source), f"the run in {source}")
         if args.update and outcome.diverged:
             raise ReferenceError(f"regress --update: the run in {source} diverged ({outcome.diverged}); a "
                                  "reference is made from a complete run")
@@ -103,9 +104,14 @@ def regress(args, fly, scenario_loader):
     else:
         from .mission import Mission
         s = scenario_loader(args)
-        controller = args.controller or s.controller
+        controller = _same_controller(reference, args.controller, "--controller") or s.controller
+        if controller != (args.controller or s.controller):
+            outcome.lines.append(f"flying {controller}, the controller that made the reference")
         if reference is not None:
             end = float(reference[1][-1])
+            if end < s.Ts - tolerance(s.Ts):
+                raise ReferenceError(f"regress: the reference ends at {end:g} s, before the first controller "
+                                     f"period of {s.source} (Ts = {s.Ts:g} s) is over")
             if s.stop_time < end - tolerance(end):
                 raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
                                      f"stops at {s.stop_time:g} s")
@@ -115,19 +121,38 @@ def regress(args, fly, scenario_loader):
         target_cm = results.results_folder(args.out, f"{s.name}-{controller}-regress")
         data = None
     if target_cm is None:
-        return _update(outcome, ref_path, data, args.every, tube, rationale, made_from)
+        return _update(outcome, ref_path, data, args.every, tube, rationale, made_from, controller)
     with target_cm as target:
         outcome.folder = target
         if data is None:
             fly(target, s, controller, mission)
             data, outcome.diverged = read_series(target)
         if args.update:
-            return _update(outcome, ref_path, data, args.every, tube, rationale, made_from)
+            return _update(outcome, ref_path, data, args.every, tube, rationale, made_from, controller)
         _check(outcome, target, data, reference, ref_path, args.no_figures)
     return outcome
 
 
-def _update(outcome, ref_path, data, every, tube, rationale, made_from):
+def folder_controller(folder):
+    """The controller a results folder's run.json names, or None where it names none."""
+    import json
+    try:
+        controller = json.loads((folder / "run.json").read_text()).get("controller")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return controller if isinstance(controller, str) else None
+
+
+def _same_controller(reference, controller, what):
+    """The reference's controller unless `controller` (from what) names another: a flight of
+    one law checked against another's reference is bad input, not a regression."""
+    made_by = reference[4].get("controller") if reference is not None else None
+    if made_by and controller and controller != made_by:
+        raise ReferenceError(f"regress: the reference was made by {made_by}, {what} is {controller}")
+    return controller or made_by
+
+
+def _update(outcome, ref_path, data, every, tube, rationale, made_from, controller):
     if outcome.diverged:
         outcome.passed = False
         outcome.lines.append(f"no reference written: the run diverged ({outcome.diverged})")
@@ -137,7 +162,7 @@ def _update(outcome, ref_path, data, every, tube, rationale, made_from):
         kept = np.vstack([kept, data[-1]])     # the reference ends where the run does
     names = COLUMNS[1:]
     outcome.reference = refs.write(ref_path, names, kept[:, 0], kept[:, 1:], [tube] * len(names), rationale,
-                                   f"{made_from}, every {every} sample(s)")
+                                   f"{made_from}, every {every} sample(s)", controller)
     outcome.lines.append(f"wrote {ref_path} ({len(kept)} samples of {len(names)} signals)")
     return outcome
 

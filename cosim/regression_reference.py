@@ -3,6 +3,7 @@ time, one column per signal, named as in timeseries.csv) after a header of '#' l
 
     # uam-cosim regression reference
     # made-from: paper winf, 0 .. 15 s, every 10th sample
+    # controller: winf
     # versions: {"uam-cosim": ..., "casadi": ..., "compiler": ..., "libc": ..., ...}
     # rationale: why the tube is as wide as it is (one or more lines)
     # tube q.phi: absolute=1e-06 of_range=0.002 of_value=0
@@ -41,12 +42,19 @@ def versions():
             "machine": platform.machine(), "system": platform.system()}
 
 
-def made_by_this_command(path):
+BOM = "\ufeff"
+
+
+def _first_line(path):
     try:
-        with open(path) as f:
-            return f.readline().rstrip("\n") == MARK
+        with open(path, encoding="utf-8") as f:
+            return f.readline().rstrip("\n")
     except (OSError, UnicodeDecodeError):
-        return False
+        return ""
+
+
+def made_by_this_command(path):
+    return _first_line(path) == MARK
 
 
 def read(path):
@@ -55,6 +63,9 @@ def read(path):
     if not path.is_file():
         raise ReferenceError(f"--reference {path}: no such file")
     if not made_by_this_command(path):
+        if _first_line(path).startswith(BOM):
+            raise ReferenceError(f"--reference {path}: starts with a UTF-8 byte-order mark (an editor added it); "
+                                 "save it as UTF-8 without BOM")
         raise ReferenceError(f"--reference {path}: not a regression reference (its first line is not "
                              f"{MARK!r}; `uam-cosim regress ... --update` makes one)")
     header, tubes, names, header_lines = {"rationale": []}, {}, None, 0
@@ -71,9 +82,11 @@ def read(path):
             elif key == "rationale":
                 header["rationale"].append(value.strip())
             elif key == "versions":
-                header["versions"] = json.loads(value)
+                header["versions"] = _versions(value, path, n)
             elif key == "made-from":
                 header["made-from"] = value.strip()
+            elif key == "controller":
+                header["controller"] = value.strip()
     if not names or names[0] != "time" or len(names) < 2:
         raise ReferenceError(f"--reference {path}: the column header must be time followed by the signals")
     try:
@@ -82,6 +95,11 @@ def read(path):
         raise ReferenceError(f"--reference {path}: {e}") from None
     if data.shape[0] < 1 or data.shape[1] != len(names):
         raise ReferenceError(f"--reference {path}: {data.shape[1]} columns of numbers under {len(names)} names")
+    _check_values(data, names, path)
+    if len(data) < 2:
+        raise ReferenceError(f"--reference {path}: {len(data)} sample; a reference needs at least two")
+    if data[0, 0] < 0:
+        raise ReferenceError(f"--reference {path}: starts at {data[0, 0]:g} s; a flight starts at 0 s")
     if np.any(np.diff(data[:, 0]) <= 0):
         raise ReferenceError(f"--reference {path}: the times do not increase")
     signals = names[1:]
@@ -89,6 +107,25 @@ def read(path):
     if missing:
         raise ReferenceError(f"--reference {path}: no tube line for {missing[0]} ('# tube {missing[0]}: ...')")
     return signals, data[:, 0], data[:, 1:], [tubes[s] for s in signals], header
+
+
+def _check_values(data, names, path):
+    """A NaN or infinity would make its signal's tube width NaN, a tube no run can leave."""
+    bad = np.argwhere(~np.isfinite(data))
+    if len(bad):
+        row, col = bad[0]
+        raise ReferenceError(f"--reference {path}: data row {row + 1}, column {names[col]}: {float(data[row, col])!r} is "
+                             f"not a finite number ({len(bad)} non-finite value{'s' if len(bad) > 1 else ''} in all)")
+
+
+def _versions(text, path, line):
+    try:
+        versions = json.loads(text)
+    except ValueError as e:
+        raise ReferenceError(f"--reference {path}, line {line}: the versions line is not JSON ({e})") from None
+    if not isinstance(versions, dict):
+        raise ReferenceError(f"--reference {path}, line {line}: the versions line is not a JSON object")
+    return versions
 
 
 def _tube(text, path, line):
@@ -100,10 +137,12 @@ def _tube(text, path, line):
                              f"({e})") from None
 
 
-def write(path, names, times, values, tubes, rationale, made_from):
-    """Write the reference atomically (a temporary file renamed over it)."""
+def write(path, names, times, values, tubes, rationale, made_from, controller=None):
+    """Write the reference atomically (a temporary file renamed over it); controller is the
+    law that flew it, checked by every later comparison (None: not known)."""
     path = Path(path)
-    lines = [MARK, f"# made-from: {made_from}", f"# versions: {json.dumps(versions(), sort_keys=True)}"]
+    lines = [MARK, f"# made-from: {made_from}", *([f"# controller: {controller}"] if controller else []),
+             f"# versions: {json.dumps(versions(), sort_keys=True)}"]
     lines += [f"# rationale: {r}" for r in rationale]
     lines += [f"# tube {n}: absolute={t.absolute:g} of_range={t.of_range:g} of_value={t.of_value:g}"
               for n, t in zip(names, tubes)]

@@ -1,11 +1,14 @@
 """uam-cosim regress: a reference made by --update passes, a physical change fails naming its
 signals, a results folder is an input too, and bad input exits 2 with nothing written."""
+import errno
 import json
+import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_REGRESSION, main
+from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_REGRESSION, EXIT_WRITE_FAILED, main
 from cosim.regression_reference import MARK
 
 PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
@@ -80,21 +83,123 @@ def test_a_results_folder_is_checked_without_flying(reference, tmp_path, capsys)
 
 
 def test_a_results_folder_of_another_flight_fails(reference, tmp_path, capsys):
-    assert main(["run", "paper", "--stop-time", "1.5", "--out", str(tmp_path / "run"), "--no-figures",
-                 "--controller", "winf", "--quiet"]) == 0
+    assert main(["run", heavier(tmp_path), "--stop-time", "1.5", "--out", str(tmp_path / "run"), "--no-figures",
+                 *FLIGHT]) == 0
     folder = next((tmp_path / "run").iterdir())
     code, _, _ = run_cli(["regress", str(folder), "--reference", str(reference), "--out", str(tmp_path / "r"),
                           "--no-figures"], capsys)
     assert code == EXIT_REGRESSION
 
 
-def test_update_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys):
+def test_the_reference_names_its_controller_and_a_flight_of_the_other_is_bad_input(reference, tmp_path, capsys):
+    assert "# controller: hinf" in reference.read_text().splitlines()
+    # a scenario flown by the other law, named on the command line
+    code, _, err = run_cli(["regress", "paper", "--reference", str(reference), "--controller", "winf",
+                            "--out", str(tmp_path / "r"), "--quiet"], capsys)
+    assert code == EXIT_BAD_INPUT and "made by hinf, --controller is winf" in err
+    # a results folder of the other law
+    assert main(["run", "paper", "--stop-time", "1.5", "--out", str(tmp_path / "run"), "--no-figures",
+                 "--controller", "winf", "--quiet"]) == 0
+    folder = next((tmp_path / "run").iterdir())
+    code, _, err = run_cli(["regress", str(folder), "--reference", str(reference), "--out", str(tmp_path / "r")],
+                           capsys)
+    assert code == EXIT_BAD_INPUT and "made by hinf, the run in" in err and "is winf" in err
+    assert nothing_in(tmp_path / "r")
+
+
+def test_without_controller_the_reference_s_controller_flies(reference, tmp_path, capsys):
+    """paper.toml names winf; its hinf reference is checked against an hinf flight."""
+    code, out, _ = run_cli(["regress", "paper", "--reference", str(reference), "--out", str(tmp_path),
+                            "--quiet"], capsys)
+    assert code == EXIT_OK, out
+    assert "flying hinf, the controller that made the reference" in out and "PASSED: 90 of 90" in out
+    assert next(tmp_path.iterdir()).name.startswith("paper-hinf-regress")
+
+
+def test_update_replaces_the_reference_atomically(reference, tmp_path, capsys, monkeypatch):
+    """A write that fails half-way leaves the earlier reference whole and no temporary file."""
+    ref = tmp_path / reference.name
+    ref.write_text(reference.read_text())
+    before = ref.read_text()
+    real = np.savetxt
+
+    def half_then_full(f, rows, **k):       # the disk fills half-way through the reference only
+        if Path(getattr(f, "name", "")).parent != tmp_path:
+            return real(f, rows, **k)
+        real(f, rows[: len(rows) // 2], **k)
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(ref))
+    monkeypatch.setattr(np, "savetxt", half_then_full)
+    code, _, err = run_cli(["regress", "paper", "--reference", str(ref), "--update", "--stop-time", "0.2",
+                            "--out", str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_WRITE_FAILED and "No space left on device" in err
+    assert ref.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name != "r") == [ref.name]
+
+
+@pytest.mark.parametrize("text", ["time,q.z\n0,0\n", "# my own reference\ntime,q.z\n0,0\n",
+                                  MARK + " of mine\ntime,q.z\n0,0\n"])
+def test_update_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys, text):
     other = tmp_path / "mine.csv"
-    other.write_text("time,q.z\n0,0\n")
+    other.write_text(text)
     code, _, err = run_cli(["regress", "paper", "--reference", str(other), "--update", "--stop-time", "0.1",
                             "--out", str(tmp_path / "r"), *FLIGHT], capsys)
     assert code == EXIT_BAD_INPUT and "not made by `uam-cosim regress --update`" in err
-    assert other.read_text() == "time,q.z\n0,0\n" and nothing_in(tmp_path / "r")
+    assert other.read_text() == text and nothing_in(tmp_path / "r")
+
+
+def _edit_rows(reference, tmp_path, edit, name="edited.csv"):
+    """A copy of the reference with its data rows (lists of strings) changed by edit(rows)."""
+    lines = reference.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("time,")) + 1
+    rows = edit([line.split(",") for line in lines[start:]], lines[start - 1].split(","))
+    path = tmp_path / name
+    path.write_text("\n".join(lines[:start] + [",".join(r) for r in rows]) + "\n")
+    return path
+
+
+def _set_cell(row, column, value):
+    def edit(rows, names):
+        rows[row][names.index(column)] = value
+        return rows
+    return edit
+
+
+def _shift_times(by):
+    def edit(rows, names):
+        return [[repr(float(r[0]) + by), *r[1:]] for r in rows]
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_set_cell(20, "Gamma_sent.1", "nan"), "data row 21, column Gamma_sent.1: nan is not a finite number"),
+    (_set_cell(30, "q.z", "-inf"), "data row 31, column q.z: -inf"),
+    (_set_cell(5, "time", "nan"), "data row 6, column time: nan"),
+    (lambda rows, names: rows[:1], "1 sample; a reference needs at least two"),
+    (_shift_times(-5.0), "starts at -5 s; a flight starts at 0 s"),
+])
+def test_a_damaged_reference_is_bad_input_even_where_the_run_would_fail(reference, tmp_path, capsys, edit,
+                                                                        message):
+    """A NaN used to make its signal's tube NaN wide: a 1 % heavier flight (57 of 90 signals
+    outside against the clean reference) passed. Every damage is named, nothing is flown."""
+    damaged = _edit_rows(reference, tmp_path, edit)
+    code, _, err = run_cli(["regress", heavier(tmp_path), "--reference", str(damaged), "--out",
+                            str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_BAD_INPUT and message in err, err
+    assert nothing_in(tmp_path / "r")
+
+
+def test_a_broken_versions_line_or_a_byte_order_mark_is_bad_input(reference, tmp_path, capsys):
+    lines = reference.read_text().splitlines()
+    n = next(i for i, line in enumerate(lines) if line.startswith("# versions:"))
+    broken = tmp_path / "broken.csv"
+    broken.write_text("\n".join(lines[:n] + ['# versions: {"casadi": '] + lines[n + 1:]) + "\n")
+    bom = tmp_path / "bom.csv"
+    bom.write_text(reference.read_text(), encoding="utf-8-sig")
+    for path, message in ((broken, f"line {n + 1}: the versions line is not JSON"), (bom, "byte-order mark")):
+        code, _, err = run_cli(["regress", "paper", "--reference", str(path), "--out", str(tmp_path / "r"),
+                                *FLIGHT], capsys)
+        assert code == EXIT_BAD_INPUT and message in err, err
+    assert nothing_in(tmp_path / "r")
 
 
 def _reference_with_a_foreign_column(tmp_path, reference):
