@@ -393,8 +393,7 @@ def cmd_stability_map(args):
     from .campaign import stability_map
     base = scenario.to_table(scenario.load(args.scenario))
     x_axis, y_axis = stability_map.parse_axis(args.x), stability_map.parse_axis(args.y)
-    for ax in (x_axis, y_axis):
-        stability_map.check_axis(base, ax)
+    stability_map.check_axes(base, x_axis, y_axis)
     from .master import Progress
     bar = Progress(len(args.controllers) * len(x_axis.values) * len(y_axis.values), "stability map",
                    enabled=not args.quiet)
@@ -406,6 +405,10 @@ def cmd_stability_map(args):
     for law, R in m.radius.items():
         stable = int((R < 1).sum())
         print(f"{law}: stable at {stable} of {R.size} points; spectral radius {R.min():.6f} .. {R.max():.6f}")
+    for target in stability_map.constant_axes(m):
+        print(f"note: {target} does not change the linearized loops (the map is constant along it); the "
+              "linearization reads Ts, the tuning, the plant's parameters, the arm pose and the link's delay",
+              file=sys.stderr)
     return EXIT_OK
 
 

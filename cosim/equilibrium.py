@@ -20,7 +20,9 @@ _BALANCE = None
 
 
 def hover_equilibrium(b=(0.0, 0.0, 0.0), position=(0.0, 0.0, 1.0), psi=0.0, p=None, tol=1e-13):
-    """(q, Gamma) of the hover with the arm at b: Newton from the level attitude."""
+    """(q, Gamma) of the hover with the arm at b: Newton from the level attitude, to a residual
+    below tol times the weight (in N, at least 1 N): rounding alone leaves a residual that
+    grows with the forces, 1.8e-12 N at 1000 kg."""
     global _BALANCE
     if _BALANCE is None:
         _BALANCE = _balance_function()
@@ -32,7 +34,7 @@ def hover_equilibrium(b=(0.0, 0.0, 0.0), position=(0.0, 0.0, 1.0), psi=0.0, p=No
     for _ in range(50):
         r, J = _BALANCE(u, fixed, p)
         r, J = np.array(r).ravel(), np.array(J)
-        if np.max(np.abs(r)) < tol:
+        if np.max(np.abs(r)) < tol * max(1.0, weight):
             break
         u = u - np.linalg.solve(J, r)
     else:

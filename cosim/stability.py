@@ -125,7 +125,7 @@ def linearize(law="winf", b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), j
     env = model.environment(joint_friction=joint_friction)
     A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in _closed_loop_jacobians(law)(
         x0, gamma_eq, np.zeros(7), p, tuning_vector(**tuning), q_eq[CTRL], env))
-    if np.max(np.abs(g0.ravel() - gamma_eq)) > 1e-9:
+    if np.max(np.abs(g0.ravel() - gamma_eq)) > 1e-9 * max(1.0, np.max(np.abs(gamma_eq))):   # relative: rounding
         raise RuntimeError("the law does not reproduce the hover input at its equilibrium")
     return Linearization(A, B, Kx, Ki, Ce, q_eq, gamma_eq)
 

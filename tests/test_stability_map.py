@@ -88,3 +88,40 @@ def test_the_stability_map_command_writes_the_map(tmp_path):
                           "--y", "controller.hinf.gamma=15:25:2", "--out", str(tmp_path / "no")],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "TARGET=LOW:HIGH:POINTS" in bad.stderr and not (tmp_path / "no").exists()
+
+
+def test_both_axes_on_one_target_are_refused(base):
+    ts = sm.axis("controller.Ts", 0.004, 0.006, 2)
+    with pytest.raises(CampaignError, match="both axes are 'controller.Ts'"):
+        sm.stability_map(base, ts, sm.axis("controller.Ts", 0.002, 0.003, 2), ["hinf"])
+
+
+@pytest.mark.parametrize("mass", [100.0, 1000.0, 1e4])
+def test_the_hover_of_a_heavy_vehicle_is_found(mass):
+    """Newton's residual is rounding at the size of the weight (1.8e-12 N at 1000 kg): the
+    tolerance is relative to it, and the hover still balances the weight to 1e-13 of it."""
+    from cosim import equilibrium, model
+    from cosim.parameters import parameter_vector
+    p = parameter_vector(m_q=[mass])
+    q, gamma = equilibrium.hover_equilibrium(b=(0.3, -0.5, 0.2), p=p)
+    balance = np.array(model.input_matrix(q, p) @ gamma - model.gravity_vector(q, p), dtype=float).ravel()
+    assert np.max(np.abs(balance)) < 1e-13 * (mass + 0.2) * 9.81
+
+
+def test_a_mass_axis_over_three_decades_is_mapped(base):
+    m = sm.stability_map(base, sm.axis("plant.m_q", 2.24, 2240.0, 3, log=True), sm.axis("controller.Ts", 0.004, 0.006, 2),
+                         ["hinf"])
+    assert np.all(np.isfinite(m.radius["hinf"]))
+
+
+def test_an_axis_the_linearization_does_not_read_gets_a_note(tmp_path):
+    def stability_map_cli(*axes):
+        return subprocess.run([sys.executable, "-m", "cosim.cli", "stability-map", "paper", "--x", axes[0], "--y",
+                               axes[1], "--controllers", "winf", "--quiet", "--out", str(tmp_path)],
+                              capture_output=True, text=True, timeout=300)
+    noted = stability_map_cli("start.q[3]=0:1:2", "controller.Ts=0.004:0.006:2")    # the start position x
+    assert noted.returncode == 0, noted.stderr
+    assert "note: start.q[3] does not change the linearized loops" in noted.stderr
+    assert "controller.Ts does not" not in noted.stderr
+    plain = stability_map_cli("start.q[7]=-1:-0.5:2", "controller.Ts=0.004:0.006:2")  # the arm pose b2
+    assert plain.returncode == 0 and "note:" not in plain.stderr

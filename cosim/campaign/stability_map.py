@@ -105,10 +105,24 @@ def check_axis(base, ax):
         raise CampaignError(f"axis {ax.target!r}: {e.args[0]}") from None
 
 
-def stability_map(base, x_axis, y_axis, controllers, progress=None):
-    """The spectral radius of each controller's loop over the grid; every point checked first."""
+def check_axes(base, x_axis, y_axis):
     for ax in (x_axis, y_axis):
         check_axis(base, ax)
+    if x_axis.target == y_axis.target:
+        raise CampaignError(f"both axes are {x_axis.target!r}: a map needs two different targets")
+
+
+def constant_axes(m):
+    """The axes along which no controller's radius changes: targets the linearization does not
+    read (it reads Ts, the tuning, the plant's parameters, the arm pose and the link's delay)."""
+    along_x = all(np.all(R == R[:, :1]) for R in m.radius.values())
+    along_y = all(np.all(R == R[:1, :]) for R in m.radius.values())
+    return [ax.target for ax, constant in ((m.x, along_x), (m.y, along_y)) if constant]
+
+
+def stability_map(base, x_axis, y_axis, controllers, progress=None):
+    """The spectral radius of each controller's loop over the grid; every point checked first."""
+    check_axes(base, x_axis, y_axis)
     points = [[point_scenario(base, x_axis.target, x, y_axis.target, y) for x in x_axis.values]
               for y in y_axis.values]
     radius = {}
