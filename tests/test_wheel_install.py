@@ -1,10 +1,11 @@
 """The user's path with a non-editable install: build the wheel, install it alone into a fresh
-virtual environment (numpy, CasADi, fmpy come from the machine), and fly the paper's mission
+virtual environment (numpy, CasADi, fmpy come from the environment the tests run in), and fly the paper's mission
 from an unrelated folder, with the build cache in a temporary folder."""
 import json
 import os
 from pathlib import Path
 import shutil
+import site
 import subprocess
 import sys
 
@@ -21,6 +22,25 @@ def _files(folder):
     return {p.relative_to(folder) for p in folder.rglob("*")}
 
 
+def _site_folders():
+    """The folders this interpreter imports installed packages from: its own environment's
+    (a virtual environment's, if it runs in one) and the ones that one sees."""
+    folders = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
+    return [f for f in dict.fromkeys(folders) if Path(f).is_dir() and f in sys.path]
+
+
+def _venv_seeing_these_packages(venv):
+    """A fresh virtual environment that imports numpy, CasADi, fmpy, ... from wherever this
+    interpreter does. --system-site-packages would give the base interpreter's packages, not
+    those of the virtual environment the tests may run in. The folders go on sys.path as plain
+    lines of a .pth file, so their own .pth files (an editable install of this project among
+    them) are not run: cosim can only come from the wheel."""
+    _run([sys.executable, "-m", "venv", venv])
+    purelib = _run([venv / "bin" / "python", "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"]).strip()
+    (Path(purelib) / "outer-environment.pth").write_text("".join(f"{f}\n" for f in _site_folders()))
+    return venv
+
+
 def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     # A copy of the sources, so the build's own build/ and egg-info stay out of the checkout.
     src = tmp_path / "src"
@@ -31,8 +51,7 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", tmp_path / "dist", src])
     wheel, = (tmp_path / "dist").glob("uam_cosim-*.whl")
 
-    venv = tmp_path / "venv"
-    _run([sys.executable, "-m", "venv", "--system-site-packages", venv])
+    venv = _venv_seeing_these_packages(tmp_path / "venv")
     _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel])
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "UAM_COSIM_BUILD_DIR")}
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
