@@ -181,7 +181,11 @@ def read_toml(path, kind, error, max_bytes=MAX_FILE_BYTES):
         size = path.stat().st_size
         if size > max_bytes:
             raise error(f"{kind} {path}: {size:,} bytes, more than the {max_bytes:,} a {kind} file may have")
-        return tomllib.loads(path.read_bytes().decode("utf-8"))
+        text = path.read_bytes().decode("utf-8")
+        if text.startswith("\ufeff"):
+            raise error(f"{kind} {path}: starts with a UTF-8 byte-order mark (an editor added it); "
+                        "save it as UTF-8 without BOM")
+        return tomllib.loads(text)
     except UnicodeDecodeError as e:
         raise error(f"{kind} {path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
     except tomllib.TOMLDecodeError as e:

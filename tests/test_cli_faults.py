@@ -66,20 +66,25 @@ def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypat
     assert hidden_entries(tmp_path) == []
 
 
-def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatch):
-    """H-infinity really diverges (a -1e6 N push on z from 0.2 s, its run only); W-infinity flies."""
+def diverge(controller, monkeypatch):
+    """The controller's run really diverges (a -1e6 N push on z from 0.2 s, its run only)."""
     import copy
     from cosim.mission import Mission
     from cosim.scenario import Disturbance
     real = run_module.run_scenario
 
-    def push_hinf(scenario, c, *a, **k):
-        if c == "hinf":
+    def push(scenario, c, *a, **k):
+        if c == controller:
             scenario = copy.deepcopy(scenario)
             scenario.disturbances.append(Disturbance(0.2, 0.3, [0, 0, 0, 0, 0, -1e6, 0, 0, 0]))
             k["mission"] = Mission(scenario)     # the disturbances reach the loop through the mission
         return real(scenario, c, *a, **k)
-    monkeypatch.setattr(run_module, "run_scenario", push_hinf)
+    monkeypatch.setattr(run_module, "run_scenario", push)
+
+
+def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatch):
+    """H-infinity really diverges; W-infinity flies."""
+    diverge("hinf", monkeypatch)
     code, out, _ = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
     assert code == 1
     folder = Path(out.strip().splitlines()[-1])
@@ -158,6 +163,19 @@ def test_failing_figures_keep_the_run_and_exit_4(tmp_path, capsys, monkeypatch):
         assert (folder / c / "timeseries.csv").exists() and (folder / c / "run.json").exists()
     assert (folder / "table2.json").exists() and not (folder / "figures").exists()
     assert hidden_entries(tmp_path) == []
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_a_diverged_run_whose_figures_fail_exits_4_not_1(tmp_path, capsys, monkeypatch, command):
+    """Results lost is the more serious fault: a divergence is a result, kept and marked."""
+    from cosim import figures
+    diverge("winf", monkeypatch)
+    monkeypatch.setattr(figures, "save_figures", enospc)
+    code, out, err = run_cli([command, "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
+    assert code == 4 and "No space left on device" in err
+    folder = Path(out.strip().splitlines()[-1])
+    run = folder if command == "run" else folder / "winf"
+    assert json.loads((run / "run.json").read_text())["status"] == "diverged"
 
 
 def test_finished_folders_follow_the_umask(tmp_path, capsys):

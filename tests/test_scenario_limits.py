@@ -114,6 +114,20 @@ def test_unreadable_files_are_refused_naming_the_file(tmp_path, content, message
     assert str(e.value).startswith(f"scenario {path}: ") and message in str(e.value)
 
 
+def test_a_byte_order_mark_is_named_in_a_scenario_and_a_campaign(tmp_path):
+    from cosim.campaign import definition
+    from cosim.campaign.definition import CampaignError
+    paper = (scenario.BUILT_IN / "paper.toml").read_text()
+    for kind, text, load, error in (("scenario", paper, scenario.load, ScenarioError),
+                                    ("campaign", 'scenario = "paper"\nruns = 1\n', definition.load, CampaignError)):
+        path = tmp_path / f"{kind}.toml"
+        path.write_text(text, encoding="utf-8-sig")
+        with pytest.raises(error, match=f"^{kind} {path}: starts with a UTF-8 byte-order mark"):
+            load(str(path))
+        path.write_text(text)        # the same text without the mark is accepted
+        load(str(path))
+
+
 def test_a_folder_is_not_a_scenario(tmp_path):
     folder = tmp_path / "mission.toml"
     folder.mkdir()
