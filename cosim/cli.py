@@ -1,23 +1,7 @@
 """Command line: uam-cosim {run, compare, campaign, regress, build, plot, export-ssp,
 export-mission, export-crosscheck, stability, stability-map} (a thin layer over the library).
 
-Exit codes:
-  0    done
-  1    a run diverged: its time series is kept up to the divergence, marked in run.json and
-       in the CSV's first line (in a campaign a divergence is a result: exit 0)
-  2    bad input: a scenario field, an argument, a damaged results folder, or an --out that
-       cannot be written (checked before anything flies); nothing is written
-  3    internal error or failed build (a one-line message; `uam-cosim --debug COMMAND ...`
-       shows the traceback); in compare the other controller's run is still flown and written,
-       the failed one is marked in its run.json; in a campaign, runs that failed (not diverged)
-       are absent from runs.parquet and `--resume FOLDER` flies them again
-  4    results not completely written (disk full, permission, ...) after the flight: every
-       run written before the fault is kept, the message names what was lost
-  5    regress: a signal left its tolerance tube around the reference, or the run ended before
-       the reference does (the run, regress.json and a figure per failing signal are kept)
-  130  interrupted (Ctrl-C), and
-  143  terminated (SIGTERM): runs already written are kept, the one in progress is removed,
-       no temporary folder is left behind
+Exit codes: cosim/exit_codes.py, printed by --help.
 """
 import argparse
 import json
@@ -28,12 +12,9 @@ import sys
 import threading
 import traceback
 
+from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, EXIT_REGRESSION,  # noqa: F401
+                         EXIT_WRITE_FAILED, SEVERITY, help_text)
 from .tuning import CONTROLLERS
-
-EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
-EXIT_REGRESSION = 5
-# A compare with several faults reports the most serious one first.
-SEVERITY = (EXIT_INTERNAL, EXIT_WRITE_FAILED, EXIT_DIVERGED, EXIT_OK)
 
 
 class UsageError(ValueError):
@@ -614,7 +595,7 @@ def parser():
     from .artifacts import FMU_NAMES
     from .parameters import PARAMETER_SETS
     p = argparse.ArgumentParser(prog="uam-cosim", description=__doc__.split("(")[0].strip(),
-                                epilog="exit codes:\n" + __doc__.split("Exit codes:\n")[1],
+                                epilog="exit codes:\n" + help_text(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True)

@@ -12,7 +12,7 @@ import threading
 
 import pytest
 
-from cosim import cli, results, run as run_module
+from cosim import cli, exit_codes, results, run as run_module
 from cosim.cli import main
 from cosim.columns import COLUMNS
 from cosim.results import read_timeseries
@@ -320,9 +320,18 @@ def test_every_exit_code_is_in_the_help(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out
-    for code in ("0", "1", "2", "3", "4", "130", "143"):
+    for code in ("0", "1", "2", "3", "4", "5", "130, 143"):
         assert f"\n  {code} " in text, code
-    assert cli.__doc__.split("Exit codes:\n")[1].strip() in text
+    assert exit_codes.help_text() in text
+
+
+def test_the_readme_s_exit_codes_are_the_cli_s():
+    """One table: the README shows exit_codes.EXIT_CODES exactly, and every code the CLI
+    returns is in it."""
+    assert exit_codes.markdown_table() in (ROOT / "README.md").read_text()
+    listed = {int(c) for code, _, _ in exit_codes.EXIT_CODES for c in code.split(", ")}
+    returned = {getattr(exit_codes, n) for n in dir(exit_codes) if n.startswith("EXIT_") and n != "EXIT_CODES"}
+    assert returned | {130, 143} == listed
 
 
 @pytest.mark.parametrize("argv", [
