@@ -6,6 +6,7 @@ an independent encoding can."""
 import struct
 
 import numpy as np
+import pytest
 
 from cosim.link import COMMAND_FRAME, STATE_FRAME, decode_frame, encode_frame
 
@@ -87,11 +88,15 @@ def test_a_frame_of_the_other_type_is_rejected_even_with_a_right_checksum():
         decode_frame(wrong, COMMAND_FRAME, 7)
 
 
-def test_the_longest_frame_is_the_longest_sent_not_the_last():
-    """max_wire_time on a faulty link: a frame that needs many escapes, then plain ones."""
+@pytest.mark.parametrize("drop_rate", [1e-9, 0.0])
+def test_the_longest_frame_is_the_longest_sent_not_the_last(drop_rate):
+    """max_wire_time: a frame that needs many escapes, then plain ones; on a faulty link (the
+    counting path that encodes apart, in Python) and on a fault-free one (the codec's
+    link_transfer counts in C)."""
     from cosim.link import LinkSettings, SerialLink
-    link = SerialLink(LinkSettings(drop_rate=1e-9))     # faulty: the counting path that encodes apart
+    link = SerialLink(LinkSettings(drop_rate=drop_rate))
     channel = link.downlink
+    assert channel.faulty == (drop_rate > 0)
     channel.send(ESCAPED * 3 + [1.0])
     long_bytes = len(encode_frame(COMMAND_FRAME, ESCAPED * 3 + [1.0]))
     channel.send([1.0] * 7)
