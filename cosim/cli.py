@@ -7,10 +7,12 @@ Exit codes:
        in the CSV's first line (in a campaign a divergence is a result: exit 0)
   2    bad input: a scenario field, an argument, a damaged results folder, or an --out that
        cannot be written (checked before anything flies); nothing is written
-  3    internal error or failed build (a one-line message; `uam-cosim --debug COMMAND ...`
-       shows the traceback); in compare the other controller's run is still flown and written,
-       the failed one is marked in its run.json; in a campaign, runs that failed (not diverged)
-       are absent from runs.parquet and `--resume FOLDER` flies them again
+  3    internal error, failed build, or a failed board (--target: QEMU gone, a board that stops
+       or never answers, a serial port error; not a divergence) (a one-line message; `uam-cosim
+       --debug COMMAND ...` shows the traceback); the failed run is marked in its run.json
+       (status "failed"); in compare the other controller's run is still flown and written;
+       in a campaign, runs that failed (not diverged) are absent from runs.parquet and
+       `--resume FOLDER` flies them again
   4    results not completely written (disk full, permission, ...) after the flight: every
        run written before the fault is kept, the message names what was lost
   5    regress: a signal left its tolerance tube around the reference, or the run ended before
@@ -121,9 +123,10 @@ def _fly_and_write(target, s, controller, fmus, mission, args):
         result, _ = run_scenario(s, controller, fmus, progress=bar, mission=mission,
                                  series_path=folder / "timeseries.csv", target=getattr(args, "target", "host"))
         _report(controller, result)
-        indexes = result.indexes if len(result.data) > 1 else {}
+        # a failed run (its board lost) keeps its series but has no control result: no indexes
+        indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
         results.write_json(folder / "run.json", results.run_metadata(s, controller, result, indexes))
-        if not args.no_figures and len(result.data) > 1:
+        if not args.no_figures and indexes:
             try:
                 fig.save_figures(folder / "figures", [(controller, result.data)], mission.paths,
                                  obstacles=s.planner.obstacles)
@@ -139,7 +142,9 @@ def _write_failed_run(target, s, controller, error):
 
 
 def _report(controller, result):
-    if result.diverged:
+    if result.failure:
+        print(f"{controller}: FAILED, {result.failure}", file=sys.stderr)
+    elif result.diverged:
         print(f"{controller}: DIVERGED, {result.divergence}", file=sys.stderr)
     else:
         print(f"{controller}: completed {result.stop_time:g} s in {result.wall_time:.2f} s wall "
@@ -193,6 +198,7 @@ def cmd_run(args):
     controller = args.controller or s.controller
     mission = Mission(s)
     _prepare_target(args)
+    from .master import TargetFailure
     with results_folder(args.out, f"{s.name}-{controller}") as target:
         fmus = _fmus(quiet=args.quiet)
         try:
@@ -200,12 +206,22 @@ def cmd_run(args):
         except OSError as e:
             print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
             return EXIT_WRITE_FAILED
+        except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
+            print(f"{controller}: FAILED, {_one_line(e)}", file=sys.stderr)
+            _write_failed_run(target, s, controller, _one_line(e))
+            print(target)
+            return EXIT_INTERNAL
     for p in problems:
         print(f"error: {p}", file=sys.stderr)
     if indexes:
         print(json.dumps(indexes, indent=2))
     print(target)
-    return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, EXIT_DIVERGED if result.diverged else EXIT_OK})
+    return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)})
+
+
+def _run_code(result):
+    """A flown run's exit code: a failed board is no control result (3), a divergence is (1)."""
+    return EXIT_INTERNAL if result.failure else EXIT_DIVERGED if result.diverged else EXIT_OK
 
 
 def cmd_regress(args):
@@ -233,13 +249,26 @@ def _no_mission_figures(args):
     return argparse.Namespace(**{**vars(args), "no_figures": True})
 
 
-def table2_markdown(rows, completed):
+def table2_markdown(rows, statuses):
+    """statuses: {controller: "completed" | "diverged" | "failed"} (run.json's)."""
     lines = ["| index | H-infinity | W-infinity | ratio H/W | paper's ratio |", "|---|---|---|---|---|"]
     for name, h, w, ratio, paper in rows:
         lines.append(f"| {name} | {h:.4g} | {w:.4g} | {ratio:.3g} | {paper:g} |")
-    if not completed:
-        lines.append("\nA run diverged or failed: the indexes cover only the time before it, or are absent.")
+    diverged = [c for c, v in statuses.items() if v == "diverged"]
+    failed = [c for c, v in statuses.items() if v == "failed"]
+    if diverged:
+        lines.append(f"\nA run diverged ({', '.join(diverged)}): its indexes cover only the time before it.")
+    if failed:
+        lines.append(f"\nA run failed ({', '.join(failed)}; see its run.json): no control result, "
+                     "its indexes are absent.")
     return "\n".join(lines) + "\n"
+
+
+def _status(result):
+    """run.json's status of a compare's run (None: it failed before flying)."""
+    if result is None or result.failure:
+        return "failed"
+    return "diverged" if result.diverged else "completed"
 
 
 def _compare_one(c, s, fmus, mission, target, args):
@@ -261,8 +290,7 @@ def _compare_one(c, s, fmus, mission, target, args):
         except Exception as w:
             return None, {}, EXIT_INTERNAL, [_write_problem(str(target / c), w)]
         return None, {}, EXIT_INTERNAL, []
-    code = EXIT_DIVERGED if result.diverged else EXIT_OK
-    return result, indexes, (EXIT_WRITE_FAILED if problems else code), problems
+    return result, indexes, _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)}), problems
 
 
 def cmd_compare(args):
@@ -280,16 +308,17 @@ def cmd_compare(args):
             runs[c], indexes[c], code, p = _compare_one(c, s, fmus, mission, target, args)
             codes.add(code)
             problems += p
-        completed = all(r is not None and not r.diverged for r in runs.values())
+        statuses = {c: _status(r) for c, r in runs.items()}
+        completed = all(v == "completed" for v in statuses.values())
         rows = table2(*(indexes[c] for c in CONTROLLERS)) if all(indexes.values()) else []
         table = {"rows": [dict(zip(("index", *CONTROLLERS, "ratio", "paper_ratio"), r)) for r in rows],
-                 "completed": completed}
+                 "completed": completed, "runs": statuses}
         try:
-            (target / "table2.md").write_text(table2_markdown(rows, completed))
+            (target / "table2.md").write_text(table2_markdown(rows, statuses))
             results.write_json(target / "table2.json", table)
         except OSError as e:
             problems.append(_write_problem(str(target / "table2"), e))
-        flown = [(c, r.data) for c, r in runs.items() if r is not None and len(r.data) > 1]
+        flown = [(c, runs[c].data) for c, v in statuses.items() if v != "failed" and len(runs[c].data) > 1]
         if not args.no_figures and flown:
             try:
                 with results.atomic_folder(target / "figures") as folder:
@@ -300,7 +329,7 @@ def cmd_compare(args):
         codes.add(EXIT_WRITE_FAILED)
     for p in problems:
         print(f"error: {p}", file=sys.stderr)
-    print(table2_markdown(rows, completed))
+    print(table2_markdown(rows, statuses))
     print(target)
     return _worst(codes)
 

@@ -11,8 +11,11 @@ the FMUs.
 A run ends as diverged, with the time and the cause, when the vehicle is lost (tilt, position
 error), the link is lost (cosim/link.py), or an FMU refuses what the flight made of its inputs
 or state (e.g. a state beyond float32 reaching the controller as inf); the time series is kept
-up to the last complete sample. The loop's record holds CHUNK samples and is handed on, full,
-to the indexes and to the time series' destination, so memory does not grow with the stop time.
+up to the last complete sample. A run whose board or its connection fails (TargetFailure: the
+emulator gone, a board that stops answering, a serial port error) ends as failed, not
+diverged: that is no result of the law; its time series is kept all the same. The loop's
+record holds CHUNK samples and is handed on, full, to the indexes and to the time series'
+destination, so memory does not grow with the stop time.
 """
 from dataclasses import dataclass, field
 import ctypes
@@ -68,6 +71,7 @@ class LoopResult:
     fmu_time: float = 0.0
     indexes: dict = field(default_factory=dict)   # Table 2's, over every sample
     keep_every: int = 1
+    failure: str = ""              # the board or its connection failed (TargetFailure): no control result
     target: dict = field(default_factory=dict)    # a board's figures (cosim/pil/target.py)
 
 
@@ -177,9 +181,6 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         plant_gamma.set_from
 
     n_samples = n_stop // n_ts + 1
-    if target is not None:
-        target.begin(controller, n_ts * h, n_samples)
-        board_exchange = target.exchange
     n_rec = min(n_samples, CHUNK)
     rec = np.full((n_rec, REC_WIDTH), np.nan)
     out = _Output(series, n_samples, n_ts * h, mission, free_running)
@@ -199,6 +200,9 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     next_bp = breakpoints[0] if breakpoints else n_stop + 1
     bar = progress or Progress(n_stop, "", enabled=False)
     try:
+        if target is not None:
+            target.begin(controller, n_ts * h, n_samples)
+            board_exchange = target.exchange
         for sample in range(n_samples):
             i = sample - first
             if i == n_rec:   # the record is full: hand it on and start again at its first row
@@ -285,8 +289,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
         result.diverged, result.divergence = True, str(e)
     except FmuError as e:   # an FMU refused what the flight made of its inputs or state
         result.diverged, result.divergence = True, f"t = {tick * h:.3f} s: {_refusal(rec[i], e)}"
+    except TargetFailure as e:   # the board, not the law: no control result
+        result.failure = str(e)
     out.add(rec, completed - first, first)
-    if not result.diverged:
+    if not (result.diverged or result.failure):
         bar.update(n_stop)
     bar.close(tick)
     result.wall_time = time.perf_counter() - wall0
@@ -308,7 +314,12 @@ def _assemble(r, first, Ts, mission):
 
 
 class Diverged(Exception):
-    pass
+    """The law lost the vehicle or the link, or an FMU refused what the flight made: a result."""
+
+
+class TargetFailure(RuntimeError):
+    """The board the law flies on, or the connection to it, failed (cosim/pil/): the run is
+    failed, not diverged, since nothing about the law is known from it."""
 
 
 def _check(x, position_ref, t):

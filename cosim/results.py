@@ -101,6 +101,9 @@ def atomic_folder(target):
         raise
 
 
+FAILED_MARK = "# failed: "     # a failed run's series' first line (a diverged one's: "# diverged: ")
+
+
 class TimeseriesWriter:
     """A timeseries.csv written as the run goes (run_loop's `series`): the rows go to
     `<name>.part` block by block; finish() writes the file itself, its header (with the
@@ -117,11 +120,13 @@ class TimeseriesWriter:
     def write(self, block):
         np.savetxt(self._rows, block, delimiter=",", fmt="%.10g")
 
-    def finish(self, divergence=""):
+    def finish(self, divergence="", failure=""):
         self._rows.close()
         header = ",".join(COLUMNS)
         if divergence:
             header = f"# diverged: {divergence}\n" + header
+        elif failure:   # the board failed (cosim/master.py TargetFailure): kept, but no result
+            header = f"{FAILED_MARK}{failure}\n" + header
         with open(self.path, "x") as out, open(self.part) as rows:
             out.write(header + "\n")
             shutil.copyfileobj(rows, out, 1 << 20)
@@ -140,9 +145,12 @@ def write_timeseries(path, result):
 
 
 def read_timeseries(path):
-    """(data, diverged message or '') from a timeseries.csv."""
+    """(data, diverged message or '') from a timeseries.csv; ValueError for the series of a
+    failed run, which holds no result to compare or plot."""
     with open(path) as f:
         first = f.readline()
+    if first.startswith(FAILED_MARK):
+        raise ValueError(f"the run failed, not a result ({first[len(FAILED_MARK):].strip()})")
     diverged = first[len("# diverged: "):].strip() if first.startswith("# diverged:") else ""
     data = np.loadtxt(path, delimiter=",", comments="#", skiprows=1 if not diverged else 2, ndmin=2)
     return data, diverged
@@ -152,8 +160,8 @@ def run_metadata(scenario, controller, result, indexes):
     return {
         "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
         "controller": controller, "Ts": scenario.Ts,
-        "status": "diverged" if result.diverged else "completed",
-        "divergence": result.divergence, "simulated_until": result.stop_time,
+        "status": "failed" if result.failure else "diverged" if result.diverged else "completed",
+        "divergence": result.divergence, **({"error": result.failure} if result.failure else {}), "simulated_until": result.stop_time,
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},
         "fmu_guids": result.guids, "versions": versions(),
         "wall_time_s": result.wall_time,

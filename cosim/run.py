@@ -83,6 +83,6 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
             series.discard()
         raise
     if series is not None:
-        series.finish(result.divergence if result.diverged else "")
+        series.finish(result.divergence if result.diverged else "", result.failure)
     return result, mission
 

@@ -62,7 +62,9 @@ def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypat
     data, diverged = read_timeseries(folder / "winf" / "timeseries.csv")
     assert data.shape == (SAMPLES_05, len(COLUMNS)) and not diverged
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
-    assert json.loads((folder / "table2.json").read_text()) == {"rows": [], "completed": False}
+    assert json.loads((folder / "table2.json").read_text()) == {"rows": [], "completed": False,
+                                                                 "runs": {"hinf": "failed", "winf": "completed"}}
+    assert "A run failed (hinf" in (folder / "table2.md").read_text()
     assert hidden_entries(tmp_path) == []
 
 
@@ -90,7 +92,9 @@ def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatc
     assert json.loads((folder / "hinf" / "run.json").read_text())["simulated_until"] == pytest.approx(data[-1, 0])
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
     table = json.loads((folder / "table2.json").read_text())
-    assert table["completed"] is False and "A run diverged" in (folder / "table2.md").read_text()
+    assert table["completed"] is False and table["runs"] == {"hinf": "diverged", "winf": "completed"}
+    markdown = (folder / "table2.md").read_text()
+    assert "A run diverged (hinf)" in markdown and "failed" not in markdown
 
 
 def test_compare_with_a_link_too_slow_for_ts_is_bad_input_not_two_failed_runs(tmp_path, capsys, monkeypatch):

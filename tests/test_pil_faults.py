@@ -175,7 +175,8 @@ def test_a_board_that_stops_answering_ends_the_run_with_its_data_and_no_qemu_lef
     result, _ = run_scenario(s, "hinf", fmus, target="qemu", board_timeout=0.3)
     t.join()
     assert frozen
-    assert result.diverged and "did not answer" in result.divergence, result.divergence
+    # the board, not the law: a failed run, never a divergence
+    assert result.failure and not result.diverged and "did not answer" in result.failure, result.failure
     assert 0.02 < result.stop_time < 19.0 and len(result.data) == round(result.stop_time / s.Ts) + 1   # kept
     assert time.monotonic() - started < 15
     assert result.target["board"] is None and "did not answer" in result.target["board_error"]

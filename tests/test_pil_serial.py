@@ -2,6 +2,8 @@
 pseudo-terminal pair: QEMU's USART1 on a pty, the master on its other end with pyserial. The
 flight is the one the socket transport flies, sample for sample: the firmware, the frames
 and the float32 arithmetic are the same, only the pipe differs."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -55,10 +57,31 @@ def test_a_serial_port_that_is_no_device_is_bad_input_before_anything_flies(tmp_
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_a_board_that_never_answers_is_a_failed_run_naming_the_timeout(fmus, tmp_path, capsys):
+    """A terminal with nothing behind it (a pty whose other end is held, never read or
+    answered): the board's status request times out, an infrastructure failure, exit 3 with
+    run.json "failed", not an internal error and not a result of the law."""
+    import json
+    import os
+    from cosim.cli import EXIT_INTERNAL, main
+    from cosim.pil.board import READY_TIMEOUT
+    board_end, port_end = os.openpty()
+    try:
+        code = main(["run", "paper", "--controller", "hinf", "--target", f"serial:{os.ttyname(port_end)}",
+                     "--stop-time", "0.1", "--out", str(tmp_path), "--quiet", "--no-figures"])
+    finally:
+        os.close(port_end)
+        os.close(board_end)
+    out, err = capsys.readouterr()
+    assert code == EXIT_INTERNAL, err
+    assert "hinf: FAILED" in err and f"within {READY_TIMEOUT:g} s" in err and "internal error" not in err, err
+    meta = json.loads((Path(out.strip().splitlines()[-1]) / "run.json").read_text())
+    assert meta["status"] == "failed" and "did not answer a status request" in meta["error"], meta
+
+
 def test_free_running_too_slow_for_the_pil_frames_is_bad_input_naming_them(tmp_path, capsys):
     """At 200000 baud the FMU loop's 77-byte state frame fits in Ts = 4 ms, the board's 81-byte
     one does not: exit 2 before any board is started, with the PIL frame's size and baud."""
-    from pathlib import Path
     from cosim.cli import EXIT_BAD_INPUT, main
     text = (Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml").read_text()
     text = text.replace('mode = "lock-step"', 'mode = "free-running"').replace("baud = 115200", "baud = 200000")

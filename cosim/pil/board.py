@@ -3,15 +3,15 @@ its one answer to each, over a transport (transport.py).
 
 A reply that does not come within `timeout` gets one flag sent after it (a frame whose
 closing flag was lost on the wire ends there, and the board answers it); if still nothing
-comes, the board is taken as dead: BoardError, and the master ends the run with the data it
-has (cosim/master.py)."""
+comes, the board is taken as dead: BoardError, and the master ends the run as failed (not
+diverged: the law is not at fault) with the data it has (cosim/master.py)."""
 import math
 import time
 
 import numpy as np
 
 from ..link import FrameError, decode_frame, encode_frame
-from ..master import Diverged
+from ..master import TargetFailure
 from . import protocol as P
 from .transport import TransportError
 
@@ -21,9 +21,9 @@ READY_TIMEOUT = 10.0      # s for a board to boot and answer
 READY_POLL = 0.2          # s between status requests while it boots
 
 
-class BoardError(Diverged):
+class BoardError(TargetFailure):
     """The board did not answer, answered out of protocol, or refused the setup. The run
-    ends there, as a divergence does: the time series up to it is kept."""
+    ends there as failed: the time series up to it is kept."""
 
 
 class Board:

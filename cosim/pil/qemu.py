@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 
+from ..master import TargetFailure
 from .transport import SocketTransport, TransportError
 
 MACHINE = "netduinoplus2"
@@ -25,8 +26,8 @@ CONNECT_TIMEOUT = 20.0    # s for QEMU to start and connect
 PR_SET_PDEATHSIG = 1
 
 
-class QemuError(RuntimeError):
-    pass
+class QemuError(TargetFailure):
+    """QEMU is missing, or exited or hung before connecting."""
 
 
 def available():

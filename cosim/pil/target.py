@@ -134,7 +134,7 @@ class PilTarget:
         down, the board's computation time in s or None when it is not known)."""
         try:
             return self._exchange(k, row, shadow_set, shadow_get, row_address)
-        except (BoardError, TransportError) as e:   # QEMU gone, the port unplugged: the run ends, its data kept
+        except (BoardError, TransportError) as e:   # QEMU gone, the port unplugged: the run fails, its data kept
             raise BoardError(f"t = {k * self.Ts:.3f} s: {e}") from None
 
     def _exchange(self, k, row, shadow_set, shadow_get, row_address):

@@ -4,8 +4,10 @@ import select
 import socket
 import time
 
+from ..master import TargetFailure
 
-class TransportError(RuntimeError):
+
+class TransportError(TargetFailure):
     """The pipe to the board is broken (closed by the other end, or the port is gone)."""
 
 
