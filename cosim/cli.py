@@ -177,7 +177,8 @@ def _prepare_target(args):
 
 
 def _check_serial_port(port):
-    """--target serial:PORT names a character device (on POSIX; elsewhere pyserial's names, e.g. COM3)."""
+    """--target serial:PORT names a terminal device this process may open (on POSIX; elsewhere
+    pyserial's names, e.g. COM3). A character device is not enough: /dev/null is one."""
     import os
     import stat
     if os.name != "posix":
@@ -189,6 +190,17 @@ def _check_serial_port(port):
     if not stat.S_ISCHR(mode):
         what = "a folder" if stat.S_ISDIR(mode) else "a regular file" if stat.S_ISREG(mode) else "not a device"
         raise UsageError(f"--target serial:{port}: {what}, not a serial port (e.g. /dev/ttyUSB0)")
+    try:   # non-blocking, no controlling terminal: only to ask what it is
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError as e:
+        raise UsageError(f"--target serial:{port}: cannot be opened ({e.strerror})") from None
+    try:
+        terminal = os.isatty(fd)
+    finally:
+        os.close(fd)
+    if not terminal:
+        raise UsageError(f"--target serial:{port}: a character device but not a terminal, not a serial port "
+                         "(e.g. /dev/ttyUSB0)")
 
 
 def cmd_run(args):

@@ -39,15 +39,18 @@ def test_a_serial_port_that_is_not_there_is_a_clear_error(fmus, tmp_path):
         run_scenario(short_scenario(0.1), "hinf", fmus, target=f"serial:{tmp_path / 'nothing-here'}")
 
 
-@pytest.mark.parametrize("what", ["regular file", "folder", "missing"])
+@pytest.mark.parametrize("what", ["regular file", "folder", "missing", "character device, no terminal"])
 def test_a_serial_port_that_is_no_device_is_bad_input_before_anything_flies(tmp_path, capsys, what):
-    """exit 2 (cosim/cli.py): the argument is wrong; nothing is written, no internal error."""
+    """exit 2 (cosim/cli.py): the argument is wrong; nothing is written, no internal error.
+    /dev/null is a character device, but no terminal: no board can be on it."""
     from cosim.cli import EXIT_BAD_INPUT, main
     port = tmp_path / "port"
     if what == "regular file":
         port.write_text("")
     elif what == "folder":
         port.mkdir()
+    elif what.startswith("character device"):
+        port = Path("/dev/null")
     out = tmp_path / "out"
     code = main(["run", "paper", "--controller", "hinf", "--target", f"serial:{port}", "--out", str(out),
                  "--quiet", "--no-figures"])
