@@ -88,3 +88,34 @@ def test_free_running_on_qemu_counts_the_firmwares_instructions_and_applies_its_
     up, down = (runs[0].link[d]["max_wire_time"] for d in ("uplink", "downlink"))
     assert runs[0].link["delay_applied"] <= math.ceil(round((up + down + compute) / 1e-3, 9)) * 1e-3 + 1e-12
     assert runs[0].link["delay_applied"] >= math.ceil(round(compute / 1e-3, 9)) * 1e-3
+
+
+def _manoeuvre():
+    """3 s in which every channel of the reference accelerates (the paper mission's first 10 s
+    hold, qdd_r = 0): a move in x, y and z, an arm motion, a turn in yaw."""
+    from cosim.scenario import Segment
+    s = short_scenario(3.0)
+    s.segments = [Segment("move", 0.0, 1.0, [0.8, 2.4, 0.4]), Segment("arm", 1.0, 2.0, [-0.4, -1.0, -0.5]),
+                  Segment("yaw", 2.0, 3.0, [0.5])]
+    return s
+
+
+@pytest.mark.parametrize("law", ["hinf", "winf"])
+def test_the_boards_reference_is_the_hosts_where_it_accelerates(fmus, law):
+    """The board makes q_r, qd_r, qdd_r itself from the quintic's coefficients (firmware/
+    reference.c); the float64 shadow gets them from the mission. Their commands agree within
+    float32's per-sample bound only if the board's reference is the host's: an acceleration
+    off by half changes the computed-torque command by about m * |qdd_r| / 2 (about 1 N here,
+    the bound is about 0.01 N)."""
+    tools_or_skip()
+    from cosim.run import run_scenario
+    s = _manoeuvre()
+    pil, _ = run_scenario(s, law, fmus, target="qemu")
+    assert not pil.diverged and not pil.failure, pil.divergence or pil.failure
+    cols = _columns()
+    qdd_r = pil.data[:, [i for i, c in enumerate(cols) if c.startswith("qdd_r.")]]
+    assert np.all(np.max(np.abs(qdd_r), axis=0) > 1.0), "every channel's reference must accelerate"
+    gamma = pil.data[:, [i for i, c in enumerate(cols) if c.startswith("Gamma_sent")]]
+    bound = per_sample_bound(s, np.max(np.abs(gamma)))
+    worst = max(pil.target["command_difference_max"])
+    assert worst <= bound, (worst, bound)
