@@ -1,6 +1,7 @@
 """A machine without a cross compiler still builds: the platform is left out with one line in
 the build log, and the FMU is rebuilt once the compiler is there (the platforms built are an
 input of the freshness digest)."""
+import os
 import shutil
 import zipfile
 
@@ -34,3 +35,45 @@ def test_missing_cross_compiler_is_noted_and_its_arrival_rebuilds(tmp_path, monk
     assert "without win64" not in lines[1]
     [third] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
     assert not third.rebuilt and "up to date" in lines[2]
+
+
+def _tool_folder(tmp_path, **scripts):
+    """A PATH of its own: the host's gcc, as and ld, and the given scripts by name; no cross
+    compiler unless given."""
+    folder = tmp_path / "bin"
+    folder.mkdir()
+    for tool in {"gcc", "as", "ld", "sh"} - set(scripts):
+        (folder / tool).symlink_to(shutil.which(tool))
+    for name, text in scripts.items():   # new files, never written through a link
+        (folder / name).write_text(text)
+        (folder / name).chmod(0o755)
+    return folder
+
+
+def test_another_compiler_version_or_flags_make_the_fmu_out_of_date(tmp_path, monkeypatch):
+    """The digest holds each compiler's version and the flags: a gcc that says another version
+    (an upgrade, in the same process too), the project's own flags or a platform's flags
+    changed, and the FMU is rebuilt; unchanged, it is up to date."""
+    import dataclasses
+    monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(tmp_path / "home"))
+    out = tmp_path / "out"
+    assert build_fmu_mission(out).rebuilt
+    assert not build_fmu_mission(out).rebuilt
+    host_gcc = shutil.which("gcc")
+    upgraded = _tool_folder(tmp_path, gcc=f"#!/bin/sh\nif [ \"$1\" = --version ]; then echo 'gcc (upgraded) 99.1'; "
+                                          f"exit 0; fi\nexec {host_gcc} \"$@\"\n")
+    monkeypatch.setenv("PATH", f"{upgraded}{os.pathsep}{os.environ['PATH']}")
+    assert build_fmu_mission(out).rebuilt, "another compiler version: out of date"
+    assert not build_fmu_mission(out).rebuilt
+    monkeypatch.setattr(builder, "OWN_CFLAGS", builder.OWN_CFLAGS + ["-DUAM_COSIM_FLAG_CHANGED"])
+    assert build_fmu_mission(out).rebuilt, "other project flags: out of date"
+    host = dataclasses.replace(builder.HOST, compile_flags=builder.HOST.compile_flags + ("-DUAM_COSIM_PLATFORM",))
+    monkeypatch.setattr(builder, "PLATFORMS", (host, *builder.PLATFORMS[1:]))
+    monkeypatch.setattr(builder, "HOST", host)
+    assert build_fmu_mission(out).rebuilt, "other platform flags: out of date"
+    assert not build_fmu_mission(out).rebuilt
+
+
+def build_fmu_mission(out):
+    [result] = build_all(out, names=["mission"], log=lambda *_: None)
+    return result

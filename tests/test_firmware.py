@@ -104,3 +104,25 @@ def test_systick_counts_0_168_ticks_per_instruction_under_icount(tmp_path):
     ticks = struct.unpack("<I", data[:4])[0]
     instructions = ticks / TICKS_PER_INSTRUCTION
     assert abs(instructions - 200000) <= 10, instructions
+
+
+def test_the_firmware_digest_follows_the_compilers_version_and_the_flags(tmp_path, monkeypatch):
+    """As the FMUs' (tests/test_build_platforms.py): another arm-none-eabi-gcc version, or other
+    compile or link flags, and the ELF is out of date; the same inputs, the same digest."""
+    import os
+    tools_or_skip()
+    from cosim.fmubuild import firmware
+    before = firmware.inputs_digest()
+    assert firmware.inputs_digest() == before
+    fake = tmp_path / "bin" / firmware.COMPILER
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\necho 'arm-none-eabi-gcc (upgraded) 99.1'\n")
+    fake.chmod(0o755)
+    with monkeypatch.context() as m:
+        m.setenv("PATH", f"{fake.parent}{os.pathsep}{os.environ['PATH']}")
+        assert firmware.inputs_digest() != before, "another compiler version"
+    for flags in ("OWN_FLAGS", "GENERATED_FLAGS", "LINK_FLAGS"):
+        with monkeypatch.context() as m:
+            m.setattr(firmware, flags, getattr(firmware, flags) + ["-DUAM_COSIM_FLAG_CHANGED"])
+            assert firmware.inputs_digest() != before, flags
+    assert firmware.inputs_digest() == before

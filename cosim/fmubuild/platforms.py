@@ -14,6 +14,7 @@ and fmi2: binaries/<fmpy.platform>, which is "linux64" on aarch64 too) and the F
 says how their users load it."""
 from dataclasses import dataclass
 from functools import cache
+import os
 import shutil
 import subprocess
 
@@ -52,10 +53,30 @@ def available(platform):
     return shutil.which(platform.compiler) is not None
 
 
-@cache
+def _executable(compiler):
+    """The compiler's file as found on PATH now, with its size and time: what the answers
+    below are remembered by, so a compiler installed, upgraded or replaced is asked again."""
+    path = shutil.which(compiler)
+    if path is None:
+        raise RuntimeError(f"{compiler} not found")
+    st = os.stat(path)
+    return os.path.realpath(path), st.st_size, st.st_mtime_ns
+
+
 def compiler_version(compiler):
     """The first line of `compiler --version` (an input of every binary it makes)."""
+    return _version(compiler, _executable(compiler))
+
+
+@cache
+def _version(compiler, executable):
     proc = subprocess.run([compiler, "--version"], capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{compiler} --version failed: {proc.stderr}")
-    return proc.stdout.splitlines()[0]
+    lines = proc.stdout.splitlines()
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"{compiler} --version failed: {_last_line(proc.stderr) or f'exit {proc.returncode}'}")
+    return lines[0]
+
+
+def _last_line(text):
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else ""
