@@ -19,11 +19,11 @@ def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
 
 
 def _missing_note(missing):
-    """One clause for the platforms a build left out, with the package that brings each."""
+    """One clause for the platforms a build left out, each with why (for a compiler not
+    installed, the package that brings it; for a broken one, its error)."""
     if not missing:
         return ""
-    return "; without " + ", ".join(f"{p.folder} ({p.compiler} not found: apt-get install {p.package})"
-                                    for p in missing)
+    return "; without " + ", ".join(f"{p.folder} ({why})" for p, why in missing)
 
 
 def fmus(force=False):

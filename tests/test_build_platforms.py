@@ -50,6 +50,36 @@ def _tool_folder(tmp_path, **scripts):
     return folder
 
 
+BROKEN = {"--version fails": "#!/bin/sh\necho 'cc1: cannot execute: no such file' >&2\nexit 1\n",
+          "compiles nothing": "#!/bin/sh\nif [ \"$1\" = --version ]; then echo 'mingw 12 (broken)'; exit 0; fi\n"
+                              "echo 'cc1: cannot execute: no such file' >&2\nexit 1\n"}
+
+
+@pytest.mark.parametrize("how", list(BROKEN))
+def test_a_broken_cross_compiler_leaves_its_platform_out_with_its_error(tmp_path, monkeypatch, how):
+    """A cross compiler on PATH that fails (a broken install) is optional like a missing one:
+    linux64 is built, the log says why win64 is not; the next build finds it up to date (not
+    rebuilt each time); mended (the real compiler in its place), the FMU is rebuilt with it."""
+    monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(tmp_path / "home"))
+    real = shutil.which("x86_64-w64-mingw32-gcc")
+    tools = _tool_folder(tmp_path, **{"x86_64-w64-mingw32-gcc": BROKEN[how]})
+    monkeypatch.setenv("PATH", str(tools))
+    lines = []
+    [first] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    assert first.rebuilt and _binaries(first.path) == ["binaries/linux64/mission.so"]
+    assert "without win64 (x86_64-w64-mingw32-gcc " in lines[0] and "cc1: cannot execute" in lines[0], lines[0]
+    assert "aarch64-linux (aarch64-linux-gnu-gcc not found" in lines[0]
+    [second] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    assert not second.rebuilt and "up to date" in lines[1]
+    if real is None:
+        pytest.skip("mingw-w64 is not installed: the mended compiler cannot be tried")
+    (tools / "x86_64-w64-mingw32-gcc").unlink()
+    (tools / "x86_64-w64-mingw32-gcc").symlink_to(real)
+    [third] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    assert third.rebuilt and "binaries/win64/mission.dll" in _binaries(third.path)
+    assert "without win64" not in lines[2]
+
+
 def test_another_compiler_version_or_flags_make_the_fmu_out_of_date(tmp_path, monkeypatch):
     """The digest holds each compiler's version and the flags: a gcc that says another version
     (an upgrade, in the same process too), the project's own flags or a platform's flags

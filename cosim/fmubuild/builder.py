@@ -28,7 +28,7 @@ from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: 
 from .file_lock import exclusive, lock_file_for
 from .function_indexes import function_index_macros, generated_functions
 from .model_description import model_description
-from .platforms import HOST, PLATFORMS, available, compiler_version
+from .platforms import HOST, PLATFORMS, available, compiler_version, unusable
 from .source_closure import python_sources
 from .variables import expand, first_vr
 
@@ -48,7 +48,7 @@ class BuildResult:
     name: str
     path: Path
     rebuilt: bool
-    missing: tuple = ()     # the platforms left out: (Platform, ...) whose compiler is not installed
+    missing: tuple = ()     # the platforms left out: ((Platform, why), ...), their compiler missing or broken
 
 
 def _check_parameter_block(definition):
@@ -80,8 +80,17 @@ def _compiler_version(compiler=HOST.compiler):
 
 
 def buildable_platforms():
-    """The platforms whose compiler is here (the host's always: it is required)."""
-    return [p for p in PLATFORMS if p is HOST or available(p)]
+    """(the platforms to build, ((platform, why it is left out), ...)): the host's always (its
+    compiler is required), an optional one when its compiler is here and works."""
+    built, left_out = [], []
+    for p in PLATFORMS:
+        why = None if p is HOST else \
+            f"{p.compiler} not found: apt-get install {p.package}" if not available(p) else unusable(p)
+        if why is None:
+            built.append(p)
+        else:
+            left_out.append((p, why))
+    return built, tuple(left_out)
 
 
 def _digest_files(h, files, root):
@@ -263,8 +272,7 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
             if has_resources:
                 (work / "resources").mkdir()
                 definition.resources(scenario, work / "resources")
-            platforms = buildable_platforms()
-            missing = tuple(p for p in PLATFORMS if p not in platforms)
+            platforms, missing = buildable_platforms()
             digest = inputs_digest(definition, work / "resources", platforms)
             if not force and recorded_digest(fmu_path) == digest:
                 return BuildResult(name, fmu_path, False, missing)

@@ -1,9 +1,10 @@
 """The platforms an FMU's binaries are built for: the folder under binaries/, the compiler and
 the flags that make each binary need nothing beyond the platform's own C runtime.
 
-linux64 is the host and required. The cross compilers are optional: without one, that platform's
-binary is left out (the build says so), and the FMU's inputs digest records which were built,
-so the FMU is rebuilt once the compiler is installed.
+linux64 is the host and required. The cross compilers are optional: without one, or with one
+that cannot build a trivial shared library (a broken install), that platform's binary is left
+out (the build says so, and why), and the FMU's inputs digest records which were built, so the
+FMU is rebuilt once the compiler is installed or mended.
 
 The aarch64 Linux folder: FMI 2.0 names only win32/win64/linux32/linux64/darwin32/darwin64, and
 linux64 holds the x86_64 binary, so the ARM one goes under the FMI 3.0 platform tuple,
@@ -17,6 +18,7 @@ from functools import cache
 import os
 import shutil
 import subprocess
+import tempfile
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,33 @@ def _version(compiler, executable):
     if proc.returncode != 0 or not lines:
         raise RuntimeError(f"{compiler} --version failed: {_last_line(proc.stderr) or f'exit {proc.returncode}'}")
     return lines[0]
+
+
+def unusable(platform):
+    """None if the platform's compiler answers --version and builds a trivial shared library
+    with the platform's flags; otherwise why not, in one line (a broken cross compiler)."""
+    try:
+        return _probe(platform, _executable(platform.compiler))
+    except (OSError, RuntimeError) as e:
+        return str(e)
+
+
+@cache
+def _probe(platform, executable):
+    try:
+        compiler_version(platform.compiler)
+    except (OSError, RuntimeError) as e:
+        return str(e)
+    with tempfile.TemporaryDirectory(prefix="uam-cosim-probe-") as folder:
+        source = os.path.join(folder, "probe.c")
+        with open(source, "w") as f:
+            f.write("int uam_cosim_probe(void) { return 0; }\n")
+        proc = subprocess.run([platform.compiler, "-O2", "-std=c99", *platform.compile_flags, source,
+                               *platform.link_flags, "-o", os.path.join(folder, "probe" + platform.suffix)],
+                              capture_output=True, text=True)
+    if proc.returncode != 0:
+        return f"{platform.compiler} cannot build a shared library: {_last_line(proc.stderr) or f'exit {proc.returncode}'}"
+    return None
 
 
 def _last_line(text):
