@@ -48,7 +48,9 @@ def main():
         t = pil.target
         ips = counted.target["instructions_per_sample"]
         results[law] = (pil, host)
-        print(f"{law}: PIL {'completed' if not pil.diverged else 'DIVERGED ' + pil.divergence} "
+        outcome = f"FAILED {pil.failure}" if pil.failure else f"DIVERGED {pil.divergence}" if pil.diverged \
+            else "completed"
+        print(f"{law}: PIL {outcome} "
               f"{pil.stop_time:g} s in {wall:.1f} s wall (FMUs: {host_wall:.1f} s); "
               f"{t['exchange_time_mean'] * 1e3:.2f} ms per exchange over {t['samples']} samples")
         print(f"  largest command difference per sample: {max(t['command_difference_max']):.3g} N "
@@ -62,7 +64,7 @@ def main():
               f"{cycles:.0f} cycles = {cycles / 168e6 * 1e6:.1f} us, {cycles / 168e6 / 0.004:.2%} of a 4-ms sample "
               f"at 168 MHz (1 to 2 cycles each: {ips['max'] / 168e6 / 0.004:.2%} to "
               f"{2 * ips['max'] / 168e6 / 0.004:.2%})")
-    if all(not p.diverged and not h.diverged for p, h in results.values()):
+    if all(not (p.diverged or p.failure) and not h.diverged for p, h in results.values()):
         pil_rows = table2(results["hinf"][0].indexes, results["winf"][0].indexes)
         host_rows = table2(results["hinf"][1].indexes, results["winf"][1].indexes)
         print("\n| index | H-inf FMU | H-inf PIL | W-inf FMU | W-inf PIL | ratio FMU | ratio PIL | paper |")
