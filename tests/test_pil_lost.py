@@ -12,6 +12,7 @@ import pytest
 
 from pil_harness import tools_or_skip
 from test_pil_faults import _gone, _qemu_children
+from test_pil_qemu import _fake_qemu
 
 STOP = "3"          # s of mission: the kill comes 1 s into the flight, well before its end
 
@@ -112,3 +113,20 @@ def test_a_serial_port_whose_other_end_closes_mid_run_is_a_failed_run(tmp_path, 
     assert killed and code == 3, err
     assert "winf: FAILED" in err and "DIVERGED" not in err, err
     _assert_failed_run(Path(out.strip().splitlines()[-1]), "t = ")
+
+
+def test_an_emulator_that_exits_before_connecting_is_a_failed_run(tmp_path, capsys, monkeypatch, elf):
+    """The board lost before the flight (QEMU refusing to start): failed, exit 3, its run.json
+    giving QEMU's own message; nothing flew, so there is no time series."""
+    tools = tmp_path / "bin"
+    tools.mkdir()
+    _fake_qemu(tools, "echo 'qemu-system-arm: could not load kernel' >&2\nexit 1\n")
+    monkeypatch.setenv("PATH", f"{tools}{os.pathsep}{os.environ['PATH']}")
+    code, out, err = _cli(["run", "paper", "--controller", "winf", "--target", "qemu", "--stop-time", STOP,
+                           "--out", str(tmp_path / "out"), "--quiet", "--no-figures"], capsys)
+    assert code == 3, err
+    assert "winf: FAILED" in err and "could not load kernel" in err and "internal error" not in err, err
+    folder = Path(out.strip().splitlines()[-1])
+    meta = json.loads((folder / "run.json").read_text())
+    assert meta["status"] == "failed" and "exited (1) before connecting" in meta["error"], meta
+    assert sorted(p.name for p in folder.iterdir()) == ["run.json"]
