@@ -12,16 +12,18 @@ EXIT_CODES = (
      "finished exits 0"),
     ("1", "a run diverged (the control law lost the vehicle or the link)",
      "its time series up to the divergence, marked in `run.json` (`\"status\": \"diverged\"`) and in the CSV's "
-     "first line (`# diverged: ...`); in `compare` the other run and `table2.*` (`\"completed\": false`) too"),
+     "first line (`# diverged: ...`); in `compare` the other run and `table2.*` (`\"completed\": false`, "
+     "`\"runs\"` naming the diverged one) too"),
     ("2", "bad input: a scenario or reference field, an argument, a damaged results folder, an `--out` that "
           "cannot be written",
      "nothing: refused before anything flies, the message names the file and field, the argument or the path"),
-    ("3", "failed: an internal error, a failed build, or the infrastructure (the emulator or board lost, a "
-          "board that does not answer)",
-     "a one-line message (`uam-cosim --debug COMMAND ...` shows the traceback); a run that failed is "
-     "`run.json` with `\"status\": \"failed\"` and the error, never a divergence; in `compare` the other "
-     "controller still flies and is written; in a campaign the failed runs are absent from `runs.parquet` "
-     "and `--resume FOLDER` flies them again"),
+    ("3", "failed: an internal error, a failed build, or a failed board (`--target`: QEMU gone, a board that "
+          "stops or never answers, a serial port error)",
+     "a one-line message (`uam-cosim --debug COMMAND ...` shows the traceback); the failed run is `run.json` "
+     "with `\"status\": \"failed\"` and the error (a lost board's time series kept up to the loss, first "
+     "line `# failed: ...`; never a divergence); in `compare` the other controller still flies and is "
+     "written, and `table2.json`'s `\"runs\"` says which failed; in a campaign the failed runs are absent "
+     "from `runs.parquet` and `--resume FOLDER` flies them again"),
     ("4", "results not completely written (disk full, permission, ...) after the flight",
      "every run written before the fault; the message names what was not written"),
     ("5", "`regress`: a signal left its tube, or the run ends before the reference",
