@@ -1,11 +1,15 @@
-"""The campaign summary's statistics on rows whose answers are known (docs/campaigns.md#summary)."""
+"""The campaign summary's statistics on rows whose answers are known, and recomputed independently
+(statistics, scipy) on random rows (docs/campaigns.md#summary)."""
 import math
+import statistics
 
 import numpy as np
 import pytest
+from scipy import stats
 
+from cosim.campaign import definition, sampling
 from cosim.campaign.store import INDEX_COLUMNS
-from cosim.campaign.summary import markdown, summarize
+from cosim.campaign.summary import markdown, sensitivity, sensitivity_markdown, summarize
 
 
 def row(sample, controller, value, completed=True):
@@ -48,3 +52,169 @@ def test_one_controller_has_no_pairs():
     s = summarize([row(0, "winf", 1.0)], ["winf"])
     assert s["paired"] == {} and s["controllers"]["winf"]["runs"] == 1
     assert math.isclose(s["controllers"]["winf"]["indexes"]["IADU"]["mean"], 1.0)
+
+
+# --- every statistic recomputed independently (statistics, scipy) on random rows -----------------
+
+def random_rows(rng, n, diverge=0.2):
+    """n samples flown by both laws: log-normal indexes, some runs diverged (their indexes kept
+    in the rows, as a diverged run's partial indexes are, with values that would move every
+    statistic if they were counted)."""
+    rows = []
+    for s in range(n):
+        for c in ("hinf", "winf"):
+            completed = rng.random() > diverge
+            values = np.exp(rng.normal(0.0 if c == "winf" else 0.4, 1.0, size=len(INDEX_COLUMNS)))
+            if not completed:
+                values = values * 1e6
+            rows.append({"sample": s, "controller": c, "completed": completed, "diverged": not completed,
+                         **dict(zip(INDEX_COLUMNS, values))})
+    return rows
+
+
+def test_every_summary_statistic_matches_an_independent_recomputation():
+    rng = np.random.default_rng(11)
+    rows = random_rows(rng, 60)
+    s = summarize(rows, ["hinf", "winf"], seed=3)
+    assert s["runs"] == 120 and s["samples"] == 60
+    for c in ("hinf", "winf"):
+        mine = [r for r in rows if r["controller"] == c]
+        done = [r for r in mine if r["completed"]]
+        got = s["controllers"][c]
+        assert got["runs"] == len(mine) and got["diverged"] == len(mine) - len(done)
+        assert got["divergence_rate"] == (len(mine) - len(done)) / len(mine)
+        for col in INDEX_COLUMNS:
+            v = [r[col] for r in done]
+            st = got["indexes"][col]
+            # 1e-12 relative: the same arithmetic in another order
+            assert st["n"] == len(v)
+            assert st["median"] == pytest.approx(statistics.median(v), rel=1e-12)
+            assert st["mean"] == pytest.approx(statistics.fmean(v), rel=1e-12)
+            assert st["p5"] == pytest.approx(stats.scoreatpercentile(v, 5), rel=1e-12)
+            assert st["p95"] == pytest.approx(stats.scoreatpercentile(v, 95), rel=1e-12)
+    by = {(r["sample"], r["controller"]): r for r in rows}
+    both = [k for k in range(60) if by[(k, "hinf")]["completed"] and by[(k, "winf")]["completed"]]
+    assert 20 < len(both) < 60              # the seed gives divergences of each law to leave out
+    for col in INDEX_COLUMNS:
+        h = [by[(k, "hinf")][col] for k in both]
+        w = [by[(k, "winf")][col] for k in both]
+        p = s["paired"][col]
+        assert p["pairs"] == len(both)
+        assert p["winf_better"] == sum(b < a for a, b in zip(h, w)) / len(both)
+        assert p["ratio_median"] == pytest.approx(statistics.median(a / b for a, b in zip(h, w)), rel=1e-12)
+        lo, hi = p["winf_better_ci95"]
+        assert lo <= p["winf_better"] <= hi
+        rlo, rhi = p["ratio_ci95"]
+        assert rlo <= p["ratio_median"] <= rhi
+
+
+def pairs_with(hinf_completed, winf_completed):
+    """Three pairs both laws completed (H/W = 2, 4, 8) and one more whose run named by the
+    arguments diverged, with an index that would make W-infinity worse and the ratio tiny."""
+    rows = []
+    for k, (h, w) in enumerate([(2.0, 1.0), (4.0, 1.0), (8.0, 1.0)]):
+        rows += [row(k, "hinf", h), row(k, "winf", w)]
+    rows += [row(3, "hinf", 1e-6, completed=hinf_completed), row(3, "winf", 1e6, completed=winf_completed)]
+    return rows
+
+
+@pytest.mark.parametrize("hinf_completed, winf_completed", [(False, True), (True, False), (False, False)],
+                         ids=["hinf-diverged", "winf-diverged", "both-diverged"])
+def test_paired_statistics_leave_out_a_sample_either_law_diverged_in(hinf_completed, winf_completed):
+    p = summarize(pairs_with(hinf_completed, winf_completed), ["hinf", "winf"])["paired"]["ISE_z"]
+    assert p["pairs"] == 3
+    assert p["winf_better"] == 1.0          # kept, the fourth sample would make it 3 of 4
+    assert p["ratio_median"] == 4.0         # kept, it would be (2 + 4) / 2 = 3
+    assert p["ratio_ci95"][0] >= 2.0        # no resample reaches the diverged pair's 1e-12
+
+
+def test_the_bootstrap_intervals_are_95_percent_intervals():
+    """On 2000 pairs the interval of a fraction p is p +- 1.96 sqrt(p (1 - p) / n) (normal
+    approximation), and the median ratio's is scipy's percentile bootstrap. A 90 % interval
+    would be 3.29 standard errors wide, a 99 % one 5.15: the 0.35 tolerance is four times the
+    spread of the width over bootstrap seeds (3.84 .. 4.03 measured over four seeds)."""
+    rng = np.random.default_rng(5)
+    n = 2000
+    ratios = np.exp(rng.normal(0.3, 1.0, size=n))
+    rows = [row(i, "hinf", ratios[i]) for i in range(n)] + [row(i, "winf", 1.0) for i in range(n)]
+    p = summarize(rows, ["hinf", "winf"], seed=2)["paired"]["ISE_psi"]
+    better = float(np.mean(ratios > 1))
+    se = math.sqrt(better * (1 - better) / n)
+    lo, hi = p["winf_better_ci95"]
+    assert abs((hi - lo) / se - 2 * stats.norm.ppf(0.975)) < 0.35
+    assert abs((lo + hi) / 2 - better) < 0.2 * se
+    ref = stats.bootstrap((ratios,), np.median, n_resamples=10000, method="percentile", confidence_level=0.95,
+                          vectorized=True, rng=np.random.default_rng(9)).confidence_interval
+    width = ref.high - ref.low
+    # 3 % of the width: the endpoints of two bootstraps (2000 and 10000 resamples) differed by
+    # at most 1 % of it over four seeds; a 90 % interval moves each endpoint by 7 %
+    rlo, rhi = p["ratio_ci95"]
+    assert rlo == pytest.approx(ref.low, abs=0.03 * width)
+    assert rhi == pytest.approx(ref.high, abs=0.03 * width)
+
+
+# --- sensitivity: Spearman with ties, against scipy ------------------------------------------------
+
+def grid_campaign(design="grid"):
+    return definition.parse({"name": "g", "scenario": "paper", "stop_time": 1.0, "design": design, "factor": [
+        {"target": "plant.m_q", "values": [2.0, 2.2, 2.4]},
+        {"target": "controller.hinf.gamma", "values": [10.0, 15.0, 20.0, 40.0]}]})
+
+
+def factor_rows(values, ratio_of):
+    """Rows of both laws for each sample's factor values; H/W of every index is ratio_of(values)."""
+    rows = []
+    for k, v in enumerate(values):
+        ratio = ratio_of(k, v)
+        for c, x in (("hinf", ratio), ("winf", 1.0)):
+            rows.append({**row(k, c, x), **v})
+    return rows
+
+
+def test_a_factor_without_effect_has_a_rank_correlation_of_zero_on_a_grid():
+    """H/W depends on m_q only: gamma, with every level once at each m_q, has rho = 0 exactly
+    (scipy gives 0); ranks that break ties by order gave it up to 0.35."""
+    c = grid_campaign()
+    values = sampling.factor_values(c)
+    sens = sensitivity(factor_rows(values, lambda k, v: v["plant.m_q"] ** 2), c)
+    for col in INDEX_COLUMNS:
+        assert sens["spearman"]["controller.hinf.gamma"][col] == pytest.approx(0.0, abs=1e-12)
+        assert sens["spearman"]["plant.m_q"][col] == pytest.approx(1.0, abs=1e-12)
+    table = "\n".join(sensitivity_markdown(sens))
+    assert "| controller.hinf.gamma | " + " | ".join(["+0.00"] * len(INDEX_COLUMNS)) + " |" in table
+    assert "| plant.m_q | " + " | ".join(["+1.00"] * len(INDEX_COLUMNS)) + " |" in table
+
+
+def test_spearman_matches_scipy_on_random_tied_data():
+    """Factors drawn from few levels (as grid and choice designs give), ratios rounded so they
+    tie too, some pairs diverged and left out: every entry equals scipy.stats.spearmanr's
+    (1e-12: the same ranks, correlated in another order)."""
+    c = definition.parse({
+        "name": "r", "scenario": "paper", "stop_time": 1.0, "runs": 80, "factor": [
+            {"target": "plant.m_q", "values": [2.0, 2.2, 2.4]},
+            {"target": "controller.hinf.gamma", "values": [10.0, 15.0, 20.0, 40.0]}]})
+    rng = np.random.default_rng(4)
+    values = [{"plant.m_q": float(rng.choice([2.0, 2.2, 2.4])),
+               "controller.hinf.gamma": float(rng.choice([10.0, 15.0, 20.0, 40.0]))} for _ in range(80)]
+    rows = factor_rows(values, lambda k, v: float(np.round(np.exp(rng.normal(v["plant.m_q"] - 2.2, 0.3)), 1)))
+    for r in rows:
+        if r["controller"] == "winf" and rng.random() < 0.1:
+            r["completed"], r["diverged"] = False, True
+    by = {(r["sample"], r["controller"]): r for r in rows}
+    both = [k for k in range(80) if by[(k, "winf")]["completed"]]
+    sens = sensitivity(rows, c)
+    for f in ("plant.m_q", "controller.hinf.gamma"):
+        x = [by[(k, "hinf")][f] for k in both]
+        for col in INDEX_COLUMNS:
+            y = [math.log(by[(k, "hinf")][col] / by[(k, "winf")][col]) for k in both]
+            assert sens["spearman"][f][col] == pytest.approx(stats.spearmanr(x, y).statistic, abs=1e-12)
+
+
+def test_one_at_a_time_sensitivity_gives_the_ratios_at_each_level():
+    c = grid_campaign(design="oat")
+    values = sampling.factor_values(c)
+    sens = sensitivity(factor_rows(values, lambda k, v: 1.0 + k), c)
+    assert sens["base"]["ISE_x"] == 1.0
+    levels = sens["factors"]["controller.hinf.gamma"]
+    assert [lv["value"] for lv in levels] == [10.0, 15.0, 20.0, 40.0]
+    assert [lv["ratios"]["IADU"] for lv in levels] == [5.0, 6.0, 7.0, 8.0]     # samples 4 .. 7

@@ -110,10 +110,13 @@ def sensitivity(rows, campaign):
 
 
 def _spearman(x, y):
+    """Spearman's rho with tied values given their average rank (a grid or choice design ties
+    every level); None where it is undefined (fewer than 3 points, or a constant)."""
+    from scipy.stats import rankdata    # here: scipy.stats takes a second to import
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
         return None
-    rx, ry = (np.argsort(np.argsort(v[ok])).astype(float) for v in (x, y))
+    rx, ry = rankdata(x[ok]), rankdata(y[ok])
     return float(np.corrcoef(rx, ry)[0, 1])
 
 
