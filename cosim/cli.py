@@ -328,7 +328,8 @@ def cmd_campaign(args):
         try:
             outcome, store = run_campaign(campaign, folder, fmus, samples=samples, resume=bool(args.resume),
                                           engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                                          keep_series=args.keep_series, show_progress=not args.quiet)
+                                          keep_series=args.keep_series, show_progress=not args.quiet,
+                                          log=lambda m: print(f"note: {m}", file=sys.stderr))
         except OSError as e:   # runs.parquet keeps every run finished before the fault
             print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
                   f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)

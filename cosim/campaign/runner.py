@@ -5,7 +5,7 @@ from pathlib import Path
 from ..results import OutputError
 from . import sampling
 from .engine import CampaignProgress, run_tasks
-from .store import RunStore, fingerprint, read_manifest, schema, write_manifest
+from .store import RunStore, fingerprint, mark_keep_series, read_manifest, schema, write_manifest
 
 
 def fmu_digests(fmus):
@@ -32,17 +32,25 @@ def check_resume(folder, campaign, digests):
 
 
 def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="dask", workers=None, client=None,
-                 scheduler=None, keep_series=False, show_progress=True):
+                 scheduler=None, keep_series=False, show_progress=True, log=lambda message: None):
     """Fly what is missing of `campaign` into `folder` (new, or with resume its own earlier
-    folder). Returns (Outcome, RunStore)."""
+    folder). A resume keeps the series if the folder was started with them, or keep_series asks
+    for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
     samples = samples if samples is not None else sampling.samples(campaign)
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
-        keep_series = check_resume(folder, campaign, digests)["keep_series"]
+        manifest = check_resume(folder, campaign, digests)
     else:
         write_manifest(folder, campaign, digests, keep_series)
     store = RunStore(folder, schema(campaign))
+    if resume and not manifest["keep_series"]:
+        if keep_series:     # asked for now: the folder keeps series from here on
+            mark_keep_series(folder, manifest)
+            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.rows)} runs "
+                "flown before have none")
+    elif resume:
+        keep_series = True  # a folder started with --keep-series keeps them for every run
     tasks = tasks_left(samples, campaign.controllers, store.done)
     progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
     outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,

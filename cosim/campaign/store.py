@@ -120,6 +120,18 @@ def write_manifest(folder, campaign, fmu_digests, keep_series):
         "fmus": fmu_digests, "versions": versions()})
 
 
+def mark_keep_series(folder, manifest):
+    """campaign.json says series are kept (a resume asked for them), replaced atomically: a
+    fault leaves the old manifest, never a damaged one."""
+    path = Path(folder) / MANIFEST
+    tmp = path.with_name(f".{MANIFEST}.{os.getpid()}.tmp")
+    try:
+        write_json(tmp, {**manifest, "keep_series": True})
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def read_manifest(folder):
     path = Path(folder) / MANIFEST
     try:

@@ -1,0 +1,146 @@
+"""A campaign from the command line when it is resumed or some of its runs fail: what a resume
+refuses (another base scenario), what it keeps (the series, with or without --keep-series), and
+the exit code of failed and diverged runs (cosim/cli.py's table, docs/campaigns.md)."""
+import json
+
+import pyarrow.parquet as pq
+from cosim.campaign import definition, runner, sampling
+from cosim.campaign.store import RUN_FILE, series_path
+from cosim.cli import main
+from cosim import scenario
+
+TINY = """
+name = "tiny"
+scenario = "base.toml"
+stop_time = 0.2
+seed = 3
+runs = 2
+
+[[factor]]
+target = "plant.m_q"
+distribution = "uniform"
+low = 2.0
+high = 2.5
+"""
+LOCAL = ["--engine", "local", "--workers", "1", "--no-figures", "--quiet"]
+ALL_RUNS = [(s, c) for s in range(2) for c in ("hinf", "winf")]
+
+
+def tiny(tmp_path, text=TINY):
+    """The campaign file and its base scenario (the paper's) beside it."""
+    (tmp_path / "base.toml").write_text(scenario.resolve("paper").read_text())
+    path = tmp_path / "tiny.toml"
+    path.write_text(text)
+    return path
+
+
+def started(tmp_path, fmus, samples, keep_series=False):
+    """A folder of the tiny campaign with only `samples` flown, as a killed campaign leaves it."""
+    c = definition.load(tiny(tmp_path))
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    runner.run_campaign(c, folder, fmus, samples=sampling.samples(c)[:samples], engine="local", workers=1,
+                        keep_series=keep_series, show_progress=False)
+    return folder
+
+
+def runs_in(folder):
+    return sorted((r["sample"], r["controller"]) for r in pq.read_table(folder / RUN_FILE).to_pylist())
+
+
+def series_in(folder):
+    return sorted((s, c) for s, c in ALL_RUNS if series_path(folder, s, c).exists())
+
+
+def run_cli(argv, capsys):
+    code = main(argv)
+    out = capsys.readouterr()
+    return code, out.err
+
+
+def test_resume_refuses_a_folder_whose_base_scenario_changed(tmp_path, fmus, capsys):
+    """The campaign file is the same; the scenario file it names is not: the runs would not be
+    comparable, so nothing is flown (exit 2)."""
+    folder = started(tmp_path, fmus, samples=0)
+    base = tmp_path / "base.toml"
+    base.write_text(base.read_text().replace("gamma = 20.0", "gamma = 25.0"))
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 2, err
+    assert "another campaign" in err and "base scenario" in err
+    assert not (folder / RUN_FILE).exists()
+
+
+def test_resume_of_a_folder_started_with_keep_series_keeps_them_without_the_flag(tmp_path, fmus, capsys):
+    folder = started(tmp_path, fmus, samples=1, keep_series=True)
+    assert series_in(folder) == [(0, "hinf"), (0, "winf")]
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 0, err
+    assert runs_in(folder) == ALL_RUNS and series_in(folder) == ALL_RUNS
+
+
+def test_keep_series_on_a_resume_keeps_the_series_of_the_runs_it_flies(tmp_path, fmus, capsys):
+    """A folder started without --keep-series, resumed with it: the runs flown now keep their
+    series, the user is told the earlier ones have none, and a later resume keeps them too."""
+    folder = started(tmp_path, fmus, samples=1)
+    assert series_in(folder) == []
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), "--keep-series",
+                         *LOCAL], capsys)
+    assert code == 0, err
+    assert runs_in(folder) == ALL_RUNS
+    assert series_in(folder) == [(1, "hinf"), (1, "winf")]
+    assert "2 runs flown before have none" in err
+    assert json.loads((folder / "campaign.json").read_text())["keep_series"] is True
+
+
+def test_a_campaign_with_a_failed_run_exits_3_and_resume_flies_it(tmp_path, fmus, capsys, monkeypatch):
+    """One run fails (an error, not a divergence): it is absent from runs.parquet, the campaign
+    exits 3 naming it and the resume; the resume flies it and exits 0."""
+    real = runner.run_tasks
+
+    def one_fails(tasks, store, fmus, **kw):
+        outcome = real(tasks[1:], store, fmus, **kw)
+        outcome.failed.append((tasks[0][0].index, tasks[0][1], "RuntimeError: the worker's disk vanished"))
+        return outcome
+    monkeypatch.setattr(runner, "run_tasks", one_fails)
+    out = tmp_path / "out"
+    code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), *LOCAL], capsys)
+    assert code == 3, err
+    (folder,) = out.iterdir()
+    assert runs_in(folder) == ALL_RUNS[1:]
+    assert "1 run(s) failed (not diverged), first sample 0 hinf" in err and f"--resume {folder}" in err
+    monkeypatch.setattr(runner, "run_tasks", real)
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 0, err
+    assert runs_in(folder) == ALL_RUNS
+
+
+DIVERGING = """
+name = "diverging"
+scenario = "base.toml"
+stop_time = 0.2
+design = "grid"
+
+[[factor]]
+target = "disturbance[0].start"
+values = [0.1]
+
+[[factor]]
+target = "disturbance[0].z"
+values = [0.0, -1e6]
+"""
+
+
+def test_a_campaign_whose_runs_diverge_exits_0_with_the_divergences_as_rows(tmp_path, fmus, capsys):
+    """The sibling: a divergence is a result. Sample 1 pushes with -1e6 N from 0.1 s, which
+    overflows float32 on the link for either law (tests/test_divergence.py)."""
+    out = tmp_path / "out"
+    code, err = run_cli(["campaign", str(tiny(tmp_path, DIVERGING)), "--out", str(out), *LOCAL], capsys)
+    assert code == 0, err
+    (folder,) = out.iterdir()
+    rows = {(r["sample"], r["controller"]): r for r in pq.read_table(folder / RUN_FILE).to_pylist()}
+    assert sorted(rows) == ALL_RUNS
+    for c in ("hinf", "winf"):
+        assert rows[(0, c)]["completed"] and not rows[(0, c)]["diverged"]
+        assert rows[(1, c)]["diverged"] and "overflowed float32" in rows[(1, c)]["divergence"]
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["controllers"]["hinf"]["divergence_rate"] == 0.5
