@@ -5,8 +5,9 @@ Exit codes:
   0    done
   1    a run diverged: its time series is kept up to the divergence, marked in run.json and
        in the CSV's first line (in a campaign a divergence is a result: exit 0)
-  2    bad input: a scenario field, an argument, a damaged results folder, or an --out that
-       cannot be written (checked before anything flies); nothing is written
+  2    bad input: a scenario field, an argument, a damaged results folder, a --scheduler where
+       no Dask scheduler answers, or an --out that cannot be written (checked before anything
+       flies); nothing is written
   3    internal error or failed build (a one-line message; `uam-cosim --debug COMMAND ...`
        shows the traceback); in compare the other controller's run is still flown and written,
        the failed one is marked in its run.json; in a campaign, runs that failed (not diverged)
@@ -96,8 +97,9 @@ def _bad_input_errors():
     from .saved_runs import DamagedResults
     from .scenario import ScenarioError
     from .ssp import SspExportError
+    from .campaign.engine import SchedulerError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError)
+            ReferenceError, CrossCheckError, TargetError, SchedulerError)
 
 
 def _one_line(e):
@@ -308,7 +310,7 @@ def cmd_compare(args):
 def cmd_campaign(args):
     from contextlib import nullcontext
     from . import results
-    from .campaign import definition, sampling, stability_map
+    from .campaign import definition, engine, sampling, stability_map
     from .campaign.runner import run_campaign
     from .campaign.summary import markdown
     if args.scheduler and args.engine == "local":
@@ -316,6 +318,10 @@ def cmd_campaign(args):
     campaign = definition.load(args.campaign)
     samples = sampling.samples(campaign)      # every sample checked before anything is written
     map_axes = stability_map.campaign_axes(campaign)
+    if args.engine == "dask":                 # a cluster that is not there: before any folder is made
+        address, named_by = engine.scheduler_address(args.scheduler)
+        if address:
+            engine.check_scheduler(address, named_by)
     if args.resume:
         folder = Path(args.resume)
         if not folder.is_dir():
@@ -331,9 +337,15 @@ def cmd_campaign(args):
                                           keep_series=args.keep_series, show_progress=not args.quiet,
                                           log=lambda m: print(f"note: {m}", file=sys.stderr))
         except OSError as e:   # runs.parquet keeps every run finished before the fault
+            if _forget_unflown(folder, args.resume):
+                print(f"error: {_write_problem(str(folder), e)}; no run was flown, nothing is kept", file=sys.stderr)
+                return EXIT_WRITE_FAILED
             print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
                   f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)
             return EXIT_WRITE_FAILED
+        except BaseException:
+            _forget_unflown(folder, args.resume)
+            raise
         summary, problems = _campaign_outputs(folder, campaign, store.rows, map_axes, args.no_figures)
     print(markdown(summary, campaign.name))
     print(folder)
@@ -346,6 +358,16 @@ def cmd_campaign(args):
               file=sys.stderr)
         return EXIT_INTERNAL
     return EXIT_WRITE_FAILED if problems else EXIT_OK
+
+
+def _forget_unflown(folder, resume):
+    """A new campaign folder in which no run finished: remove the campaign.json it was started
+    with, so the folder goes too. True if it did."""
+    from .campaign.store import MANIFEST, RUN_FILE
+    if resume or (folder / RUN_FILE).exists():
+        return False
+    (folder / MANIFEST).unlink(missing_ok=True)
+    return True
 
 
 def _campaign_outputs(folder, campaign, rows, map_axes, no_figures):

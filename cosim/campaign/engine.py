@@ -20,6 +20,45 @@ from ..machine import cores
 from . import worker
 from .store import row
 
+class SchedulerError(ValueError):
+    """--scheduler (or Dask's configuration) names no Dask scheduler that answers (exit 2)."""
+
+
+def scheduler_address(scheduler=None):
+    """(address, what named it) of the cluster a dask campaign joins: --scheduler, else Dask's
+    own configuration (DASK_SCHEDULER_ADDRESS); (None, None) for a LocalCluster of its own."""
+    if scheduler:
+        return scheduler, "--scheduler"
+    import dask
+    address = dask.config.get("scheduler-address", None)
+    return (address, "Dask's scheduler-address (DASK_SCHEDULER_ADDRESS)") if address else (None, None)
+
+
+def check_scheduler(address, named_by="--scheduler"):
+    """SchedulerError unless `address` is a Dask address with a scheduler answering there within
+    Dask's connect timeout (distributed.comm.timeouts.connect): before any folder is made."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    try:
+        scheme, location = parse_address(address)
+        if scheme in ("tcp", "tls") and not 0 < parse_host_port(location)[1] < 65536:
+            raise ValueError("the port must be 1 .. 65535")
+    except ValueError as e:
+        raise SchedulerError(f"{named_by} {address}: not the address of a Dask scheduler ({e}; "
+                             "e.g. tcp://HOST:8786)") from None
+    connect(address, named_by).close()
+
+
+def connect(address, named_by="--scheduler"):
+    """A distributed.Client of the scheduler at address; SchedulerError if none answers."""
+    from distributed import Client
+    try:
+        return Client(address)
+    except (OSError, ValueError, OverflowError) as e:     # a refused or timed-out connection
+        text = " ".join(str(e).split()) or type(e).__name__
+        raise SchedulerError(f"{named_by} {address}: no Dask scheduler answers there ({text}); "
+                             "nothing was flown") from None
+
+
 @dataclass
 class Outcome:
     done: int = 0            # runs finished in this call
@@ -86,14 +125,12 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
     from distributed import Client, LocalCluster, as_completed
     own = client is None
     cluster = None
-    if own and not scheduler:   # Dask's own configuration may name a cluster (DASK_SCHEDULER_ADDRESS)
-        import dask
-        scheduler = dask.config.get("scheduler-address", None)
     if own:
+        scheduler, named_by = scheduler_address(scheduler)
         for name in ("distributed", "tornado", "bokeh"):   # worker restarts are reported here, as failures
             logging.getLogger(name).setLevel(logging.ERROR)
         if scheduler:
-            client = Client(scheduler)
+            client = connect(scheduler, named_by)
         else:
             cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)

@@ -65,7 +65,11 @@ class RunStore:
         self.path = self.folder / RUN_FILE
         self.rows = []
         if self.path.exists():
-            table = pq.read_table(self.path)
+            try:
+                table = pq.read_table(self.path)
+            except (pa.ArrowException, OSError, ValueError) as e:
+                raise OutputError(f"{self.path}: not a readable Parquet file ({' '.join(str(e).split())}); "
+                                  "it is left as it is, nothing was flown") from None
             if table.schema.names != schema.names:
                 raise OutputError(f"{self.path}: its columns are not this campaign's; it is left as it is")
             self.rows = table.to_pylist()

@@ -1,0 +1,76 @@
+"""A campaign's faults that are the user's input, and where they are caught: a scheduler address
+that is none or where nothing answers, a damaged runs.parquet to resume. Each is exit 2 with a
+message naming it, before anything is flown, and no folder is left behind that holds no run."""
+import socket
+
+import dask
+import pytest
+
+from campaign_files import LOCAL, run_cli, started, tiny
+from cosim.campaign import engine
+from cosim.campaign.store import RUN_FILE
+
+
+def free_port():
+    """A port on this machine where nothing listens (bound, then released)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("address, why", [("not-an-address", "missing port number"),
+                                          ("tcp://127.0.0.1:0", "the port must be 1 .. 65535")])
+def test_a_scheduler_that_is_no_address_is_bad_input_before_any_folder(tmp_path, capsys, address, why):
+    out = tmp_path / "out"
+    code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), "--scheduler", address,
+                         "--quiet"], capsys)
+    assert code == 2, err
+    assert f"--scheduler {address}: not the address of a Dask scheduler" in err and why in err
+    assert not out.exists()
+
+
+def test_dasks_own_scheduler_address_is_checked_and_named_too(tmp_path, capsys):
+    out = tmp_path / "out"
+    with dask.config.set({"scheduler-address": "not-an-address"}):
+        code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), "--quiet"], capsys)
+    assert code == 2, err
+    assert "DASK_SCHEDULER_ADDRESS" in err and "not-an-address" in err
+    assert not out.exists()
+
+
+def test_a_scheduler_where_nothing_listens_exits_2_with_no_folder(tmp_path, capsys):
+    """Dask's connect timeout shortened to 2 s (default 30 s) to keep the test short."""
+    out = tmp_path / "out"
+    address = f"tcp://127.0.0.1:{free_port()}"
+    with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
+        code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), "--scheduler", address,
+                             "--quiet"], capsys)
+    assert code == 2, err
+    assert f"--scheduler {address}: no Dask scheduler answers there" in err and "nothing was flown" in err
+    assert "runs.parquet" not in err
+    assert not out.exists()
+
+
+def test_a_scheduler_lost_after_the_check_leaves_no_folder(tmp_path, capsys, monkeypatch):
+    """The scheduler answers the check, then is gone when the campaign connects: the folder,
+    which holds no run, goes with its campaign.json."""
+    monkeypatch.setattr(engine, "check_scheduler", lambda *a: None)
+    out = tmp_path / "out"
+    with dask.config.set({"distributed.comm.timeouts.connect": "2s"}):
+        code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), "--scheduler",
+                             f"tcp://127.0.0.1:{free_port()}", "--quiet", "--no-figures"], capsys)
+    assert code == 2, err
+    assert "no Dask scheduler answers there" in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("damage", [b"", b"PAR1 not really", b"PAR1" + bytes(100) + b"PAR1"],
+                         ids=["empty", "garbage", "no-footer"])
+def test_resume_of_a_damaged_runs_parquet_exits_2_naming_it_and_leaves_it(tmp_path, fmus, capsys, damage):
+    folder = started(tmp_path, fmus, samples=0)
+    (folder / RUN_FILE).write_bytes(damage)
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 2, err
+    assert f"{folder / RUN_FILE}: not a readable Parquet file" in err and "nothing was flown" in err
+    assert (folder / RUN_FILE).read_bytes() == damage
+    assert sorted(p.name for p in folder.iterdir()) == ["campaign.json", RUN_FILE]
