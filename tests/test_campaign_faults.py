@@ -1,12 +1,19 @@
 """A campaign's faults that are the user's input, and where they are caught: a scheduler address
 that is none or where nothing answers, a damaged runs.parquet to resume. Each is exit 2 with a
-message naming it, before anything is flown, and no folder is left behind that holds no run."""
+message naming it, before anything is flown, and no folder is left behind that holds no run.
+And Ctrl-C, which reaches the driver and every worker."""
+import os
+import signal
 import socket
+import subprocess
+import sys
+import time
 
 import dask
+import pyarrow.parquet as pq
 import pytest
 
-from campaign_files import LOCAL, run_cli, started, tiny
+from campaign_files import LOCAL, TINY, run_cli, started, tiny
 from cosim.campaign import engine
 from cosim.campaign.store import RUN_FILE
 
@@ -74,3 +81,46 @@ def test_resume_of_a_damaged_runs_parquet_exits_2_naming_it_and_leaves_it(tmp_pa
     assert f"{folder / RUN_FILE}: not a readable Parquet file" in err and "nothing was flown" in err
     assert (folder / RUN_FILE).read_bytes() == damage
     assert sorted(p.name for p in folder.iterdir()) == ["campaign.json", RUN_FILE]
+
+
+MANY = TINY.replace("runs = 2", "runs = 12").replace("stop_time = 0.2", "stop_time = 1.0")
+
+
+@pytest.mark.parametrize("engine_name", ["dask", "local"])
+def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, engine_name):
+    """Ctrl-C reaches the whole process group (the driver and every worker), as a terminal sends
+    it: one line, exit 130, runs.parquet readable with the runs finished, no process left."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(tiny(tmp_path, MANY)), "--out", str(out),
+           "--engine", engine_name, "--workers", "2", "--quiet", "--no-figures"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob(f"*/{RUN_FILE}")) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["interrupted; runs already written are kept, the one in progress is not"]
+    (folder,) = out.iterdir()
+    kept = pq.read_table(folder / RUN_FILE).num_rows
+    assert 1 <= kept < 24, f"{kept} runs kept: the campaign ended before the interrupt"
+    assert not group_alive(proc.pid, within=10), "a worker outlived the driver"
+
+
+def group_alive(pgid, within):
+    """Is a process of the group still there after `within` seconds? (An exited worker is a
+    zombie until init, its new parent, reaps it: 2 s measured.)"""
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return False
+        time.sleep(0.1)
+    return True

@@ -122,7 +122,7 @@ def _record(store, sample, controller, result, outcome):
 
 
 def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
     own = client is None
     cluster = None
     if own:
@@ -132,8 +132,7 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
         if scheduler:
             client = connect(scheduler, named_by)
         else:
-            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = local_cluster(workers or cores())
             client = Client(cluster)
     try:
         remote = scheduler is not None or (not own and not _same_machine(client))
@@ -161,6 +160,14 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def local_cluster(workers):
+    """A LocalCluster of `workers` processes, one thread each, that leave Ctrl-C to this process
+    (worker.dask_setup, preloaded in each, also in one its nanny restarts)."""
+    from distributed import LocalCluster
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                        silence_logs=logging.ERROR, preload=[worker.__name__])
 
 
 def _same_machine(client):

@@ -4,6 +4,7 @@ FMPy does, and missions already planned are reused (docs/campaigns.md#the-engine
 from collections import OrderedDict
 import os
 from pathlib import Path
+import signal
 import socket
 import tempfile
 
@@ -18,6 +19,14 @@ _INSTANCES = {}             # (FMU digest, role) -> FmuInstance
 _MISSIONS = OrderedDict()   # the mission's inputs -> Mission, the last few
 MISSIONS_KEPT = 8
 _TMP = None
+
+
+def dask_setup(worker):
+    """Dask's preload hook, run as a worker of the campaign's own cluster starts: Ctrl-C reaches
+    every process of the terminal's group, and a worker leaves it to the driver, which stops
+    the campaign, keeps its runs and closes the cluster with one line (exit 130), instead of
+    each worker printing its KeyboardInterrupt traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def fmu_file(digest, payload):
