@@ -77,6 +77,22 @@ def results_folder(parent, stem):
         _remove_if_empty(folder)
 
 
+def check_free_space(path, need, what):
+    """OutputError unless the file system that holds `path` (or would: its nearest existing
+    parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
+    probe = Path(path).resolve()
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        raise OutputError(f"{what}: needs about {_gigabytes(need)} GB, the file system of {probe} has "
+                          f"{_gigabytes(free)} GB free; nothing was flown")
+
+
+def _gigabytes(n):
+    return f"{n / 1e9:.3g}"
+
+
 def _remove_if_empty(folder):
     try:
         folder.rmdir()

@@ -1,8 +1,9 @@
 """A campaign's faults that are the user's input, and where they are caught: a scheduler address
 that is none or where nothing answers, a damaged runs.parquet to resume. Each is exit 2 with a
 message naming it, before anything is flown, and no folder is left behind that holds no run.
-And Ctrl-C, which reaches the driver and every worker."""
+And Ctrl-C, which reaches the driver and every worker; results that cannot fit on the disk."""
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -14,8 +15,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
-from cosim.campaign import engine
-from cosim.campaign.store import RUN_FILE
+from cosim import results, scenario
+from cosim.campaign import definition, engine, sampling
+from cosim.campaign.store import RUN_FILE, output_bytes
 
 
 def free_port():
@@ -124,3 +126,39 @@ def group_alive(pgid, within):
             return False
         time.sleep(0.1)
     return True
+
+
+def free_bytes(monkeypatch, free):
+    """The file system reports `free` bytes free (the results code asks shutil.disk_usage)."""
+    real = shutil.disk_usage
+    monkeypatch.setattr(results.shutil, "disk_usage", lambda p: real(p)._replace(free=free))
+
+
+def test_series_that_cannot_fit_are_refused_before_flying_with_no_folder(tmp_path, capsys, monkeypatch):
+    """A 1e5-s mission with --keep-series: 4 runs of 2.5e7 samples, about 100 GB of series at
+    most, on a file system with 10 GB free: exit 2 at once, nothing flown, no folder."""
+    base = scenario.resolve("paper").read_text().replace("stop_time = 120.0", "stop_time = 100000.0")
+    path = tiny(tmp_path, TINY.replace("stop_time = 0.2\n", ""))
+    (tmp_path / "base.toml").write_text(base)
+    free_bytes(monkeypatch, 10 * 10**9)
+    out = tmp_path / "out"
+    start = time.monotonic()
+    code, err = run_cli(["campaign", str(path), "--out", str(out), "--keep-series", *LOCAL], capsys)
+    assert code == 2, err
+    assert "campaign tiny: 4 runs with their series: needs about 100 GB" in err and "10 GB free" in err
+    assert time.monotonic() - start < 30          # refused before flying or planning (60 s at 1e5 s)
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_output_estimate_bounds_the_series_a_campaign_writes(tmp_path, fmus, capsys, monkeypatch):
+    """The sibling: with room for them the series are written, and the estimate is an upper
+    bound of what they take, within a factor of 3 (a 0.2-s run's file is mostly metadata)."""
+    free_bytes(monkeypatch, 10 * 10**9)
+    folder = started(tmp_path, fmus, samples=0, keep_series=True)
+    c = definition.load(tmp_path / "tiny.toml")
+    tasks = [(s, law) for s in sampling.samples(c) for law in c.controllers]
+    code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 0, err
+    written = sum(p.stat().st_size for p in folder.rglob("*.parquet"))
+    estimate = output_bytes(tasks, keep_series=True)
+    assert written <= estimate <= 3 * written, (written, estimate)

@@ -2,10 +2,11 @@
 runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
-from ..results import OutputError
+from ..results import OutputError, check_free_space
 from . import sampling
 from .engine import CampaignProgress, run_tasks
-from .store import RunStore, fingerprint, mark_keep_series, read_manifest, schema, write_manifest
+from .store import (RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
+                    write_manifest)
 
 
 def fmu_digests(fmus):
@@ -52,6 +53,8 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     elif resume:
         keep_series = True  # a folder started with --keep-series keeps them for every run
     tasks = tasks_left(samples, campaign.controllers, store.done)
+    check_free_space(folder, output_bytes(tasks, keep_series),
+                     f"campaign {campaign.name}: {len(tasks)} runs" + (" with their series" if keep_series else ""))
     progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
     outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
                         keep_series=keep_series, progress=progress)

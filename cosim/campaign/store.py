@@ -100,6 +100,22 @@ class RunStore:
                                     schema=self.schema)
 
 
+ROW_BYTES = 4096           # a runs.parquet row, over-estimated (the file is rewritten after each run)
+# A series file: 11 bytes a value (float64 values that do not compress took 9.1 to 10.2 bytes in
+# Parquet, its pages and dictionary attempt included) and 1 KB a column (metadata, statistics).
+VALUE_BYTES, COLUMN_BYTES = 11, 1024
+
+
+def output_bytes(tasks, keep_series):
+    """At most what flying tasks [(Sample, controller)] adds to the folder: its rows and, with
+    keep_series, each run's series (a sample every Ts, from 0 to the stop time)."""
+    total = ROW_BYTES * len(tasks)
+    if keep_series:
+        total += sum(len(COLUMNS) * (VALUE_BYTES * (round(s.scenario.stop_time / s.scenario.Ts) + 1) + COLUMN_BYTES)
+                     for s, _ in tasks)
+    return total
+
+
 def series_path(folder, sample, controller):
     return Path(folder) / SERIES / f"{sample:06d}-{controller}.parquet"
 
