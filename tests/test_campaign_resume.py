@@ -4,8 +4,10 @@ the exit code of failed and diverged runs (cosim/cli.py's table, docs/campaigns.
 import json
 
 import pyarrow.parquet as pq
+import pytest
 
 from campaign_files import ALL_RUNS, LOCAL, run_cli, runs_in, series_in, started, tiny
+from cosim import scenario
 from cosim.campaign import runner
 from cosim.campaign.store import RUN_FILE
 
@@ -96,3 +98,30 @@ def test_a_campaign_whose_runs_diverge_exits_0_with_the_divergences_as_rows(tmp_
         assert rows[(1, c)]["diverged"] and "overflowed float32" in rows[(1, c)]["divergence"]
     summary = json.loads((folder / "summary.json").read_text())
     assert summary["controllers"]["hinf"]["divergence_rate"] == 0.5
+
+
+def test_a_run_whose_series_is_not_kept_holds_a_bounded_part_of_it(fmus, monkeypatch):
+    """Without --keep-series a worker's run keeps at most MAX_KEPT_ROWS rows (made 40 here, of
+    the 251 a 1-s run has), and its indexes are those of the whole series (to 1e-12: the same
+    running sums)."""
+    from cosim import master
+    from cosim.campaign import worker
+    from cosim.campaign.engine import fmu_payloads
+    real, held = worker.run_loop, []
+
+    def recording(*a, **k):
+        result = real(*a, **k)
+        held.append(len(result.data))
+        return result
+    monkeypatch.setattr(worker, "run_loop", recording)
+    monkeypatch.setattr(master, "MAX_KEPT_ROWS", 40)
+    s = scenario.load("paper")
+    s.stop_time = 1.0
+    for law in ("hinf", "winf"):
+        payloads = fmu_payloads({n: fmus[n] for n in ("plant", law)}, remote=False)
+        kept = worker.fly(s, law, payloads, keep_series=True)
+        not_kept = worker.fly(s, law, payloads, keep_series=False)
+        assert held[-2:][0] == 251 and held[-1] <= 40
+        assert not_kept["series"] is None and len(kept["series"]) == 251
+        assert not_kept["indexes"]["IADU"] == pytest.approx(kept["indexes"]["IADU"], rel=1e-12)
+        assert not_kept["indexes"]["ISE"] == pytest.approx(kept["indexes"]["ISE"], rel=1e-12)

@@ -68,6 +68,15 @@ def mission(scenario):
     return _MISSIONS[key]
 
 
+class _NotKept:
+    """The time series of a run whose series is not kept: run_loop computes the indexes as the
+    rows go by and holds at most master.MAX_KEPT_ROWS of them, so a worker's memory does not
+    grow with the stop time (a whole 1e5-s series would be 18 GB)."""
+
+    def write(self, block):
+        pass
+
+
 def fly(scenario, controller, fmus, keep_series=False):
     """Fly one run. fmus: {name: (digest, path or bytes)}. Returns a dict: indexes, diverged,
     divergence, simulated_until, wall_time, worker, link counters, and the time series when
@@ -76,7 +85,7 @@ def fly(scenario, controller, fmus, keep_series=False):
     ctrl = instance(*fmus[controller], controller)
     initialize(plant, ctrl, scenario, controller)
     result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
-                      link=SerialLink(scenario.link))
+                      link=SerialLink(scenario.link), series=None if keep_series else _NotKept())
     return {"indexes": result.indexes, "diverged": result.diverged, "divergence": result.divergence,
             "simulated_until": result.stop_time, "wall_time": result.wall_time,
             "worker": f"{socket.gethostname()}:{os.getpid()}",
