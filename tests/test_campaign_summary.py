@@ -2,6 +2,7 @@
 (statistics, scipy) on random rows (docs/campaigns.md#summary)."""
 import math
 import statistics
+import warnings
 
 import numpy as np
 import pytest
@@ -218,3 +219,29 @@ def test_one_at_a_time_sensitivity_gives_the_ratios_at_each_level():
     levels = sens["factors"]["controller.hinf.gamma"]
     assert [lv["value"] for lv in levels] == [10.0, 15.0, 20.0, 40.0]
     assert [lv["ratios"]["IADU"] for lv in levels] == [5.0, 6.0, 7.0, 8.0]     # samples 4 .. 7
+
+
+def test_degenerate_rows_give_no_numpy_warning():
+    """Ratios of 0 and inf (an index of 0 on either side, or both), a single pair, nothing
+    completed: the summary, the sensitivity and the tables warn of nothing (a RuntimeWarning
+    would reach the user's terminal), and a ratio without a finite log is left out."""
+    c = definition.parse({
+        "name": "r", "scenario": "paper", "stop_time": 1.0, "runs": 6, "factor": [
+            {"target": "plant.m_q", "distribution": "uniform", "low": 2.0, "high": 2.5}]})
+    pairs = [(0.0, 1.0), (1.0, 0.0), (0.0, 0.0), (2.0, 1.0), (3.0, 1.0), (5.0, 1.0)]
+    m_q = [2.0, 2.1, 2.2, 2.3, 2.4, 2.45]
+    cases = {"zeros": (pairs, [True] * 6), "one pair": (pairs[3:4], [True]), "none completed": (pairs, [False] * 6)}
+    for name, (values, completed) in cases.items():
+        rows = [{**row(k, law, x, completed[k]), "plant.m_q": m_q[k]}
+                for k, (h, w) in enumerate(values) for law, x in (("hinf", h), ("winf", w))]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            s = summarize(rows, ["hinf", "winf"])
+            s["sensitivity"] = sensitivity(rows, c)
+            markdown(s, name)
+    rho = s["sensitivity"]["spearman"]
+    assert rho == {}                               # none completed: no pairs to correlate
+    rows = [{**row(k, law, x), "plant.m_q": m_q[k]} for k, (h, w) in enumerate(pairs) for law, x in (("hinf", h), ("winf", w))]
+    finite = [3, 4, 5]          # H/W = 2, 3, 5; 0 and inf (an index of 0 on either side) have no finite log
+    expected = stats.spearmanr([m_q[k] for k in finite], [math.log(pairs[k][0] / pairs[k][1]) for k in finite]).statistic
+    assert sensitivity(rows, c)["spearman"]["plant.m_q"]["IADU"] == pytest.approx(expected, abs=1e-12)

@@ -105,7 +105,9 @@ def sensitivity(rows, campaign):
         if len(pairs) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
             continue
         x = x.astype(float)
-        out["spearman"][f.target] = {col: _spearman(x, np.log([r[col] for _, r in pairs])) for col in INDEX_COLUMNS}
+        with np.errstate(divide="ignore"):    # a ratio of 0 (H's index 0) has no log: left out, as inf is
+            logs = {col: np.log([r[col] for _, r in pairs]) for col in INDEX_COLUMNS}
+        out["spearman"][f.target] = {col: _spearman(x, logs[col]) for col in INDEX_COLUMNS}
     return out
 
 
