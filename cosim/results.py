@@ -65,9 +65,7 @@ def results_folder(parent, stem):
     except OSError as e:
         raise OutputError(f"--out {parent}: {_os_message(e, parent)}") from None
     try:
-        probe = folder / ".write-probe"
-        probe.write_bytes(b"0" * 4096)
-        probe.unlink()
+        check_writable(folder)
     except OSError as e:
         _remove_if_empty(folder)
         raise OutputError(f"--out {parent}: {_os_message(e, folder)}") from None
@@ -75,6 +73,13 @@ def results_folder(parent, stem):
         yield folder
     finally:
         _remove_if_empty(folder)
+
+
+def check_writable(folder):
+    """Write and remove a probe file in folder (OSError if it cannot be), before anything long runs."""
+    probe = Path(folder) / f".write-probe-{os.getpid()}"
+    probe.write_bytes(b"0" * 4096)
+    probe.unlink()
 
 
 def check_free_space(path, need, what):

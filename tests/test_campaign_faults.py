@@ -2,6 +2,7 @@
 that is none or where nothing answers, a damaged runs.parquet to resume. Each is exit 2 with a
 message naming it, before anything is flown, and no folder is left behind that holds no run.
 And Ctrl-C, which reaches the driver and every worker; results that cannot fit on the disk."""
+from contextlib import contextmanager
 import os
 import shutil
 import signal
@@ -162,3 +163,32 @@ def test_the_output_estimate_bounds_the_series_a_campaign_writes(tmp_path, fmus,
     written = sum(p.stat().st_size for p in folder.rglob("*.parquet"))
     estimate = output_bytes(tasks, keep_series=True)
     assert written <= estimate <= 3 * written, (written, estimate)
+
+
+@contextmanager
+def read_only(folder):
+    """folder made read-only for this process: its mode for a user, immutable for root (which
+    the mode does not stop)."""
+    if os.geteuid() == 0:
+        subprocess.run(["chattr", "+i", str(folder)], check=True)
+    else:
+        folder.chmod(0o555)
+    try:
+        with pytest.raises(OSError):
+            (folder / "probe").write_bytes(b"")
+        yield folder
+    finally:
+        if os.geteuid() == 0:
+            subprocess.run(["chattr", "-i", str(folder)], check=True)
+        else:
+            folder.chmod(0o755)
+
+
+def test_resume_into_a_read_only_folder_is_refused_before_flying(tmp_path, fmus, capsys):
+    folder = started(tmp_path, fmus, samples=1)
+    before = (folder / RUN_FILE).read_bytes()
+    with read_only(folder):
+        code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
+    assert code == 2, err
+    assert f"--resume {folder}: cannot write there" in err and "nothing was flown" in err
+    assert (folder / RUN_FILE).read_bytes() == before

@@ -2,7 +2,7 @@
 runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
-from ..results import OutputError, check_free_space
+from ..results import OutputError, check_free_space, check_writable
 from . import sampling
 from .engine import CampaignProgress, run_tasks
 from .store import (RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
@@ -42,6 +42,10 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
         manifest = check_resume(folder, campaign, digests)
+        try:
+            check_writable(folder)
+        except OSError as e:
+            raise OutputError(f"--resume {folder}: cannot write there ({e.strerror or e}); nothing was flown") from None
     else:
         write_manifest(folder, campaign, digests, keep_series)
     store = RunStore(folder, schema(campaign))
