@@ -494,9 +494,12 @@ def _stack_used():
 
 
 def cmd_plot(args):
+    from .campaign.store import MANIFEST
     from .figures import save_figures
     from .saved_runs import load_runs
     root = Path(args.folder)
+    if (root / MANIFEST).exists():
+        return _plot_campaign(root, args)
     runs, notes = load_runs(root)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
@@ -508,6 +511,28 @@ def cmd_plot(args):
         raise UsageError(f"plot: --out {out} is a file, not a folder")
     try:
         written = save_figures(out, runs)
+    except OSError as e:
+        print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    for p in written:
+        print(p)
+    return EXIT_OK
+
+
+def _plot_campaign(root, args):
+    """A campaign folder's figures/ made again from its runs.parquet (its maps/ are not: they
+    are computed, not drawn from the runs)."""
+    from .campaign.figures import save_campaign_figures
+    from .campaign.runner import saved_campaign
+    campaign, rows = saved_campaign(root)
+    if not rows:
+        print(f"note: {root}: no run has finished, nothing to plot, no figures written", file=sys.stderr)
+        return EXIT_OK
+    out = Path(args.out) if args.out else root / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"plot: --out {out} is a file, not a folder")
+    try:
+        written = save_campaign_figures(root, rows, campaign, out)
     except OSError as e:
         print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -734,8 +759,9 @@ def parser():
                         "arm-none-eabi-gcc) into <build home>/firmware/: the ELF, its map and size.json")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
-                        description="Figures 2-4 from a run folder, or overlaid from a compare folder.")
-    pl.add_argument("folder", help="a run or compare results folder")
+                        description="Figures 2-4 from a run folder, or overlaid from a compare folder; a "
+                                    "campaign folder's figures/ from its runs.parquet.")
+    pl.add_argument("folder", help="a run, compare or campaign results folder")
     pl.add_argument("--out", help="where to write the PNGs (default: FOLDER/figures)")
     pl.set_defaults(func=cmd_plot)
     e = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 file",

@@ -83,14 +83,16 @@ class _CampaignReader(_Reader):
         raise CampaignError(f"campaign {self.source}: {name}: {why}")
 
 
-def parse(table, source="<campaign>", base_dir=Path(".")):
+def parse(table, source="<campaign>", base_dir=Path("."), base=None):
+    """A Campaign from a campaign file's table. base: the base scenario's complete table, when
+    it is known already (a campaign folder's), instead of loading the scenario the file names."""
     r = _CampaignReader(table, "", source)
     r.unknown({"name", "scenario", "controllers", "stop_time", "seed", "design", "runs", "factor", "map"})
     name = r.get("name", "str", Path(source).stem)
     if not SAFE_NAME.fullmatch(name):
         r.fail("name", f"{name!r} is used in folder names: at most 64 letters, digits, '.', '_' or '-'")
     scenario_name = r.get("scenario", "str")
-    base = _base_table(r, scenario_name, base_dir)
+    base = copy.deepcopy(base) if base is not None else _base_table(r, scenario_name, base_dir)
     controllers = _controllers(r) if "controllers" in table else list(CONTROLLERS)
     stop_time = r.get("stop_time", "number", base["stop_time"], positive=True)
     if stop_time > base["stop_time"]:

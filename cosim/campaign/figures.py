@@ -120,10 +120,10 @@ def divergence_map(rows, controllers, fx, fy, path):
     plt.close(fig)
 
 
-def save_campaign_figures(folder, rows, campaign):
-    """Every figure into folder/figures; the list of files written."""
-    out = Path(folder) / "figures"
-    out.mkdir(exist_ok=True)
+def save_campaign_figures(folder, rows, campaign, out=None):
+    """Every figure into out (default folder/figures); the list of files written."""
+    out = Path(out) if out is not None else Path(folder) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
     written = []
     if not rows:
         return written

@@ -5,7 +5,7 @@ from pathlib import Path
 from ..results import OutputError, check_free_space, check_writable
 from . import sampling
 from .engine import CampaignProgress, run_tasks
-from .store import (RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
+from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
                     write_manifest)
 
 
@@ -63,3 +63,16 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
                         keep_series=keep_series, progress=progress)
     return outcome, store
+
+
+def saved_campaign(folder):
+    """(Campaign, rows) of a campaign folder, from its campaign.json and runs.parquet (no rows
+    if none finished); OutputError naming what is damaged."""
+    from .definition import parse
+    manifest = read_manifest(folder, what="plot:")
+    try:
+        campaign = parse(manifest["campaign"], manifest.get("source", str(folder)), base=manifest["base_scenario"])
+    except (KeyError, TypeError, ValueError) as e:     # ValueError: a CampaignError or ScenarioError
+        raise OutputError(f"plot: {Path(folder) / MANIFEST}: its campaign is not valid ({type(e).__name__}: {e})") \
+            from None
+    return campaign, RunStore(folder, schema(campaign)).rows

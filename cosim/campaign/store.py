@@ -152,11 +152,15 @@ def mark_keep_series(folder, manifest):
         tmp.unlink(missing_ok=True)
 
 
-def read_manifest(folder):
+def read_manifest(folder, what="--resume"):
     path = Path(folder) / MANIFEST
     try:
-        return json.loads(path.read_text())
+        manifest = json.loads(path.read_text())
     except FileNotFoundError:
-        raise OutputError(f"--resume {folder}: no {MANIFEST} there; not a campaign folder") from None
+        raise OutputError(f"{what} {folder}: no {MANIFEST} there; not a campaign folder") from None
     except (OSError, ValueError) as e:
-        raise OutputError(f"--resume {folder}: {MANIFEST} cannot be read ({e})") from None
+        raise OutputError(f"{what} {folder}: {MANIFEST} cannot be read ({e})") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("campaign"), dict) \
+            or not isinstance(manifest.get("base_scenario"), dict):
+        raise OutputError(f"{what} {folder}: {MANIFEST} is not a campaign's (no campaign or base_scenario table)")
+    return manifest
