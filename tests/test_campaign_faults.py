@@ -10,6 +10,8 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
+import urllib.request
 
 import dask
 import pyarrow.parquet as pq
@@ -192,3 +194,31 @@ def test_resume_into_a_read_only_folder_is_refused_before_flying(tmp_path, fmus,
     assert code == 2, err
     assert f"--resume {folder}: cannot write there" in err and "nothing was flown" in err
     assert (folder / RUN_FILE).read_bytes() == before
+
+
+def http_status(port, path):
+    try:
+        return urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=10).status
+    except urllib.error.HTTPError as e:
+        return e.code
+
+
+def test_the_campaigns_own_cluster_serves_no_dashboard_and_leaves_ctrl_c_to_the_driver():
+    """Dask without a dashboard still serves its info pages on 8787 (workers.html, metrics,
+    health); the campaign's cluster serves none, on 8787 or anywhere, and its workers ignore
+    SIGINT (the Ctrl-C test above sees what that gives)."""
+    from distributed import Client
+    cluster = engine.local_cluster(1)
+    try:
+        ports = [sock.getsockname()[1] for sock in cluster.scheduler.http_server._sockets.values()]
+        assert ports and 8787 not in ports
+        for path in ("/status", "/info/main/workers.html", "/metrics", "/health"):
+            assert http_status(ports[0], path) == 404, path
+        with Client(cluster) as client:
+            worker_ports = client.run(lambda dask_worker: [s.getsockname()[1] for s in
+                                                          dask_worker.http_server._sockets.values()])
+            (port,), = worker_ports.values()
+            assert http_status(port, "/metrics") == 404 and http_status(port, "/health") == 404
+            assert set(client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN).values()) == {True}
+    finally:
+        cluster.close()

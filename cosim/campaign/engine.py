@@ -164,10 +164,16 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
 
 def local_cluster(workers):
     """A LocalCluster of `workers` processes, one thread each, that leave Ctrl-C to this process
-    (worker.dask_setup, preloaded in each, also in one its nanny restarts)."""
+    (worker.dask_setup, preloaded in each, also in one its nanny restarts). No dashboard: without
+    one Dask still serves its info pages on port 8787 (and each worker on another), so the
+    scheduler's and workers' pages are turned off and the scheduler's server takes a free
+    loopback port, not 8787 that a dashboard of the user's may hold."""
+    import dask
     from distributed import LocalCluster
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                        silence_logs=logging.ERROR, preload=[worker.__name__])
+    with dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=logging.ERROR,
+                            preload=[worker.__name__])
 
 
 def _same_machine(client):
