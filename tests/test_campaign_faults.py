@@ -19,7 +19,7 @@ import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
 from cosim import results, scenario
-from cosim.campaign import definition, engine, sampling
+from cosim.campaign import definition, engine, sampling, worker
 from cosim.campaign.store import RUN_FILE, output_bytes
 
 
@@ -222,3 +222,51 @@ def test_the_campaigns_own_cluster_serves_no_dashboard_and_leaves_ctrl_c_to_the_
             assert set(client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN).values()) == {True}
     finally:
         cluster.close()
+
+
+def temp_leftovers(tmp):
+    """What the campaign's processes left in their temporary folder: anything but Dask's two
+    lock files."""
+    return sorted(str(p.relative_to(tmp)) for p in tmp.rglob("*")
+                  if p.name not in ("dask-scratch-space", "global.lock", "purge.lock"))
+
+
+@pytest.mark.parametrize("engine_name", ["dask", "local"])
+def test_a_campaign_leaves_nothing_in_the_temporary_folder(tmp_path, fmus, engine_name):
+    """The FMUs each worker process unpacks go with it (fmpy's own unpacking was left behind,
+    two folders per worker and campaign)."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "campaign", str(tiny(tmp_path)), "--out",
+                           str(tmp_path / "out"), "--engine", engine_name, "--workers", "2", "--quiet",
+                           "--no-figures"], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "TMPDIR": str(tmp)})
+    assert proc.returncode == 0, proc.stderr
+    assert temp_leftovers(tmp) == []
+
+
+def test_the_scratch_folders_of_killed_workers_are_removed_by_the_next_campaign(tmp_path, fmus):
+    """SIGKILL of the whole campaign (driver and workers) leaves each worker's scratch folder;
+    the resume's workers remove them (their processes are gone) and leave their own to none."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    out = tmp_path / "out"
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    path = tiny(tmp_path, MANY)
+    cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(path), "--workers", "2", "--quiet", "--no-figures"]
+    proc = subprocess.Popen(cmd + ["--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True, env=env)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob(f"*/{RUN_FILE}")) and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not group_alive(proc.pid, within=10)
+    orphans = sorted(p.name for p in tmp.glob(f"{worker.TMP_PREFIX}*"))
+    assert orphans, temp_leftovers(tmp)
+    (folder,) = out.iterdir()
+    done = subprocess.run(cmd + ["--resume", str(folder)], capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    assert temp_leftovers(tmp) == []          # Dask purges its own killed workers' folders too

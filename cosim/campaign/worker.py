@@ -2,11 +2,15 @@
 process and reset between runs (fmi2Reset, then the run's parameters), as a parameter sweep on
 FMPy does, and missions already planned are reused (docs/campaigns.md#the-engine)."""
 from collections import OrderedDict
+import multiprocessing.util
 import os
 from pathlib import Path
+import shutil
 import signal
 import socket
 import tempfile
+
+from fmpy import extract
 
 from ..fmu_instance import FmuError, FmuInstance
 from ..link import SerialLink
@@ -15,10 +19,43 @@ from ..mission import Mission
 from ..run import initialize
 
 _FILES = {}                 # FMU digest -> its file in this process
+_UNPACKED = {}              # FMU digest -> the folder it is unpacked in
 _INSTANCES = {}             # (FMU digest, role) -> FmuInstance
 _MISSIONS = OrderedDict()   # the mission's inputs -> Mission, the last few
 MISSIONS_KEPT = 8
 _TMP = None
+TMP_PREFIX = "uam-cosim-worker-"
+
+
+def scratch():
+    """This process's folder for the FMUs it receives and unpacks: TMP_PREFIX<pid>-..., removed
+    when the process ends (by multiprocessing's exit hooks: a worker process runs no atexit),
+    and, when a worker was killed before it could remove its own, by the next worker to start
+    on this machine."""
+    global _TMP
+    if _TMP is None:
+        remove_orphans()
+        _TMP = Path(tempfile.mkdtemp(prefix=f"{TMP_PREFIX}{os.getpid()}-"))
+        multiprocessing.util.Finalize(None, shutil.rmtree, args=(_TMP, True), exitpriority=0)
+    return _TMP
+
+
+def remove_orphans(parent=None):
+    """Remove the scratch folders of worker processes that are no longer alive."""
+    for folder in Path(parent or tempfile.gettempdir()).glob(f"{TMP_PREFIX}*-*"):
+        pid = folder.name[len(TMP_PREFIX):].split("-", 1)[0]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:      # another user's process: alive, and not ours to judge
+        return True
+    return True
 
 
 def dask_setup(worker):
@@ -31,11 +68,9 @@ def dask_setup(worker):
 
 def fmu_file(digest, payload):
     """The FMU as a file here: payload is its path (same machine) or its bytes (any machine)."""
-    global _TMP
     if digest not in _FILES:
         if isinstance(payload, (bytes, bytearray)):
-            _TMP = _TMP or tempfile.TemporaryDirectory(prefix="uam-cosim-worker-")
-            path = Path(_TMP.name) / f"{digest}.fmu"
+            path = scratch() / f"{digest}.fmu"
             path.write_bytes(payload)
             _FILES[digest] = path
         else:
@@ -54,8 +89,15 @@ def instance(digest, payload, role):
             return inst
         except FmuError:     # an instance that cannot be reset is replaced
             inst.free()
-    inst = _INSTANCES[key] = FmuInstance(fmu_file(digest, payload), role)
+    inst = _INSTANCES[key] = FmuInstance(fmu_file(digest, payload), role, unzip_dir=unpacked(digest, payload))
     return inst
+
+
+def unpacked(digest, payload):
+    """The FMU unpacked once in this process's scratch folder (fmpy's own would be left behind)."""
+    if digest not in _UNPACKED:
+        _UNPACKED[digest] = extract(str(fmu_file(digest, payload)), unzipdir=str(scratch() / digest))
+    return _UNPACKED[digest]
 
 
 def mission(scenario):
