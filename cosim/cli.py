@@ -338,7 +338,7 @@ def cmd_campaign(args):
                                           log=lambda m: print(f"note: {m}", file=sys.stderr))
         except OSError as e:   # runs.parquet keeps every run finished before the fault
             if _forget_unflown(folder, args.resume):
-                print(f"error: {_write_problem(str(folder), e)}; no run was flown, nothing is kept", file=sys.stderr)
+                print(f"error: {_write_problem(str(folder), e)}; no run was kept, nor the folder", file=sys.stderr)
                 return EXIT_WRITE_FAILED
             print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
                   f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)
