@@ -3,6 +3,7 @@ that is none or where nothing answers, a damaged runs.parquet to resume. Each is
 message naming it, before anything is flown, and no folder is left behind that holds no run.
 And Ctrl-C, which reaches the driver and every worker; results that cannot fit on the disk."""
 from contextlib import contextmanager
+import errno
 import os
 import shutil
 import signal
@@ -19,7 +20,7 @@ import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
 from cosim import results, scenario
-from cosim.campaign import definition, engine, sampling, worker
+from cosim.campaign import definition, engine, runner, sampling, worker
 from cosim.campaign.store import RUN_FILE, output_bytes
 
 
@@ -270,3 +271,18 @@ def test_the_scratch_folders_of_killed_workers_are_removed_by_the_next_campaign(
     done = subprocess.run(cmd + ["--resume", str(folder)], capture_output=True, text=True, timeout=300, env=env)
     assert done.returncode == 0, done.stderr
     assert temp_leftovers(tmp) == []          # Dask purges its own killed workers' folders too
+
+
+def test_a_disk_full_before_the_first_run_keeps_no_folder_and_says_so(tmp_path, capsys, monkeypatch):
+    """campaign.json half written when the disk fills: exit 4, the message says no run was
+    kept (not that runs are in a runs.parquet there is not), and the folder is removed."""
+    def half_written(folder, *a):
+        (folder / "campaign.json").write_text('{"name": ')
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(folder / "campaign.json"))
+    monkeypatch.setattr(runner, "write_manifest", half_written)
+    out = tmp_path / "out"
+    code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), *LOCAL], capsys)
+    assert code == 4, err
+    assert "No space left on device" in err and "no run was kept, nor the folder" in err
+    assert "runs.parquet" not in err
+    assert not out.exists() or not any(out.iterdir())
