@@ -77,8 +77,9 @@ def _bad_input_errors():
     from .saved_runs import DamagedResults
     from .scenario import ScenarioError
     from .ssp import SspExportError
+    from .campaign.engine import SchedulerError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError)
+            ReferenceError, CrossCheckError, TargetError, SchedulerError)
 
 
 def _one_line(e):
@@ -328,7 +329,7 @@ def cmd_compare(args):
 def cmd_campaign(args):
     from contextlib import nullcontext
     from . import results
-    from .campaign import definition, sampling, stability_map
+    from .campaign import definition, engine, sampling, stability_map
     from .campaign.runner import run_campaign
     from .campaign.summary import markdown
     if args.scheduler and args.engine == "local":
@@ -336,6 +337,10 @@ def cmd_campaign(args):
     campaign = definition.load(args.campaign)
     samples = sampling.samples(campaign)      # every sample checked before anything is written
     map_axes = stability_map.campaign_axes(campaign)
+    if args.engine == "dask":                 # a cluster that is not there: before any folder is made
+        address, named_by = engine.scheduler_address(args.scheduler)
+        if address:
+            engine.check_scheduler(address, named_by)
     if args.resume:
         folder = Path(args.resume)
         if not folder.is_dir():
@@ -348,11 +353,18 @@ def cmd_campaign(args):
         try:
             outcome, store = run_campaign(campaign, folder, fmus, samples=samples, resume=bool(args.resume),
                                           engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                                          keep_series=args.keep_series, show_progress=not args.quiet)
+                                          keep_series=args.keep_series, show_progress=not args.quiet,
+                                          log=lambda m: print(f"note: {m}", file=sys.stderr))
         except OSError as e:   # runs.parquet keeps every run finished before the fault
+            if _forget_unflown(folder, args.resume):
+                print(f"error: {_write_problem(str(folder), e)}; no run was kept, nor the folder", file=sys.stderr)
+                return EXIT_WRITE_FAILED
             print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
                   f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)
             return EXIT_WRITE_FAILED
+        except BaseException:
+            _forget_unflown(folder, args.resume)
+            raise
         summary, problems = _campaign_outputs(folder, campaign, store.rows, map_axes, args.no_figures)
     print(markdown(summary, campaign.name))
     print(folder)
@@ -365,6 +377,16 @@ def cmd_campaign(args):
               file=sys.stderr)
         return EXIT_INTERNAL
     return EXIT_WRITE_FAILED if problems else EXIT_OK
+
+
+def _forget_unflown(folder, resume):
+    """A new campaign folder in which no run finished: remove the campaign.json it was started
+    with, so the folder goes too. True if it did."""
+    from .campaign.store import MANIFEST, RUN_FILE
+    if resume or (folder / RUN_FILE).exists():
+        return False
+    (folder / MANIFEST).unlink(missing_ok=True)
+    return True
 
 
 def _campaign_outputs(folder, campaign, rows, map_axes, no_figures):
@@ -494,9 +516,12 @@ def _stack_used():
 
 
 def cmd_plot(args):
+    from .campaign.store import MANIFEST
     from .figures import save_figures
     from .saved_runs import load_runs
     root = Path(args.folder)
+    if (root / MANIFEST).exists():
+        return _plot_campaign(root, args)
     runs, notes = load_runs(root)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
@@ -508,6 +533,28 @@ def cmd_plot(args):
         raise UsageError(f"plot: --out {out} is a file, not a folder")
     try:
         written = save_figures(out, runs)
+    except OSError as e:
+        print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    for p in written:
+        print(p)
+    return EXIT_OK
+
+
+def _plot_campaign(root, args):
+    """A campaign folder's figures/ made again from its runs.parquet (its maps/ are not: they
+    are computed, not drawn from the runs)."""
+    from .campaign.figures import save_campaign_figures
+    from .campaign.runner import saved_campaign
+    campaign, rows = saved_campaign(root)
+    if not rows:
+        print(f"note: {root}: no run has finished, nothing to plot, no figures written", file=sys.stderr)
+        return EXIT_OK
+    out = Path(args.out) if args.out else root / "figures"
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"plot: --out {out} is a file, not a folder")
+    try:
+        written = save_campaign_figures(root, rows, campaign, out)
     except OSError as e:
         print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -734,8 +781,9 @@ def parser():
                         "arm-none-eabi-gcc) into <build home>/firmware/: the ELF, its map and size.json")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
-                        description="Figures 2-4 from a run folder, or overlaid from a compare folder.")
-    pl.add_argument("folder", help="a run or compare results folder")
+                        description="Figures 2-4 from a run folder, or overlaid from a compare folder; a "
+                                    "campaign folder's figures/ from its runs.parquet.")
+    pl.add_argument("folder", help="a run, compare or campaign results folder")
     pl.add_argument("--out", help="where to write the PNGs (default: FOLDER/figures)")
     pl.set_defaults(func=cmd_plot)
     e = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 file",

@@ -14,8 +14,8 @@ EXIT_CODES = (
      "its time series up to the divergence, marked in `run.json` (`\"status\": \"diverged\"`) and in the CSV's "
      "first line (`# diverged: ...`); in `compare` the other run and `table2.*` (`\"completed\": false`, "
      "`\"runs\"` naming the diverged one) too"),
-    ("2", "bad input: a scenario or reference field, an argument, a damaged results folder, an `--out` that "
-          "cannot be written",
+    ("2", "bad input: a scenario or reference field, an argument, a damaged results folder, a `--scheduler` "
+          "where no Dask scheduler answers, an `--out` that cannot be written or has no room for the output",
      "nothing: refused before anything flies, the message names the file and field, the argument or the path"),
     ("3", "failed: an internal error, a failed build, or a failed board (`--target`: QEMU gone, a board that "
           "stops or never answers, a serial port error)",

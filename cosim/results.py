@@ -65,9 +65,7 @@ def results_folder(parent, stem):
     except OSError as e:
         raise OutputError(f"--out {parent}: {_os_message(e, parent)}") from None
     try:
-        probe = folder / ".write-probe"
-        probe.write_bytes(b"0" * 4096)
-        probe.unlink()
+        check_writable(folder)
     except OSError as e:
         _remove_if_empty(folder)
         raise OutputError(f"--out {parent}: {_os_message(e, folder)}") from None
@@ -75,6 +73,29 @@ def results_folder(parent, stem):
         yield folder
     finally:
         _remove_if_empty(folder)
+
+
+def check_writable(folder):
+    """Write and remove a probe file in folder (OSError if it cannot be), before anything long runs."""
+    probe = Path(folder) / f".write-probe-{os.getpid()}"
+    probe.write_bytes(b"0" * 4096)
+    probe.unlink()
+
+
+def check_free_space(path, need, what):
+    """OutputError unless the file system that holds `path` (or would: its nearest existing
+    parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
+    probe = Path(path).resolve()
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    free = shutil.disk_usage(probe).free
+    if need > free:
+        raise OutputError(f"{what}: needs about {_gigabytes(need)} GB, the file system of {probe} has "
+                          f"{_gigabytes(free)} GB free; nothing was flown")
+
+
+def _gigabytes(n):
+    return f"{n / 1e9:.3g}"
 
 
 def _remove_if_empty(folder):

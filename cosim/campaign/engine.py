@@ -20,6 +20,45 @@ from ..machine import cores
 from . import worker
 from .store import row
 
+class SchedulerError(ValueError):
+    """--scheduler (or Dask's configuration) names no Dask scheduler that answers (exit 2)."""
+
+
+def scheduler_address(scheduler=None):
+    """(address, what named it) of the cluster a dask campaign joins: --scheduler, else Dask's
+    own configuration (DASK_SCHEDULER_ADDRESS); (None, None) for a LocalCluster of its own."""
+    if scheduler:
+        return scheduler, "--scheduler"
+    import dask
+    address = dask.config.get("scheduler-address", None)
+    return (address, "Dask's scheduler-address (DASK_SCHEDULER_ADDRESS)") if address else (None, None)
+
+
+def check_scheduler(address, named_by="--scheduler"):
+    """SchedulerError unless `address` is a Dask address with a scheduler answering there within
+    Dask's connect timeout (distributed.comm.timeouts.connect): before any folder is made."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    try:
+        scheme, location = parse_address(address)
+        if scheme in ("tcp", "tls") and not 0 < parse_host_port(location)[1] < 65536:
+            raise ValueError("the port must be 1 .. 65535")
+    except ValueError as e:
+        raise SchedulerError(f"{named_by} {address}: not the address of a Dask scheduler ({e}; "
+                             "e.g. tcp://HOST:8786)") from None
+    connect(address, named_by).close()
+
+
+def connect(address, named_by="--scheduler"):
+    """A distributed.Client of the scheduler at address; SchedulerError if none answers."""
+    from distributed import Client
+    try:
+        return Client(address)
+    except (OSError, ValueError, OverflowError) as e:     # a refused or timed-out connection
+        text = " ".join(str(e).split()) or type(e).__name__
+        raise SchedulerError(f"{named_by} {address}: no Dask scheduler answers there ({text}); "
+                             "nothing was flown") from None
+
+
 @dataclass
 class Outcome:
     done: int = 0            # runs finished in this call
@@ -83,20 +122,17 @@ def _record(store, sample, controller, result, outcome):
 
 
 def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
     own = client is None
     cluster = None
-    if own and not scheduler:   # Dask's own configuration may name a cluster (DASK_SCHEDULER_ADDRESS)
-        import dask
-        scheduler = dask.config.get("scheduler-address", None)
     if own:
+        scheduler, named_by = scheduler_address(scheduler)
         for name in ("distributed", "tornado", "bokeh"):   # worker restarts are reported here, as failures
             logging.getLogger(name).setLevel(logging.ERROR)
         if scheduler:
-            client = Client(scheduler)
+            client = connect(scheduler, named_by)
         else:
-            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = local_cluster(workers or cores())
             client = Client(cluster)
     try:
         remote = scheduler is not None or (not own and not _same_machine(client))
@@ -124,6 +160,20 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def local_cluster(workers):
+    """A LocalCluster of `workers` processes, one thread each, that leave Ctrl-C to this process
+    (worker.dask_setup, preloaded in each, also in one its nanny restarts). No dashboard: without
+    one Dask still serves its info pages on port 8787 (and each worker on another), so the
+    scheduler's and workers' pages are turned off and the scheduler's server takes a free
+    loopback port, not 8787 that a dashboard of the user's may hold."""
+    import dask
+    from distributed import LocalCluster
+    with dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=logging.ERROR,
+                            preload=[worker.__name__])
 
 
 def _same_machine(client):

@@ -2,10 +2,11 @@
 runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
-from ..results import OutputError
+from ..results import OutputError, check_free_space, check_writable
 from . import sampling
 from .engine import CampaignProgress, run_tasks
-from .store import RunStore, fingerprint, read_manifest, schema, write_manifest
+from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
+                    write_manifest)
 
 
 def fmu_digests(fmus):
@@ -32,19 +33,46 @@ def check_resume(folder, campaign, digests):
 
 
 def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="dask", workers=None, client=None,
-                 scheduler=None, keep_series=False, show_progress=True):
+                 scheduler=None, keep_series=False, show_progress=True, log=lambda message: None):
     """Fly what is missing of `campaign` into `folder` (new, or with resume its own earlier
-    folder). Returns (Outcome, RunStore)."""
+    folder). A resume keeps the series if the folder was started with them, or keep_series asks
+    for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
     samples = samples if samples is not None else sampling.samples(campaign)
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
-        keep_series = check_resume(folder, campaign, digests)["keep_series"]
+        manifest = check_resume(folder, campaign, digests)
+        try:
+            check_writable(folder)
+        except OSError as e:
+            raise OutputError(f"--resume {folder}: cannot write there ({e.strerror or e}); nothing was flown") from None
     else:
         write_manifest(folder, campaign, digests, keep_series)
     store = RunStore(folder, schema(campaign))
+    if resume and not manifest["keep_series"]:
+        if keep_series:     # asked for now: the folder keeps series from here on
+            mark_keep_series(folder, manifest)
+            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.rows)} runs "
+                "flown before have none")
+    elif resume:
+        keep_series = True  # a folder started with --keep-series keeps them for every run
     tasks = tasks_left(samples, campaign.controllers, store.done)
+    check_free_space(folder, output_bytes(tasks, keep_series),
+                     f"campaign {campaign.name}: {len(tasks)} runs" + (" with their series" if keep_series else ""))
     progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
     outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
                         keep_series=keep_series, progress=progress)
     return outcome, store
+
+
+def saved_campaign(folder):
+    """(Campaign, rows) of a campaign folder, from its campaign.json and runs.parquet (no rows
+    if none finished); OutputError naming what is damaged."""
+    from .definition import parse
+    manifest = read_manifest(folder, what="plot:")
+    try:
+        campaign = parse(manifest["campaign"], manifest.get("source", str(folder)), base=manifest["base_scenario"])
+    except (KeyError, TypeError, ValueError) as e:     # ValueError: a CampaignError or ScenarioError
+        raise OutputError(f"plot: {Path(folder) / MANIFEST}: its campaign is not valid ({type(e).__name__}: {e})") \
+            from None
+    return campaign, RunStore(folder, schema(campaign)).rows

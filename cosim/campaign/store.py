@@ -65,7 +65,11 @@ class RunStore:
         self.path = self.folder / RUN_FILE
         self.rows = []
         if self.path.exists():
-            table = pq.read_table(self.path)
+            try:
+                table = pq.read_table(self.path)
+            except (pa.ArrowException, OSError, ValueError) as e:
+                raise OutputError(f"{self.path}: not a readable Parquet file ({' '.join(str(e).split())}); "
+                                  "it is left as it is, nothing was flown") from None
             if table.schema.names != schema.names:
                 raise OutputError(f"{self.path}: its columns are not this campaign's; it is left as it is")
             self.rows = table.to_pylist()
@@ -96,6 +100,22 @@ class RunStore:
                                     schema=self.schema)
 
 
+ROW_BYTES = 4096           # a runs.parquet row, over-estimated (the file is rewritten after each run)
+# A series file: 11 bytes a value (float64 values that do not compress took 9.1 to 10.2 bytes in
+# Parquet, its pages and dictionary attempt included) and 1 KB a column (metadata, statistics).
+VALUE_BYTES, COLUMN_BYTES = 11, 1024
+
+
+def output_bytes(tasks, keep_series):
+    """At most what flying tasks [(Sample, controller)] adds to the folder: its rows and, with
+    keep_series, each run's series (a sample every Ts, from 0 to the stop time)."""
+    total = ROW_BYTES * len(tasks)
+    if keep_series:
+        total += sum(len(COLUMNS) * (VALUE_BYTES * (round(s.scenario.stop_time / s.scenario.Ts) + 1) + COLUMN_BYTES)
+                     for s, _ in tasks)
+    return total
+
+
 def series_path(folder, sample, controller):
     return Path(folder) / SERIES / f"{sample:06d}-{controller}.parquet"
 
@@ -120,11 +140,27 @@ def write_manifest(folder, campaign, fmu_digests, keep_series):
         "fmus": fmu_digests, "versions": versions()})
 
 
-def read_manifest(folder):
+def mark_keep_series(folder, manifest):
+    """campaign.json says series are kept (a resume asked for them), replaced atomically: a
+    fault leaves the old manifest, never a damaged one."""
+    path = Path(folder) / MANIFEST
+    tmp = path.with_name(f".{MANIFEST}.{os.getpid()}.tmp")
+    try:
+        write_json(tmp, {**manifest, "keep_series": True})
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_manifest(folder, what="--resume"):
     path = Path(folder) / MANIFEST
     try:
-        return json.loads(path.read_text())
+        manifest = json.loads(path.read_text())
     except FileNotFoundError:
-        raise OutputError(f"--resume {folder}: no {MANIFEST} there; not a campaign folder") from None
+        raise OutputError(f"{what} {folder}: no {MANIFEST} there; not a campaign folder") from None
     except (OSError, ValueError) as e:
-        raise OutputError(f"--resume {folder}: {MANIFEST} cannot be read ({e})") from None
+        raise OutputError(f"{what} {folder}: {MANIFEST} cannot be read ({e})") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("campaign"), dict) \
+            or not isinstance(manifest.get("base_scenario"), dict):
+        raise OutputError(f"{what} {folder}: {MANIFEST} is not a campaign's (no campaign or base_scenario table)")
+    return manifest

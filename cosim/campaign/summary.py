@@ -105,15 +105,20 @@ def sensitivity(rows, campaign):
         if len(pairs) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
             continue
         x = x.astype(float)
-        out["spearman"][f.target] = {col: _spearman(x, np.log([r[col] for _, r in pairs])) for col in INDEX_COLUMNS}
+        with np.errstate(divide="ignore"):    # a ratio of 0 (H's index 0) has no log: left out, as inf is
+            logs = {col: np.log([r[col] for _, r in pairs]) for col in INDEX_COLUMNS}
+        out["spearman"][f.target] = {col: _spearman(x, logs[col]) for col in INDEX_COLUMNS}
     return out
 
 
 def _spearman(x, y):
+    """Spearman's rho with tied values given their average rank (a grid or choice design ties
+    every level); None where it is undefined (fewer than 3 points, or a constant)."""
+    from scipy.stats import rankdata    # here: scipy.stats takes a second to import
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
         return None
-    rx, ry = (np.argsort(np.argsort(v[ok])).astype(float) for v in (x, y))
+    rx, ry = rankdata(x[ok]), rankdata(y[ok])
     return float(np.corrcoef(rx, ry)[0, 1])
 
 
