@@ -183,11 +183,26 @@ def _check_serial_port(port):
                          "(e.g. /dev/ttyUSB0)")
 
 
+# timeseries.csv writes each value with %.10g and a comma: at most 18 bytes ("-1.234567890e-100,")
+SERIES_BYTES_PER_VALUE = 18
+
+
+def _check_room(out, s, runs):
+    """Refuse, before the mission is planned, results that cannot fit: `runs` time series of
+    s.stop_time / Ts + 1 rows (an upper bound: the paper's mission writes 11 bytes a value)."""
+    from .columns import COLUMNS
+    from .results import check_free_space
+    rows = math.floor(s.stop_time / s.Ts + 1e-9) + 1
+    check_free_space(out, runs * rows * len(COLUMNS) * SERIES_BYTES_PER_VALUE,
+                     f"--out {out}: {runs} time series of {rows:,} rows")
+
+
 def cmd_run(args):
     from .mission import Mission
     from .results import results_folder
     s = _load_flight(args)
     controller = args.controller or s.controller
+    _check_room(args.out, s, 1)
     mission = Mission(s)
     _prepare_target(args)
     from .master import TargetFailure
@@ -291,6 +306,7 @@ def cmd_compare(args):
     from .indexes import table2
     from .mission import Mission
     s = _load_flight(args)
+    _check_room(args.out, s, len(CONTROLLERS))
     mission = Mission(s)
     _prepare_target(args)
     with results.results_folder(args.out, f"{s.name}-compare") as target:

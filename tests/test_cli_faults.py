@@ -5,10 +5,12 @@ import errno
 import json
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
 import threading
+import time
 
 import pytest
 
@@ -180,6 +182,40 @@ def test_a_diverged_run_whose_figures_fail_exits_4_not_1(tmp_path, capsys, monke
     folder = Path(out.strip().splitlines()[-1])
     run = folder if command == "run" else folder / "winf"
     assert json.loads((run / "run.json").read_text())["status"] == "diverged"
+
+
+def _free_bytes(monkeypatch, free):
+    real = shutil.disk_usage
+    monkeypatch.setattr(results.shutil, "disk_usage", lambda p: real(p)._replace(free=free))
+
+
+@pytest.mark.parametrize("command, series", [("run", 1), ("compare", 2)])
+def test_a_flight_whose_series_cannot_fit_is_refused_before_planning(tmp_path, capsys, monkeypatch, command, series):
+    """1e5 s at Ts = 4 ms: 2.5e7 rows of 91 values, at most 41 GB a run; 10 GB free: exit 2 at
+    once (planning the mission alone took a minute), nothing written."""
+    no_flight(monkeypatch)
+    path = tmp_path / "long.toml"
+    path.write_text((ROOT / "cosim" / "scenarios" / "paper.toml").read_text()
+                    .replace("stop_time = 120.0", "stop_time = 100000.0"))
+    _free_bytes(monkeypatch, 10 * 10**9)
+    start = time.monotonic()
+    code, _, err = run_cli([command, str(path), "--out", str(tmp_path / "r"), "--quiet"], capsys)
+    assert code == 2, err
+    need = series * 25_000_001 * len(COLUMNS) * cli.SERIES_BYTES_PER_VALUE
+    assert f"{series} time series of 25,000,001 rows: needs about {need / 1e9:.3g} GB" in err
+    assert "10 GB free; nothing was flown" in err
+    assert time.monotonic() - start < 10
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_flight_that_fits_flies_and_takes_less_than_the_estimate(tmp_path, capsys, monkeypatch):
+    """The sibling: the estimate is an upper bound of the series written, within a factor of 2."""
+    _free_bytes(monkeypatch, 10 * 10**9)
+    code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
+    assert code == 0
+    written = (Path(out.strip().splitlines()[-1]) / "timeseries.csv").stat().st_size
+    estimate = SAMPLES_05 * len(COLUMNS) * cli.SERIES_BYTES_PER_VALUE
+    assert written <= estimate <= 2 * written, (written, estimate)
 
 
 def test_finished_folders_follow_the_umask(tmp_path, capsys):
