@@ -16,6 +16,7 @@ from .trajectory import Constant, MinJerk, SplinePath, Timeline
 
 
 KNOT_STEP = 0.1   # s between knots of the reference polynomial
+WINDOW = 1000     # intervals of it built at a time for sampling (100 s): memory flat in the stop time
 
 
 class Mission:
@@ -33,7 +34,9 @@ class Mission:
         for i, seg in enumerate(scenario.segments):
             self._add(i, seg)
         self.breakpoints = sorted({t for d in scenario.disturbances for t in (d.start, d.end) if np.isfinite(t)})
-        self.polynomial = self._polynomial(scenario)
+        self._stretches = self._stretch_knots(scenario)
+        self.breaks = np.append(np.concatenate([k[:-1] for k in self._stretches]), scenario.stop_time)
+        self._polynomial, self._window = None, (-1, None)
 
     def _add(self, i, seg):
         if seg.kind == "hold":
@@ -87,29 +90,67 @@ class Mission:
         parts = [channel(times, left) for channel in (self.yaw, self.position, self.arm)]
         return [np.hstack([p[k] for p in parts]) for k in range(3)]
 
-    def _polynomial(self, scenario):
-        """The reference as a PPoly in time; a step (a hold with a target) starts a new
-        stretch, so the polynomial jumps there exactly as the pieces do."""
+    @staticmethod
+    def _stretch_knots(scenario):
+        """The knots of each stretch; a step (a hold with a target) starts a new stretch, so the
+        polynomial jumps there exactly as the pieces do."""
         stop = scenario.stop_time
         jumps = sorted({0.0} | {s.start for s in scenario.segments
                                 if s.kind == "hold" and s.target is not None and 0 < s.start < stop})
-        coefficients, breaks = [], []
+        knots = []
         for a, b in zip(jumps, jumps[1:] + [stop]):
             steps = (b - a) / KNOT_STEP
-            knots = np.linspace(a, b, max(1, math.ceil(steps - tolerance(steps))) + 1)
-            inside = self._pieces(knots[:-1])
-            end = self._pieces(np.array([b]), left=True)
-            y = np.stack([np.vstack([inside[k], end[k]]) for k in range(3)], axis=1)   # (knots, 3, 7)
-            piece = PPoly.from_bernstein_basis(BPoly.from_derivatives(knots, y))
-            coefficients.append(piece.c)
-            breaks.append(knots[:-1])
-        return PPoly(np.concatenate(coefficients, axis=1), np.append(np.concatenate(breaks), stop))
+            knots.append(np.linspace(a, b, max(1, math.ceil(steps - tolerance(steps))) + 1))
+        return knots
+
+    def _build(self, first, last):
+        """The reference on intervals first..last-1 as a PPoly. Each interval's quintic depends
+        only on the pieces at its two knots (the right one as the left limit at a stretch's
+        end), so any run of intervals is built alone with the same coefficients."""
+        coefficients, offset = [], 0
+        for knots in self._stretches:
+            n = len(knots) - 1
+            lo, hi = max(first - offset, 0), min(last - offset, n)
+            offset += n
+            if lo >= hi:
+                continue
+            inside = self._pieces(knots[lo:min(hi + 1, n)])
+            if hi == n:
+                end = self._pieces(knots[n:], left=True)
+                inside = [np.vstack([inside[k], end[k]]) for k in range(3)]
+            y = np.stack(inside, axis=1)                                              # (knots, 3, 7)
+            coefficients.append(PPoly.from_bernstein_basis(BPoly.from_derivatives(knots[lo:hi + 1], y)).c)
+        return PPoly(np.concatenate(coefficients, axis=1), self.breaks[first:last + 1])
+
+    @property
+    def polynomial(self):
+        """The whole reference as one PPoly in time (the mission FMU's table, the PIL board's
+        frames); built on first use."""
+        if self._polynomial is None:
+            self._polynomial = self._build(0, len(self.breaks) - 1)
+        return self._polynomial
 
     def sample(self, times):
-        """q_r, qd_r, qdd_r (n x 7 each) of q_c = [psi, x, y, z, b1, b2, b3] at the given times."""
-        p = self.polynomial
-        t = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), p.x[0], p.x[-1])
-        return p(t), p(t, 1), p(t, 2)
+        """q_r, qd_r, qdd_r (n x 7 each) of q_c = [psi, x, y, z, b1, b2, b3] at the given times,
+        from the whole polynomial where it is built, else window by window."""
+        x = self.breaks
+        t = np.clip(np.atleast_1d(np.asarray(times, dtype=float)), x[0], x[-1])
+        if self._polynomial is not None:
+            p = self._polynomial
+            return p(t), p(t, 1), p(t, 2)
+        interval = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
+        out = [np.empty((len(t), 7)) for _ in range(3)]
+        for w in np.unique(interval // WINDOW):
+            here = interval // WINDOW == w
+            p = self._window_polynomial(int(w))
+            for k in range(3):
+                out[k][here] = p(t[here], k)
+        return tuple(out)
+
+    def _window_polynomial(self, w):
+        if self._window[0] != w:
+            self._window = (w, self._build(w * WINDOW, min((w + 1) * WINDOW, len(self.breaks) - 1)))
+        return self._window[1]
 
     def write_table(self, path):
         path.write_text(format_table(self.polynomial, self.scenario.disturbances))
