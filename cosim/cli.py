@@ -544,11 +544,16 @@ def cmd_plot(args):
     if not runs:
         print("note: nothing to plot, no figures written", file=sys.stderr)
         return EXIT_OK
+    return _draw_figures(root, args, lambda out: save_figures(out, runs))
+
+
+def _draw_figures(root, args, draw):
+    """plot's output: draw(folder) into --out (default: FOLDER/figures), each PNG's path printed."""
     out = Path(args.out) if args.out else root / "figures"
     if out.exists() and not out.is_dir():
         raise UsageError(f"plot: --out {out} is a file, not a folder")
     try:
-        written = save_figures(out, runs)
+        written = draw(out)
     except OSError as e:
         print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -566,17 +571,7 @@ def _plot_campaign(root, args):
     if not rows:
         print(f"note: {root}: no run has finished, nothing to plot, no figures written", file=sys.stderr)
         return EXIT_OK
-    out = Path(args.out) if args.out else root / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"plot: --out {out} is a file, not a folder")
-    try:
-        written = save_campaign_figures(root, rows, campaign, out)
-    except OSError as e:
-        print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
-        return EXIT_WRITE_FAILED
-    for p in written:
-        print(p)
-    return EXIT_OK
+    return _draw_figures(root, args, lambda out: save_campaign_figures(root, rows, campaign, out))
 
 
 def _export_path(args, default, suffix):
