@@ -197,7 +197,7 @@ def test_real_out_of_its_limits_is_refused(fmus, name, variable, value, why):
                        f"{variable} = {value:g}", why)
 
 
-@pytest.mark.parametrize("name", ["plant", "hinf"])
+@pytest.mark.parametrize("name", ["hinf", "winf"])       # the plant keeps no internal value
 def test_non_finite_internal_value_is_refused(fmus, name):
     with FmuInstance(fmus[name]) as inst:
         inst.initialize()

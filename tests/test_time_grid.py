@@ -22,8 +22,20 @@ TINY = re.compile(r"(?<![\w.])1(?:\.0*)?e-0*9\b")
 def test_every_fmu_compiles_the_python_tolerance(fmus, name):
     with zipfile.ZipFile(fmus[name]) as z:
         header = z.read("sources/time_grid.h").decode()
-    value = re.search(r"#define TIME_TOLERANCE (\S+)", header).group(1)
-    assert float(value) == time_grid.TIME_TOLERANCE
+    for constant in ("TIME_TOLERANCE", "STEP_FRACTION", "ROUND_OFF_ULPS"):
+        value = re.search(rf"#define {constant} (\S+)", header).group(1)
+        assert float(value) == getattr(time_grid, constant), constant
+
+
+def test_tolerance_is_relative_at_normal_times_and_a_fraction_of_the_spacing_at_large_ones():
+    """Up to 1e3 s and for 1-ms steps the relative bound (1e-9 t) is the smaller, as it always was;
+    at 1.7e9 s it would be 1.7 s, more than any step, and 1 % of the spacing is the bound."""
+    assert time_grid.tolerance(10.0, 1e-3) == time_grid.tolerance(10.0) == 1e-8
+    assert time_grid.tolerance(1.7e9) == pytest.approx(1.7)
+    assert time_grid.tolerance(1.7e9, 1e-3) == pytest.approx(1e-5)
+    assert time_grid.ticks(1.7e9 + 0.004, 1e-3) == 1_700_000_000_004
+    with pytest.raises(ValueError):
+        time_grid.ticks(1.7e9 + 0.0042, 1e-3)             # 0.2 ms off: on the grid for 1e-9 t
 
 
 def test_no_other_copy_of_the_value():

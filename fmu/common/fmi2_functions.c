@@ -122,6 +122,7 @@ static void set_start_values(ModelInstance *inst)
     if (model_info.n_internal) memset(inst->internal, 0, model_info.n_internal * sizeof(double));
     inst->start_time = 0;
     inst->time = 0;
+    inst->last_step = INFINITY;
     values_changed(inst);
     inst->terminated_by_model = 0;
     inst->state = STATE_INSTANTIATED;
@@ -623,13 +624,28 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         log_error(inst, "fmi2DoStep: communicationStepSize = %g must be positive", h);
         return finish(inst, fmi2Error);
     }
-    if (!isfinite(t) || fabs(t - inst->time) > time_tolerance(inst->time)) {
+    /* Within round-off, never within a fraction of this step or the last: the point the last
+       step started from is refused at any time. */
+    if (!isfinite(t) || fabs(t - inst->time) > time_tolerance(inst->time, fmin(h, inst->last_step))) {
         log_error(inst, "fmi2DoStep: currentCommunicationPoint = %.17g is not the FMU's time "
                         "%.17g", t, inst->time);
         return finish(inst, fmi2Error);
     }
+    if (too_short_at(t + h, h)) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g is too short to be resolved at "
+                        "t = %.17g (a double there is %g s apart); use longer steps or a "
+                        "start time nearer 0", h, t, nextafter(fabs(t), INFINITY) - fabs(t));
+        return finish(inst, fmi2Error);
+    }
+    /* The master's clock is the reference (the FMU's differs by round-off only): a time the
+       FMU summed itself would drift off the master's at large times. */
+    if (t != inst->time) {
+        inst->time = t;
+        inst->outputs_dirty = 1;
+    }
     fmi2Status status = model_info.do_step(inst, h);
     if (status == fmi2Discard) inst->state = STATE_STEP_FAILED;
+    if (status <= fmi2Warning) inst->last_step = h;
     values_changed(inst);
     return finish(inst, status);
 }

@@ -9,7 +9,8 @@
 #include <math.h>
 #include <stddef.h>
 #include "fmi2Functions.h"
-#include "time_grid.h"   /* TIME_TOLERANCE, written by the build from cosim/time_grid.py */
+#include "time_grid.h"   /* TIME_TOLERANCE, STEP_FRACTION, ROUND_OFF_ULPS: written by the build
+                            from cosim/time_grid.py */
 
 /* FMI 2.0 (2.1.1): with FMI2_FUNCTION_PREFIX defined, every fmi2 function takes the prefix, so
  * the sources of several FMUs link into one program. (fmpy's fmi2Functions.h ignores the
@@ -163,6 +164,7 @@ struct ModelInstance {
     InstanceState state;
     double start_time;
     double time;
+    double last_step;    /* the last accepted communication step; INFINITY before one */
     double *r;           /* real variables, by value reference */
     int *b;              /* boolean variables, by value reference */
     double *internal;    /* model state that is not a variable */
@@ -197,10 +199,21 @@ int real_out_of_range(const RealVariable *var, double v, char *why, size_t size)
 int check_finite(ModelInstance *inst, const char *function, const double *values,
                  size_t n, size_t first_vr);
 
-/* Half-width of "the same instant as t": relative, absolute below 1 s. */
-static inline double time_tolerance(double t)
+/* Half-width of "the same instant as t" where instants are `spacing` apart (a step, a sampling
+   period; INFINITY: no spacing known): the round-off of sums of steps, relative to t (absolute
+   below 1 s), and never more than a fraction of the spacing, so that at any time a step or a
+   sample period apart is never the same instant. */
+static inline double time_tolerance(double t, double spacing)
 {
-    return TIME_TOLERANCE * fmax(1.0, fabs(t));
+    return fmin(TIME_TOLERANCE * fmax(1.0, fabs(t)), STEP_FRACTION * spacing);
+}
+
+/* 1 if instants `spacing` apart cannot be told apart near t: the tolerance would not cover the
+   round-off of forming t (a few units in its last place), e.g. a 1e-5-s step at t = 1.7e9 s. */
+static inline int too_short_at(double t, double spacing)
+{
+    double ulp = nextafter(fabs(t), INFINITY) - fabs(t);
+    return time_tolerance(t, spacing) < ROUND_OFF_ULPS * ulp;
 }
 
 /* The number of whole steps of size h_unit in h, or 0 (and log) if h is not a multiple. */

@@ -194,6 +194,7 @@ fmi2Status fmu_state_set(ModelInstance *inst, fmi2FMUstate state)
     inst->terminated_by_model = h.terminated_by_model;
     inst->start_time = h.start_time;
     inst->time = h.time;
+    inst->last_step = INFINITY;   /* a restored state goes on from its own time */
     return fmi2OK;
 }
 

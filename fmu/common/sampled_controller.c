@@ -11,16 +11,23 @@ STATIC_CHECK(sample_outputs_all_set, SAMPLE_N_OUT == 3);
 STATIC_CHECK(forward_inputs_all_set, SAMPLE_FWD_N_IN == 25);
 STATIC_CHECK(forward_outputs_all_set, SAMPLE_FWD_N_OUT == 3);
 
+/* Sample k is at start + k Ts: from its whole index, so that no sum of steps drifts off it. */
 static double sample_time(const ModelInstance *inst, double k)
 {
     return inst->start_time + k * inst->r[VR_Ts];
+}
+
+/* "The same instant" for sample instants: round-off, below a fraction of Ts and of the steps. */
+static double sample_tolerance(const ModelInstance *inst, double t, double step)
+{
+    return time_tolerance(t, fmin(inst->r[VR_Ts], step));
 }
 
 /* Is the current time the next sample instant (one not yet committed)? */
 static int sample_due(const ModelInstance *inst)
 {
     return fabs(inst->time - sample_time(inst, inst->internal[CTRL_N_SAMPLES])) <=
-           time_tolerance(inst->time);
+           sample_tolerance(inst, inst->time, inst->last_step);
 }
 
 /* The sample function's inputs, as the next uncommitted sample reads them: the current
@@ -185,13 +192,21 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
    or shorter (the master's lock-step) commit at most the first. */
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
-    double start = inst->time, end = inst->time + h, tol = time_tolerance(inst->time);
-    double first = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
-    double count = ceil((end - tol - first) / inst->r[VR_Ts]);
+    double Ts = inst->r[VR_Ts], start = inst->time, end = inst->time + h;
+    if (too_short_at(end, Ts)) {
+        log_error(inst, "fmi2DoStep: Ts = %g is too short to be resolved at t = %.17g (a double "
+                        "there is %g s apart); use a longer Ts or a start time nearer 0", Ts, end,
+                  nextafter(fabs(end), INFINITY) - fabs(end));
+        return fmi2Error;
+    }
+    /* The samples k .. k_end - 1 fall in [time, end): counted by index, not by summed times. */
+    double k = inst->internal[CTRL_N_SAMPLES];
+    double k_end = fmax(k, ceil((end - sample_tolerance(inst, end, h) - inst->start_time) / Ts));
+    double count = k_end - k;
     if (count > MAX_SAMPLES_PER_CALL) {
         log_error(inst, "fmi2DoStep: communicationStepSize = %.17g spans %g samples of Ts = %g, "
                         "more than the %g one call may take (so that a call returns in bounded "
-                        "time)", h, count, inst->r[VR_Ts], MAX_SAMPLES_PER_CALL);
+                        "time)", h, count, Ts, MAX_SAMPLES_PER_CALL);
         return fmi2Error;
     }
     if (count > 1 && (inst->log_categories & LOG_EVENTS) &&
@@ -199,12 +214,11 @@ static fmi2Status do_step(ModelInstance *inst, double h)
         inst->notices_logged |= NOTICE_SEVERAL_SAMPLES;
         log_event(inst, "fmi2DoStep: communicationStepSize = %g spans %g samples of Ts = %g from "
                         "t = %.17g: the inputs are held for all of them (noted once per instance)",
-                  h, count, inst->r[VR_Ts], start);
+                  h, count, Ts, start);
     }
-    while (sample_time(inst, inst->internal[CTRL_N_SAMPLES]) < end - tol) {
-        double t_k = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
-        if (fabs(t_k - inst->time) > tol) {   /* an instant inside the step */
-            inst->time = t_k;
+    for (; inst->internal[CTRL_N_SAMPLES] < k_end; inst->internal[CTRL_N_SAMPLES] += 1) {
+        if (!sample_due(inst)) {   /* an instant inside the step */
+            inst->time = sample_time(inst, inst->internal[CTRL_N_SAMPLES]);
             inst->outputs_dirty = 1;
         }
         /* Commit the sample at this instant (computed already if its outputs were read). */
@@ -218,7 +232,6 @@ static fmi2Status do_step(ModelInstance *inst, double h)
         }
         memcpy(&inst->internal[CTRL_INT], &inst->internal[CTRL_INT_NEXT], N_e * sizeof(double));
         memcpy(&inst->internal[CTRL_E_PREV], &inst->r[VR_e], N_e * sizeof(double));
-        inst->internal[CTRL_N_SAMPLES] += 1;
     }
     inst->time = end;
     return fmi2OK;

@@ -160,10 +160,10 @@ static fmi2Status update_outputs(ModelInstance *inst)
         inst->r[VR_qdd_r + j] = d2;
     }
     for (int i = 0; i < N_delta; i++) inst->r[VR_delta + i] = 0;
-    /* The time is the sum of the steps taken, a little off the master's grid after many of
-       them (1.0099999999999996 s at the 1010th 1-ms step): an edge within the time tolerance
+    /* The time is the master's, a little off its grid after many steps (1.0099999999999996 s
+       at the 1010th 1-ms step of a master that sums them): an edge within the time tolerance
        of it is reached, as the master's own tick arithmetic has it. */
-    double on_grid = inst->time + time_tolerance(inst->time);
+    double on_grid = inst->time + time_tolerance(inst->time, inst->last_step);
     for (long k = 0; k < t->n_dist; k++) {
         const double *d = &t->dist[k * DISTURBANCE_WIDTH];
         if (d[0] <= on_grid && on_grid < d[1])

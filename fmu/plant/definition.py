@@ -14,7 +14,6 @@ DESCRIPTION = ("Quadrotor with a 3-joint arm (9 DOF), M q'' + C q' + G = B Gamma
 STOP_TIME = 10.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["plant/plant_model.c"]
-N_INTERNAL = 1  # integration steps taken since the start time
 # The smallest internal step, a thousandth of the default: below it the RK4 increments of q
 # approach the round-off of q itself, and a communication step would need millions of steps
 # (plant_model.c also bounds the steps one fmi2DoStep may take).

@@ -6,7 +6,6 @@
 
 #include "generated_call.h"
 
-#define STEP_COUNT 0  /* internal[0]: RK4 steps since the start time; time = start + n h_int */
 /* One RK4 step takes about 3 us: with this bound an fmi2DoStep returns within about 30 s,
    whatever step and h_int it is given (10 s of model time at the smallest h_int). */
 #define MAX_STEPS_PER_CALL 10000000L
@@ -64,7 +63,6 @@ static fmi2Status initialize(ModelInstance *inst)
 {
     memcpy(&inst->r[VR_q], &inst->r[VR_q0], N_q * sizeof(double));
     memcpy(&inst->r[VR_qd], &inst->r[VR_qd0], N_qd * sizeof(double));
-    inst->internal[STEP_COUNT] = 0;
     return compute_end_effector(inst);
 }
 
@@ -104,22 +102,24 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     s->arg[PLANT_RK4_STEP_IN_env] = env;
     s->arg[PLANT_RK4_STEP_IN_h] = &h_int;
     s->res[PLANT_RK4_STEP_OUT_x_next] = ps->x_next;
+    /* The time of each RK4 step from its index (a sum of steps would drift at large times),
+       and the step's end as the master has it. */
+    double t0 = inst->time;
     for (long k = 0; k < n; k++) {
         plant_rk4_step(s->arg, s->res, s->iw, s->w, 0);
         for (int i = 0; i < 2 * N_q; i++) {
             if (!isfinite(ps->x_next[i])) {
                 /* Keep the last finite state; the master may read it and the time. */
                 log_error(inst, "fmi2DoStep: state %s became %g at t = %.17g; step discarded",
-                          model_info.reals[VR_q + i].name, ps->x_next[i],
-                          inst->start_time + (inst->internal[STEP_COUNT] + 1) * h_int);
+                          model_info.reals[VR_q + i].name, ps->x_next[i], t0 + (k + 1) * h_int);
                 compute_end_effector(inst);
                 return fmi2Discard;
             }
         }
         memcpy(x, ps->x_next, sizeof ps->x_next);
-        inst->internal[STEP_COUNT] += 1;
-        inst->time = inst->start_time + inst->internal[STEP_COUNT] * h_int;
+        inst->time = t0 + (k + 1) * h_int;
     }
+    inst->time = t0 + h;
     return compute_end_effector(inst);
 }
 
@@ -255,7 +255,7 @@ const ModelInfo model_info = {
     .guid = MODEL_GUID,
     .n_real = N_REAL,
     .n_boolean = N_BOOLEAN,
-    .n_internal = 1,
+    .n_internal = 0,
     .reals = model_reals,
     .booleans = model_booleans,
     .scratch_bytes = sizeof(PlantScratch),
