@@ -162,10 +162,10 @@ def test_step_over_samples_is_noted_once_per_instance(fmus):
 
 
 def test_step_over_samples_bounded(ctrl):
-    """A step of 1e7 samples or more is refused at once (the call returns in bounded time)."""
+    """A step of more than 1e5 samples is refused at once (the call returns within about a second)."""
     ctrl.initialize(Ts=1e-6)
     expect_refusal(ctrl, lambda: ctrl.do_step(0.0, 100.0), "fmi2DoStep", "spans 1e+08 samples of Ts = 1e-06",
-                   "more than the 1e+07")
+                   "more than the 100000")
 
 
 @pytest.mark.parametrize("name", ["q[4]", "qd[1]", "q_r[2]", "qdd_r[7]"])

@@ -213,7 +213,7 @@ with FmuInstance({fmu!r}) as plant:
 
 
 def test_step_needing_too_many_rk4_steps_is_refused(fmus):
-    """20 s at h_int = 1 us is 2e7 RK4 steps (a minute of CPU): refused at once, with the numbers.
+    """20 s at h_int = 1 us is 2e7 RK4 steps (minutes of CPU): refused at once, with the numbers.
     In a child process with a timeout, so the unbounded loop it replaces shows as a failure."""
     import subprocess
     import sys
@@ -222,4 +222,4 @@ def test_step_needing_too_many_rk4_steps_is_refused(fmus):
     proc = subprocess.run([sys.executable, "-c", STEP_TOO_LONG.format(paths=paths, fmu=str(fmus["plant"]))],
                           capture_output=True, text=True, timeout=30)
     assert proc.stdout.startswith("3 fmi2DoStep: communicationStepSize = 20 needs 20000000 RK4 steps"), proc.stdout
-    assert "h_int = 1e-06" in proc.stdout and "more than the 10000000 one call may take" in proc.stdout
+    assert "h_int = 1e-06" in proc.stdout and "more than the 100000 one call may take" in proc.stdout

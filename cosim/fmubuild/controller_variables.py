@@ -7,6 +7,10 @@ MEASURED = ["q", "qd", "q_r", "qd_r", "qdd_r"]
 # q_c, the controlled coordinates psi, x, y, z, b1, b2, b3 (cosim.model.CONTROLLED, which needs
 # CasADi to import): e[i] = q_c[i] - q_r[i] depends on these two inputs alone.
 CONTROLLED_Q = [f"q[{k}]" for k in range(3, 10)]
+# The shortest sampling period, the plant's smallest h_int: a thousandth of the default 4 ms
+# and far below what the link can carry; below it a communication step would span millions of
+# samples (sampled_controller.c also bounds the samples one fmi2DoStep may take).
+TS_MIN = 1e-6
 
 
 def controller_io_variables():
@@ -25,6 +29,6 @@ def controller_io_variables():
                  unit=QC_UNITS, size=7,
                  element_depends_on=[[q_c, f"q_r[{i + 1}]"] for i, q_c in enumerate(CONTROLLED_Q)]),
         Variable("Ts", "parameter", "fixed", "sampling period; a whole multiple of the communication step",
-                 start=[0.004], unit="s", positive=True),
+                 start=[0.004], unit="s", positive=True, min=TS_MIN),
         *model_parameter_variables(),
     ]

@@ -8,6 +8,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 #include "fmi2Functions.h"
 #include "time_grid.h"   /* TIME_TOLERANCE, STEP_FRACTION, ROUND_OFF_ULPS: written by the build
                             from cosim/time_grid.py */
@@ -112,6 +113,12 @@ typedef struct {
     fmi2ValueReference states_vr;
     const fmi2ValueReference *derivative_vr;
     size_t n_event_indicators;
+    /* Optional (NULL): 1, with the reason in why, if a saved state's internal values cannot be
+       this model's at the state's start time and time (e.g. a counter far from the time),
+       checked once each value is finite and each variable within its limits. reals and
+       internal point into the state's bytes: read them with stored_double. */
+    int (*invalid_internal)(const unsigned char *reals, const unsigned char *internal,
+                            double start_time, double time, char *why, size_t size);
     /* Write the derivative variables for the current time, states and inputs (called lazily,
        before a get that needs them); fmi2Discard where they are not finite. */
     fmi2Status (*derivatives)(ModelInstance *inst);
@@ -198,6 +205,14 @@ int real_out_of_range(const RealVariable *var, double v, char *why, size_t size)
 /* 1 if every value is finite; else logs "<function>: <name> = <value>: ..." and returns 0. */
 int check_finite(ModelInstance *inst, const char *function, const double *values,
                  size_t n, size_t first_vr);
+
+/* The i-th double of a saved state's bytes, which need not be aligned. */
+static inline double stored_double(const unsigned char *bytes, size_t i)
+{
+    double v;
+    memcpy(&v, bytes + i * sizeof v, sizeof v);
+    return v;
+}
 
 /* Half-width of "the same instant as t" where instants are `spacing` apart (a step, a sampling
    period; INFINITY: no spacing known): the round-off of sums of steps, relative to t (absolute

@@ -103,8 +103,10 @@ static int valid_state(ModelInstance *inst, const char *function, const fmi2Byte
         log_error(inst, "%s: the FMU state is %s", function, why);
         return 0;
     }
-    const unsigned char *p = (const unsigned char *)data + sizeof(StateHeader);
-    char reason[96];
+    const unsigned char *reals = (const unsigned char *)data + sizeof(StateHeader);
+    const unsigned char *internal = reals + model_info.n_real * sizeof(double);
+    const unsigned char *p = reals;
+    char reason[160];
     for (size_t i = 0; i < model_info.n_real; i++, p += sizeof(double)) {
         double v;
         memcpy(&v, p, sizeof v);
@@ -131,6 +133,13 @@ static int valid_state(ModelInstance *inst, const char *function, const fmi2Byte
                       model_info.booleans[i].name, (int)v);
             return 0;
         }
+    }
+    StateHeader h;
+    memcpy(&h, data, sizeof h);
+    if (model_info.invalid_internal &&
+        model_info.invalid_internal(reals, internal, h.start_time, h.time, reason, sizeof reason)) {
+        log_error(inst, "%s: the FMU state holds %s", function, reason);
+        return 0;
     }
     return 1;
 }

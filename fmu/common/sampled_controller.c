@@ -1,4 +1,5 @@
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "sampled_controller.h"
@@ -183,8 +184,9 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
 }
 
 /* A step may cross sample instants (FMI allows any step; the Compliance Checker's default is
-   stop time / 500): each is bounded so that a call returns in bounded time. */
-#define MAX_SAMPLES_PER_CALL 10000000.0
+   stop time / 500): one sample takes 2 to 7 us, so with this bound a call returns within about
+   a second (400 s of model time at the default Ts, 0.1 s at the smallest). */
+#define MAX_SAMPLES_PER_CALL 100000.0
 #define NOTICE_SEVERAL_SAMPLES 1u
 
 /* Advance by h, committing each sample instant in [time, time + h) in turn: the one at the
@@ -205,8 +207,9 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     double count = k_end - k;
     if (count > MAX_SAMPLES_PER_CALL) {
         log_error(inst, "fmi2DoStep: communicationStepSize = %.17g spans %g samples of Ts = %g, "
-                        "more than the %g one call may take (so that a call returns in bounded "
-                        "time)", h, count, Ts, MAX_SAMPLES_PER_CALL);
+                        "more than the %g one call may take (so that a call returns within "
+                        "about a second); use shorter communication steps", h, count, Ts,
+                  MAX_SAMPLES_PER_CALL);
         return fmi2Error;
     }
     if (count > 1 && (inst->log_categories & LOG_EVENTS) &&
@@ -223,11 +226,9 @@ static fmi2Status do_step(ModelInstance *inst, double h)
         }
         /* Commit the sample at this instant (computed already if its outputs were read). */
         if (inst->outputs_dirty) {
+            /* On failure the time stays at this sample, the samples before it committed. */
             fmi2Status status = compute_sample(inst, "fmi2DoStep");
-            if (status > fmi2Warning) {
-                inst->time = start;
-                return status;
-            }
+            if (status > fmi2Warning) return status;
             inst->outputs_dirty = 0;
         }
         memcpy(&inst->internal[CTRL_INT], &inst->internal[CTRL_INT_NEXT], N_e * sizeof(double));
@@ -235,6 +236,20 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     }
     inst->time = end;
     return fmi2OK;
+}
+
+/* A saved sample counter must be a whole number, the next sample within one period of the
+   state's time either way (as a step leaves it): a counter far behind would make the next step
+   catch up on every sample in between, one far ahead hold the output for as long. */
+static int invalid_internal(const unsigned char *reals, const unsigned char *internal,
+                            double start_time, double time, char *why, size_t size)
+{
+    double k = stored_double(internal, CTRL_N_SAMPLES), Ts = stored_double(reals, VR_Ts);
+    double periods = (time - start_time) / Ts;   /* the state's time, in sample periods */
+    if (k == floor(k) && k >= 0 && fabs(k - periods) <= 1 + 1e-6) return 0;
+    snprintf(why, size, "sample counter %.17g at %.17g sampling periods Ts = %g from its start: "
+                        "not a whole number within one of that", k, periods, Ts);
+    return 1;
 }
 
 const ModelInfo model_info = {
@@ -251,4 +266,5 @@ const ModelInfo model_info = {
     .do_step = do_step,
     .directional_derivative = directional_derivative,
     .directional_derivative_in = INTERFACE_CO_SIMULATION,
+    .invalid_internal = invalid_internal,
 };

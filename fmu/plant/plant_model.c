@@ -6,9 +6,10 @@
 
 #include "generated_call.h"
 
-/* One RK4 step takes about 3 us: with this bound an fmi2DoStep returns within about 30 s,
-   whatever step and h_int it is given (10 s of model time at the smallest h_int). */
-#define MAX_STEPS_PER_CALL 10000000L
+/* One RK4 step takes 3 to 11 us (idle to loaded machine): with this bound an fmi2DoStep
+   returns within about a second, whatever step and h_int it is given (100 s of model time at
+   the default h_int, 0.1 s at the smallest). */
+#define MAX_STEPS_PER_CALL 100000L
 /* The calls below set these many arguments and results of each generated function. */
 STATIC_CHECK(rk4_step_inputs_all_set, PLANT_RK4_STEP_N_IN == 6);
 STATIC_CHECK(environment_size, N_joint_friction == 3);
@@ -85,7 +86,7 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     if (n > MAX_STEPS_PER_CALL) {
         log_error(inst, "fmi2DoStep: communicationStepSize = %.17g needs %ld RK4 steps of "
                         "h_int = %g, more than the %ld one call may take (so that a call "
-                        "returns in bounded time); use shorter communication steps", h, n,
+                        "returns within about a second); use shorter communication steps", h, n,
                   h_int, MAX_STEPS_PER_CALL);
         return fmi2Error;
     }
