@@ -42,7 +42,7 @@ def test_get_in_instantiated_state(plant):
 
 
 def test_error_state_then_only_reset_leads_on(running):
-    expect_refusal(running, lambda: running.do_step(0.0, 1.5e-3), "fmi2DoStep")
+    expect_refusal(running, lambda: running.do_step(0.5, 1e-3), "fmi2DoStep")
     expect_refusal(running, lambda: running.do_step(0.0, 1e-3), "illegal call sequence", "error")
     running._call("reset")
     running.initialize()
@@ -124,11 +124,6 @@ def test_output_cannot_be_set(running):
     vr = running.variable("q[1]").valueReference
     expect_refusal(running, lambda: running._call("setReal", [vr], [0.1]), "fmi2SetReal", "q[1] = 0.1",
                    "is an output")
-
-
-def test_step_not_a_multiple_of_h_int(running):
-    expect_refusal(running, lambda: running.do_step(0.0, 2.5e-3), "fmi2DoStep",
-                   "communicationStepSize = 0.0025", "h_int = 0.001")
 
 
 def test_step_from_the_wrong_time(running):

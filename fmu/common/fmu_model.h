@@ -30,7 +30,6 @@
 #define log_event FMU_SHARED(log_event)
 #define check_finite FMU_SHARED(check_finite)
 #define real_out_of_range FMU_SHARED(real_out_of_range)
-#define whole_steps FMU_SHARED(whole_steps)
 #define log_categories_set FMU_SHARED(log_categories_set)
 #define fmu_state_size FMU_SHARED(fmu_state_size)
 #define fmu_state_get FMU_SHARED(fmu_state_get)
@@ -230,9 +229,5 @@ static inline int too_short_at(double t, double spacing)
     double ulp = nextafter(fabs(t), INFINITY) - fabs(t);
     return time_tolerance(t, spacing) < ROUND_OFF_ULPS * ulp;
 }
-
-/* The number of whole steps of size h_unit in h, or 0 (and log) if h is not a multiple. */
-long whole_steps(ModelInstance *inst, const char *function, const char *what, double h,
-                 const char *unit_name, double h_unit);
 
 #endif

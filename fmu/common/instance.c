@@ -1,4 +1,4 @@
-/* Instance helpers shared by every FMU: logging, value checks, step counting. */
+/* Instance helpers shared by every FMU: logging, value checks. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -82,18 +82,4 @@ int check_finite(ModelInstance *inst, const char *function, const double *values
         }
     }
     return 1;
-}
-
-long whole_steps(ModelInstance *inst, const char *function, const char *what, double h,
-                 const char *unit_name, double h_unit)
-{
-    double ratio = h / h_unit;
-    double n = floor(ratio + 0.5);
-    /* A step that is a multiple up to round-off (relative) is accepted. */
-    if (n < 1 || fabs(ratio - n) > TIME_TOLERANCE * n || n > 1e12) {
-        log_error(inst, "%s: %s = %.17g is not a whole multiple of %s = %.17g", function, what, h,
-                  unit_name, h_unit);
-        return 0;
-    }
-    return (long)n;
 }

@@ -38,7 +38,7 @@ VARIABLES = [
     Variable("qd0", "parameter", "fixed", "initial generalized velocities", start=[0.0] * 9,
              unit=QD_UNITS, size=9),
     *model_parameter_variables(),
-    Variable("h_int", "parameter", "fixed", "internal RK4 step; a communication step must be a whole multiple",
+    Variable("h_int", "parameter", "fixed", "internal RK4 step; a communication step that is not a multiple ends with one shorter step",
              start=[1e-3], unit="s", positive=True, min=H_INT_MIN),
     Variable("ground_contact", "parameter", "fixed", "compliant floor at z = 0 on (spring-damper on z)",
              start=[True], type="Boolean"),

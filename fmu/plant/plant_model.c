@@ -76,18 +76,34 @@ static fmi2Status update_outputs(ModelInstance *inst)
     return inst->type == fmi2ModelExchange ? compute_end_effector(inst) : fmi2OK;
 }
 
+/* h as whole RK4 steps of h_int and the rest, a last shorter step (0 for a multiple of h_int
+   up to round-off: relative to the count, or that of the times at the step's end). A master
+   on the h_int grid takes only whole steps, so its results do not depend on this. */
+static double whole_steps(double h, double h_int, double t_end, double *rest)
+{
+    double n = floor(h / h_int + 0.5);
+    double tol = fmax(TIME_TOLERANCE * n * h_int, time_tolerance(t_end, h_int));
+    if (n >= 1 && fabs(h - n * h_int) <= tol) {
+        *rest = 0;
+        return n;
+    }
+    n = floor(h / h_int);
+    *rest = h - n * h_int;
+    return n;
+}
+
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
     PlantScratch *ps = inst->scratch;
     Scratch *s = &ps->call;
-    double h_int = inst->r[VR_h_int];
-    long n = whole_steps(inst, "fmi2DoStep", "communicationStepSize", h, "h_int", h_int);
-    if (n == 0) return fmi2Error;
-    if (n > MAX_STEPS_PER_CALL) {
-        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g needs %ld RK4 steps of "
+    double h_int = inst->r[VR_h_int], rest, t0 = inst->time;
+    double n = whole_steps(h, h_int, t0 + h, &rest);
+    double steps = n + (rest > 0);
+    if (steps > MAX_STEPS_PER_CALL) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %.17g needs %.0f RK4 steps of "
                         "h_int = %g, more than the %ld one call may take (so that a call "
-                        "returns within about a second); use shorter communication steps", h, n,
-                  h_int, MAX_STEPS_PER_CALL);
+                        "returns within about a second); use shorter communication steps", h,
+                  steps, h_int, MAX_STEPS_PER_CALL);
         return fmi2Error;
     }
     if (!check_finite(inst, "fmi2DoStep", &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
@@ -96,29 +112,31 @@ static fmi2Status do_step(ModelInstance *inst, double h)
     double env[N_ENV];
     environment(inst, env);
     double *x = &inst->r[VR_q];  /* q and qd are adjacent */
+    double step = h_int;
     s->arg[PLANT_RK4_STEP_IN_x] = x;
     s->arg[PLANT_RK4_STEP_IN_Gamma] = &inst->r[VR_Gamma];
     s->arg[PLANT_RK4_STEP_IN_delta] = &inst->r[VR_delta];
     s->arg[PLANT_RK4_STEP_IN_p] = &inst->r[VR_m_q];
     s->arg[PLANT_RK4_STEP_IN_env] = env;
-    s->arg[PLANT_RK4_STEP_IN_h] = &h_int;
+    s->arg[PLANT_RK4_STEP_IN_h] = &step;
     s->res[PLANT_RK4_STEP_OUT_x_next] = ps->x_next;
-    /* The time of each RK4 step from its index (a sum of steps would drift at large times),
-       and the step's end as the master has it. */
-    double t0 = inst->time;
-    for (long k = 0; k < n; k++) {
+    /* n steps of h_int, then the rest: the time of each from its index (a sum of steps would
+       drift at large times), and the step's end as the master has it. */
+    for (double k = 0; k < steps; k++) {
+        if (k == n) step = rest;
+        double t_next = k < n ? t0 + (k + 1) * h_int : t0 + h;
         plant_rk4_step(s->arg, s->res, s->iw, s->w, 0);
         for (int i = 0; i < 2 * N_q; i++) {
             if (!isfinite(ps->x_next[i])) {
                 /* Keep the last finite state; the master may read it and the time. */
                 log_error(inst, "fmi2DoStep: state %s became %g at t = %.17g; step discarded",
-                          model_info.reals[VR_q + i].name, ps->x_next[i], t0 + (k + 1) * h_int);
+                          model_info.reals[VR_q + i].name, ps->x_next[i], t_next);
                 compute_end_effector(inst);
                 return fmi2Discard;
             }
         }
         memcpy(x, ps->x_next, sizeof ps->x_next);
-        inst->time = t0 + (k + 1) * h_int;
+        inst->time = t_next;
     }
     inst->time = t0 + h;
     return compute_end_effector(inst);
