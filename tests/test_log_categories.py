@@ -90,3 +90,35 @@ def test_switching_one_category_on_keeps_the_others_on(fmus):
         before = len(inst.categories)
         inst.do_step(0.0, 0.02)
         assert inst.categories[before:] == ["logEvents"]
+
+
+# FMI 2.0 (2.2.4)'s standard categories: an importer may switch any of them on any FMU.
+STANDARD = ["logEvents", "logSingularLinearSystems", "logNonlinearSystems", "logDynamicStateSelection",
+            "logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logStatusPending",
+            "logAll"]
+START = {"plant": {"q0": [0, 0, 0, 0, 0, 1.0, 0, 0, 0]}, "hinf": hover_inputs(), "winf": hover_inputs(), "mission": {}}
+
+
+@pytest.mark.parametrize("name", ["plant", "hinf", "winf", "mission"])
+@pytest.mark.parametrize("on", [1, 0])
+def test_every_declared_and_standard_category_is_accepted_and_the_instance_stays_usable(fmus, name, on):
+    """Each name alone, then all in one call: fmi2OK and no log line; then the instance still
+    initializes and steps (an fmi2Error would have put it in the error state)."""
+    declared = [c.name for c in read_model_description(str(fmus[name])).logCategories]
+    with CategoryLog(fmus[name]) as inst:
+        for category in [*declared, *STANDARD]:
+            assert set_debug_logging(inst, on, [category]) == 0, category
+        assert set_debug_logging(inst, on, STANDARD) == 0
+        assert inst.messages == []
+        inst.initialize(**START[name])
+        assert inst.do_step(0.0, 4e-3) == 0
+
+
+def test_standard_categories_leave_the_ones_this_fmu_logs_as_they_were(fmus):
+    """logStatusWarning on, over all off, switches no logged category on (no event lines)."""
+    with CategoryLog(fmus["hinf"], logging_on=False) as inst:
+        inst.categories = []
+        assert set_debug_logging(inst, 1, ["logStatusWarning", "logStatusDiscard"]) == 0
+        inst.initialize(**hover_inputs())
+        inst.do_step(0.0, 0.02)
+        assert inst.categories == []

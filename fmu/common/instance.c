@@ -39,6 +39,15 @@ static const struct {
     {.name = "logEvents", .bits = LOG_EVENTS},
     {.name = "logStatusError", .bits = LOG_STATUS_ERROR},
     {.name = "logAll", .bits = LOG_ALL_CATEGORIES},
+    /* FMI 2.0's other standard categories (2.2.4): an importer may switch them for any FMU;
+       this one logs nothing under them, so they switch nothing. */
+    {.name = "logStatusWarning", .bits = 0},
+    {.name = "logStatusDiscard", .bits = 0},
+    {.name = "logStatusFatal", .bits = 0},
+    {.name = "logStatusPending", .bits = 0},
+    {.name = "logSingularLinearSystems", .bits = 0},
+    {.name = "logNonlinearSystems", .bits = 0},
+    {.name = "logDynamicStateSelection", .bits = 0},
 };
 
 fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2String names[])
@@ -49,7 +58,7 @@ fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2S
         while (k < count && !(names[i] && strcmp(names[i], log_category_names[k].name) == 0)) k++;
         if (k == count) {
             log_error(inst, "fmi2SetDebugLogging: categories[%llu] = '%s' is not a log category "
-                            "(logEvents, logStatusError, logAll)",
+                            "(logEvents, logStatusError, logAll, or one of FMI 2.0's standard names)",
                       (unsigned long long)i, names[i] ? names[i] : "(null)");
             return fmi2Error;
         }
