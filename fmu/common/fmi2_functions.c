@@ -510,12 +510,13 @@ static int is_derivative(fmi2ValueReference vr)
 }
 
 /* 1 if every value reference is a Real variable that may be a known (an input; in Model
-   Exchange also a state) or, with unknown set, an unknown (an output; in Model Exchange also a
-   derivative); else logs which is not. */
+   Exchange also a state; in initialization mode also a parameter, as InitialUnknowns depend on
+   them) or, with unknown set, an unknown (an output; in Model Exchange also a derivative); else
+   logs which is not. */
 static int all_may_be(ModelInstance *inst, const char *fn, const char *argument,
                       const fmi2ValueReference vr[], size_t n, int unknown)
 {
-    int me = inst->type == fmi2ModelExchange;
+    int me = inst->type == fmi2ModelExchange, init = inst->state == STATE_INITIALIZATION;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= model_info.n_real) {
             log_error(inst, "%s: %s[%llu] = %u is not a Real variable", fn, argument,
@@ -524,12 +525,14 @@ static int all_may_be(ModelInstance *inst, const char *fn, const char *argument,
         }
         Causality causality = model_info.reals[vr[i]].causality;
         int ok = unknown ? causality == CAUSALITY_OUTPUT || (me && is_derivative(vr[i]))
-                         : causality == CAUSALITY_INPUT || (me && is_state(vr[i]));
+                         : causality == CAUSALITY_INPUT || (me && is_state(vr[i])) ||
+                               (init && causality == CAUSALITY_PARAMETER);
         if (!ok) {
             log_error(inst, "%s: %s[%llu] = %u (%s) is not %s", fn, argument,
                       (unsigned long long)i, vr[i], model_info.reals[vr[i]].name,
                       unknown ? (me ? "an output or a state derivative" : "an output")
-                              : (me ? "an input or a state" : "an input"));
+                              : (me ? "an input or a state (or in initialization mode a parameter)"
+                                    : "an input (or in initialization mode a parameter)"));
             return 0;
         }
     }

@@ -121,15 +121,19 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
 {
     const char *function = "fmi2GetDirectionalDerivative";
     Scratch *s = inst->scratch;
-    double first, d_inputs[N_MEASURED] = {0};
+    /* The seeds by value reference: the sweep reads its inputs' seeds (q .. qdd_r, Ts, the
+       model parameters, the tuning vector) where the variables are. In initialization mode a
+       known may be a parameter (the wrapper checked), else it is an input. */
+    double first, d_r[N_REAL] = {0};
     double gamma[N_Gamma], e[N_e], integral[N_e], d_gamma[N_Gamma], d_e[N_e];
     for (size_t j = 0; j < n_known; j++) {   /* every seed is read before a result is written */
-        if (!in_block(known[j], VR_q, N_MEASURED)) {
+        if (!in_block(known[j], VR_q, N_MEASURED) &&
+            model_info.reals[known[j]].causality != CAUSALITY_PARAMETER) {
             log_error(inst, "%s: %s is not one of the law's inputs q, qd, q_r, qd_r, qdd_r",
                       function, model_info.reals[known[j]].name);
             return fmi2Error;
         }
-        d_inputs[known[j] - VR_q] = seed[j];
+        d_r[known[j]] = seed[j];
     }
     for (size_t i = 0; i < n_unknown; i++) {
         if (!in_block(unknown[i], VR_Gamma, N_Gamma) && !in_block(unknown[i], VR_e, N_e)) {
@@ -141,6 +145,7 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     if (inst->state == STATE_INITIALIZATION) {   /* the calculated parameters, as fmi2GetReal */
         fmi2Status status = controller_law.prepare(inst, function);
         if (status > fmi2Warning) return status;
+        if (controller_law.calculated_seeds) controller_law.calculated_seeds(inst, d_r);
     }
     if (!check_finite(inst, function, &inst->r[VR_q], N_MEASURED, VR_q)) return fmi2Error;
     set_sample_inputs(inst, s, &first);
@@ -152,19 +157,19 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     s->arg[SAMPLE_FWD_IN_out_Gamma] = gamma;
     s->arg[SAMPLE_FWD_IN_out_e] = e;
     s->arg[SAMPLE_FWD_IN_out_int] = integral;
-    s->arg[SAMPLE_FWD_IN_fwd_q] = &d_inputs[0];
-    s->arg[SAMPLE_FWD_IN_fwd_qd] = &d_inputs[N_q];
-    s->arg[SAMPLE_FWD_IN_fwd_q_r] = &d_inputs[N_q + N_qd];
-    s->arg[SAMPLE_FWD_IN_fwd_qd_r] = &d_inputs[N_q + N_qd + N_q_r];
-    s->arg[SAMPLE_FWD_IN_fwd_qdd_r] = &d_inputs[N_q + N_qd + N_q_r + N_qd_r];
-    /* NULL seeds are zero (CasADi's convention): the state, Ts, parameters and tuning are
-       not knowns. A NULL result is not computed. */
+    s->arg[SAMPLE_FWD_IN_fwd_q] = &d_r[VR_q];
+    s->arg[SAMPLE_FWD_IN_fwd_qd] = &d_r[VR_qd];
+    s->arg[SAMPLE_FWD_IN_fwd_q_r] = &d_r[VR_q_r];
+    s->arg[SAMPLE_FWD_IN_fwd_qd_r] = &d_r[VR_qd_r];
+    s->arg[SAMPLE_FWD_IN_fwd_qdd_r] = &d_r[VR_qdd_r];
+    s->arg[SAMPLE_FWD_IN_fwd_Ts] = &d_r[VR_Ts];
+    s->arg[SAMPLE_FWD_IN_fwd_p] = &d_r[VR_m_q];
+    s->arg[SAMPLE_FWD_IN_fwd_tuning] = &d_r[controller_law.tuning_vr];
+    /* NULL seeds are zero (CasADi's convention): the integral state is not a known. A NULL
+       result is not computed. */
     s->arg[SAMPLE_FWD_IN_fwd_int_prev] = NULL;
     s->arg[SAMPLE_FWD_IN_fwd_e_prev] = NULL;
     s->arg[SAMPLE_FWD_IN_fwd_first] = NULL;
-    s->arg[SAMPLE_FWD_IN_fwd_Ts] = NULL;
-    s->arg[SAMPLE_FWD_IN_fwd_p] = NULL;
-    s->arg[SAMPLE_FWD_IN_fwd_tuning] = NULL;
     s->res[SAMPLE_FWD_OUT_fwd_Gamma] = d_gamma;
     s->res[SAMPLE_FWD_OUT_fwd_e] = d_e;
     s->res[SAMPLE_FWD_OUT_fwd_int] = NULL;

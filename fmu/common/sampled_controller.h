@@ -13,6 +13,10 @@ typedef struct {
     size_t tuning_vr;  /* value reference of the first element of the law's tuning vector */
     /* Check the tuning and compute calculated parameters; `function` names the caller. */
     fmi2Status (*prepare)(ModelInstance *inst, const char *function);
+    /* Optional (NULL: the tuning vector holds only parameters): the seeds of the calculated
+       parameters in the tuning vector from those of the parameters they are computed from;
+       seed[] is indexed by value reference. */
+    void (*calculated_seeds)(ModelInstance *inst, double seed[]);
 } ControllerLaw;
 
 extern const ControllerLaw controller_law;

@@ -35,6 +35,11 @@ STATIC_CHECK(derivatives_forward_takes_the_inputs_first,
              PLANT_DERIVATIVES_FWD_IN_env == PLANT_DERIVATIVES_IN_env);
 #define N_ENV 6
 #define N_X (2 * N_q)
+/* The model parameters the generated functions take as p: m_q .. mount_rpy, adjacent, then
+   h_int; q0 and qd0 adjacent too, in the order of the state. */
+#define N_MODEL_P (VR_h_int - VR_m_q)
+STATIC_CHECK(model_parameters_end_at_h_int, VR_mount_rpy + N_mount_rpy == VR_h_int);
+STATIC_CHECK(initial_state_adjacent, VR_qd0 == VR_q0 + N_q0 && N_q0 + N_qd0 == N_X);
 
 typedef struct {
     Scratch call;
@@ -213,14 +218,22 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
 {
     const char *function = "fmi2GetDirectionalDerivative";
     Scratch *s = &((PlantScratch *)inst->scratch)->call;
-    /* The seeds in the order x, Gamma, delta; the knowns are states and inputs (the wrapper
-       checked), and every seed is read before a result is written. */
-    double d_known[N_X + N_Gamma + N_delta] = {0};
+    /* The seeds in the order x, Gamma, delta, then the model parameters and the environment;
+       the knowns are states and inputs, in initialization mode also parameters (the wrapper
+       checked): there the state is (q0, qd0), so their seeds are the state's. Every seed is
+       read before a result is written; h_int does not enter Model Exchange (its seed is 0). */
+    double d_known[N_X + N_Gamma + N_delta] = {0}, d_p[N_MODEL_P] = {0}, d_env[N_ENV] = {0};
     for (size_t j = 0; j < n_known; j++) {
         fmi2ValueReference vr = known[j];
-        if (in_block(vr, VR_q, N_X)) d_known[vr - VR_q] = seed[j];
+        if (in_block(vr, VR_q, N_X)) d_known[vr - VR_q] += seed[j];
+        else if (in_block(vr, VR_q0, N_X)) d_known[vr - VR_q0] += seed[j];
         else if (in_block(vr, VR_Gamma, N_Gamma)) d_known[N_X + vr - VR_Gamma] = seed[j];
-        else d_known[N_X + N_Gamma + vr - VR_delta] = seed[j];
+        else if (in_block(vr, VR_delta, N_delta)) d_known[N_X + N_Gamma + vr - VR_delta] = seed[j];
+        else if (in_block(vr, VR_m_q, N_MODEL_P)) d_p[vr - VR_m_q] = seed[j];
+        else if (vr == VR_k_ground) d_env[1] = seed[j];
+        else if (vr == VR_c_ground) d_env[2] = seed[j];
+        else if (in_block(vr, VR_joint_friction, N_joint_friction))
+            d_env[3 + vr - VR_joint_friction] = seed[j];
     }
     if (inst->state == STATE_INITIALIZATION) {   /* the initial state, as fmi2GetReal */
         fmi2Status status = initialize(inst);
@@ -233,9 +246,8 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_x] = &d_known[0];
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_Gamma] = &d_known[N_X];
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_delta] = &d_known[N_X + N_Gamma];
-    /* NULL seeds are zero (CasADi's convention): parameters and environment are not knowns. */
-    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_p] = NULL;
-    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_env] = NULL;
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_p] = d_p;
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_env] = d_env;
     s->res[PLANT_DERIVATIVES_FWD_OUT_fwd_xdot] = d_xdot;
     plant_derivatives_fwd(s->arg, s->res, s->iw, s->w, 0);
     int wants_p_ee = 0;
@@ -247,7 +259,7 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
         s->arg[PLANT_END_EFFECTOR_FWD_IN_p] = &inst->r[VR_m_q];
         s->arg[PLANT_END_EFFECTOR_FWD_IN_out_p_ee] = p_ee;
         s->arg[PLANT_END_EFFECTOR_FWD_IN_fwd_q] = &d_known[0];
-        s->arg[PLANT_END_EFFECTOR_FWD_IN_fwd_p] = NULL;
+        s->arg[PLANT_END_EFFECTOR_FWD_IN_fwd_p] = d_p;
         s->res[PLANT_END_EFFECTOR_FWD_OUT_fwd_p_ee] = d_p_ee;
         plant_end_effector_fwd(s->arg, s->res, s->iw, s->w, 0);
     }

@@ -36,5 +36,8 @@ VARIABLES = controller_io_variables() + [
 
 
 def functions():
-    from cosim import winf as law     # the law itself needs CasADi; the variables do not
-    return [law.sample(), law.riccati_function()]
+    from cosim import model, winf as law   # the law itself needs CasADi; the variables do not
+    riccati = law.riccati_function()
+    # Its forward derivative carries seeds on L0..L3 into Qw, Kw, F (fmi2GetDirectionalDerivative
+    # in initialization mode, where the weights are knowns).
+    return [law.sample(), riccati, model.forward_function(riccati)]
