@@ -280,9 +280,13 @@ def spd_solve(A, b):
     return ca.horzcat(*cols)
 
 
-def ground_force(q, qd, k_ground, c_ground):
-    """Generalized force of the compliant floor on z: a spring-damper that only pushes."""
+def ground_force(q, qd, k_ground, c_ground, contact=None):
+    """Generalized force of the compliant floor on z: a spring-damper that only pushes. With
+    `contact` (1 or 0: Model Exchange holds the branch between events, as FMI 2.0 asks), the
+    spring-damper's force where it is 1, whatever its sign, and none where it is 0."""
     z, zd = q[5], qd[5]
+    if contact is not None:
+        return contact * (-k_ground * z - c_ground * zd)
     push = ca.fmax(0, -k_ground * z - c_ground * zd)
     return ca.if_else(z < 0, push, 0)
 
@@ -313,7 +317,7 @@ def environment(ground_contact=False, k_ground=5000.0, c_ground=200.0, joint_fri
     return ca.DM([1.0 if ground_contact else 0.0, k_ground, c_ground, *joint_friction])
 
 
-def forward_dynamics(q, qd, gamma, delta, p, env):
+def forward_dynamics(q, qd, gamma, delta, p, env, contact=None):
     """q'' from the equations of motion, solved in quasi-velocities where the mass matrix
     depends on the joint angles only. env: the plant-only terms, ENVIRONMENT's order.
 
@@ -325,7 +329,7 @@ def forward_dynamics(q, qd, gamma, delta, p, env):
     W_inv = euler_rate_matrix_inverse(q[0], q[1])
     R = body_rotation(q)
     e_z = ca.DM([0, 0, 1])
-    force = delta[3:6] + e_z * env[0] * ground_force(q, qd, env[1], env[2])
+    force = delta[3:6] + e_z * env[0] * ground_force(q, qd, env[1], env[2], contact)
     joint_torque = delta[6:9] - env[3:6] * qd[6:9]     # viscous friction opposes each joint's rate
     Q_nu = ca.vertcat(ca.mtimes(W_inv.T, delta[0:3]), ca.mtimes(R.T, force), joint_torque) + \
         ca.vertcat(ca.mtimes(rotor_matrix(p), gamma[0:4]), gamma[4:7])
@@ -337,15 +341,20 @@ def forward_dynamics(q, qd, gamma, delta, p, env):
     return ca.vertcat(eta_dd, p_dd, nu_dot[6:9])
 
 
-def state_derivative():
-    """x' = [q'; q''] as a Function of (x, Gamma, delta, p, env), x = [q; q']."""
+def state_derivative(held_contact=False):
+    """x' = [q'; q''] as a Function of (x, Gamma, delta, p, env), x = [q; q']; with held_contact
+    of (x, Gamma, delta, p, env, contact), the floor's branch an input (ground_force)."""
     x = ca.SX.sym("x", N_STATE)
     gamma = ca.SX.sym("Gamma", N_INPUTS)
     delta = ca.SX.sym("delta", N_DOF)
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)
     env = ca.SX.sym("env", N_ENVIRONMENT)
-    qdd = forward_dynamics(x[:N_DOF], x[N_DOF:], gamma, delta, p, env)
-    return ca.Function("state_derivative", [x, gamma, delta, p, env], [ca.vertcat(x[N_DOF:], qdd)])
+    args, contact = [x, gamma, delta, p, env], None
+    if held_contact:
+        contact = ca.SX.sym("contact")
+        args.append(contact)
+    qdd = forward_dynamics(x[:N_DOF], x[N_DOF:], gamma, delta, p, env, contact)
+    return ca.Function("state_derivative", args, [ca.vertcat(x[N_DOF:], qdd)])
 
 
 def forward_function(f):

@@ -39,6 +39,13 @@ def _me(fmus, **values):
     return plant
 
 
+def _event(plant):
+    """An event at the current state: the floor's branch, held in continuous-time mode, is the
+    state's from here on (states set into the floor act only from the next event)."""
+    plant._call("enterEventMode")
+    plant.enter_continuous_time_mode()
+
+
 def _point(rng, contact):
     """States and inputs near hover, perturbed at random; with contact, z and z' put the vehicle
     5 mm into the floor while the spring-damper pushes (-k z - c z' > 0, far from both switches
@@ -62,6 +69,7 @@ def test_directional_derivatives_equal_central_differences_of_the_derivatives(fm
     with _me(fmus, joint_friction=FRICTION, ground_contact=True) as plant:
         plant.set(Gamma=gamma, delta=delta)
         plant.set_states(x)
+        _event(plant)
         knowns = STATES + GAMMA + DELTA
         J = DirectionalJacobian(plant, DERIVATIVES, knowns)()
         at = np.concatenate([x, gamma, delta])
@@ -96,6 +104,7 @@ def test_dependencies_are_the_nonzero_derivatives(fmus):
     with _me(fmus, joint_friction=FRICTION) as plant:
         plant.set(Gamma=gamma, delta=delta)
         plant.set_states(x)
+        _event(plant)
         md = plant.model_description
         knowns = STATES + GAMMA + DELTA
         unknowns = [u.variable.name for u in md.derivatives] + [u.variable.name for u in md.outputs]

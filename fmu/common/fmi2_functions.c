@@ -694,8 +694,19 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 
 /* ---- Model Exchange (FMI 2.0, chapter 3) --------------------------------------------- */
 
-/* The model has no discrete states and no time events: an event only stops the integrator
-   where the right-hand side switches (the event indicators), and there is nothing to update. */
+/* The model has no time events: an event stops the integrator where the right-hand side
+   switches (the event indicators), and fmi2NewDiscreteStates takes the branch of the state
+   reached (ModelInfo.update_discrete), held until the next event. */
+
+static fmi2Status update_discrete(ModelInstance *inst)
+{
+    if (!model_info.update_discrete) return fmi2OK;
+    fmi2Status status = refresh_outputs(inst);
+    if (status > fmi2Warning) return status;
+    fmi2Status updated = model_info.update_discrete(inst);
+    values_changed(inst);   /* the derivatives may take another branch */
+    return updated > status ? updated : status;
+}
 
 /* nx must be the model's count: the arrays are that long. */
 static int count_matches(ModelInstance *inst, const char *fn, const char *what, size_t n,
@@ -718,20 +729,24 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *fmi2eventInfo)
 {
     BEGIN_OF("fmi2NewDiscreteStates", STATE_EVENT_MODE, fmi2ModelExchange);
     ASSERT_NOT_NULL(fmi2eventInfo);
+    fmi2Status status = update_discrete(inst);
+    if (status > fmi2Warning) return finish(inst, status);
     fmi2eventInfo->newDiscreteStatesNeeded = fmi2False;
     fmi2eventInfo->terminateSimulation = fmi2False;
     fmi2eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     fmi2eventInfo->valuesOfContinuousStatesChanged = fmi2False;
     fmi2eventInfo->nextEventTimeDefined = fmi2False;
     fmi2eventInfo->nextEventTime = 0;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
     BEGIN_OF("fmi2EnterContinuousTimeMode", STATE_EVENT_MODE, fmi2ModelExchange);
+    fmi2Status status = update_discrete(inst);   /* for an importer that skipped the iteration */
+    if (status > fmi2Warning) return finish(inst, status);
     inst->state = STATE_CONTINUOUS_TIME;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,

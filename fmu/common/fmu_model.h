@@ -123,6 +123,9 @@ typedef struct {
     fmi2Status (*derivatives)(ModelInstance *inst);
     /* z[0 .. n_event_indicators - 1] at the current time, states and inputs. */
     fmi2Status (*event_indicators)(ModelInstance *inst, double z[]);
+    /* Optional (NULL: none): update the discrete states held between events from the current
+       values, at fmi2NewDiscreteStates and on entering continuous-time mode. */
+    fmi2Status (*update_discrete)(ModelInstance *inst);
 } ModelInfo;
 
 enum {

@@ -14,6 +14,7 @@ DESCRIPTION = ("Quadrotor with a 3-joint arm (9 DOF), M q'' + C q' + G = B Gamma
 STOP_TIME = 10.0
 STEP_SIZE = 1e-3
 C_SOURCES = ["plant/plant_model.c"]
+N_INTERNAL = 1  # Model Exchange: the floor's branch, held between events
 # The smallest internal step, a thousandth of the default: below it the RK4 increments of q
 # approach the round-off of q itself, and a communication step would need millions of steps
 # (plant_model.c also bounds the steps one fmi2DoStep may take).
@@ -53,14 +54,15 @@ VARIABLES = [
 
 
 # Model Exchange's event indicators: where the floor's force switches (model.ground_event_indicators).
+# Its branch (internal[0]) is held between events and updated at them.
 EVENT_INDICATORS = 2
 
 
 def functions():
     """plant_rk4_step(x, Gamma, delta, p, env, h) -> x_next; plant_end_effector(q, p) -> p_ee;
-    for Model Exchange plant_derivatives(x, Gamma, delta, p, env) -> xdot (the very function the
-    RK4 step evaluates), its forward derivative and the end effector's, and
-    plant_event_indicators(x, env) -> z."""
+    for Model Exchange plant_derivatives(x, Gamma, delta, p, env, contact) -> xdot (the function
+    the RK4 step evaluates, with the floor's branch held: equal to it on the branch's side of the
+    floor), its forward derivative and the end effector's, and plant_event_indicators(x, env) -> z."""
     import casadi as ca       # here, not at the top: reading the variables needs no CasADi
 
     from cosim import model
@@ -71,9 +73,10 @@ def functions():
     env = ca.SX.sym("env", model.N_ENVIRONMENT)
     h = ca.SX.sym("h")
     q = ca.SX.sym("q", model.N_DOF)
-    derivatives = ca.Function("plant_derivatives", [x, gamma, delta, p, env],
-                              [model.state_derivative()(x, gamma, delta, p, env)],
-                              ["x", "Gamma", "delta", "p", "env"], ["xdot"], {"cse": True})
+    contact = ca.SX.sym("contact")
+    derivatives = ca.Function("plant_derivatives", [x, gamma, delta, p, env, contact],
+                              [model.state_derivative(held_contact=True)(x, gamma, delta, p, env, contact)],
+                              ["x", "Gamma", "delta", "p", "env", "contact"], ["xdot"], {"cse": True})
     end_effector = ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
                                ["q", "p"], ["p_ee"], {"cse": True})
     return [

@@ -2,6 +2,7 @@
  * co-simulation; in Model Exchange the importer integrates the generated derivatives, the very
  * function each RK4 stage evaluates (docs/interfaces.md#plant-model-exchange). */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "generated_call.h"
@@ -16,9 +17,9 @@ STATIC_CHECK(environment_size, N_joint_friction == 3);
 STATIC_CHECK(rk4_step_outputs_all_set, PLANT_RK4_STEP_N_OUT == 1);
 STATIC_CHECK(end_effector_inputs_all_set, PLANT_END_EFFECTOR_N_IN == 2);
 STATIC_CHECK(end_effector_outputs_all_set, PLANT_END_EFFECTOR_N_OUT == 1);
-STATIC_CHECK(derivatives_inputs_all_set, PLANT_DERIVATIVES_N_IN == 5);
+STATIC_CHECK(derivatives_inputs_all_set, PLANT_DERIVATIVES_N_IN == 6);
 STATIC_CHECK(derivatives_outputs_all_set, PLANT_DERIVATIVES_N_OUT == 1);
-STATIC_CHECK(derivatives_forward_inputs_all_set, PLANT_DERIVATIVES_FWD_N_IN == 11);
+STATIC_CHECK(derivatives_forward_inputs_all_set, PLANT_DERIVATIVES_FWD_N_IN == 13);
 STATIC_CHECK(derivatives_forward_outputs_all_set, PLANT_DERIVATIVES_FWD_N_OUT == 1);
 STATIC_CHECK(end_effector_forward_inputs_all_set, PLANT_END_EFFECTOR_FWD_N_IN == 5);
 STATIC_CHECK(end_effector_forward_outputs_all_set, PLANT_END_EFFECTOR_FWD_N_OUT == 1);
@@ -32,9 +33,14 @@ STATIC_CHECK(derivatives_forward_takes_the_inputs_first,
              PLANT_DERIVATIVES_FWD_IN_Gamma == PLANT_DERIVATIVES_IN_Gamma &&
              PLANT_DERIVATIVES_FWD_IN_delta == PLANT_DERIVATIVES_IN_delta &&
              PLANT_DERIVATIVES_FWD_IN_p == PLANT_DERIVATIVES_IN_p &&
-             PLANT_DERIVATIVES_FWD_IN_env == PLANT_DERIVATIVES_IN_env);
+             PLANT_DERIVATIVES_FWD_IN_env == PLANT_DERIVATIVES_IN_env &&
+             PLANT_DERIVATIVES_FWD_IN_contact == PLANT_DERIVATIVES_IN_contact);
 #define N_ENV 6
 #define N_X (2 * N_q)
+/* internal[0], Model Exchange's branch of the floor force: 1 where the spring-damper acts.
+   FMI 2.0 holds it between events (the right-hand side stays smooth for the integrator, the
+   event indicators show the crossing) and it is updated at each event from the state. */
+#define CONTACT 0
 /* The model parameters the generated functions take as p: m_q .. mount_rpy, adjacent, then
    h_int; q0 and qd0 adjacent too, in the order of the state. */
 #define N_MODEL_P (VR_h_int - VR_m_q)
@@ -65,11 +71,49 @@ static fmi2Status compute_end_effector(ModelInstance *inst)
     return fmi2OK;
 }
 
+static fmi2Status event_indicators(ModelInstance *inst, double z[]);
+
+/* The floor's branch at the current state: in the floor (z < 0) while the spring-damper
+   pushes, read from the event indicators, the one statement of where it switches. */
+static double contact_now(ModelInstance *inst)
+{
+    double z[N_EVENT_INDICATORS];
+    event_indicators(inst, z);
+    return z[0] < 0 && z[1] > 0 ? 1.0 : 0.0;
+}
+
+/* The branch the derivatives take: held in Model Exchange once initialized, else the state's. */
+static double contact_branch(ModelInstance *inst)
+{
+    if (inst->type == fmi2ModelExchange && inst->state != STATE_INITIALIZATION)
+        return inst->internal[CONTACT];
+    return contact_now(inst);
+}
+
+/* At an event (and on entering continuous-time mode): the branch of the state reached. */
+static fmi2Status update_discrete(ModelInstance *inst)
+{
+    inst->internal[CONTACT] = contact_now(inst);
+    return fmi2OK;
+}
+
 static fmi2Status initialize(ModelInstance *inst)
 {
     memcpy(&inst->r[VR_q], &inst->r[VR_q0], N_q * sizeof(double));
     memcpy(&inst->r[VR_qd], &inst->r[VR_qd0], N_qd * sizeof(double));
+    update_discrete(inst);
     return compute_end_effector(inst);
+}
+
+/* A saved branch is 0 or 1. */
+static int invalid_internal(const unsigned char *reals, const unsigned char *internal,
+                            double start_time, double time, char *why, size_t size)
+{
+    (void)reals; (void)start_time; (void)time;
+    double contact = stored_double(internal, CONTACT);
+    if (contact == 0 || contact == 1) return 0;
+    snprintf(why, size, "floor branch %g: 0 or 1", contact);
+    return 1;
 }
 
 static fmi2Status update_outputs(ModelInstance *inst)
@@ -149,13 +193,14 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 
 /* ---- Model Exchange ------------------------------------------------------------------- */
 
-/* xdot = f(x, Gamma, delta, p, env) at the current values, env filled here and left pointed
-   to by the scratch's arguments (the forward derivative takes the same); 0 (and logs) if not
-   finite. */
+/* xdot = f(x, Gamma, delta, p, env, contact) at the current values, env and the branch
+   filled here and left pointed to by the scratch's arguments (the forward derivative takes the
+   same); 0 (and logs) if not finite. */
 static int state_derivative(ModelInstance *inst, const char *function, double env[N_ENV],
-                            double xdot[N_X])
+                            double *contact, double xdot[N_X])
 {
     Scratch *s = &((PlantScratch *)inst->scratch)->call;
+    *contact = contact_branch(inst);
     environment(inst, env);
     /* Inputs are checked when set; this guards a state restored from elsewhere. */
     if (!check_finite(inst, function, &inst->r[VR_Gamma], N_Gamma, VR_Gamma) ||
@@ -166,6 +211,7 @@ static int state_derivative(ModelInstance *inst, const char *function, double en
     s->arg[PLANT_DERIVATIVES_IN_delta] = &inst->r[VR_delta];
     s->arg[PLANT_DERIVATIVES_IN_p] = &inst->r[VR_m_q];
     s->arg[PLANT_DERIVATIVES_IN_env] = env;
+    s->arg[PLANT_DERIVATIVES_IN_contact] = contact;
     s->res[PLANT_DERIVATIVES_OUT_xdot] = xdot;
     plant_derivatives(s->arg, s->res, s->iw, s->w, 0);
     for (int i = 0; i < N_X; i++) {
@@ -183,8 +229,8 @@ static int state_derivative(ModelInstance *inst, const char *function, double en
 
 static fmi2Status derivatives(ModelInstance *inst)
 {
-    double env[N_ENV], xdot[N_X];
-    if (!state_derivative(inst, "fmi2GetDerivatives", env, xdot)) return fmi2Discard;
+    double env[N_ENV], contact, xdot[N_X];
+    if (!state_derivative(inst, "fmi2GetDerivatives", env, &contact, xdot)) return fmi2Discard;
     memcpy(&inst->r[VR_qdd], &xdot[N_q], N_qdd * sizeof(double));
     return fmi2OK;
 }
@@ -239,8 +285,8 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
         fmi2Status status = initialize(inst);
         if (status > fmi2Warning) return status;
     }
-    double env[N_ENV], xdot[N_X], d_xdot[N_X], p_ee[N_p_ee], d_p_ee[N_p_ee];
-    if (!state_derivative(inst, function, env, xdot)) return fmi2Discard;
+    double env[N_ENV], contact, xdot[N_X], d_xdot[N_X], p_ee[N_p_ee], d_p_ee[N_p_ee];
+    if (!state_derivative(inst, function, env, &contact, xdot)) return fmi2Discard;
     /* The nominal inputs stay where state_derivative put them (the same indexes). */
     s->arg[PLANT_DERIVATIVES_FWD_IN_out_xdot] = xdot;
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_x] = &d_known[0];
@@ -248,6 +294,7 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_delta] = &d_known[N_X + N_Gamma];
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_p] = d_p;
     s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_env] = d_env;
+    s->arg[PLANT_DERIVATIVES_FWD_IN_fwd_contact] = NULL;   /* a discrete state: no seed */
     s->res[PLANT_DERIVATIVES_FWD_OUT_fwd_xdot] = d_xdot;
     plant_derivatives_fwd(s->arg, s->res, s->iw, s->w, 0);
     int wants_p_ee = 0;
@@ -286,7 +333,7 @@ const ModelInfo model_info = {
     .guid = MODEL_GUID,
     .n_real = N_REAL,
     .n_boolean = N_BOOLEAN,
-    .n_internal = 0,
+    .n_internal = 1,
     .reals = model_reals,
     .booleans = model_booleans,
     .scratch_bytes = sizeof(PlantScratch),
@@ -301,4 +348,6 @@ const ModelInfo model_info = {
     .n_event_indicators = N_EVENT_INDICATORS,
     .derivatives = derivatives,
     .event_indicators = event_indicators,
+    .update_discrete = update_discrete,
+    .invalid_internal = invalid_internal,
 };
