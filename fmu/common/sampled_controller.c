@@ -162,14 +162,14 @@ static fmi2Status directional_derivative(ModelInstance *inst, const fmi2ValueRef
     s->arg[SAMPLE_FWD_IN_fwd_q_r] = &d_r[VR_q_r];
     s->arg[SAMPLE_FWD_IN_fwd_qd_r] = &d_r[VR_qd_r];
     s->arg[SAMPLE_FWD_IN_fwd_qdd_r] = &d_r[VR_qdd_r];
-    s->arg[SAMPLE_FWD_IN_fwd_Ts] = &d_r[VR_Ts];
-    s->arg[SAMPLE_FWD_IN_fwd_p] = &d_r[VR_m_q];
-    s->arg[SAMPLE_FWD_IN_fwd_tuning] = &d_r[controller_law.tuning_vr];
     /* NULL seeds are zero (CasADi's convention): the integral state is not a known. A NULL
        result is not computed. */
     s->arg[SAMPLE_FWD_IN_fwd_int_prev] = NULL;
     s->arg[SAMPLE_FWD_IN_fwd_e_prev] = NULL;
     s->arg[SAMPLE_FWD_IN_fwd_first] = NULL;
+    s->arg[SAMPLE_FWD_IN_fwd_Ts] = &d_r[VR_Ts];
+    s->arg[SAMPLE_FWD_IN_fwd_p] = &d_r[VR_m_q];
+    s->arg[SAMPLE_FWD_IN_fwd_tuning] = &d_r[controller_law.tuning_vr];
     s->res[SAMPLE_FWD_OUT_fwd_Gamma] = d_gamma;
     s->res[SAMPLE_FWD_OUT_fwd_e] = d_e;
     s->res[SAMPLE_FWD_OUT_fwd_int] = NULL;
