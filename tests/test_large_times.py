@@ -101,3 +101,27 @@ def test_ts_too_short_to_resolve_at_that_time_is_refused(fmus):
         inst.initialize(start_time=1.7e9, Ts=1e-5)
         expect_refusal(inst, lambda: inst.do_step(1.7e9, 1e-3), "fmi2DoStep", "Ts = 1e-05",
                        "too short to be resolved")
+
+
+def fly_differencing(fmu, start, h, n=500):
+    """A master that, as fmpy does, passes each step as the difference of its grid times
+    start + k h: at 1.7e9 s those differ from h by an ulp of t (2.4e-7 s) either way."""
+    with FmuInstance(fmu) as inst:
+        plant = "plant" in str(fmu)
+        inst.initialize(start_time=start, **({"q0": [0, 0, 0, 0, 0, 1.0, 0, 0, 0]} if plant else _inputs(0)))
+        out, t = [], start
+        for k in range(n):
+            if not plant:
+                inst.set(**_inputs(k))
+            following = start + (k + 1) * h
+            inst.do_step(t, following - t)
+            t = following
+            out.append(inst.get("q" if plant else "Gamma").copy())
+        return np.array(out)
+
+
+@pytest.mark.parametrize("kind, h", [("plant", 1e-3), ("hinf", 1e-3), ("winf", 4e-3)])
+def test_steps_as_differences_of_grid_times_give_the_same_run_at_large_times(fmus, kind, h):
+    """A step within round-off of times of a whole number of h_int is that many RK4 steps (not
+    one and a sliver), and the samples fall where they fall at 0: the same run to the bit."""
+    assert np.array_equal(fly_differencing(fmus[kind], 1.7e9, h), fly_differencing(fmus[kind], 0.0, h))
