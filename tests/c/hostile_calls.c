@@ -200,6 +200,25 @@ static void targeted(const Target *t, const Target *other)
     expect(check(f->SetDebugLogging(c, 1, 2, good), "logging") == fmi2OK, "categories");
     expect(check(f->SetDebugLogging(c, 0, 0, NULL), "logging") == fmi2OK, "no categories");
     expect(check(f->SetDebugLogging(c, 1, 2, bad), "logging") == fmi2Error, "NULL category");
+    const char *standard[2] = {"logStatusWarning", "logStatusDiscard"};
+    expect(check(f->SetDebugLogging(c, 1, 2, standard), "logging") == fmi2OK, "standard categories");
+    f->FreeInstance(c);
+
+    /* at an epoch start time: a step, the point it started from refused, a step too short */
+    c = instantiate(t, t->guid, t->uri);
+    if (!c) return;
+    check(f->SetupExperiment(c, 0, 0, 1.7e9, 0, 0), "fmi2SetupExperiment");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    check(f->ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    expect(check(f->DoStep(c, 1.7e9, 1e-3, 1), "step at 1.7e9") == fmi2OK, "a step at 1.7e9 s");
+    expect(check(f->DoStep(c, 1.7e9, 1e-3, 1), "stale point") == fmi2Error,
+           "the point the last step started from refused at 1.7e9 s");
+    check(f->Reset(c), "fmi2Reset");
+    check(f->SetupExperiment(c, 0, 0, 1.7e9, 0, 0), "fmi2SetupExperiment");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    check(f->ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    expect(check(f->DoStep(c, 1.7e9, 1e-5, 1), "short step") == fmi2Error,
+           "a step too short to resolve at 1.7e9 s refused");
     f->FreeInstance(c);
 }
 
@@ -235,6 +254,7 @@ static void targeted_mission(const Target *t)
    Gamma[1] its first output, after the 39 inputs (cosim/fmubuild/controller_variables.py). */
 #define CTRL_VR_Q1 0u
 #define CTRL_VR_GAMMA1 39u
+#define CTRL_VR_TS 53u     /* after Gamma[1..7] and e[1..7] */
 
 static void targeted_derivatives(const Target *t, fmi2Component c)
 {
@@ -263,6 +283,15 @@ static void targeted_derivatives(const Target *t, fmi2Component c)
     check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
     expect(check(f->GetDirectionalDerivative(c, known, 1, unknown, 1, seed, out), "dd swapped") ==
                fmi2Error, "an input as unknown refused");
+    /* a parameter is a known in initialization mode, and only there */
+    fmi2ValueReference ts = CTRL_VR_TS;
+    check(f->Reset(c), "fmi2Reset");
+    check(f->EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, &ts, 1, seed, out), "dd by Ts") == fmi2OK,
+           "Ts a known in initialization mode");
+    check(f->ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    expect(check(f->GetDirectionalDerivative(c, unknown, 2, &ts, 1, seed, out), "dd by Ts later") ==
+               fmi2Error, "Ts refused as a known after initialization");
 }
 
 static void targeted_controller(const Target *t)
