@@ -42,7 +42,7 @@ def test_get_in_instantiated_state(plant):
 
 
 def test_error_state_then_only_reset_leads_on(running):
-    expect_refusal(running, lambda: running.do_step(0.0, 1.5e-3), "fmi2DoStep")
+    expect_refusal(running, lambda: running.do_step(0.5, 1e-3), "fmi2DoStep")
     expect_refusal(running, lambda: running.do_step(0.0, 1e-3), "illegal call sequence", "error")
     running._call("reset")
     running.initialize()
@@ -124,11 +124,6 @@ def test_output_cannot_be_set(running):
     vr = running.variable("q[1]").valueReference
     expect_refusal(running, lambda: running._call("setReal", [vr], [0.1]), "fmi2SetReal", "q[1] = 0.1",
                    "is an output")
-
-
-def test_step_not_a_multiple_of_h_int(running):
-    expect_refusal(running, lambda: running.do_step(0.0, 2.5e-3), "fmi2DoStep",
-                   "communicationStepSize = 0.0025", "h_int = 0.001")
 
 
 def test_step_from_the_wrong_time(running):
@@ -213,7 +208,7 @@ with FmuInstance({fmu!r}) as plant:
 
 
 def test_step_needing_too_many_rk4_steps_is_refused(fmus):
-    """20 s at h_int = 1 us is 2e7 RK4 steps (a minute of CPU): refused at once, with the numbers.
+    """20 s at h_int = 1 us is 2e7 RK4 steps (minutes of CPU): refused at once, with the numbers.
     In a child process with a timeout, so the unbounded loop it replaces shows as a failure."""
     import subprocess
     import sys
@@ -222,4 +217,4 @@ def test_step_needing_too_many_rk4_steps_is_refused(fmus):
     proc = subprocess.run([sys.executable, "-c", STEP_TOO_LONG.format(paths=paths, fmu=str(fmus["plant"]))],
                           capture_output=True, text=True, timeout=30)
     assert proc.stdout.startswith("3 fmi2DoStep: communicationStepSize = 20 needs 20000000 RK4 steps"), proc.stdout
-    assert "h_int = 1e-06" in proc.stdout and "more than the 10000000 one call may take" in proc.stdout
+    assert "h_int = 1e-06" in proc.stdout and "more than the 100000 one call may take" in proc.stdout

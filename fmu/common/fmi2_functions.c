@@ -122,6 +122,7 @@ static void set_start_values(ModelInstance *inst)
     if (model_info.n_internal) memset(inst->internal, 0, model_info.n_internal * sizeof(double));
     inst->start_time = 0;
     inst->time = 0;
+    inst->last_step = INFINITY;
     values_changed(inst);
     inst->terminated_by_model = 0;
     inst->state = STATE_INSTANTIATED;
@@ -509,12 +510,13 @@ static int is_derivative(fmi2ValueReference vr)
 }
 
 /* 1 if every value reference is a Real variable that may be a known (an input; in Model
-   Exchange also a state) or, with unknown set, an unknown (an output; in Model Exchange also a
-   derivative); else logs which is not. */
+   Exchange also a state; in initialization mode also a parameter, as InitialUnknowns depend on
+   them) or, with unknown set, an unknown (an output; in Model Exchange also a derivative); else
+   logs which is not. */
 static int all_may_be(ModelInstance *inst, const char *fn, const char *argument,
                       const fmi2ValueReference vr[], size_t n, int unknown)
 {
-    int me = inst->type == fmi2ModelExchange;
+    int me = inst->type == fmi2ModelExchange, init = inst->state == STATE_INITIALIZATION;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= model_info.n_real) {
             log_error(inst, "%s: %s[%llu] = %u is not a Real variable", fn, argument,
@@ -523,12 +525,14 @@ static int all_may_be(ModelInstance *inst, const char *fn, const char *argument,
         }
         Causality causality = model_info.reals[vr[i]].causality;
         int ok = unknown ? causality == CAUSALITY_OUTPUT || (me && is_derivative(vr[i]))
-                         : causality == CAUSALITY_INPUT || (me && is_state(vr[i]));
+                         : causality == CAUSALITY_INPUT || (me && is_state(vr[i])) ||
+                               (init && causality == CAUSALITY_PARAMETER);
         if (!ok) {
             log_error(inst, "%s: %s[%llu] = %u (%s) is not %s", fn, argument,
                       (unsigned long long)i, vr[i], model_info.reals[vr[i]].name,
                       unknown ? (me ? "an output or a state derivative" : "an output")
-                              : (me ? "an input or a state" : "an input"));
+                              : (me ? "an input or a state (or in initialization mode a parameter)"
+                                    : "an input (or in initialization mode a parameter)"));
             return 0;
         }
     }
@@ -623,13 +627,28 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         log_error(inst, "fmi2DoStep: communicationStepSize = %g must be positive", h);
         return finish(inst, fmi2Error);
     }
-    if (!isfinite(t) || fabs(t - inst->time) > time_tolerance(inst->time)) {
+    /* Within round-off, never within a fraction of this step or the last: the point the last
+       step started from is refused at any time. */
+    if (!isfinite(t) || fabs(t - inst->time) > time_tolerance(inst->time, fmin(h, inst->last_step))) {
         log_error(inst, "fmi2DoStep: currentCommunicationPoint = %.17g is not the FMU's time "
                         "%.17g", t, inst->time);
         return finish(inst, fmi2Error);
     }
+    if (too_short_at(t + h, h)) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g is too short to be resolved at "
+                        "t = %.17g (a double there is %g s apart); use longer steps or a "
+                        "start time nearer 0", h, t, nextafter(fabs(t), INFINITY) - fabs(t));
+        return finish(inst, fmi2Error);
+    }
+    /* The master's clock is the reference (the FMU's differs by round-off only): a time the
+       FMU summed itself would drift off the master's at large times. */
+    if (t != inst->time) {
+        inst->time = t;
+        inst->outputs_dirty = 1;
+    }
     fmi2Status status = model_info.do_step(inst, h);
     if (status == fmi2Discard) inst->state = STATE_STEP_FAILED;
+    if (status <= fmi2Warning) inst->last_step = h;
     values_changed(inst);
     return finish(inst, status);
 }
@@ -675,8 +694,19 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
 
 /* ---- Model Exchange (FMI 2.0, chapter 3) --------------------------------------------- */
 
-/* The model has no discrete states and no time events: an event only stops the integrator
-   where the right-hand side switches (the event indicators), and there is nothing to update. */
+/* The model has no time events: an event stops the integrator where the right-hand side
+   switches (the event indicators), and fmi2NewDiscreteStates takes the branch of the state
+   reached (ModelInfo.update_discrete), held until the next event. */
+
+static fmi2Status update_discrete(ModelInstance *inst)
+{
+    if (!model_info.update_discrete) return fmi2OK;
+    fmi2Status status = refresh_outputs(inst);
+    if (status > fmi2Warning) return status;
+    fmi2Status updated = model_info.update_discrete(inst);
+    values_changed(inst);   /* the derivatives may take another branch */
+    return updated > status ? updated : status;
+}
 
 /* nx must be the model's count: the arrays are that long. */
 static int count_matches(ModelInstance *inst, const char *fn, const char *what, size_t n,
@@ -699,20 +729,24 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *fmi2eventInfo)
 {
     BEGIN_OF("fmi2NewDiscreteStates", STATE_EVENT_MODE, fmi2ModelExchange);
     ASSERT_NOT_NULL(fmi2eventInfo);
+    fmi2Status status = update_discrete(inst);
+    if (status > fmi2Warning) return finish(inst, status);
     fmi2eventInfo->newDiscreteStatesNeeded = fmi2False;
     fmi2eventInfo->terminateSimulation = fmi2False;
     fmi2eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     fmi2eventInfo->valuesOfContinuousStatesChanged = fmi2False;
     fmi2eventInfo->nextEventTimeDefined = fmi2False;
     fmi2eventInfo->nextEventTime = 0;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
 {
     BEGIN_OF("fmi2EnterContinuousTimeMode", STATE_EVENT_MODE, fmi2ModelExchange);
+    fmi2Status status = update_discrete(inst);   /* for an importer that skipped the iteration */
+    if (status > fmi2Warning) return finish(inst, status);
     inst->state = STATE_CONTINUOUS_TIME;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,

@@ -8,8 +8,10 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 #include "fmi2Functions.h"
-#include "time_grid.h"   /* TIME_TOLERANCE, written by the build from cosim/time_grid.py */
+#include "time_grid.h"   /* TIME_TOLERANCE, STEP_FRACTION, ROUND_OFF_ULPS: written by the build
+                            from cosim/time_grid.py */
 
 /* FMI 2.0 (2.1.1): with FMI2_FUNCTION_PREFIX defined, every fmi2 function takes the prefix, so
  * the sources of several FMUs link into one program. (fmpy's fmi2Functions.h ignores the
@@ -28,7 +30,6 @@
 #define log_event FMU_SHARED(log_event)
 #define check_finite FMU_SHARED(check_finite)
 #define real_out_of_range FMU_SHARED(real_out_of_range)
-#define whole_steps FMU_SHARED(whole_steps)
 #define log_categories_set FMU_SHARED(log_categories_set)
 #define fmu_state_size FMU_SHARED(fmu_state_size)
 #define fmu_state_get FMU_SHARED(fmu_state_get)
@@ -111,11 +112,20 @@ typedef struct {
     fmi2ValueReference states_vr;
     const fmi2ValueReference *derivative_vr;
     size_t n_event_indicators;
+    /* Optional (NULL): 1, with the reason in why, if a saved state's internal values cannot be
+       this model's at the state's start time and time (e.g. a counter far from the time),
+       checked once each value is finite and each variable within its limits. reals and
+       internal point into the state's bytes: read them with stored_double. */
+    int (*invalid_internal)(const unsigned char *reals, const unsigned char *internal,
+                            double start_time, double time, char *why, size_t size);
     /* Write the derivative variables for the current time, states and inputs (called lazily,
        before a get that needs them); fmi2Discard where they are not finite. */
     fmi2Status (*derivatives)(ModelInstance *inst);
     /* z[0 .. n_event_indicators - 1] at the current time, states and inputs. */
     fmi2Status (*event_indicators)(ModelInstance *inst, double z[]);
+    /* Optional (NULL: none): update the discrete states held between events from the current
+       values, at fmi2NewDiscreteStates and on entering continuous-time mode. */
+    fmi2Status (*update_discrete)(ModelInstance *inst);
 } ModelInfo;
 
 enum {
@@ -163,6 +173,7 @@ struct ModelInstance {
     InstanceState state;
     double start_time;
     double time;
+    double last_step;    /* the last accepted communication step; INFINITY before one */
     double *r;           /* real variables, by value reference */
     int *b;              /* boolean variables, by value reference */
     double *internal;    /* model state that is not a variable */
@@ -197,14 +208,29 @@ int real_out_of_range(const RealVariable *var, double v, char *why, size_t size)
 int check_finite(ModelInstance *inst, const char *function, const double *values,
                  size_t n, size_t first_vr);
 
-/* Half-width of "the same instant as t": relative, absolute below 1 s. */
-static inline double time_tolerance(double t)
+/* The i-th double of a saved state's bytes, which need not be aligned. */
+static inline double stored_double(const unsigned char *bytes, size_t i)
 {
-    return TIME_TOLERANCE * fmax(1.0, fabs(t));
+    double v;
+    memcpy(&v, bytes + i * sizeof v, sizeof v);
+    return v;
 }
 
-/* The number of whole steps of size h_unit in h, or 0 (and log) if h is not a multiple. */
-long whole_steps(ModelInstance *inst, const char *function, const char *what, double h,
-                 const char *unit_name, double h_unit);
+/* Half-width of "the same instant as t" where instants are `spacing` apart (a step, a sampling
+   period; INFINITY: no spacing known): the round-off of sums of steps, relative to t (absolute
+   below 1 s), and never more than a fraction of the spacing, so that at any time a step or a
+   sample period apart is never the same instant. */
+static inline double time_tolerance(double t, double spacing)
+{
+    return fmin(TIME_TOLERANCE * fmax(1.0, fabs(t)), STEP_FRACTION * spacing);
+}
+
+/* 1 if instants `spacing` apart cannot be told apart near t: the tolerance would not cover the
+   round-off of forming t (a few units in its last place), e.g. a 1e-5-s step at t = 1.7e9 s. */
+static inline int too_short_at(double t, double spacing)
+{
+    double ulp = nextafter(fabs(t), INFINITY) - fabs(t);
+    return time_tolerance(t, spacing) < ROUND_OFF_ULPS * ulp;
+}
 
 #endif

@@ -1,4 +1,4 @@
-/* Instance helpers shared by every FMU: logging, value checks, step counting. */
+/* Instance helpers shared by every FMU: logging, value checks. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -39,6 +39,15 @@ static const struct {
     {.name = "logEvents", .bits = LOG_EVENTS},
     {.name = "logStatusError", .bits = LOG_STATUS_ERROR},
     {.name = "logAll", .bits = LOG_ALL_CATEGORIES},
+    /* FMI 2.0's other standard categories (2.2.4): an importer may switch them for any FMU;
+       this one logs nothing under them, so they switch nothing. */
+    {.name = "logStatusWarning", .bits = 0},
+    {.name = "logStatusDiscard", .bits = 0},
+    {.name = "logStatusFatal", .bits = 0},
+    {.name = "logStatusPending", .bits = 0},
+    {.name = "logSingularLinearSystems", .bits = 0},
+    {.name = "logNonlinearSystems", .bits = 0},
+    {.name = "logDynamicStateSelection", .bits = 0},
 };
 
 fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2String names[])
@@ -49,7 +58,7 @@ fmi2Status log_categories_set(ModelInstance *inst, int on, size_t n, const fmi2S
         while (k < count && !(names[i] && strcmp(names[i], log_category_names[k].name) == 0)) k++;
         if (k == count) {
             log_error(inst, "fmi2SetDebugLogging: categories[%llu] = '%s' is not a log category "
-                            "(logEvents, logStatusError, logAll)",
+                            "(logEvents, logStatusError, logAll, or one of FMI 2.0's standard names)",
                       (unsigned long long)i, names[i] ? names[i] : "(null)");
             return fmi2Error;
         }
@@ -82,18 +91,4 @@ int check_finite(ModelInstance *inst, const char *function, const double *values
         }
     }
     return 1;
-}
-
-long whole_steps(ModelInstance *inst, const char *function, const char *what, double h,
-                 const char *unit_name, double h_unit)
-{
-    double ratio = h / h_unit;
-    double n = floor(ratio + 0.5);
-    /* A step that is a multiple up to round-off (relative) is accepted. */
-    if (n < 1 || fabs(ratio - n) > TIME_TOLERANCE * n || n > 1e12) {
-        log_error(inst, "%s: %s = %.17g is not a whole multiple of %s = %.17g", function, what, h,
-                  unit_name, h_unit);
-        return 0;
-    }
-    return (long)n;
 }
