@@ -192,7 +192,7 @@ def _check_room(out, s, runs):
     s.stop_time / Ts + 1 rows (an upper bound: the paper's mission writes 11 bytes a value)."""
     from .columns import COLUMNS
     from .results import check_free_space
-    rows = math.floor(s.stop_time / s.Ts + 1e-9) + 1
+    rows = round(s.stop_time / s.Ts) + 1
     check_free_space(out, runs * rows * len(COLUMNS) * SERIES_BYTES_PER_VALUE,
                      f"--out {out}: {runs} time series of {rows:,} rows")
 

@@ -85,10 +85,13 @@ def check_writable(folder):
 def check_free_space(path, need, what):
     """OutputError unless the file system that holds `path` (or would: its nearest existing
     parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
-    probe = Path(path).resolve()
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    free = shutil.disk_usage(probe).free
+    try:
+        probe = Path(path).resolve()
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        free = shutil.disk_usage(probe).free
+    except OSError:
+        return      # a path that cannot even be looked at: the writability check names it
     if need > free:
         raise OutputError(f"{what}: needs about {_gigabytes(need)} GB, the file system of {probe} has "
                           f"{_gigabytes(free)} GB free; nothing was flown")

@@ -29,16 +29,15 @@ def _site_folders():
     return [f for f in dict.fromkeys(folders) if Path(f).is_dir() and f in sys.path]
 
 
-def _venv_seeing_these_packages(venv):
-    """A fresh virtual environment that imports numpy, CasADi, fmpy, ... from wherever this
-    interpreter does. --system-site-packages would give the base interpreter's packages, not
-    those of the virtual environment the tests may run in. The folders go on sys.path as plain
-    lines of a .pth file, so their own .pth files (an editable install of this project among
-    them) are not run: cosim can only come from the wheel."""
-    _run([sys.executable, "-m", "venv", venv])
+def _see_these_packages(venv):
+    """Let a virtual environment import numpy, CasADi, fmpy, ... from wherever this interpreter
+    does. --system-site-packages would give the base interpreter's packages, not those of the
+    virtual environment the tests may run in. The folders go on sys.path after the venv's own,
+    as plain lines of a .pth file, so their own .pth files (an editable install of this project
+    among them) are not run: cosim can only come from the wheel. Written after the wheel is
+    installed, so pip does not find this project installed there already."""
     purelib = _run([venv / "bin" / "python", "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"]).strip()
     (Path(purelib) / "outer-environment.pth").write_text("".join(f"{f}\n" for f in _site_folders()))
-    return venv
 
 
 def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
@@ -51,8 +50,10 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", tmp_path / "dist", src])
     wheel, = (tmp_path / "dist").glob("uam_cosim-*.whl")
 
-    venv = _venv_seeing_these_packages(tmp_path / "venv")
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", venv])
     _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel])
+    _see_these_packages(venv)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "UAM_COSIM_BUILD_DIR")}
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
     elsewhere = tmp_path / "elsewhere"

@@ -186,7 +186,8 @@ def _same_machine(client):
 def _run_local(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
     payloads = fmu_payloads(fmus, remote=False)
     context = multiprocessing.get_context("spawn")   # a clean interpreter: no state of ours copied
-    with ProcessPoolExecutor(max_workers=workers or cores(), mp_context=context) as pool:
+    with ProcessPoolExecutor(max_workers=workers or cores(), mp_context=context,
+                             initializer=worker.leave_interrupt_to_the_driver) as pool:
         futures = {pool.submit(worker.fly, s.scenario, c, {n: payloads[n] for n in ("plant", c)}, keep_series):
                    (s, c) for s, c in tasks}
         try:

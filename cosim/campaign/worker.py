@@ -58,12 +58,16 @@ def _alive(pid):
     return True
 
 
-def dask_setup(worker):
-    """Dask's preload hook, run as a worker of the campaign's own cluster starts: Ctrl-C reaches
-    every process of the terminal's group, and a worker leaves it to the driver, which stops
-    the campaign, keeps its runs and closes the cluster with one line (exit 130), instead of
-    each worker printing its KeyboardInterrupt traceback."""
+def leave_interrupt_to_the_driver():
+    """Ctrl-C reaches every process of the terminal's group; a worker leaves it to the driver,
+    which stops the campaign, keeps its runs and closes the workers with one line (exit 130),
+    instead of each worker printing its KeyboardInterrupt traceback."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def dask_setup(worker):
+    """Dask's preload hook, run as a worker of the campaign's own cluster starts."""
+    leave_interrupt_to_the_driver()
 
 
 def fmu_file(digest, payload):
