@@ -52,9 +52,10 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", venv])
-    _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel])
-    _see_these_packages(venv)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "UAM_COSIM_BUILD_DIR")}
+    # from tmp_path: in the checkout, pip would take its editable install's egg-info for this wheel
+    _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel], cwd=tmp_path, env=env)
+    _see_these_packages(venv)
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
