@@ -115,6 +115,62 @@ def test_samples_depend_on_the_seed_and_nothing_else(tmp_path):
     assert more[:4] == a          # sample i does not depend on how many samples there are
 
 
+def design(design, factors, runs=None):
+    table = {"name": "d", "scenario": "paper", "stop_time": 1.0, "design": design, "factor": factors}
+    return definition.parse(table if runs is None else {**table, "runs": runs})
+
+
+CHOICE = {"target": "plant.m_q", "values": [2.0, 2.2, 2.4]}
+
+
+def test_a_choice_draws_each_value_equally_often():
+    """A choice of 3 maps u in [0, 1) to 3 equal bins: a Latin hypercube of 300 samples puts
+    exactly 100 in each; 600 random draws put each count within 5 standard deviations of 200
+    (sd = sqrt(600 / 3 * 2 / 3) = 11.5), so the last value is drawn as often as the first."""
+    lhs = [v["plant.m_q"] for v in sampling.factor_values(design("lhs", [CHOICE], runs=300))]
+    assert {x: lhs.count(x) for x in CHOICE["values"]} == {2.0: 100, 2.2: 100, 2.4: 100}
+    drawn = [v["plant.m_q"] for v in sampling.factor_values(design("random", [CHOICE], runs=600))]
+    assert sorted(set(drawn)) == CHOICE["values"]
+    assert all(abs(drawn.count(x) - 200) < 5 * 11.5 for x in CHOICE["values"])
+
+
+def test_grid_levels_are_even_on_a_uniform_range_and_geometric_on_a_loguniform_one():
+    """Levels by hand: a uniform range's are equally spaced, a log-uniform one's are in a
+    constant ratio (here 2); the grid flies every combination, the first factor slowest."""
+    c = design("grid", [{"target": "plant.m_q", "distribution": "uniform", "low": 2.0, "high": 2.4, "levels": 3},
+                        {"target": "controller.model.I_l", "distribution": "loguniform", "low": 0.0005,
+                         "high": 0.002, "levels": 3}])
+    values = sampling.factor_values(c)
+    assert c.runs == len(values) == 9
+    m_q = [2.0, 2.2, 2.4]
+    I_l = [0.0005, 0.001, 0.002]
+    expected = [(a, b) for a in m_q for b in I_l]
+    got = [(v["plant.m_q"], v["controller.model.I_l"]) for v in values]
+    # 1e-12 relative: linspace and geomspace round their last bits differently than this
+    assert got == [pytest.approx(e, rel=1e-12) for e in expected]
+    oat = design("oat", c.table["factor"])
+    levels = [(f.target, lv) for f, lv in sampling.oat_layout(oat)[1:]]
+    assert [lv for t, lv in levels if t == "controller.model.I_l"] == [pytest.approx(x, rel=1e-12) for x in I_l]
+    assert [lv for t, lv in levels if t == "plant.m_q"] == [pytest.approx(x, rel=1e-12) for x in m_q]
+
+
+def test_a_scale_factor_multiplies_each_element_of_a_vector_target():
+    """scale = true on plant.m_l (the three link masses): each sample's masses are the base's
+    times the factor's value, element by element; the sibling without scale sets them all."""
+    from cosim.run import plant_start_values
+    base = design("random", [], runs=1).base["plant"]["m_l"]
+    scaled = design("random", [{"target": "plant.m_l", "distribution": "uniform", "low": 0.8, "high": 1.2,
+                                "scale": True}], runs=5)
+    for s in sampling.samples(scaled):
+        k = s.values["plant.m_l"]
+        assert 0.8 <= k <= 1.2
+        assert plant_start_values(s.scenario)["m_l"] == pytest.approx([k * m for m in base], rel=1e-15)
+    set_to = design("random", [{"target": "plant.m_l", "distribution": "uniform", "low": 0.05, "high": 0.08}],
+                    runs=3)
+    for s in sampling.samples(set_to):
+        assert plant_start_values(s.scenario)["m_l"] == [s.values["plant.m_l"]] * 3
+
+
 def test_model_mismatch_reaches_the_controllers_only(tmp_path):
     from cosim.run import controller_start_values, plant_start_values
     c = definition.load(campaign_file(tmp_path))

@@ -8,7 +8,7 @@ import pytest
 
 from campaign_files import ALL_RUNS, LOCAL, run_cli, runs_in, series_in, started, tiny
 from cosim import scenario
-from cosim.campaign import runner
+from cosim.campaign import definition, runner
 from cosim.campaign.store import RUN_FILE
 
 
@@ -22,6 +22,23 @@ def test_resume_refuses_a_folder_whose_base_scenario_changed(tmp_path, fmus, cap
     assert code == 2, err
     assert "another campaign" in err and "base scenario" in err
     assert not (folder / RUN_FILE).exists()
+
+
+def test_resume_refuses_a_folder_flown_with_other_fmus(tmp_path):
+    """The same campaign file and base scenario, but an FMU built from other inputs (its digest,
+    as a rebuild from changed sources gives): the resume is refused; with the same FMUs it is
+    accepted. Nothing is flown for either."""
+    from cosim.campaign.store import write_manifest
+    from cosim.results import OutputError
+    c = definition.load(tiny(tmp_path))
+    digests = {"plant": "a" * 64, "hinf": "b" * 64, "winf": "c" * 64}
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    write_manifest(folder, c, digests, keep_series=False)
+    assert runner.check_resume(folder, c, dict(digests))["fingerprint"]
+    for name in digests:
+        with pytest.raises(OutputError, match=r"another campaign .*the base scenario or the FMUs differ"):
+            runner.check_resume(folder, c, {**digests, name: "d" * 64})
 
 
 def test_resume_of_a_folder_started_with_keep_series_keeps_them_without_the_flag(tmp_path, fmus, capsys):

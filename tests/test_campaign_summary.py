@@ -154,6 +154,38 @@ def test_the_bootstrap_intervals_are_95_percent_intervals():
     assert rhi == pytest.approx(ref.high, abs=0.03 * width)
 
 
+def test_the_bootstrap_resamples_every_pair_the_last_one_too():
+    """Five pairs, W-infinity better in the last only: the fraction is 0.2, and a resample
+    holds that pair with probability 1 - 0.8**5 = 0.67, so the upper end of a 95 % interval
+    is well above 0 (scipy's percentile bootstrap gives 0.6); one that never drew the last
+    pair would give [0, 0]. The median ratio's interval reaches that pair's ratio too."""
+    h = [1.0, 1.0, 1.0, 1.0, 8.0]
+    w = [2.0, 2.0, 2.0, 2.0, 1.0]
+    rows = [row(i, "hinf", h[i]) for i in range(5)] + [row(i, "winf", w[i]) for i in range(5)]
+    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["IADU"]
+    assert p["winf_better"] == 0.2
+    ref = stats.bootstrap((np.array(w) < np.array(h),), np.mean, n_resamples=10000, method="percentile",
+                          vectorized=True, rng=np.random.default_rng(0)).confidence_interval
+    lo, hi = p["winf_better_ci95"]
+    assert lo == 0.0 and ref.low == 0.0
+    assert hi == pytest.approx(ref.high, abs=0.2 + 1e-12)   # one pair in five: the interval's steps are 0.2
+    assert hi >= 0.4
+    # a resample with three or more copies of the last pair (probability 0.058 > 0.025) has
+    # the median ratio 8 / 1: the upper end; without the last pair every ratio is 0.5
+    assert p["ratio_ci95"] == [0.5, 8.0]
+
+
+def test_a_tie_is_not_counted_as_winf_better():
+    """Both laws with the same index (0 of both, or the same value): neither is better, as
+    the paper counts a row its way only where H/W exceeds 1."""
+    h = [1.0, 3.0, 0.0, 2.0]
+    w = [1.0, 1.0, 0.0, 4.0]
+    rows = [row(i, "hinf", h[i]) for i in range(4)] + [row(i, "winf", w[i]) for i in range(4)]
+    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["ISE_x"]
+    assert p["pairs"] == 4
+    assert p["winf_better"] == 0.25          # sample 1 only; 0 and 2 are ties, 3 is H-infinity's
+
+
 # --- sensitivity: Spearman with ties, against scipy ------------------------------------------------
 
 def grid_campaign(design="grid"):
