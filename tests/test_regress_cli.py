@@ -116,6 +116,23 @@ def test_without_controller_the_reference_s_controller_flies(reference, tmp_path
     assert next(tmp_path.iterdir()).name.startswith("paper-hinf-regress")
 
 
+def test_a_run_whose_signal_turns_nan_leaves_its_tube():
+    """The sibling of a NaN in the reference (refused when read): a NaN in the run, where the
+    reference holds a number, is outside the tube at that time (worst inf), and the other
+    signal still passes. A run that ends early is NaN there too and fails the same way."""
+    from cosim.regression import MISSION_TUBE, compare
+    t = np.linspace(0.0, 1.0, 11)
+    ref = np.column_stack([np.sin(t), np.cos(t)])
+    run = ref.copy()
+    run[7, 1] = np.nan
+    c = compare(t, run, t, ref, ["a", "b"], [MISSION_TUBE] * 2)
+    assert not c.passed and c.covers
+    assert [s.name for s in c.failed] == ["b"]
+    b = c.failed[0]
+    assert b.outside == 1 and b.worst == np.inf and b.time == pytest.approx(0.7)
+    assert compare(t, ref, t, ref, ["a", "b"], [MISSION_TUBE] * 2).passed
+
+
 def test_update_replaces_the_reference_atomically(reference, tmp_path, capsys, monkeypatch):
     """A write that fails half-way leaves the earlier reference whole and no temporary file."""
     ref = tmp_path / reference.name
@@ -176,6 +193,7 @@ def _shift_times(by):
     (_set_cell(5, "time", "nan"), "data row 6, column time: nan"),
     (lambda rows, names: rows[:1], "1 sample; a reference needs at least two"),
     (_shift_times(-5.0), "starts at -5 s; a flight starts at 0 s"),
+    (lambda rows, names: rows[:10] + rows[9:], "the times do not increase"),    # a row twice
 ])
 def test_a_damaged_reference_is_bad_input_even_where_the_run_would_fail(reference, tmp_path, capsys, edit,
                                                                         message):
