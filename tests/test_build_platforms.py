@@ -83,7 +83,7 @@ def test_a_broken_cross_compiler_leaves_its_platform_out_with_its_error(tmp_path
 def test_another_compiler_version_or_flags_make_the_fmu_out_of_date(tmp_path, monkeypatch):
     """The digest holds each compiler's version and the flags: a gcc that says another version
     (an upgrade, in the same process too), the project's own flags or a platform's flags
-    changed, and the FMU is rebuilt; unchanged, it is up to date."""
+    changed (compile or link flags), and the FMU is rebuilt; unchanged, it is up to date."""
     import dataclasses
     monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(tmp_path / "home"))
     out = tmp_path / "out"
@@ -101,6 +101,12 @@ def test_another_compiler_version_or_flags_make_the_fmu_out_of_date(tmp_path, mo
     monkeypatch.setattr(builder, "PLATFORMS", (host, *builder.PLATFORMS[1:]))
     monkeypatch.setattr(builder, "HOST", host)
     assert build_fmu_mission(out).rebuilt, "other platform flags: out of date"
+    assert not build_fmu_mission(out).rebuilt
+    # the sibling: the platform's link flags (-Wl,-O1 changes nothing but the flags themselves)
+    linked = dataclasses.replace(host, link_flags=host.link_flags + ("-Wl,-O1",))
+    monkeypatch.setattr(builder, "PLATFORMS", (linked, *builder.PLATFORMS[1:]))
+    monkeypatch.setattr(builder, "HOST", linked)
+    assert build_fmu_mission(out).rebuilt, "other link flags: out of date"
     assert not build_fmu_mission(out).rebuilt
 
 
