@@ -5,6 +5,7 @@ And Ctrl-C, which reaches the driver and every worker; results that cannot fit o
 from contextlib import contextmanager
 import errno
 import os
+from pathlib import Path
 import shutil
 import signal
 import socket
@@ -286,3 +287,22 @@ def test_a_disk_full_before_the_first_run_keeps_no_folder_and_says_so(tmp_path, 
     assert "No space left on device" in err and "no run was kept, nor the folder" in err
     assert "runs.parquet" not in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_summary_that_cannot_be_written_after_the_runs_exits_4_and_keeps_them(tmp_path, fmus, capsys,
+                                                                               monkeypatch):
+    """The sibling of a disk full before the first run: every run is flown and in runs.parquet,
+    then summary.json cannot be written (disk full): exit 4 naming it, the runs kept."""
+    real = results.write_json
+
+    def full_at_summary(path, obj):
+        if Path(path).name == "summary.json":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real(path, obj)
+    monkeypatch.setattr(results, "write_json", full_at_summary)
+    out = tmp_path / "out"
+    code, err = run_cli(["campaign", str(tiny(tmp_path)), "--out", str(out), *LOCAL], capsys)
+    assert code == 4, err
+    assert "No space left on device" in err and "summary" in err
+    (folder,) = out.iterdir()
+    assert len(pq.read_table(folder / RUN_FILE)) == 4

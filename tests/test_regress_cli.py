@@ -133,6 +133,21 @@ def test_a_run_whose_signal_turns_nan_leaves_its_tube():
     assert compare(t, ref, t, ref, ["a", "b"], [MISSION_TUBE] * 2).passed
 
 
+def test_update_of_a_run_that_diverges_writes_nothing_and_exits_1(tmp_path, capsys):
+    """--update makes a reference from a complete run only: a push of -1e6 N from 0.1 s (it
+    overflows float32 on the link, tests/test_divergence.py) diverges, no reference is
+    written, and the exit code is the divergence's (1), not a regression's (5)."""
+    from cosim.cli import EXIT_DIVERGED
+    path = tmp_path / "pushed.toml"
+    path.write_text(PAPER.read_text().replace("start = 40.0\nend = 60.0\nz = 3.0", "start = 0.1\nend = 60.0\nz = -1e6"))
+    assert "z = -1e6" in path.read_text()
+    ref = tmp_path / "pushed.csv"
+    code, out, err = run_cli(["regress", str(path), "--reference", str(ref), "--update", "--stop-time", "0.5",
+                              "--out", str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_DIVERGED, out + err
+    assert "no reference written: the run diverged" in out and not ref.exists()
+
+
 def test_update_replaces_the_reference_atomically(reference, tmp_path, capsys, monkeypatch):
     """A write that fails half-way leaves the earlier reference whole and no temporary file."""
     ref = tmp_path / reference.name
