@@ -15,6 +15,8 @@ from fmu_errors import ERROR, expect_refusal, raw
 FMUS = ["plant", "hinf", "winf", "mission"]
 HEADER_BYTES = 120            # fmu_state.c's StateHeader
 OFFSET_N_INTERNAL, OFFSET_TIME = 80, 112
+# the header's two flags (int32): outputs_dirty, terminated_by_model
+OFFSET_FLAGS = {"outputs_dirty": 92, "terminated_by_model": 96}
 VOIDP = ctypes.c_void_p
 
 
@@ -226,6 +228,22 @@ def test_non_finite_time_is_refused(fmus):
         struct.pack_into("<d", data, OFFSET_TIME, math.nan)
         expect_refusal(inst, lambda: inst._call("deSerializeFMUstate", bytes(data)), "fmi2DeSerializeFMUstate",
                        "time that is not finite")
+
+
+@pytest.mark.parametrize("flag", sorted(OFFSET_FLAGS))
+@pytest.mark.parametrize("name", ["plant", "hinf"])
+def test_a_header_flag_other_than_0_or_1_is_refused(fmus, name, flag):
+    """Each of the header's two flags, set to 2 (and to -1), is refused; 0 and 1 as saved pass."""
+    with FmuInstance(fmus[name]) as inst:
+        inst.initialize()
+        data = serialized(inst)
+        assert struct.unpack_from("<i", data, OFFSET_FLAGS[flag])[0] in (0, 1)
+        for value in (2, -1):
+            bad = bytearray(data)
+            struct.pack_into("<i", bad, OFFSET_FLAGS[flag], value)
+            expect_refusal(inst, lambda: inst._call("deSerializeFMUstate", bytes(bad)), "fmi2DeSerializeFMUstate",
+                           "holding a flag that is neither 0 nor 1")
+            inst.slave.reset()      # the refusal put the instance in error
 
 
 def test_valid_state_still_round_trips(fmus):
