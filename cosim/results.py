@@ -86,12 +86,21 @@ def check_free_space(path, need, what):
     """OutputError unless the file system that holds `path` (or would: its nearest existing
     parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
     probe = Path(path).resolve()
-    while not probe.exists() and probe != probe.parent:
+    while not _exists(probe) and probe != probe.parent:
         probe = probe.parent
     free = shutil.disk_usage(probe).free
     if need > free:
         raise OutputError(f"{what}: needs about {_gigabytes(need)} GB, the file system of {probe} has "
                           f"{_gigabytes(free)} GB free; nothing was flown")
+
+
+def _exists(path):
+    """path.exists(), False for a path that cannot be looked at (a name longer than the file
+    system allows): the folder that would hold it is measured, and making it reports why."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
 
 
 def _gigabytes(n):
