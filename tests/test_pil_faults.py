@@ -73,6 +73,41 @@ def test_the_board_rejects_bad_checksum_and_length_and_counts_them_in_its_replie
     assert report["frames_rejected"] == 3
 
 
+def test_a_new_start_resets_both_frame_counts(started_board):
+    """The board counts every good frame it receives (the reference, each state, the status
+    request itself) and every rejected one, from its last START: a second flight on the same
+    board reports its own frames only, good and rejected alike."""
+    board, x = started_board
+    for k in range(3):
+        board.send(_state(k, x))
+        board.command(k)
+    board.send(_state(3, x)[:-3] + bytes([0x7E]))     # one rejected frame
+    board.command(3)
+    first = board.report()
+    assert (first["frames_good"], first["frames_rejected"]) == (1 + 3 + 1, 1)
+    board.restart()
+    for k in range(2):
+        board.send(_state(k, x))
+        board.command(k)
+    second = board.report()
+    assert (second["frames_good"], second["frames_rejected"]) == (1 + 2 + 1, 0)
+
+
+def test_a_reference_whose_start_sample_is_not_whole_is_refused(started_board):
+    """REFERENCE [k0, dt0, ...]: k0 is a sample index, sent as a float32 integer; 1.5 or -1
+    is refused (as a state frame's k is), and a whole k0 is still accepted after."""
+    from cosim.pil import protocol as P
+    from cosim.pil.board import BoardError
+    board, x = started_board
+    coefficients = np.zeros(P.CHANNELS * P.ORDER)
+    for k0 in (1.5, -1.0):
+        with pytest.raises(BoardError, match="refused the reference .*unknown frame type or length"):
+            board.reference(k0, 0.0, coefficients)
+    board.reference(2, 0.0, coefficients)
+    board.send(_state(2, x))
+    assert board.command(2)[1][0] == 2
+
+
 def test_a_lost_closing_flag_costs_one_wait_not_the_run(started_board):
     board, x = started_board
     board.send(_state(0, x)[:-1])                  # the closing flag never arrives
