@@ -46,6 +46,23 @@ def test_waiting_times_first_good_frame_and_longest_run_without_one():
     assert (stats.frames, stats.rejected, stats.dropped) == (12, 10, 10)
 
 
+def test_a_fault_free_link_has_its_first_good_frame_at_once_in_either_direction():
+    """The sibling of the scripted drops, on the fault-free path (frames encoded and decoded
+    in one C call): the first frame each way is good, so the wait is 0, not one period."""
+    Ts = 0.004
+    link = SerialLink(LinkSettings())
+    assert not link.uplink.faulty and not link.downlink.faulty
+    link.begin(Ts, np.zeros(18), np.zeros(7))
+    for k in range(3):
+        link.uplink.send(np.full(18, float(k)))
+        link.downlink.send(np.full(7, float(k)))
+    for channel in (link.uplink, link.downlink):
+        stats = channel.stats
+        assert stats.first_good_time == 0.0 and stats.longest_without_good == 0.0
+        assert (stats.frames, stats.rejected) == (3, 0)
+        assert np.array_equal(channel.received, np.full(channel.n_values, 2.0))
+
+
 def test_the_link_is_lost_after_lost_after_seconds_without_a_good_frame_either_way():
     Ts = 0.01
     settings = LinkSettings(drop_rate=0.5, lost_after=0.05)
