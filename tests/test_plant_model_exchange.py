@@ -194,6 +194,71 @@ def test_the_event_indicator_stops_cvode_where_the_vehicle_meets_the_floor(fmus)
     assert r["q[6]"][-1] < 0 and r["q[6]"][-1] > -0.05                  # in the floor, held by it
 
 
+def test_p_ee_follows_the_states_the_importer_sets(fmus):
+    """In Model Exchange the state changes only when the importer sets it, and the output p_ee
+    must follow: after each fmi2SetContinuousStates it is the model's end-effector position of
+    the new q (cosim/model.py, evaluated here by CasADi apart from the FMU), tilted and yawed,
+    and equals what the co-simulation plant gives for the same start state."""
+    import casadi as ca
+    from cosim import model
+    from cosim.parameters import parameter_vector
+    q_sym = ca.SX.sym("q", 9)
+    p = parameter_vector()
+    tip = ca.Function("p_ee", [q_sym], [model.end_effector_position(q_sym, ca.DM(p))])
+    rng = np.random.default_rng(3)
+    with _me(fmus) as plant:
+        for _ in range(3):
+            x, _, _ = _point(rng, contact=False)
+            x[:3] += rng.normal(0, 0.4, 3)        # well away from zero attitude
+            plant.set_states(x)
+            expected = np.array(tip(x[:9])).ravel()
+            # 1e-12: the same expression, compiled C against CasADi's virtual machine
+            assert plant.get("p_ee") == pytest.approx(expected, abs=1e-12)
+            with FmuInstance(fmus["plant"]) as cs:
+                cs.initialize(q0=x[:9], qd0=x[9:])
+                assert cs.get("p_ee") == pytest.approx(expected, abs=1e-12)
+
+
+def test_a_restored_state_gives_its_own_derivatives(fmus):
+    """fmi2SetFMUstate brings back a state whose derivatives were never computed: they are
+    those of the restored state (as a fresh instance computes them), not the ones computed
+    last, at another state, before the restore."""
+    rng = np.random.default_rng(4)
+    a, gamma, delta = _point(rng, contact=False)
+    b, _, _ = _point(rng, contact=False)
+    with _me(fmus, joint_friction=FRICTION) as fresh:
+        fresh.set(Gamma=gamma, delta=delta)
+        fresh.set_states(a)
+        at_a = fresh.derivatives().copy()
+    with _me(fmus, joint_friction=FRICTION) as plant:
+        plant.set(Gamma=gamma, delta=delta)
+        plant.set_states(a)
+        saved = plant.slave.getFMUstate()          # before any derivative is computed at a
+        plant.set_states(b)
+        at_b = plant.derivatives().copy()
+        assert np.abs(at_b - at_a).max() > 0.1
+        plant.slave.setFMUstate(saved)
+        plant.slave.freeFMUstate(saved)
+        assert np.array_equal(plant.derivatives(), at_a)
+
+
+@pytest.mark.parametrize("ground", [True, False])
+def test_event_indicators_are_z_and_the_spring_dampers_push(fmus, ground):
+    """Both indicators against their formula (docs/interfaces.md#plant-model-exchange) at
+    states above and in the floor, falling and rising: z, and max(z, -k z - c z'), which
+    changes sign where the push of the spring-damper does; with the floor off both are 1."""
+    k, c = 5000.0, 200.0
+    rng = np.random.default_rng(6)
+    with _me(fmus, ground_contact=ground, k_ground=k, c_ground=c) as plant:
+        for z, zd in [(0.3, -1.0), (-4e-3, -0.5), (-4e-3, 0.5), (-2e-3, 0.2), (-1e-3, -0.2)]:
+            x, _, _ = _point(rng, contact=False)
+            x[5], x[9 + 5] = z, zd
+            plant.set_states(x)
+            expected = [z, max(z, -k * z - c * zd)] if ground else [1.0, 1.0]
+            # 1e-12: the products k z and c z' in another order
+            assert plant.event_indicators() == pytest.approx(expected, abs=1e-12), (z, zd)
+
+
 @pytest.mark.parametrize("law", ["hinf", "winf"])
 def test_closed_loop_from_fmu_derivatives_has_stability_eigenvalues(fmus, law):
     """The continuous-time closed loop at hover, d/dt [dx; int e] = [[A + B Kx, B Ki], [Ce, 0]]
