@@ -41,3 +41,39 @@ def test_a_stream_without_frames_is_no_answer_within_the_timeout():
     assert "did not answer a test frame" in str(out.get("error"))
     assert time.monotonic() - started < 1.0          # two timeouts of 0.2 s, and the resync flag between
     assert board.transport.written == [b"\x7e"] and board.resyncs == 1
+
+
+class Replies:
+    """A transport whose other end answers with the frames given, one per read."""
+
+    def __init__(self, frames):
+        self.frames, self.written = list(frames), []
+
+    def write(self, data):
+        self.written.append(bytes(data))
+
+    def read(self, timeout):
+        return self.frames.pop(0) if self.frames else b""
+
+    def close(self):
+        pass
+
+
+def _command(k):
+    from cosim.link import encode_frame
+    from cosim.pil import protocol as P
+    return encode_frame(P.COMMAND, [k, *range(1, 1 + P.N_GAMMA), 0, 100])
+
+
+def test_older_commands_are_read_past_and_a_later_one_is_a_failure():
+    """The command of sample k is the reply whose first value is k: the answers to earlier
+    samples (a frame split in two on the wire) are counted and read past; an answer for a later
+    sample means the board and the host disagree on the flight, a failed board (BoardError)."""
+    from cosim.pil.board import Board, BoardError
+    board = Board(Replies([_command(3), _command(4), _command(5)]), timeout=0.05)
+    _, values = board.command(5)
+    assert values[0] == 5 and list(values[1:8]) == [1, 2, 3, 4, 5, 6, 7] and board.stale_replies == 2
+    ahead = Board(Replies([_command(6)]), timeout=0.05)
+    with pytest.raises(BoardError, match="sample 5: the board answered for sample 6"):
+        ahead.command(5)
+    assert ahead.stale_replies == 0
