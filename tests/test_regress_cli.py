@@ -133,6 +133,41 @@ def test_a_run_whose_signal_turns_nan_leaves_its_tube():
     assert compare(t, ref, t, ref, ["a", "b"], [MISSION_TUBE] * 2).passed
 
 
+def test_the_tube_is_absolute_plus_range_plus_value_and_the_worst_ratio_is_to_it():
+    """Each term of the half-width by hand on a signal that goes negative: absolute, of_range
+    times max - min of the whole reference, of_value times |y_ref(t)|; each signal its own
+    tube. The worst ratio |y - y_ref| / width, its time and the samples outside follow."""
+    from cosim.regression import Tube, compare, widths
+    t = np.linspace(0.0, 1.0, 5)
+    ref = np.column_stack([[-2.0, -1.0, 0.0, 1.0, 3.0], [1.0, 1.0, 1.0, 1.0, 1.0]])
+    tubes = [Tube(absolute=0.1, of_range=0.01, of_value=0.02), Tube(absolute=0.5)]
+    expected = np.column_stack([0.1 + 0.01 * 5.0 + 0.02 * np.abs(ref[:, 0]), np.full(5, 0.5)])
+    assert widths(ref, tubes) == pytest.approx(expected, rel=1e-15)
+    run = ref.copy()
+    run[0, 0] += 0.5 * expected[0, 0]           # inside, half the tube
+    run[4, 0] -= 1.5 * expected[4, 0]           # outside, 1.5 tubes
+    run[2, 1] += 0.75                           # outside, 1.5 of its own tube
+    run[3, 1] -= 0.25                           # inside
+    c = compare(t, run, t, ref, ["a", "b"], tubes)
+    by = {s.name: s for s in c.signals}
+    assert by["a"].worst == pytest.approx(1.5) and by["a"].time == 1.0 and by["a"].outside == 1
+    assert by["b"].worst == pytest.approx(1.5) and by["b"].time == 0.5 and by["b"].outside == 1
+    assert not c.passed and c.covers
+
+
+def test_a_run_that_ends_before_the_reference_fails_though_inside_its_tube():
+    """The sibling of a run outside its tube: a run, exact where it exists, that stops one
+    sample before the reference ends does not cover it and fails; to the last sample, it passes."""
+    from cosim.regression import MISSION_TUBE, compare
+    t = np.linspace(0.0, 1.0, 11)
+    ref = np.column_stack([np.sin(t)])
+    short = compare(t[:-1], ref[:-1], t, ref, ["a"], [MISSION_TUBE])
+    assert not short.covers and not short.passed and short.run_end == pytest.approx(0.9)
+    assert short.signals[0].worst == np.inf and short.signals[0].time == 1.0
+    whole = compare(t, ref, t, ref, ["a"], [MISSION_TUBE])
+    assert whole.covers and whole.passed
+
+
 def test_update_of_a_run_that_diverges_writes_nothing_and_exits_1(tmp_path, capsys):
     """--update makes a reference from a complete run only: a push of -1e6 N from 0.1 s (it
     overflows float32 on the link, tests/test_divergence.py) diverges, no reference is
