@@ -8,7 +8,7 @@ import pytest
 
 from campaign_files import ALL_RUNS, LOCAL, run_cli, runs_in, series_in, started, tiny
 from cosim import scenario
-from cosim.campaign import definition, runner
+from cosim.campaign import definition, runner, sampling
 from cosim.campaign.store import RUN_FILE
 
 
@@ -83,6 +83,27 @@ def test_a_campaign_with_a_failed_run_exits_3_and_resume_flies_it(tmp_path, fmus
     code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
     assert code == 0, err
     assert runs_in(folder) == ALL_RUNS
+
+
+@pytest.mark.parametrize("engine_name", ["local", "dask"])
+def test_a_run_that_raises_in_its_worker_is_failed_not_lost_nor_a_row(tmp_path, fmus, engine_name):
+    """The engines' own failure path (the test above replaces it): a controller FMU that is
+    no FMU (a text file) makes the worker raise; on either engine the run is in the outcome's
+    failed runs with the error, not a row, and the other law's run of the sample is a row."""
+    from cosim.campaign.engine import run_tasks
+    from cosim.campaign.store import RunStore, schema
+    c = definition.load(tiny(tmp_path))
+    sample = sampling.samples(c)[0]
+    broken = tmp_path / "hinf.fmu"
+    broken.write_text("not an FMU\n")
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    store = RunStore(folder, schema(c))
+    outcome = run_tasks([(sample, "hinf"), (sample, "winf")], store, {**fmus, "hinf": broken},
+                        engine=engine_name, workers=1)
+    assert [(k, law) for k, law, _ in outcome.failed] == [(0, "hinf")]
+    assert "zip" in outcome.failed[0][2].lower(), outcome.failed[0][2]
+    assert outcome.done == 1 and [(r["sample"], r["controller"]) for r in store.rows] == [(0, "winf")]
 
 
 DIVERGING = """
