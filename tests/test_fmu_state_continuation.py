@@ -74,6 +74,52 @@ def test_the_plant_restored_from_its_serialized_state_continues_as_the_original(
         assert np.array_equal(copy.get("q"), expected)
 
 
+def drive_from(inst, t0, k0, k1, inputs):
+    """drive_controller's samples on a grid that starts at t0."""
+    out = []
+    for k in range(k0, k1):
+        q_r = inputs["q_r"].copy()
+        q_r[1] += 0.01 * k
+        inst.set(q=inputs["q"], q_r=q_r)
+        out.append(inst.get("Gamma").copy())
+        inst.do_step(t0 + k * TS, TS)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["hinf", "winf", "plant"])
+def test_a_state_restores_its_start_time_into_an_instance_started_elsewhere(fmus, name):
+    """The sibling of the tests above, whose copies start at the original's start time: a state
+    of a run that started at 1 s, restored into an instance set up at 0 s, continues as the
+    original, its sample instants (and the plant's step count) counted from 1 s."""
+    t0 = 1.0
+    inputs = hover_inputs()
+    if name == "plant":
+        setup = dict(q0=[0, 0, 0, 0.5, 2.7, 1.0, 0, 0, 0], ground_contact=False)
+        with FmuInstance(fmus["plant"]) as original:
+            original.initialize(start_time=t0, **setup)
+            original.set(Gamma=[2.0, 2.1, 2.0, 1.9, 0.01, 0.0, -0.01])
+            original.do_step(t0, 0.25)
+            state = original.slave.getFMUstate()
+            data = original.slave.serializeFMUstate(state)
+            original.slave.freeFMUstate(state)
+            original.do_step(t0 + 0.25, 0.25)
+            expected = original.get("q").copy()
+        with restored(fmus["plant"], data, **setup) as copy:
+            copy.do_step(t0 + 0.25, 0.25)
+            assert copy.slave.getRealStatus(2) == t0 + 0.5
+            assert np.array_equal(copy.get("q"), expected)
+        return
+    with FmuInstance(fmus[name]) as original:
+        original.initialize(start_time=t0, **inputs)
+        drive_from(original, t0, 0, 25, inputs)
+        state = original.slave.getFMUstate()
+        data = original.slave.serializeFMUstate(state)
+        original.slave.freeFMUstate(state)
+        expected = drive_from(original, t0, 25, 60, inputs)
+    with restored(fmus[name], data, **inputs) as copy:    # set up at start time 0
+        assert np.array_equal(drive_from(copy, t0, 25, 60, inputs), expected)
+
+
 @pytest.mark.parametrize("name", ["plant", "hinf", "winf", "mission"])
 def test_a_serialized_state_cut_short_is_refused_though_its_header_is_intact(fmus, name):
     with FmuInstance(fmus[name]) as inst:
