@@ -116,6 +116,73 @@ def test_without_controller_the_reference_s_controller_flies(reference, tmp_path
     assert next(tmp_path.iterdir()).name.startswith("paper-hinf-regress")
 
 
+def test_a_run_whose_signal_turns_nan_leaves_its_tube():
+    """The sibling of a NaN in the reference (refused when read): a NaN in the run, where the
+    reference holds a number, is outside the tube at that time (worst inf), and the other
+    signal still passes. A run that ends early is NaN there too and fails the same way."""
+    from cosim.regression import MISSION_TUBE, compare
+    t = np.linspace(0.0, 1.0, 11)
+    ref = np.column_stack([np.sin(t), np.cos(t)])
+    run = ref.copy()
+    run[7, 1] = np.nan
+    c = compare(t, run, t, ref, ["a", "b"], [MISSION_TUBE] * 2)
+    assert not c.passed and c.covers
+    assert [s.name for s in c.failed] == ["b"]
+    b = c.failed[0]
+    assert b.outside == 1 and b.worst == np.inf and b.time == pytest.approx(0.7)
+    assert compare(t, ref, t, ref, ["a", "b"], [MISSION_TUBE] * 2).passed
+
+
+def test_the_tube_is_absolute_plus_range_plus_value_and_the_worst_ratio_is_to_it():
+    """Each term of the half-width by hand on a signal that goes negative: absolute, of_range
+    times max - min of the whole reference, of_value times |y_ref(t)|; each signal its own
+    tube. The worst ratio |y - y_ref| / width, its time and the samples outside follow."""
+    from cosim.regression import Tube, compare, widths
+    t = np.linspace(0.0, 1.0, 5)
+    ref = np.column_stack([[-2.0, -1.0, 0.0, 1.0, 3.0], [1.0, 1.0, 1.0, 1.0, 1.0]])
+    tubes = [Tube(absolute=0.1, of_range=0.01, of_value=0.02), Tube(absolute=0.5)]
+    expected = np.column_stack([0.1 + 0.01 * 5.0 + 0.02 * np.abs(ref[:, 0]), np.full(5, 0.5)])
+    assert widths(ref, tubes) == pytest.approx(expected, rel=1e-15)
+    run = ref.copy()
+    run[0, 0] += 0.5 * expected[0, 0]           # inside, half the tube
+    run[4, 0] -= 1.5 * expected[4, 0]           # outside, 1.5 tubes
+    run[2, 1] += 0.75                           # outside, 1.5 of its own tube
+    run[3, 1] -= 0.25                           # inside
+    c = compare(t, run, t, ref, ["a", "b"], tubes)
+    by = {s.name: s for s in c.signals}
+    assert by["a"].worst == pytest.approx(1.5) and by["a"].time == 1.0 and by["a"].outside == 1
+    assert by["b"].worst == pytest.approx(1.5) and by["b"].time == 0.5 and by["b"].outside == 1
+    assert not c.passed and c.covers
+
+
+def test_a_run_that_ends_before_the_reference_fails_though_inside_its_tube():
+    """The sibling of a run outside its tube: a run, exact where it exists, that stops one
+    sample before the reference ends does not cover it and fails; to the last sample, it passes."""
+    from cosim.regression import MISSION_TUBE, compare
+    t = np.linspace(0.0, 1.0, 11)
+    ref = np.column_stack([np.sin(t)])
+    short = compare(t[:-1], ref[:-1], t, ref, ["a"], [MISSION_TUBE])
+    assert not short.covers and not short.passed and short.run_end == pytest.approx(0.9)
+    assert short.signals[0].worst == np.inf and short.signals[0].time == 1.0
+    whole = compare(t, ref, t, ref, ["a"], [MISSION_TUBE])
+    assert whole.covers and whole.passed
+
+
+def test_update_of_a_run_that_diverges_writes_nothing_and_exits_1(tmp_path, capsys):
+    """--update makes a reference from a complete run only: a push of -1e6 N from 0.1 s (it
+    overflows float32 on the link, tests/test_divergence.py) diverges, no reference is
+    written, and the exit code is the divergence's (1), not a regression's (5)."""
+    from cosim.cli import EXIT_DIVERGED
+    path = tmp_path / "pushed.toml"
+    path.write_text(PAPER.read_text().replace("start = 40.0\nend = 60.0\nz = 3.0", "start = 0.1\nend = 60.0\nz = -1e6"))
+    assert "z = -1e6" in path.read_text()
+    ref = tmp_path / "pushed.csv"
+    code, out, err = run_cli(["regress", str(path), "--reference", str(ref), "--update", "--stop-time", "0.5",
+                              "--out", str(tmp_path / "r"), *FLIGHT], capsys)
+    assert code == EXIT_DIVERGED, out + err
+    assert "no reference written: the run diverged" in out and not ref.exists()
+
+
 def test_update_replaces_the_reference_atomically(reference, tmp_path, capsys, monkeypatch):
     """A write that fails half-way leaves the earlier reference whole and no temporary file."""
     ref = tmp_path / reference.name
@@ -176,6 +243,7 @@ def _shift_times(by):
     (_set_cell(5, "time", "nan"), "data row 6, column time: nan"),
     (lambda rows, names: rows[:1], "1 sample; a reference needs at least two"),
     (_shift_times(-5.0), "starts at -5 s; a flight starts at 0 s"),
+    (lambda rows, names: rows[:10] + rows[9:], "the times do not increase"),    # a row twice
 ])
 def test_a_damaged_reference_is_bad_input_even_where_the_run_would_fail(reference, tmp_path, capsys, edit,
                                                                         message):
