@@ -191,8 +191,8 @@ def _check_room(out, s, runs):
     """Refuse, before the mission is planned, results that cannot fit: `runs` time series of
     s.stop_time / Ts + 1 rows (an upper bound: the paper's mission writes 11 bytes a value)."""
     from .columns import COLUMNS
-    from .results import check_free_space
-    rows = round(s.stop_time / s.Ts) + 1
+    from .results import check_free_space, series_rows
+    rows = series_rows(s)
     check_free_space(out, runs * rows * len(COLUMNS) * SERIES_BYTES_PER_VALUE,
                      f"--out {out}: {runs} time series of {rows:,} rows")
 
@@ -226,9 +226,13 @@ def cmd_run(args):
     return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)})
 
 
+STATUS_CODES = {"failed": EXIT_INTERNAL, "diverged": EXIT_DIVERGED, "completed": EXIT_OK}
+
+
 def _run_code(result):
-    """A flown run's exit code: a failed board is no control result (3), a divergence is (1)."""
-    return EXIT_INTERNAL if result.failure else EXIT_DIVERGED if result.diverged else EXIT_OK
+    """A flown run's exit code, from its run.json status."""
+    from .results import run_status
+    return STATUS_CODES[run_status(result)]
 
 
 def cmd_regress(args):
@@ -273,9 +277,8 @@ def table2_markdown(rows, statuses):
 
 def _status(result):
     """run.json's status of a compare's run (None: it failed before flying)."""
-    if result is None or result.failure:
-        return "failed"
-    return "diverged" if result.diverged else "completed"
+    from .results import run_status
+    return "failed" if result is None else run_status(result)
 
 
 def _compare_one(c, s, fmus, mission, target, args):

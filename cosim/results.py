@@ -82,6 +82,11 @@ def check_writable(folder):
     probe.unlink()
 
 
+def series_rows(scenario):
+    """The rows of a flight's time series: a sample every Ts, from 0 to the stop time."""
+    return round(scenario.stop_time / scenario.Ts) + 1
+
+
 def check_free_space(path, need, what):
     """OutputError unless the file system that holds `path` (or would: its nearest existing
     parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
@@ -186,11 +191,16 @@ def read_timeseries(path):
     return data, diverged
 
 
+def run_status(result):
+    """run.json's status of a flown run: a failed board is no control result, a divergence is."""
+    return "failed" if result.failure else "diverged" if result.diverged else "completed"
+
+
 def run_metadata(scenario, controller, result, indexes):
     return {
         "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
         "controller": controller, "Ts": scenario.Ts,
-        "status": "failed" if result.failure else "diverged" if result.diverged else "completed",
+        "status": run_status(result),
         "divergence": result.divergence, **({"error": result.failure} if result.failure else {}), "simulated_until": result.stop_time,
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},
         "fmu_guids": result.guids, "versions": versions(),

@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..columns import COLUMNS, QC_NAMES
-from ..results import OutputError, versions, write_json
+from ..results import OutputError, series_rows, versions, write_json
 
 INDEX_COLUMNS = [f"ISE_{n}" for n in QC_NAMES] + ["IADU"]
 RUN_FILE, MANIFEST, SERIES = "runs.parquet", "campaign.json", "series"
@@ -111,8 +111,7 @@ def output_bytes(tasks, keep_series):
     keep_series, each run's series (a sample every Ts, from 0 to the stop time)."""
     total = ROW_BYTES * len(tasks)
     if keep_series:
-        total += sum(len(COLUMNS) * (VALUE_BYTES * (round(s.scenario.stop_time / s.scenario.Ts) + 1) + COLUMN_BYTES)
-                     for s, _ in tasks)
+        total += sum(len(COLUMNS) * (VALUE_BYTES * series_rows(s.scenario) + COLUMN_BYTES) for s, _ in tasks)
     return total
 
 
