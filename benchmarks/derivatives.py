@@ -25,7 +25,8 @@ from cosim.fmu_instance import FmuInstance  # noqa: E402
 from cosim.fmu_jacobian import (CentralDifferenceJacobian, DerivativesCentralDifference,  # noqa: E402
                                 DirectionalJacobian, causality_names)
 from cosim.fmubuild.builder import build_fmu  # noqa: E402
-from cosim.laws import C as CTRL  # noqa: E402
+from cosim.laws.registry import NAMES  # noqa: E402
+from cosim.laws.structure import C as CTRL  # noqa: E402
 
 STEP = np.finfo(float).eps ** (1 / 3)
 
@@ -46,7 +47,7 @@ def main():
     args = parser.parse_args()
     q_eq, _ = hover_equilibrium()
     rng = np.random.default_rng(1)
-    for law in ("hinf", "winf"):
+    for law in NAMES:
         with FmuInstance(build_fmu(law).path) as ctrl:
             ctrl.initialize(q=q_eq + rng.normal(0, 0.05, 9), qd=rng.normal(0, 0.3, 9),
                             q_r=q_eq[CTRL] + rng.normal(0, 0.1, 7))

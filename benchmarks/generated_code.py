@@ -17,14 +17,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cosim import hinf, winf  # noqa: E402
+from cosim.laws.registry import LAWS  # noqa: E402
 from cosim.equilibrium import hover_equilibrium  # noqa: E402
 from cosim.artifacts import build_all  # noqa: E402
 from cosim.fmubuild.builder import FMI_HEADERS, load_definition  # noqa: E402
 from cosim.fmu_instance import FmuInstance  # noqa: E402
 from cosim.parameters import parameter_vector  # noqa: E402
 
-GOALS_US = {"plant_rk4_step": 8.0, "hinf_sample": 10.0, "winf_sample": 5.0}
+# The plant step's goal, and each law's (its registry record's).
+GOALS_US = {"plant_rk4_step": 8.0, **{law.sample_name: law.sample_goal_us for law in LAWS}}
 
 
 def inputs_for(name):
@@ -36,7 +37,7 @@ def inputs_for(name):
     if name == "plant_rk4_step":
         return [np.concatenate([q, qd]), gamma, np.zeros(9), p, [1, 5000, 200], [1e-3]]
     ref = [q[2:] - 0.02, np.full(7, 0.1), np.full(7, 0.05)]
-    tuning = hinf.tuning_vector() if name == "hinf_sample" else winf.law_tuning_vector()
+    tuning = next(law for law in LAWS if law.sample_name == name).definition().tuning_vector()
     return [q, qd, *ref, np.full(7, 0.01), np.full(7, 0.02), [0.0], [0.004], p, tuning]
 
 
@@ -87,7 +88,7 @@ def fmu_plant_us(path, h, calls):
 def main():
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
     print(f"{'function':<20}{'operations':>12}{'C loop (us)':>14}{'goal (us)':>11}")
-    for name in ("plant", "hinf", "winf"):
+    for name in ("plant", *(law.name for law in LAWS)):
         with tempfile.TemporaryDirectory() as tmp:   # the generated C, as the FMU ships it
             with zipfile.ZipFile(fmus[name]) as z:
                 z.extractall(tmp, [n for n in z.namelist() if n.startswith("sources/")])

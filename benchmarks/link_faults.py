@@ -13,6 +13,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from cosim.artifacts import build_all  # noqa: E402
+from cosim.laws.registry import NAMES  # noqa: E402
 from fault_ladder import fly_ladder, format_ladder  # noqa: E402
 
 
@@ -21,7 +22,7 @@ def main():
     ap.add_argument("--stop-time", type=float, default=20.0, help="end of the shortened mission (s)")
     args = ap.parse_args()
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
-    for controller in ("hinf", "winf"):
+    for controller in NAMES:
         print(format_ladder(controller, fly_ladder(fmus, controller, args.stop_time)))
 
 

@@ -23,18 +23,20 @@ def child(stop_time, in_memory):
     """One run; prints peak RSS (MiB), wall time (s), rows written."""
     from cosim import scenario
     from cosim.artifacts import build_all
+    from cosim.laws.registry import PAPER_RATIO
     from cosim.results import write_timeseries
     from cosim.run import run_scenario
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
     s = dataclasses.replace(scenario.load("paper"), stop_time=stop_time)
+    law = PAPER_RATIO[0]    # the paper's first law, the costlier (H-infinity)
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "timeseries.csv"
         t0 = time.perf_counter()
         if in_memory:
-            result, _ = run_scenario(s, "hinf", fmus)
+            result, _ = run_scenario(s, law, fmus)
             write_timeseries(path, result)
         else:
-            result, _ = run_scenario(s, "hinf", fmus, series_path=path)
+            result, _ = run_scenario(s, law, fmus, series_path=path)
         wall = time.perf_counter() - t0
         with open(path) as f:
             rows = sum(1 for _ in f) - 1

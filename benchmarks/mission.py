@@ -16,6 +16,7 @@ sys.path.insert(0, str(ROOT))
 
 from cosim import scenario  # noqa: E402
 from cosim.artifacts import build_all  # noqa: E402
+from cosim.laws.registry import NAMES  # noqa: E402
 from cosim.mission import Mission  # noqa: E402
 from cosim.run import run_scenario  # noqa: E402
 
@@ -29,7 +30,7 @@ def main():
     mission = Mission(s)
     print(f"{'controller':<11}{'wall (s)':>10}{'RT factor':>11}{'profiled wall':>15}{'in FMUs (s)':>13}"
           f"{'master (s)':>12}{'master share':>14}")
-    for c in ("hinf", "winf"):
+    for c in NAMES:
         wall = min(run_scenario(s, c, fmus, mission=mission)[0].wall_time for _ in range(args.repeat))
         best = min((run_scenario(s, c, fmus, mission=mission, profile=True)[0] for _ in range(args.repeat)),
                    key=lambda r: r.wall_time)

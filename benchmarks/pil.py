@@ -13,10 +13,10 @@ import time
 from cosim import scenario
 from cosim.artifacts import firmware, fmus
 from cosim.fmubuild.firmware import size_report
-from cosim.indexes import table2
 from cosim.pil.target import CYCLES_PER_INSTRUCTION
 from cosim.run import run_scenario
-from cosim.tuning import CONTROLLERS
+from cosim.laws.registry import NAMES as CONTROLLERS, law as registered
+from cosim.table2 import table2
 
 
 def fly(law, stop_time, target, mode="lock-step", baud=None):
@@ -65,12 +65,11 @@ def main():
               f"at 168 MHz (1 to 2 cycles each: {ips['max'] / 168e6 / 0.004:.2%} to "
               f"{2 * ips['max'] / 168e6 / 0.004:.2%})")
     if all(not (p.diverged or p.failure) and not h.diverged for p, h in results.values()):
-        pil_rows = table2(results["hinf"][0].indexes, results["winf"][0].indexes)
-        host_rows = table2(results["hinf"][1].indexes, results["winf"][1].indexes)
-        print("\n| index | H-inf FMU | H-inf PIL | W-inf FMU | W-inf PIL | ratio FMU | ratio PIL | paper |")
-        print("|---|---|---|---|---|---|---|---|")
-        for (name, h, w, ratio, paper), (_, hp, wp, ratio_p, _) in zip(host_rows, pil_rows):
-            print(f"| {name} | {h:.4g} | {hp:.4g} | {w:.4g} | {wp:.4g} | {ratio:.3g} | {ratio_p:.3g} | {paper:.3g} |")
+        labels = {c: registered(c).label for c in CONTROLLERS}
+        host = table2({c: results[c][1].indexes for c in CONTROLLERS}, labels)
+        pil = table2({c: results[c][0].indexes for c in CONTROLLERS}, labels)
+        print("\nTable 2 from the FMUs (float64):\n" + host.markdown())
+        print("Table 2 on the board (float32):\n" + pil.markdown())
     size = size_report(elf)
     print(f"\nfirmware {elf}: flash {size['flash_bytes']} bytes ({size['flash_bytes'] / size['flash_total']:.1%} of 1 MB), "
           f"static RAM {size['static_ram_bytes']} bytes + stack reserve {size['stack_bytes']} "

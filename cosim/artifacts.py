@@ -1,7 +1,7 @@
 """The FMUs, built if needed: the runtime's door into cosim.fmubuild (which loads CasADi),
 entered only when a function here is called, never at import time. The scenario a mission
 FMU plays is handed to the builder from here. (The codec's door is codec_library.py.)"""
-from .tuning import CONTROLLERS
+from .laws.registry import NAMES as CONTROLLERS
 
 FMU_NAMES = ("plant", *CONTROLLERS, "mission")
 DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays

@@ -14,7 +14,7 @@ import traceback
 
 from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, EXIT_REGRESSION,  # noqa: F401
                          EXIT_WRITE_FAILED, SEVERITY, help_text)
-from .tuning import CONTROLLERS
+from .laws.registry import DEFAULT as DEFAULT_LAW, NAMES as CONTROLLERS
 
 
 class UsageError(ValueError):
@@ -142,6 +142,16 @@ def _write_problem(what, e):
     return f"{what}: not written ({_one_line(e)})"
 
 
+def _controller_list(text):
+    """--controllers a,b,c: distinct known controllers."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if not names or unknown or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"expected distinct controllers from {', '.join(CONTROLLERS)}, separated by commas; got {text!r}")
+    return names
+
+
 def _prepare_target(args):
     """A board target's tools and firmware, checked and built before anything flies or is written."""
     from .pil.session import parse_target
@@ -260,21 +270,6 @@ def _no_mission_figures(args):
     return argparse.Namespace(**{**vars(args), "no_figures": True})
 
 
-def table2_markdown(rows, statuses):
-    """statuses: {controller: "completed" | "diverged" | "failed"} (run.json's)."""
-    lines = ["| index | H-infinity | W-infinity | ratio H/W | paper's ratio |", "|---|---|---|---|---|"]
-    for name, h, w, ratio, paper in rows:
-        lines.append(f"| {name} | {h:.4g} | {w:.4g} | {ratio:.3g} | {paper:g} |")
-    diverged = [c for c, v in statuses.items() if v == "diverged"]
-    failed = [c for c, v in statuses.items() if v == "failed"]
-    if diverged:
-        lines.append(f"\nA run diverged ({', '.join(diverged)}): its indexes cover only the time before it.")
-    if failed:
-        lines.append(f"\nA run failed ({', '.join(failed)}; see its run.json): no control result, "
-                     "its indexes are absent.")
-    return "\n".join(lines) + "\n"
-
-
 def _status(result):
     """run.json's status of a compare's run (None: it failed before flying)."""
     from .results import run_status
@@ -303,44 +298,62 @@ def _compare_one(c, s, fmus, mission, target, args):
     return result, indexes, _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)}), problems
 
 
+def _compared(args):
+    """compare's controllers and baseline: --controllers (default every registered law) and
+    --baseline (default W-infinity when flown, else the last)."""
+    from .table2 import DEFAULT_BASELINE
+    controllers = args.controllers or list(CONTROLLERS)
+    baseline = args.baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else controllers[-1])
+    if baseline not in controllers:
+        raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
+    return controllers, baseline
+
+
+def _labels(controllers):
+    from .figures import STYLES
+    return {c: STYLES.get(c, {}).get("label", c) for c in controllers}
+
+
 def cmd_compare(args):
     from . import figures as fig
     from . import results
-    from .indexes import table2
     from .mission import Mission
+    from .table2 import status_notes, table2
+    controllers, baseline = _compared(args)
     s = _load_flight(args)
-    _check_room(args.out, s, len(CONTROLLERS))
+    _check_room(args.out, s, len(controllers))
     mission = Mission(s)
     _prepare_target(args)
     with results.results_folder(args.out, f"{s.name}-compare") as target:
         fmus = _fmus(quiet=args.quiet)
         runs, indexes, codes, problems = {}, {}, set(), []
-        for c in CONTROLLERS:   # each run is written as soon as it is flown
+        for c in controllers:   # each run is written as soon as it is flown
             runs[c], indexes[c], code, p = _compare_one(c, s, fmus, mission, target, args)
             codes.add(code)
             problems += p
         statuses = {c: _status(r) for c, r in runs.items()}
         completed = all(v == "completed" for v in statuses.values())
-        rows = table2(*(indexes[c] for c in CONTROLLERS)) if all(indexes.values()) else []
-        table = {"rows": [dict(zip(("index", *CONTROLLERS, "ratio", "paper_ratio"), r)) for r in rows],
-                 "completed": completed, "runs": statuses}
+        table = table2(indexes, _labels(controllers), baseline) if all(indexes.values()) else None
+        text = table.markdown(statuses) if table else status_notes(statuses)
+        content = {"controllers": list(controllers), "baseline": baseline,
+                   "rows": table.rows() if table else [], "completed": completed, "runs": statuses}
         try:
-            (target / "table2.md").write_text(table2_markdown(rows, statuses))
-            results.write_json(target / "table2.json", table)
+            (target / "table2.md").write_text(text)
+            results.write_json(target / "table2.json", content)
         except OSError as e:
             problems.append(_write_problem(str(target / "table2"), e))
         flown = [(c, runs[c].data) for c, v in statuses.items() if v != "failed" and len(runs[c].data) > 1]
         if not args.no_figures and flown:
             try:
                 with results.atomic_folder(target / "figures") as folder:
-                    fig.save_figures(folder, flown, mission.paths, rows, obstacles=s.planner.obstacles)
+                    fig.save_figures(folder, flown, mission.paths, table, obstacles=s.planner.obstacles)
             except Exception as e:
                 problems.append(_write_problem(str(target / "figures"), e))
     if problems:
         codes.add(EXIT_WRITE_FAILED)
     for p in problems:
         print(f"error: {p}", file=sys.stderr)
-    print(table2_markdown(rows, statuses))
+    print(text)
     print(target)
     return _worst(codes)
 
@@ -415,9 +428,10 @@ def _campaign_outputs(folder, campaign, rows, map_axes, no_figures):
     from .campaign.figures import save_campaign_figures
     from .campaign.summary import markdown, sensitivity, summarize
     problems = []
-    summary = summarize(rows, campaign.controllers, seed=campaign.seed)
-    if set(CONTROLLERS) <= set(campaign.controllers):
-        summary["sensitivity"] = sensitivity(rows, campaign)
+    summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
+    sens = sensitivity(rows, campaign, campaign.baseline)
+    if sens is not None:
+        summary["sensitivity"] = sens
     if not no_figures:
         try:
             save_campaign_figures(folder, rows, campaign)
@@ -687,8 +701,8 @@ def _finite(text):
     return value
 
 
-CONTROLLER_HELP = ("the control law (default: the scenario's [controller] name, which is winf when "
-                   "the scenario names none)")
+CONTROLLER_HELP = (f"the control law, one of {', '.join(CONTROLLERS)} (default: the scenario's [controller] "
+                   f"name, which is {DEFAULT_LAW} when the scenario names none)")
 
 
 def parser():
@@ -717,10 +731,15 @@ def parser():
     scenario_args(r)
     r.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
     r.set_defaults(func=cmd_run)
-    c = sub.add_parser("compare", help="fly one scenario with both controllers and make Table 2",
-                       description="Fly a scenario with H-infinity and W-infinity; writes both runs, "
-                                   "table2.md/json (with the ratio column) and overlaid figures.")
+    c = sub.add_parser("compare", help="fly one scenario with several controllers and make Table 2",
+                       description="Fly a scenario with each controller (default: every registered law); writes "
+                                   "each run, table2.md/json (each index, and its ratio to the baseline's; beside "
+                                   "H-infinity over W-infinity, the paper's ratio) and overlaid figures.")
     scenario_args(c)
+    c.add_argument("--controllers", type=_controller_list, metavar="A,B,...",
+                   help=f"the controllers to fly, in Table 2's column order (default: {','.join(CONTROLLERS)})")
+    c.add_argument("--baseline", metavar="NAME",
+                   help="the controller the ratio columns divide by (default: winf when flown, else the last)")
     c.set_defaults(func=cmd_compare)
     cp = sub.add_parser("campaign", help="fly a scenario many times over varied factors, on Dask",
                         description="Monte Carlo, Latin-hypercube, grid or one-at-a-time campaigns of the closed loop: each "

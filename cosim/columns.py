@@ -2,6 +2,7 @@
 and the slices that the indexes, figures and results read by name."""
 Q_NAMES = ["phi", "theta", "psi", "x", "y", "z", "b1", "b2", "b3"]
 QC_NAMES = Q_NAMES[2:]      # the controlled DOF (docs/controllers.md)
+N_GAMMA = 7                 # the inputs: rotor thrusts f1..f4, joint torques tau1..tau3
 
 
 def _names(prefix, items):
@@ -11,7 +12,7 @@ def _names(prefix, items):
 COLUMNS = (["time"] + _names("q.", Q_NAMES) + _names("qd.", Q_NAMES) + _names("q_meas.", Q_NAMES)
            + _names("qd_meas.", Q_NAMES) + _names("q_r.", QC_NAMES) + _names("qd_r.", QC_NAMES)
            + _names("qdd_r.", QC_NAMES) + _names("e.", QC_NAMES)
-           + _names("Gamma_sent.", range(1, 8)) + _names("Gamma_applied.", range(1, 8))
+           + _names("Gamma_sent.", range(1, N_GAMMA + 1)) + _names("Gamma_applied.", range(1, N_GAMMA + 1))
            + _names("delta.", Q_NAMES) + ["p_ee.x", "p_ee.y", "p_ee.z"])
 
 

@@ -22,6 +22,7 @@ import shutil
 import numpy as np
 
 from . import __version__
+from .laws.registry import NAMES
 
 TOOL = "uam-cosim"
 STEP = 0.004            # the controllers' sampling period Ts, a multiple of the plant's 1 ms
@@ -101,7 +102,7 @@ def mission_case():
 
 
 def cases():
-    return [plant_case(), controller_case("hinf"), controller_case("winf"), mission_case()]
+    return [plant_case(), *(controller_case(law) for law in NAMES), mission_case()]
 
 
 def simulate(fmu, case):
@@ -141,7 +142,7 @@ def _model_readme(case, fmu, host):
 def _top_readme(host, fmus):
     others = sorted({b for f in fmus.values() for b in _binaries(f)} - {host})
     return (f"# uam-cosim {__version__}: FMI 2.0 co-simulation FMUs for the FMI Cross-Check\n\n"
-            f"`fmus/2.0/cs/{host}/{TOOL}/{__version__}/` holds the plant, the two control laws (hinf, winf) and the "
+            f"`fmus/2.0/cs/{host}/{TOOL}/{__version__}/` holds the plant, the control laws ({', '.join(NAMES)}) and the "
             f"mission, each with the stimulus it was simulated with (`_in.csv`), FMPy's result (`_ref.csv`) and the "
             f"options that reproduce it (`_ref.opt`).\n\n"
             f"Platforms: results for **{host}** only, the platform on which they were produced (FMPy "

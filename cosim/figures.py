@@ -8,11 +8,14 @@ import numpy as np  # noqa: E402
 
 from .indexes import tracking_errors  # noqa: E402
 from .columns import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
+from .laws.registry import LAWS  # noqa: E402
 
-STYLES = {"hinf": dict(color="tab:red", label="H-infinity"), "winf": dict(color="tab:blue", label="W-infinity")}
+STYLES = {law.name: dict(color=law.colour, label=law.label) for law in LAWS}
 
 
 def _style(name):
+    """A registered law's colour and label; another controller (an FMU) its name, and the
+    next colour matplotlib picks."""
     return STYLES.get(name, dict(label=name))
 
 
@@ -98,30 +101,36 @@ def figure4(runs, waypoints=(), obstacles=()):
     return fig
 
 
-def table2_figure(rows):
-    """Table 2 as bars: the ratio H-inf / W-inf per index, ours beside the paper's."""
+def table2_figure(table):
+    """Table 2 as bars: each controller's index over the baseline's, per index, and the paper's
+    H-inf / W-inf where the table has that pair (a cosim.table2.Table2)."""
+    from .table2 import INDEXES
     fig, ax = plt.subplots(figsize=(9, 4))
-    names = [r[0] for r in rows]
-    x = np.arange(len(rows))
-    ax.bar(x - 0.2, [r[3] for r in rows], 0.4, label="this co-simulation")
-    ax.bar(x + 0.2, [r[4] for r in rows], 0.4, label="paper")
+    bars = [(table.labels[c], [table.ratio(i.label, c) for i in INDEXES], _style(c).get("color"))
+            for c in table.compared()]
+    if table.paper_column():
+        bars.append(("paper: H-infinity / W-infinity", [i.paper_ratio for i in INDEXES], "0.6"))
+    x, width = np.arange(len(INDEXES)), 0.8 / max(1, len(bars))
+    for k, (label, values, color) in enumerate(bars):
+        ax.bar(x + (k - (len(bars) - 1) / 2) * width, values, width, label=label, color=color)
     ax.axhline(1.0, color="k", lw=0.8)
     ax.set_yscale("log")
-    ax.set_xticks(x, names, rotation=30)
-    ax.set_ylabel("H-inf / W-inf")
-    ax.legend()
-    ax.set_title("Table 2: ratio of the indexes (above 1: W-infinity better)")
+    ax.set_xticks(x, [i.label for i in INDEXES], rotation=30)
+    base = table.labels[table.baseline]
+    ax.set_ylabel(f"index / {base}'s")
+    ax.legend(fontsize=8)
+    ax.set_title(f"Table 2: ratio of the indexes to {base}'s (above 1: {base} better)")
     fig.tight_layout()
     return fig
 
 
-def save_figures(folder, runs, waypoints=(), rows=None, obstacles=()):
+def save_figures(folder, runs, waypoints=(), table=None, obstacles=()):
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     figs = [("fig2_attitude_errors_arm.png", figure2(runs)), ("fig3_inputs.png", figure3(runs)),
             ("fig4_paths_3d.png", figure4(runs, waypoints, obstacles))]
-    if rows:
-        figs.append(("table2_ratios.png", table2_figure(rows)))
+    if table is not None and table.compared():
+        figs.append(("table2_ratios.png", table2_figure(table)))
     for name, fig in figs:
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)

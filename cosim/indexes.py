@@ -1,7 +1,7 @@
 """Performance indexes of Table 2 (docs/controllers.md#performance-indexes)."""
 import numpy as np
 
-from .laws import wrap_angle
+from .laws.structure import wrap_angle
 from .columns import APPLIED, QC_NAMES, REF, STATE
 
 
@@ -49,17 +49,3 @@ class RunningIndexes:
 
 def run_indexes(data):
     return RunningIndexes().add(data).result()
-
-
-PAPER_RATIOS = {"IADU": 1.30, "psi": 6.63, "x": 21.2, "y": 3.08, "z": 1.52, "b1": 2.72, "b2": 8.29, "b3": 10.8}
-
-
-def table2(indexes_hinf, indexes_winf):
-    """Rows (index, H-inf, W-inf, ratio H/W, paper's ratio)."""
-    rows = []
-    for name in QC_NAMES:
-        h, w = indexes_hinf["ISE"][name], indexes_winf["ISE"][name]
-        rows.append((f"ISE {name}", h, w, h / w if w > 0 else float("inf"), PAPER_RATIOS[name]))
-    h, w = indexes_hinf["IADU"], indexes_winf["IADU"]
-    rows.append(("IADU", h, w, h / w if w > 0 else float("inf"), PAPER_RATIOS["IADU"]))
-    return rows

@@ -2,7 +2,7 @@
 scenario's parameters, the mission sampled, the master run."""
 from contextlib import contextmanager
 
-from .tuning import CONTROLLERS, hinf, winf
+from .laws.registry import law as registered
 from .fmu_instance import FmuInstance
 from .link import SerialLink
 from .master import run_loop
@@ -13,9 +13,7 @@ from .results import TimeseriesWriter
 
 def controller_tuning(scenario, controller):
     """FMU parameter values of the controller's tuning from the scenario's overrides."""
-    t = scenario.tuning.get(controller, {})
-    defaults = hinf.DEFAULT_TUNING if controller == "hinf" else winf.DEFAULT_TUNING
-    return {**defaults, **t}
+    return registered(controller).with_defaults(scenario.tuning.get(controller, {}))
 
 
 def model_parameters(scenario):
@@ -49,8 +47,7 @@ def initialize(plant, ctrl, scenario, controller):
 def initialized_instances(scenario, controller, fmus):
     """(plant, controller) FMU instances initialized with the scenario's parameters; freed
     on leaving the block."""
-    if controller not in CONTROLLERS:
-        raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+    registered(controller)   # UnknownLaw names the known ones
     with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
         initialize(plant, ctrl, scenario, controller)
         yield plant, ctrl
@@ -58,7 +55,7 @@ def initialized_instances(scenario, controller, fmus):
 
 def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
                  target="host", board_timeout=None):
-    """fmus: {'plant': path, 'hinf': path, 'winf': path}. Returns (LoopResult, Mission).
+    """fmus: {'plant': path, <law>: path for each law}. Returns (LoopResult, Mission).
     series_path: the time series is streamed to that CSV file as the run goes, and the
     result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory.
     target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',

@@ -11,7 +11,7 @@ import re
 import tomllib
 
 from .columns import Q_NAMES
-from .tuning import CONTROLLERS, hinf, winf
+from .laws.registry import DEFAULT as DEFAULT_LAW, LAWS, NAMES as CONTROLLERS
 from .link import MODES, LinkSettings
 from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
@@ -71,7 +71,7 @@ class Scenario:
     stop_time: float
     q0: list
     Ts: float
-    tuning: dict                 # {"hinf": {...}, "winf": {...}} overrides of the defaults
+    tuning: dict                 # {law: {entry: value}}: overrides of each law's defaults
     parameter_set: str
     plant_overrides: dict
     ground_contact: bool
@@ -80,7 +80,7 @@ class Scenario:
     segments: list
     disturbances: list
     source: str = ""
-    controller: str = "winf"
+    controller: str = DEFAULT_LAW
     # Model parameters the controllers' models take differently from the plant's (model
     # mismatch, [controller.model]), and the plant-only terms set in [plant] (floor, friction).
     controller_model: dict = field(default_factory=dict)
@@ -249,26 +249,16 @@ def parse(table, source="<scenario>"):
 
     ctrl = r.sub("controller", {})
     ctrl.unknown({"Ts", "name", "model", *CONTROLLERS})
-    tuning = {}
-    for law, known in (("hinf", set(hinf.TUNING)), ("winf", set(winf.TUNING_NAMES))):
-        t = ctrl.sub(law, {})
-        t.unknown(known)
-        tuning[law] = {}
-        for k in t.table:
-            if law == "hinf":
-                tuning[law][k] = t.get(k, "number")
-                _check_limits(t, k, [tuning[law][k]], law)
-            else:
-                tuning[law][k] = t.get(k, "numbers", size=len(winf.DEFAULT_TUNING[k]))
-                _check_limits(t, k, tuning[law][k], law)
+    tuning = {law.name: _tuning(ctrl.sub(law.name, {}), law) for law in LAWS}
     Ts = ctrl.get("Ts", "number", 0.004)
     for law in CONTROLLERS:
         _check_limits(ctrl, "Ts", [Ts], law)
     check_on_grid(Ts, "controller.Ts", source)
     if Ts > stop_time:
         ctrl.fail(ctrl.path("Ts"), f"= {Ts} s is longer than stop_time = {stop_time} s: not one sample would fly")
-    _check_hinf_bound(ctrl.sub("hinf", {}), tuning["hinf"])
-    controller = ctrl.get("name", "str", "winf", choices=CONTROLLERS)
+    for law in LAWS:
+        _check_law(ctrl.sub(law.name, {}), law, tuning[law.name])
+    controller = ctrl.get("name", "str", DEFAULT_LAW, choices=CONTROLLERS)
 
     plant = r.sub("plant", {})
     plant.unknown({"parameter_set", "ground_contact", *MODEL_PARAMETER_SIZES, *PLANT_ONLY})
@@ -377,13 +367,23 @@ def _model_overrides(reader, fmus):
     return overrides
 
 
-def _check_hinf_bound(reader, tuning):
-    """H-infinity's attenuation level must exceed both input weights (its gains take
-    sqrt(gamma^2 - w^2)); the FMU refuses the same at initialization."""
-    t = {**hinf.DEFAULT_TUNING, **tuning}
-    bound = max(t["w_us"], t["w_uc"])
-    if not t["gamma"] > bound:
-        reader.fail(reader.path("gamma"), f"= {t['gamma']!r} must exceed max(w_us, w_uc) = {bound!r}")
+def _tuning(reader, law):
+    """A law's [controller.<law>] overrides, each within its FMU's limits."""
+    reader.unknown({t.name for t in law.settable()})
+    values = {}
+    for k in reader.table:
+        entry = law.entry(k)
+        values[k] = reader.get(k, "number") if entry.scalar else reader.get(k, "numbers", size=entry.size)
+        _check_limits(reader, k, [values[k]] if entry.scalar else values[k], law.name)
+    return values
+
+
+def _check_law(reader, law, tuning):
+    """What the law's FMU refuses at initialization beyond each value's limits (H-infinity's
+    attenuation level above both input weights)."""
+    problem = law.check(law.with_defaults(tuning)) if law.check else None
+    if problem:
+        reader.fail(reader.path(problem[0]), problem[1])
 
 
 def _check_inside(reader, point, planner, key="target"):
@@ -405,8 +405,7 @@ def to_table(s):
         var = fmu_variables("plant")[name]
         plant[name] = entry(s.plant_only.get(name, var.start), var.size)
     controller = {"Ts": s.Ts, "name": s.controller,
-                  "hinf": {**hinf.DEFAULT_TUNING, **s.tuning.get("hinf", {})},
-                  "winf": {k: list(v) for k, v in {**winf.DEFAULT_TUNING, **s.tuning.get("winf", {})}.items()},
+                  **{law.name: law.with_defaults(s.tuning.get(law.name, {})) for law in LAWS},
                   "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()}}
     p = s.planner
     planner = {"kind": p.kind, "seed": p.seed, "workspace_min": list(p.workspace_min),

@@ -10,7 +10,7 @@ from xml.sax.saxutils import quoteattr
 from .artifacts import mission_fmu
 from .run import controller_start_values, plant_start_values
 from .time_grid import is_whole
-from .tuning import CONTROLLERS
+from .laws.registry import NAMES as CONTROLLERS
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '

@@ -11,14 +11,12 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from . import hinf, model, winf
+from . import model
 from .columns import Q_NAMES
 from .equilibrium import hover_equilibrium
-from .laws import C as CTRL, computed_torque, tracking_error
+from .laws.registry import DEFAULT, law as registered
+from .laws.structure import C as CTRL, tracking_error
 from .parameters import N_MODEL_PARAMETERS, parameter_vector
-
-LAWS = {"hinf": (hinf.desired_acceleration, hinf.tuning_vector),
-        "winf": (winf.desired_acceleration, winf.law_tuning_vector)}
 
 
 @dataclass
@@ -94,39 +92,45 @@ class Linearization:
 def _closed_loop_jacobians(law):
     """The plant's and the law's Jacobians as one CasADi Function, symbolic in the operating
     point, the parameters, the tuning and the plant-only terms: built once per law."""
-    acceleration, tuning_vector = LAWS[law]
+    definition = registered(law).definition()
     x = ca.SX.sym("x", 18)
     gamma = ca.SX.sym("Gamma", 7)
     integral = ca.SX.sym("int", 7)
     psym = ca.SX.sym("p", N_MODEL_PARAMETERS)
-    tun = ca.SX.sym("tuning", len(tuning_vector()))
+    tun = ca.SX.sym("tuning", registered(law).tuning_size())
     q_r = ca.SX.sym("q_r", 7)
     env = ca.SX.sym("env", model.N_ENVIRONMENT)
     q, qd = x[:9], x[9:]
     f = model.state_derivative()(x, gamma, ca.DM.zeros(9), psym, env)
     zero = ca.DM.zeros(7)
     e, e_dot = tracking_error(q, qd, q_r, zero)
-    law_gamma = computed_torque(q, qd, acceleration(q, qd, e, e_dot, integral, zero, psym, tun), psym)
+    law_gamma = definition.command(q, qd, e, e_dot, integral, zero, psym, tun)
     return ca.Function("closed_loop_jacobians", [x, gamma, integral, psym, tun, q_r, env],
                        [ca.jacobian(f, x), ca.jacobian(f, gamma), ca.jacobian(law_gamma, x),
                         ca.jacobian(law_gamma, integral), ca.jacobian(e, x), law_gamma])
 
 
-def linearize(law="winf", b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), joint_friction=(0.0, 0.0, 0.0),
+def linearize(law=DEFAULT, b=(0.0, 0.0, 0.0), p=None, position=(0.0, 0.0, 1.0), joint_friction=(0.0, 0.0, 0.0),
               **tuning):
     """The plant (floor contact off, the given joint friction) and the law linearized at the
     hover of arm pose b."""
-    if law not in LAWS:
-        raise ValueError(f"unknown controller {law!r}; known: {', '.join(LAWS)}")
-    tuning_vector = LAWS[law][1]
+    tuning_vector = registered(law).definition().tuning_vector(**tuning)
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     q_eq, gamma_eq = hover_equilibrium(b=b, position=position, p=p)
     x0 = np.concatenate([q_eq, np.zeros(9)])
     env = model.environment(joint_friction=joint_friction)
-    A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in _closed_loop_jacobians(law)(
-        x0, gamma_eq, np.zeros(7), p, tuning_vector(**tuning), q_eq[CTRL], env))
-    if np.max(np.abs(g0.ravel() - gamma_eq)) > 1e-9 * max(1.0, np.max(np.abs(gamma_eq))):   # relative: rounding
-        raise RuntimeError("the law does not reproduce the hover input at its equilibrium")
+    jacobians = _closed_loop_jacobians(law)
+    integral = np.zeros(7)
+    A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in jacobians(x0, gamma_eq, integral, p, tuning_vector, q_eq[CTRL], env))
+    tolerance = 1e-9 * max(1.0, np.max(np.abs(gamma_eq)))   # relative: rounding
+    if np.max(np.abs(g0.ravel() - gamma_eq)) > tolerance:
+        # A law without the model's feedforward (a linear one) holds the hover on its integral:
+        # linearize where the integral gives the hover input (it enters such a law linearly).
+        integral = np.linalg.lstsq(Ki, gamma_eq - g0.ravel(), rcond=None)[0]
+        A, B, Kx, Ki, Ce, g0 = (np.array(v) for v in jacobians(x0, gamma_eq, integral, p, tuning_vector, q_eq[CTRL],
+                                                               env))
+        if np.max(np.abs(g0.ravel() - gamma_eq)) > tolerance:
+            raise RuntimeError("the law does not reproduce the hover input at its equilibrium")
     return Linearization(A, B, Kx, Ki, Ce, q_eq, gamma_eq)
 
 

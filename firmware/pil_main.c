@@ -25,10 +25,8 @@ typedef struct {
     int n_tuning;
 } Law;
 
-static const Law laws[] = {
-    {PIL_LAW_HINF, hinf_sample, PIL_TUNING_HINF},
-    {PIL_LAW_WINF, winf_sample, PIL_TUNING_WINF},
-};
+/* The registry's laws (cosim/laws/registry.py), written into pil_protocol.h by the build. */
+static const Law laws[] = {PIL_LAW_TABLE};
 
 /* Everything the board keeps: one flight's worth, reset by START. */
 static struct {

@@ -106,7 +106,7 @@ def test_an_fmu_digest_follows_what_its_definition_imports():
     names = {name: {p.name for p in python_sources(c_sources_dir() / name / "definition.py")}
              for name in ("plant", "winf", "mission")}
     assert {"model.py", "parameters.py"} <= names["plant"]
-    assert {"winf.py", "laws.py", "model.py"} <= names["winf"]
+    assert {"winf.py", "structure.py", "registry.py", "model.py"} <= names["winf"]
     assert {"mission.py", "rrt.py", "trajectory.py"} <= names["mission"]   # imported inside a function
     assert not {"cli.py", "master.py", "hinf.py"} & names["winf"]
 

@@ -24,11 +24,11 @@ def test_paired_fraction_and_median_ratio():
     w = [1.0, 2.0, 2.0, 2.0, 1.0]
     rows = [row(i, "hinf", h[i]) for i in range(5)] + [row(i, "winf", w[i], completed=i < 4) for i in range(5)]
     s = summarize(rows, ["hinf", "winf"], seed=1)
-    p = s["paired"]["ISE_x"]
+    p = s["paired"]["hinf"]["ISE_x"]
     assert p["pairs"] == 4
-    assert p["winf_better"] == 0.75
+    assert p["baseline_better"] == 0.75
     assert p["ratio_median"] == 2.0
-    lo, hi = p["winf_better_ci95"]
+    lo, hi = p["baseline_better_ci95"]
     assert 0.0 <= lo <= 0.75 <= hi <= 1.0 and lo < hi      # four pairs: a wide interval
     assert p["paper_ratio"] == 21.2
     c = s["controllers"]["winf"]
@@ -44,7 +44,7 @@ def test_the_interval_narrows_with_more_pairs():
     for n in (10, 400):
         ratios = np.exp(rng.normal(0.3, 1.0, size=n))
         rows = [row(i, "hinf", ratios[i]) for i in range(n)] + [row(i, "winf", 1.0) for i in range(n)]
-        lo, hi = summarize(rows, ["hinf", "winf"])["paired"]["IADU"]["winf_better_ci95"]
+        lo, hi = summarize(rows, ["hinf", "winf"])["paired"]["hinf"]["IADU"]["baseline_better_ci95"]
         widths.append(hi - lo)
     assert widths[1] < widths[0] / 3         # about 1/sqrt(n)
 
@@ -99,12 +99,12 @@ def test_every_summary_statistic_matches_an_independent_recomputation():
     for col in INDEX_COLUMNS:
         h = [by[(k, "hinf")][col] for k in both]
         w = [by[(k, "winf")][col] for k in both]
-        p = s["paired"][col]
+        p = s["paired"]["hinf"][col]
         assert p["pairs"] == len(both)
-        assert p["winf_better"] == sum(b < a for a, b in zip(h, w)) / len(both)
+        assert p["baseline_better"] == sum(b < a for a, b in zip(h, w)) / len(both)
         assert p["ratio_median"] == pytest.approx(statistics.median(a / b for a, b in zip(h, w)), rel=1e-12)
-        lo, hi = p["winf_better_ci95"]
-        assert lo <= p["winf_better"] <= hi
+        lo, hi = p["baseline_better_ci95"]
+        assert lo <= p["baseline_better"] <= hi
         rlo, rhi = p["ratio_ci95"]
         assert rlo <= p["ratio_median"] <= rhi
 
@@ -122,9 +122,9 @@ def pairs_with(hinf_completed, winf_completed):
 @pytest.mark.parametrize("hinf_completed, winf_completed", [(False, True), (True, False), (False, False)],
                          ids=["hinf-diverged", "winf-diverged", "both-diverged"])
 def test_paired_statistics_leave_out_a_sample_either_law_diverged_in(hinf_completed, winf_completed):
-    p = summarize(pairs_with(hinf_completed, winf_completed), ["hinf", "winf"])["paired"]["ISE_z"]
+    p = summarize(pairs_with(hinf_completed, winf_completed), ["hinf", "winf"])["paired"]["hinf"]["ISE_z"]
     assert p["pairs"] == 3
-    assert p["winf_better"] == 1.0          # kept, the fourth sample would make it 3 of 4
+    assert p["baseline_better"] == 1.0          # kept, the fourth sample would make it 3 of 4
     assert p["ratio_median"] == 4.0         # kept, it would be (2 + 4) / 2 = 3
     assert p["ratio_ci95"][0] >= 2.0        # no resample reaches the diverged pair's 1e-12
 
@@ -138,10 +138,10 @@ def test_the_bootstrap_intervals_are_95_percent_intervals():
     n = 2000
     ratios = np.exp(rng.normal(0.3, 1.0, size=n))
     rows = [row(i, "hinf", ratios[i]) for i in range(n)] + [row(i, "winf", 1.0) for i in range(n)]
-    p = summarize(rows, ["hinf", "winf"], seed=2)["paired"]["ISE_psi"]
+    p = summarize(rows, ["hinf", "winf"], seed=2)["paired"]["hinf"]["ISE_psi"]
     better = float(np.mean(ratios > 1))
     se = math.sqrt(better * (1 - better) / n)
-    lo, hi = p["winf_better_ci95"]
+    lo, hi = p["baseline_better_ci95"]
     assert abs((hi - lo) / se - 2 * stats.norm.ppf(0.975)) < 0.35
     assert abs((lo + hi) / 2 - better) < 0.2 * se
     ref = stats.bootstrap((ratios,), np.median, n_resamples=10000, method="percentile", confidence_level=0.95,
@@ -162,11 +162,11 @@ def test_the_bootstrap_resamples_every_pair_the_last_one_too():
     h = [1.0, 1.0, 1.0, 1.0, 8.0]
     w = [2.0, 2.0, 2.0, 2.0, 1.0]
     rows = [row(i, "hinf", h[i]) for i in range(5)] + [row(i, "winf", w[i]) for i in range(5)]
-    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["IADU"]
-    assert p["winf_better"] == 0.2
+    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["hinf"]["IADU"]
+    assert p["baseline_better"] == 0.2
     ref = stats.bootstrap((np.array(w) < np.array(h),), np.mean, n_resamples=10000, method="percentile",
                           vectorized=True, rng=np.random.default_rng(0)).confidence_interval
-    lo, hi = p["winf_better_ci95"]
+    lo, hi = p["baseline_better_ci95"]
     assert lo == 0.0 and ref.low == 0.0
     assert hi == pytest.approx(ref.high, abs=0.2 + 1e-12)   # one pair in five: the interval's steps are 0.2
     assert hi >= 0.4
@@ -181,9 +181,9 @@ def test_a_tie_is_not_counted_as_winf_better():
     h = [1.0, 3.0, 0.0, 2.0]
     w = [1.0, 1.0, 0.0, 4.0]
     rows = [row(i, "hinf", h[i]) for i in range(4)] + [row(i, "winf", w[i]) for i in range(4)]
-    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["ISE_x"]
+    p = summarize(rows, ["hinf", "winf"], seed=1)["paired"]["hinf"]["ISE_x"]
     assert p["pairs"] == 4
-    assert p["winf_better"] == 0.25          # sample 1 only; 0 and 2 are ties, 3 is H-infinity's
+    assert p["baseline_better"] == 0.25          # sample 1 only; 0 and 2 are ties, 3 is H-infinity's
 
 
 # --- sensitivity: Spearman with ties, against scipy ------------------------------------------------

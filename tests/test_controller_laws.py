@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from cosim import hinf, stability, winf
+from cosim import stability
+from cosim.laws import hinf, winf
 from cosim.fmu_instance import FmuInstance
 from cosim.parameters import parameter_vector
 from symbolic import functions
@@ -29,7 +30,7 @@ def random_points(n, seed):
 def law_in_python(name):
     if name == "hinf":
         return hinf.sample(), hinf.tuning_vector()
-    return winf.sample(), winf.law_tuning_vector()
+    return winf.sample(), winf.tuning_vector()
 
 
 @pytest.mark.parametrize("name", ["hinf", "winf"])
@@ -90,7 +91,7 @@ def test_yaw_error_is_wrapped():
 
 
 def test_winf_riccati_from_fmu_equals_care_and_spec_roots(fmus):
-    t = winf.DEFAULT_TUNING
+    t = winf.LAW.defaults()
     with FmuInstance(fmus["winf"]) as ctrl:
         ctrl.initialize()
         Qw, Kw, F = ctrl.get("Qw"), ctrl.get("Kw"), ctrl.get("F")

@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cosim import laws
+from cosim.laws import structure as laws
 from cosim.fmu_instance import FmuInstance
 from cosim.fmubuild import builder
 from cosim.fmubuild.definitions import BuildError, load_definition
@@ -69,7 +69,7 @@ def test_the_core_passes_exactly_the_laws_signature():
 def test_the_core_passes_the_forward_derivative_every_argument_it_adds():
     """The forward derivative's own arguments (nominal outputs and seeds) are each set once; its
     first inputs are the sample's, set by set_sample_inputs (a STATIC_CHECK holds the indexes)."""
-    from cosim import hinf
+    from cosim.laws import hinf
     forward = laws.sample_forward(hinf.sample())
     core = (ROOT / "fmu/common/sampled_controller.c").read_text()
     added = [n for n in forward.name_in() if n not in laws.SAMPLE_INPUTS]

@@ -92,8 +92,8 @@ def test_the_cycle_finder_finds_a_cycle():
 def test_the_graph_sees_relative_and_function_level_imports():
     graph = import_graph()
     assert "cosim.parameters" in graph["cosim.fmubuild.builder"]      # from ..parameters import
-    assert "cosim.laws" in graph["cosim.hinf"]                        # from .laws import
-    assert "cosim.model" in graph["cosim.hinf"]                       # from . import model
+    assert "cosim.laws.structure" in graph["cosim.laws.hinf"]         # from .structure import
+    assert "cosim.model" in graph["cosim.laws.hinf"]                  # from .. import model
     assert "cosim.fmubuild.builder" not in graph["cosim.artifacts"]
     assert "cosim.fmubuild.builder" in import_graph(in_functions=True)["cosim.artifacts"]
 

@@ -7,7 +7,8 @@ Columns are addressed by their names in the results file (q.x, q_r.x, Gamma_appl
 import numpy as np
 import pytest
 
-from cosim.indexes import run_indexes, table2
+from cosim.indexes import run_indexes
+from cosim.table2 import table2
 from cosim.columns import COLUMNS
 
 CONTROLLED = ["psi", "x", "y", "z", "b1", "b2", "b3"]
@@ -80,9 +81,12 @@ def test_iadu_sums_all_inputs():
 def test_table2_rows_in_order_with_their_own_values_and_the_papers_ratio():
     h = {"ISE": {n: 10.0 * (k + 1) for k, n in enumerate(CONTROLLED)}, "IADU": 39.0}
     w = {"ISE": {n: 2.0 for n in CONTROLLED}, "IADU": 30.0}
-    rows = table2(h, w)
-    assert [r[0] for r in rows] == [f"ISE {n}" for n in CONTROLLED] + ["IADU"]
-    for k, (label, hv, wv, ratio, paper) in enumerate(rows[:-1]):
+    rows = table2({"hinf": h, "winf": w}).rows()
+    assert [r["index"] for r in rows] == [f"ISE {n}" for n in CONTROLLED] + ["IADU"]
+    for k, r in enumerate(rows[:-1]):
         name = CONTROLLED[k]
-        assert (hv, wv, ratio, paper) == (10.0 * (k + 1), 2.0, 5.0 * (k + 1), PAPER_RATIOS[name]), label
-    assert rows[-1][1:] == (39.0, 30.0, pytest.approx(1.3), PAPER_RATIOS["IADU"])
+        assert (r["hinf"], r["winf"], r["ratio"], r["paper_ratio"]) == (10.0 * (k + 1), 2.0, 5.0 * (k + 1),
+                                                                        PAPER_RATIOS[name]), r["index"]
+    last = rows[-1]
+    assert (last["hinf"], last["winf"], last["ratio"], last["paper_ratio"]) == (39.0, 30.0, pytest.approx(1.3),
+                                                                                 PAPER_RATIOS["IADU"])

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from cosim.indexes import iadu, ise, table2, tracking_errors
+from cosim.indexes import iadu, ise, tracking_errors
+from cosim.table2 import table2
 from cosim.columns import COLUMNS, REF, STATE
 
 
@@ -36,6 +37,28 @@ def test_yaw_error_is_wrapped_in_the_indexes():
 def test_table2_ratio_column():
     h = {"ISE": {n: 2.0 for n in ("psi", "x", "y", "z", "b1", "b2", "b3")}, "IADU": 13.0}
     w = {"ISE": {n: 1.0 for n in ("psi", "x", "y", "z", "b1", "b2", "b3")}, "IADU": 10.0}
-    rows = table2(h, w)
-    assert rows[0][:4] == ("ISE psi", 2.0, 1.0, 2.0) and rows[0][4] == 6.63
-    assert rows[-1][0] == "IADU" and rows[-1][3] == pytest.approx(1.3)
+    rows = table2({"hinf": h, "winf": w}).rows()
+    assert (rows[0]["index"], rows[0]["hinf"], rows[0]["winf"], rows[0]["ratio"]) == ("ISE psi", 2.0, 1.0, 2.0)
+    assert rows[0]["paper_ratio"] == 6.63 and rows[0]["ratios"] == {"hinf": 2.0}
+    assert rows[-1]["index"] == "IADU" and rows[-1]["ratio"] == pytest.approx(1.3)
+
+
+def test_table2_for_three_controllers_has_a_ratio_column_per_controller_against_the_baseline():
+    a = {"ISE": {n: 2.0 for n in ("psi", "x", "y", "z", "b1", "b2", "b3")}, "IADU": 13.0}
+    b = {"ISE": {n: 1.0 for n in ("psi", "x", "y", "z", "b1", "b2", "b3")}, "IADU": 10.0}
+    c = {"ISE": {n: 4.0 for n in ("psi", "x", "y", "z", "b1", "b2", "b3")}, "IADU": 0.0}
+    table = table2({"hinf": a, "winf": b, "mine": c}, {"hinf": "H", "winf": "W", "mine": "M"})
+    assert table.baseline == "winf" and table.compared() == ("hinf", "mine")
+    rows = table.rows()
+    assert rows[0]["ratios"] == {"hinf": 2.0, "mine": 4.0} and rows[0]["paper_ratio"] == 6.63
+    text = table.markdown({"hinf": "completed", "winf": "completed", "mine": "diverged"})
+    assert text.splitlines()[0] == "| index | H | W | M | H / W | M / W | paper's ratio |"
+    assert "| IADU | 13 | 10 | 0 | 1.3 | 0 | 1.3 |" in text and "A run diverged (mine)" in text
+    # Another baseline: the paper's column goes, since its ratio is no longer H over W.
+    other = table2({"hinf": a, "winf": b, "mine": c}, baseline="hinf")
+    assert other.paper_column() is None and "paper_ratio" not in other.rows()[0]
+    assert other.rows()[-1]["ratios"] == {"winf": pytest.approx(10 / 13), "mine": 0.0}
+    # A baseline index of 0 gives an infinite ratio, not a division error.
+    assert table2({"mine": c, "hinf": a}, baseline="mine").rows()[-1]["ratios"] == {"hinf": float("inf")}
+    with pytest.raises(ValueError, match="baseline 'lqr'"):
+        table2({"hinf": a}, baseline="lqr")

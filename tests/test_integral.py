@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cosim import hinf, laws, winf
+from cosim.laws import hinf, structure as laws, winf
 from cosim.equilibrium import hover_equilibrium
 from cosim.fmu_instance import FmuInstance
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector
@@ -24,7 +24,7 @@ V[0] = 0.2                          # yaw error stays far from the wrap at pi
 Q_HOVER, _ = hover_equilibrium(b=(-0.4, -2.5, -1.0), position=(0.5, 2.7, 1.0))
 
 LAWS = {"hinf": (hinf.desired_acceleration, hinf.tuning_vector),
-        "winf": (winf.desired_acceleration, winf.law_tuning_vector)}
+        "winf": (winf.desired_acceleration, winf.tuning_vector)}
 
 
 def hand_error(k):

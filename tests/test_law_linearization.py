@@ -7,7 +7,7 @@ from cosim import stability
 from cosim.equilibrium import hover_equilibrium
 from cosim.fmu_instance import FmuInstance
 from cosim.fmu_jacobian import DirectionalJacobian, causality_names
-from cosim.laws import C as CTRL
+from cosim.laws.structure import C as CTRL
 
 TS = 0.004
 STATE = [f"q[{i}]" for i in range(1, 10)] + [f"qd[{i}]" for i in range(1, 10)]

@@ -1,15 +1,18 @@
 """The controller names, the DOF names and the parameter-set names each have one source
-(cosim.tuning.CONTROLLERS, cosim.columns.Q_NAMES, cosim.parameters.PARAMETER_SETS) that the
-rest of the package reads, so adding or renaming one cannot leave a stale copy behind."""
+(cosim.laws.registry, cosim.columns.Q_NAMES, cosim.parameters.PARAMETER_SETS) that the rest of
+the package reads, so adding or renaming one cannot leave a stale copy behind."""
+import ast
 from pathlib import Path
 import re
 
-from cosim import cli, columns, parameters, scenario, tuning
+import pytest
+
+from cosim import cli, columns, parameters, scenario
+from cosim.laws import registry
 
 ROOT = Path(__file__).resolve().parents[1]
 # A literal list of them: the names side by side, in either order.
 COPIES = {
-    "cosim/tuning/__init__.py": re.compile(r"""["']hinf["']\s*,\s*["']winf["']|["']winf["']\s*,\s*["']hinf["']"""),
     "cosim/parameters.py": re.compile(r"""["']table1-literal["']"""),
     "cosim/columns.py": re.compile(r"""["']phi["']\s*,\s*["']theta["']"""),
 }
@@ -24,6 +27,94 @@ def test_no_module_holds_a_copy_of_the_name_lists():
                 assert not pattern.search(text), f"{rel} lists names that {source} owns"
 
 
+def _law_homes(name):
+    """Where a law may be named: the registry, its module and its FMU folder."""
+    return {"cosim/laws/registry.py", f"cosim/laws/{name}.py"}, f"fmu/{name}/"
+
+
+def _python_mentions(tree, names):
+    """(line, what) for each place the code names a law: a string that is a law's name, a
+    variable, argument, attribute or import whose name is one or has one as a word
+    (indexes_hinf), a module imported by a law's name."""
+    found = []
+    words = lambda ident: set(ident.lower().split("_"))   # noqa: E731
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in names:
+            found.append((node.lineno, repr(node.value)))
+        elif isinstance(node, ast.Name) and words(node.id) & names:
+            found.append((node.lineno, node.id))
+        elif isinstance(node, ast.arg) and words(node.arg) & names:
+            found.append((node.lineno, node.arg))
+        elif isinstance(node, ast.Attribute) and words(node.attr) & names:
+            found.append((node.lineno, node.attr))
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            modules = [getattr(node, "module", None) or ""] + [a.name for a in node.names]
+            for m in modules:
+                if set(m.split(".")) & names:
+                    found.append((node.lineno, m))
+    return found
+
+
+def _c_mentions(text, names):
+    """(line, token) for each C identifier naming a law (hinf_sample, PIL_LAW_HINF), comments
+    and strings left out."""
+    code = re.sub(r"/\*.*?\*/|//[^\n]*|\"(\\.|[^\"\\])*\"", lambda m: re.sub(r"[^\n]", " ", m.group()), text,
+                  flags=re.S)
+    found = []
+    for m in re.finditer(r"\b\w+\b", code):
+        if set(m.group().lower().split("_")) & names:
+            found.append((code.count("\n", 0, m.start()) + 1, m.group()))
+    return found
+
+
+def law_mentions(root, names):
+    """Every place outside a law's homes, in the package, the benchmarks, the firmware and the
+    FMUs' shared C, that names one of `names`: [(file, line, what)]."""
+    names = set(names)
+    files = [*(root / "cosim").rglob("*.py"), *(root / "benchmarks").glob("*.py"), root / "build.py",
+             *(root / "firmware").glob("*.[ch]"), *(root / "fmu").rglob("*.py"), *(root / "fmu").rglob("*.[ch]"),
+             *(root / "cosim").rglob("*.[ch]")]
+    out = []
+    for path in sorted(set(f for f in files if f.is_file())):
+        rel = path.relative_to(root).as_posix()
+        if "/_c_sources/" in rel or "/_firmware_sources/" in rel:   # copies made by packaging
+            continue
+        found = (_python_mentions(ast.parse(path.read_text()), names) if path.suffix == ".py"
+                 else _c_mentions(path.read_text(), names))
+        for line, what in found:
+            homes = [n for n in names if what.lower() == n or n in what.lower().split("_") or n in what.split(".")
+                     or f"'{n}'" == what or f'"{n}"' == what]
+            if not any(rel in _law_homes(n)[0] or rel.startswith(_law_homes(n)[1]) for n in homes):
+                out.append((rel, line, what))
+    return out
+
+
+def test_no_law_is_named_outside_the_registry_and_its_own_files():
+    mentions = law_mentions(ROOT, registry.NAMES)
+    assert not mentions, "laws named outside cosim/laws/registry.py and their own files:\n" + "\n".join(
+        f"{f}:{line}: {what}" for f, line, what in mentions)
+
+
+@pytest.mark.parametrize("snippet, expected", [
+    ('LAWS = {"hinf": 1, "winf": 2}\n', ["'hinf'", "'winf'"]),
+    ("def table2(indexes_hinf, indexes_winf):\n    pass\n", ["indexes_hinf", "indexes_winf"]),
+    ("from cosim import hinf\nx = hinf.TUNING\n", ["hinf", "hinf"]),
+    ("from .tuning.winf import DEFAULT_TUNING\n", ["tuning.winf"]),
+])
+def test_the_guard_sees_each_way_of_naming_a_law(tmp_path, snippet, expected):
+    (tmp_path / "cosim").mkdir()
+    (tmp_path / "cosim" / "consumer.py").write_text(snippet)
+    found = [what for _, _, what in law_mentions(tmp_path, ("hinf", "winf"))]
+    assert sorted(found) == sorted(expected)
+
+
+def test_the_guard_sees_a_law_in_c_but_not_in_its_comments(tmp_path):
+    (tmp_path / "firmware").mkdir()
+    (tmp_path / "firmware" / "main.c").write_text(
+        "/* hinf and winf */\nstatic const int x[] = {PIL_LAW_HINF, 2}; // winf\nconst char *s = \"winf\";\n")
+    assert [(line, what) for _, line, what in law_mentions(tmp_path, ("hinf", "winf"))] == [(2, "PIL_LAW_HINF")]
+
+
 def _choices(command, option):
     sub = next(a for a in cli.parser()._actions if a.dest == "command").choices[command]
     return next(a for a in sub._actions if option in a.option_strings).choices
@@ -31,8 +122,8 @@ def _choices(command, option):
 
 def test_the_command_line_offers_the_sources_names():
     for command in ("run", "export-ssp"):
-        assert tuple(_choices(command, "--controller")) == tuning.CONTROLLERS
-    assert tuple(_choices("stability", "--controllers")) == tuning.CONTROLLERS
+        assert tuple(_choices(command, "--controller")) == registry.NAMES
+    assert tuple(_choices("stability", "--controllers")) == registry.NAMES
     assert tuple(_choices("stability", "--parameter-set")) == tuple(parameters.PARAMETER_SETS)
 
 

@@ -14,7 +14,7 @@ from cosim import stability
 from cosim.equilibrium import hover_equilibrium
 from cosim.fmu_instance import FmuError, FmuInstance
 from cosim.fmu_jacobian import DerivativesCentralDifference, DirectionalJacobian
-from cosim.laws import C as CTRL
+from cosim.laws.structure import C as CTRL
 from fd_tolerance import EPS, tolerance_of
 
 Q = [f"q[{i}]" for i in range(1, 10)]

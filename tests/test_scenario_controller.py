@@ -7,7 +7,7 @@ import zipfile
 import pytest
 
 from cosim.cli import main
-from cosim.tuning import CONTROLLERS
+from cosim.laws.registry import NAMES as CONTROLLERS
 
 PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
 

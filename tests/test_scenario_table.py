@@ -6,7 +6,7 @@ import pytest
 
 from cosim import scenario
 from cosim.run import controller_start_values, plant_start_values
-from cosim.tuning import CONTROLLERS
+from cosim.laws.registry import NAMES as CONTROLLERS
 
 
 def flight(s):

@@ -15,7 +15,7 @@ import re
 
 from .. import scenario as scenario_module
 from ..scenario import SAFE_NAME, ScenarioError, _Reader, find_file, read_toml
-from ..tuning import CONTROLLERS
+from ..laws.registry import NAMES as CONTROLLERS
 
 BUILT_IN = Path(__file__).resolve().parent.parent / "campaigns"
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
@@ -66,6 +66,7 @@ class Campaign:
     source: str
     table: dict                       # the file's own table (what a resume must match)
     maps: list = field(default_factory=list)   # [{"x": axis, "y": axis}] (stability_map.parse_axis)
+    baseline: str = None              # the controller the others are paired with (None: summary's default)
 
 
 def resolve(name_or_path):
@@ -87,13 +88,14 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     """A Campaign from a campaign file's table. base: the base scenario's complete table, when
     it is known already (a campaign folder's), instead of loading the scenario the file names."""
     r = _CampaignReader(table, "", source)
-    r.unknown({"name", "scenario", "controllers", "stop_time", "seed", "design", "runs", "factor", "map"})
+    r.unknown({"name", "scenario", "controllers", "baseline", "stop_time", "seed", "design", "runs", "factor", "map"})
     name = r.get("name", "str", Path(source).stem)
     if not SAFE_NAME.fullmatch(name):
         r.fail("name", f"{name!r} is used in folder names: at most 64 letters, digits, '.', '_' or '-'")
     scenario_name = r.get("scenario", "str")
     base = copy.deepcopy(base) if base is not None else _base_table(r, scenario_name, base_dir)
     controllers = _controllers(r) if "controllers" in table else list(CONTROLLERS)
+    baseline = r.get("baseline", "str", None, choices=tuple(controllers)) if "baseline" in table else None
     stop_time = r.get("stop_time", "number", base["stop_time"], positive=True)
     if stop_time > base["stop_time"]:
         r.fail("stop_time", f"= {stop_time:g} s is beyond the scenario's stop_time = {base['stop_time']:g} s")
@@ -132,7 +134,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
         maps.append({"x": m.get("x", "str"), "y": m.get("y", "str")})
     return Campaign(name=name, scenario=scenario_name, base=base, controllers=controllers, factors=factors,
                     design=design, runs=runs, seed=seed, stop_time=stop_time, source=source,
-                    table=copy.deepcopy(table), maps=maps)
+                    table=copy.deepcopy(table), maps=maps, baseline=baseline)
 
 
 def _controllers(r):

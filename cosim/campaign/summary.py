@@ -1,15 +1,18 @@
 """What a campaign found: per controller and index the median, mean, p5 and p95 over the runs
-that completed and the divergence rate; per Table 2 row, over the samples both controllers
-completed, the fraction in which W-infinity's index is below H-infinity's (the paper's way:
-every printed ratio H/W exceeds 1) and the median ratio H/W, each with a bootstrap 95 %
+that completed and the divergence rate; each controller paired with the baseline (default
+W-infinity), per Table 2 row over the samples both completed, the fraction in which the
+baseline's index is below the controller's (for H-infinity over W-infinity the paper's way:
+every printed ratio H/W exceeds 1) and the median ratio, each with a bootstrap 95 %
 confidence interval (docs/campaigns.md#summary)."""
 import math
 
 import numpy as np
 
-from ..indexes import PAPER_RATIOS
-from ..tuning import CONTROLLERS
+from ..laws.registry import PAPER_RATIO
+from ..table2 import DEFAULT_BASELINE, INDEXES
 from .store import INDEX_COLUMNS
+
+PAPER_RATIOS = {i.column: i.paper_ratio for i in INDEXES}
 
 BOOTSTRAP = 2000          # resamples of the paired samples
 CONFIDENCE = 0.95
@@ -38,9 +41,29 @@ def _bootstrap(x, statistic, rng):
     return float(statistic(x)), float(low), float(high)
 
 
-def summarize(rows, controllers, seed=0):
-    """summary.json's content from runs.parquet's rows (dicts)."""
-    out = {"runs": len(rows), "samples": len({r["sample"] for r in rows}), "controllers": {}, "paired": {}}
+def baseline_of(controllers, baseline=None):
+    """The pairs' baseline: the one asked for, else W-infinity when flown, else the last."""
+    if baseline is not None:
+        return baseline
+    return DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else list(controllers)[-1]
+
+
+def ratio_pair(controllers, baseline=None):
+    """(numerator, baseline) of the ratio the sensitivity follows: the paper's H/W when both
+    flew and W-infinity is the baseline, else the first controller over the baseline."""
+    base = baseline_of(controllers, baseline)
+    if PAPER_RATIO[1] == base and PAPER_RATIO[0] in controllers:
+        return PAPER_RATIO[0], base
+    others = [c for c in controllers if c != base]
+    return (others[0], base) if others else None
+
+
+def summarize(rows, controllers, seed=0, baseline=None):
+    """summary.json's content from runs.parquet's rows (dicts): `paired` holds, for each
+    controller but the baseline, its Table 2 rows paired with the baseline's."""
+    base = baseline_of(controllers, baseline)
+    out = {"runs": len(rows), "samples": len({r["sample"] for r in rows}), "controllers": {}, "baseline": base,
+           "paired": {}}
     for c in controllers:
         mine = [r for r in rows if r["controller"] == c]
         completed = [r for r in mine if r["completed"]]
@@ -48,27 +71,31 @@ def summarize(rows, controllers, seed=0):
             "runs": len(mine), "diverged": len(mine) - len(completed),
             "divergence_rate": (len(mine) - len(completed)) / len(mine) if mine else None,
             "indexes": {col: _stats([r[col] for r in completed]) for col in INDEX_COLUMNS}}
-    if set(CONTROLLERS) <= set(controllers):
-        out["paired"] = _paired(rows, np.random.default_rng(seed))
+    for c in controllers:
+        if c != base:   # one generator per pair, seeded alike: a pair's figures do not depend on the others
+            out["paired"][c] = _paired(rows, c, base, np.random.default_rng(seed))
     return out
 
 
-def _paired(rows, rng):
-    hinf, winf = CONTROLLERS     # Table 2's ratio is H-infinity's index over W-infinity's
+def _paired(rows, top, base, rng):
+    """Table 2's rows of `top` over `base` on the samples both completed; the paper's ratio
+    beside H-infinity over W-infinity."""
     by = {(r["sample"], r["controller"]): r for r in rows}
-    both = sorted(s for s, c in by if c == hinf and by.get((s, winf), {}).get("completed")
-                  and by[(s, hinf)]["completed"])
+    both = sorted(s for s, c in by if c == top and by.get((s, base), {}).get("completed")
+                  and by[(s, top)]["completed"])
     paired = {}
     for col in INDEX_COLUMNS:
-        h = np.array([by[(s, hinf)][col] for s in both], dtype=float)
-        w = np.array([by[(s, winf)][col] for s in both], dtype=float)
-        entry = {"pairs": len(both), "paper_ratio": PAPER_RATIOS[_index_name(col)]}
+        h = np.array([by[(s, top)][col] for s in both], dtype=float)
+        w = np.array([by[(s, base)][col] for s in both], dtype=float)
+        entry = {"pairs": len(both)}
+        if (top, base) == PAPER_RATIO:
+            entry["paper_ratio"] = PAPER_RATIOS[col]
         if len(both):
             better, lo, hi = _bootstrap(w < h, np.mean, rng)
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio = h / w
             ok = np.isfinite(ratio)
-            entry.update(winf_better=better, winf_better_ci95=[lo, hi])
+            entry.update(baseline_better=better, baseline_better_ci95=[lo, hi])
             if ok.any():
                 med, rlo, rhi = _bootstrap(ratio[ok], np.median, rng)
                 entry.update(ratio_median=med, ratio_ci95=[rlo, rhi])
@@ -76,32 +103,36 @@ def _paired(rows, rng):
     return paired
 
 
-def _ratios(by, sample):
-    h, w = by.get((sample, CONTROLLERS[0])), by.get((sample, CONTROLLERS[1]))
+def _ratios(by, sample, pair):
+    h, w = by.get((sample, pair[0])), by.get((sample, pair[1]))
     if not h or not w or not h["completed"] or not w["completed"]:
         return None
     return {col: (h[col] / w[col] if w[col] > 0 else math.inf) for col in INDEX_COLUMNS}
 
 
-def sensitivity(rows, campaign):
-    """How each Table 2 ratio H/W moves with each factor. One-at-a-time designs: the ratios at
-    each level of each factor, the others at the base. Other designs: Spearman's rank
-    correlation of each factor with log(H/W) over the paired samples."""
+def sensitivity(rows, campaign, baseline=None):
+    """How each Table 2 ratio (ratio_pair: H/W, or the first controller over the baseline)
+    moves with each factor. One-at-a-time designs: the ratios at each level of each factor, the
+    others at the base. Other designs: Spearman's rank correlation of each factor with
+    log(ratio) over the paired samples. None with a single controller."""
     from .sampling import oat_layout
+    pair = ratio_pair(campaign.controllers, baseline)
+    if pair is None:
+        return None
     by = {(r["sample"], r["controller"]): r for r in rows}
     if campaign.design == "oat":
-        out = {"design": "oat", "base": _ratios(by, 0), "factors": {}}
+        out = {"design": "oat", "pair": list(pair), "base": _ratios(by, 0, pair), "factors": {}}
         for i, entry in enumerate(oat_layout(campaign)):
             if entry is not None:
                 f, level = entry
-                out["factors"].setdefault(f.target, []).append({"value": level, "ratios": _ratios(by, i)})
+                out["factors"].setdefault(f.target, []).append({"value": level, "ratios": _ratios(by, i, pair)})
         return out
-    out = {"design": campaign.design, "spearman": {}}
+    out = {"design": campaign.design, "pair": list(pair), "spearman": {}}
     samples = sorted({s for s, _ in by})
-    pairs = [(s, _ratios(by, s)) for s in samples]
+    pairs = [(s, _ratios(by, s, pair)) for s in samples]
     pairs = [(s, r) for s, r in pairs if r is not None]
     for f in campaign.factors:
-        x = np.array([by[(s, CONTROLLERS[0])][f.target] for s, _ in pairs], dtype=object)
+        x = np.array([by[(s, pair[0])][f.target] for s, _ in pairs], dtype=object)
         if len(pairs) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
             continue
         x = x.astype(float)
@@ -126,11 +157,12 @@ def sensitivity_markdown(sens):
     if not sens:
         return []
     cols = [_index_name(c) for c in INDEX_COLUMNS]
-    lines = ["", "## Sensitivity of Table 2's ratios H/W", ""]
+    top, base = sens["pair"]
+    lines = ["", f"## Sensitivity of Table 2's ratios {top}/{base}", ""]
     if sens["design"] == "oat":
         lines += ["One factor at a time, the others at the base scenario; '-' where a run diverged. "
-                  "The paper's ratios all exceed 1.", "",
-                  "| factor | value | " + " | ".join(cols) + " | rows the paper's way |",
+                  "Above 1: the baseline's index is lower.", "",
+                  "| factor | value | " + " | ".join(cols) + " | rows above 1 |",
                   "|---|---|" + "---|" * len(cols) + "---|"]
 
         def line(name, value, ratios):
@@ -145,8 +177,8 @@ def sensitivity_markdown(sens):
                 v = lv["value"]
                 lines.append(line(name, f"{v:.4g}" if isinstance(v, float) else v, lv["ratios"]))
         return lines
-    lines += ["Spearman's rank correlation of each factor with log(H/W) over the paired samples "
-              "(positive: the factor pushes the row the paper's way).", "",
+    lines += [f"Spearman's rank correlation of each factor with log({top}/{base}) over the paired samples "
+              "(positive: the factor raises the ratio).", "",
               "| factor | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
     for name, rho in sens["spearman"].items():
         lines.append(f"| {name} | " + " | ".join("" if rho[c] is None else f"{rho[c]:+.2f}" for c in INDEX_COLUMNS)
@@ -171,20 +203,24 @@ def markdown(summary, name):
     for c, s in summary["controllers"].items():
         rate = "" if s["divergence_rate"] is None else f"{100 * s['divergence_rate']:.1f} %"
         lines.append(f"| {c} | {s['runs']} | {s['diverged']} | {rate} |")
-    if summary["paired"]:
-        lines += ["", "## Table 2, paired", "",
-                  "Over the samples both controllers completed: how often W-infinity's index is below "
-                  "H-infinity's (the paper's way) and the median ratio H/W, with bootstrap 95 % intervals.", "",
-                  "| index | pairs | W-inf better | 95 % CI | median H/W | 95 % CI | paper's H/W |",
-                  "|---|---|---|---|---|---|---|"]
-        for col, p in summary["paired"].items():
-            if "winf_better" in p:
+    base = summary.get("baseline")
+    for top, paired in summary["paired"].items():
+        paper = [p.get("paper_ratio") for p in paired.values()]
+        lines += ["", f"## Table 2, paired: {top} over {base}", "",
+                  f"Over the samples both completed: how often {base}'s index is below {top}'s and the "
+                  f"median ratio {top}/{base}, with bootstrap 95 % intervals.", "",
+                  f"| index | pairs | {base} better | 95 % CI | median {top}/{base} | 95 % CI |"
+                  + (" paper's H/W |" if paper[0] is not None else ""),
+                  "|---|---|---|---|---|---|" + ("---|" if paper[0] is not None else "")]
+        for (col, p), pr in zip(paired.items(), paper):
+            tail = "" if pr is None else f" {pr:g} |"
+            if "baseline_better" in p:
                 ratio = (f"{p['ratio_median']:.3g} | {p['ratio_ci95'][0]:.3g} - {p['ratio_ci95'][1]:.3g}"
                          if "ratio_median" in p else " | ")
-                lines.append(f"| {col} | {p['pairs']} | {100 * p['winf_better']:.0f} % | "
-                             f"{100 * p['winf_better_ci95'][0]:.0f} - {100 * p['winf_better_ci95'][1]:.0f} % | "
-                             f"{ratio} | {p['paper_ratio']:g} |")
+                lines.append(f"| {col} | {p['pairs']} | {100 * p['baseline_better']:.0f} % | "
+                             f"{100 * p['baseline_better_ci95'][0]:.0f} - {100 * p['baseline_better_ci95'][1]:.0f} % | "
+                             f"{ratio} |{tail}")
             else:
-                lines.append(f"| {col} | 0 | | | | | {p['paper_ratio']:g} |")
+                lines.append(f"| {col} | 0 | | | | |{tail}")
     lines += sensitivity_markdown(summary.get("sensitivity"))
     return "\n".join(lines) + "\n"

@@ -1,4 +1,5 @@
-"""Variables every sampled controller FMU has (docs/interfaces.md#hinf-and-winf)."""
+"""Variables every sampled controller FMU has (docs/interfaces.md#hinf-and-winf), and a law's tuning
+from its registry record."""
 from .model_parameters import (GAMMA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNITS, Q_UNITS, QD_UNITS,
                                model_parameter_variables)
 from .variables import Variable
@@ -32,3 +33,16 @@ def controller_io_variables():
                  start=[0.004], unit="s", positive=True, min=TS_MIN),
         *model_parameter_variables(),
     ]
+
+
+def tuning_variables(law):
+    """A law's tuning entries (its registry record) as FMU parameters, in their order."""
+    return [Variable(t.name, "calculatedParameter" if t.calculated else "parameter", "fixed", t.description,
+                     start=None if t.calculated else list(t.default), unit="1", size=t.size,
+                     positive=t.positive, min=t.minimum, max=t.maximum)
+            for t in law.tuning]
+
+
+def controller_variables(law):
+    """Every variable of the law's controller FMU."""
+    return controller_io_variables() + tuning_variables(law)

@@ -18,8 +18,8 @@ import tempfile
 
 from .. import __version__
 from ..build_paths import CODEC_HEADER, CODEC_SOURCE, build_home, firmware_sources_dir
-from ..laws import SAMPLE_INPUTS, SAMPLE_OUTPUTS
-from ..tuning import CONTROLLERS
+from ..laws.registry import LAWS
+from ..laws.structure import SAMPLE_INPUTS, SAMPLE_OUTPUTS
 from .definitions import BuildError
 from .file_lock import exclusive, lock_file_for
 from .source_closure import python_sources
@@ -57,16 +57,12 @@ def _run(cmd, cwd=None):
 
 
 def _law_functions():
-    """Each law's sample function, in CONTROLLERS' order (the firmware's table of laws)."""
-    import importlib
-    from ..pil.protocol import TUNING_SIZES, TUNING_VARIABLES
-    laws = {name: importlib.import_module(f"cosim.{name}") for name in CONTROLLERS}
-    if (tuple(TUNING_VARIABLES["hinf"]) != tuple(laws["hinf"].TUNING)
-            or tuple(TUNING_VARIABLES["winf"]) != tuple(n for n, _ in laws["winf"].LAW_TUNING)):
-        raise BuildError("cosim/pil/protocol.py's TUNING_VARIABLES are not the laws' tuning vectors")
+    """Each law's sample function, in the registry's order (the firmware's table of laws)."""
+    from ..pil.protocol import TUNING_SIZES
     functions = []
-    for name, law in laws.items():
-        f = law.sample()
+    for law in LAWS:
+        name = law.name
+        f = law.definition().sample()
         if tuple(f.name_in()) != SAMPLE_INPUTS or tuple(f.name_out()) != SAMPLE_OUTPUTS:
             raise BuildError(f"{f.name()}: its arguments are not the controller core's {SAMPLE_INPUTS}")
         n_tuning = f.size1_in(SAMPLE_INPUTS.index("tuning"))
@@ -108,8 +104,9 @@ def inputs_digest():
     h = hashlib.sha256(f"{__version__} CasADi {ca.__version__}".encode())
     h.update(_run([COMPILER, "--version"]).encode())
     h.update(" ".join(OWN_FLAGS + GENERATED_FLAGS + LINK_FLAGS).encode())
-    from .. import hinf, winf
-    for f in python_sources(hinf.__file__, winf.__file__, __file__):
+    import importlib.util
+    modules = [importlib.util.find_spec(law.module).origin for law in LAWS]   # found, not run
+    for f in python_sources(*modules, __file__):
         h.update(f.name.encode() + b"\0" + f.read_bytes())
     for f in _sources():
         h.update(f.name.encode() + b"\0" + f.read_bytes())

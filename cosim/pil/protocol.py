@@ -5,9 +5,10 @@ Every frame is a link frame (cosim/link.py: flags, escapes, type byte, float32 v
 Fletcher-16). The host speaks first and the board answers every frame it receives with
 exactly one frame, so the two stay in lock-step. Integers (indexes, counts) travel as
 float32, exact below 2**24."""
-from ..laws import SAMPLE_INPUTS
+from ..columns import N_GAMMA as _N_GAMMA, Q_NAMES, QC_NAMES
+from ..laws.registry import LAWS as REGISTERED
+from ..laws.structure import SAMPLE_INPUTS
 from ..parameters import N_MODEL_PARAMETERS
-from ..tuning import hinf
 
 # host -> board
 SETUP = 0x21        # [offset, values...]: part of the setup vector
@@ -20,9 +21,9 @@ ACK = 0x31          # [type acknowledged, value, error]
 COMMAND = 0x32      # [k, Gamma, frames rejected, ticks]
 REPORT = 0x33       # [frames good, frames rejected, stack used, stack size, most ticks, law]
 
-LAWS = {"hinf": 1, "winf": 2}
-N_Q, N_GAMMA, N_E = 9, 7, 7
-CHANNELS, ORDER = 7, 6                   # the reference: psi, x, y, z, b1, b2, b3; quintics
+LAWS = {law.name: law.pil_id for law in REGISTERED}
+N_Q, N_GAMMA, N_E = len(Q_NAMES), _N_GAMMA, len(QC_NAMES)
+CHANNELS, ORDER = len(QC_NAMES), 6       # the reference: psi, x, y, z, b1, b2, b3; quintics
 SETUP_CHUNK = 60                         # values per SETUP frame (a link frame holds 64)
 STATE_VALUES = 1 + 2 * N_Q
 COMMAND_VALUES = 1 + N_GAMMA + 2
@@ -41,9 +42,9 @@ ACK_ERRORS = {1: ("REJECTED", "the frame was rejected (checksum, length or escap
                           "version of cosim/pil/protocol.py?)")}
 
 # The tuning vector per law: the FMU's variables it is read from, in the order the law takes
-# them (fmu/<law>/definition.py), and its size (the build checks both against the FMUs).
-TUNING_VARIABLES = {"hinf": hinf.TUNING, "winf": ("Y0", "Y1", "L3", "Qw", "Kw", "F")}
-TUNING_SIZES = {"hinf": 7, "winf": 32}
+# them (the registry's `reads`), and its size (the build checks it against the laws' functions).
+TUNING_VARIABLES = {law.name: law.reads for law in REGISTERED}
+TUNING_SIZES = {law.name: law.tuning_size() for law in REGISTERED}
 # The setup vector: Ts, the model parameters, the measurement held before a first good state
 # frame, then the law's tuning (its calculated parameters included, as the FMU computed them).
 SETUP_LAYOUT = (("Ts", 1), ("p", N_MODEL_PARAMETERS), ("q_hold", N_Q), ("qd_hold", N_Q))
@@ -69,9 +70,9 @@ def c_header():
              "#ifndef PIL_PROTOCOL_H", "#define PIL_PROTOCOL_H"]
     for name in ("SETUP", "START", "REFERENCE", "STATE", "STATUS", "ACK", "COMMAND", "REPORT"):
         lines.append(f"#define PIL_{name} 0x{globals()[name]:02X}")
-    for name, value in LAWS.items():
-        lines.append(f"#define PIL_LAW_{name.upper()} {value}")
-        lines.append(f"#define PIL_TUNING_{name.upper()} {TUNING_SIZES[name]}")
+    # The firmware's table of laws: {PIL id, generated sample function, tuning size} each.
+    lines.append("#define PIL_LAW_TABLE " + ", ".join(
+        f"{{{law.pil_id}, {law.sample_name}, {TUNING_SIZES[law.name]}}}" for law in REGISTERED))
     for name in ("N_Q", "N_GAMMA", "N_E", "CHANNELS", "ORDER", "STATE_VALUES", "COMMAND_VALUES", "REFERENCE_VALUES",
                  "REPORT_VALUES", "ACK_VALUES"):
         lines.append(f"#define PIL_{name} {globals()[name]}")

@@ -6,8 +6,9 @@ import math
 import casadi as ca
 import numpy as np
 
-from . import model
-from .parameters import N_MODEL_PARAMETERS
+from .. import model
+from ..columns import QC_NAMES, Q_NAMES
+from ..parameters import N_MODEL_PARAMETERS
 
 S = list(model.STABILIZED)
 C = list(model.CONTROLLED)
@@ -41,18 +42,27 @@ def computed_torque(q, qd, a, p):
     return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, model.inverse_dynamics(q, qd, a, p)))
 
 
-def sample_function(name, law, n_tuning):
-    """The sampled controller as one Function with inputs SAMPLE_INPUTS and outputs
-    SAMPLE_OUTPUTS: (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first, Ts, p, tuning) -> (Gamma, e, int)."""
-    sizes = {"q": 9, "qd": 9, "q_r": 7, "qd_r": 7, "qdd_r": 7, "int_prev": 7, "e_prev": 7, "first": 1, "Ts": 1,
-             "p": N_MODEL_PARAMETERS, "tuning": n_tuning}
+def computed_torque_law(desired_acceleration):
+    """The command of a law written as a desired acceleration a(q, q', e, e', int e, q_cr'', p,
+    tuning): Gamma = computed_torque(q, q', a, p). A law may instead give Gamma itself."""
+    def command(q, qd, e, e_dot, integral, qdd_r, p, tuning):
+        return computed_torque(q, qd, desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning), p)
+    return command
+
+
+def sample_function(law, command):
+    """The sampled controller of `law` (its registry record) as one Function with inputs
+    SAMPLE_INPUTS and outputs SAMPLE_OUTPUTS: (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first,
+    Ts, p, tuning) -> (Gamma, e, int); command(q, qd, e, e', int e, q_cr'', p, tuning) -> Gamma."""
+    n_q, n_c = len(Q_NAMES), len(QC_NAMES)
+    sizes = {"q": n_q, "qd": n_q, "q_r": n_c, "qd_r": n_c, "qdd_r": n_c, "int_prev": n_c, "e_prev": n_c,
+             "first": 1, "Ts": 1, "p": N_MODEL_PARAMETERS, "tuning": law.tuning_size()}
     x = {n: ca.SX.sym(n, sizes[n]) for n in SAMPLE_INPUTS}
     e, e_dot = tracking_error(x["q"], x["qd"], x["q_r"], x["qd_r"])
     integral = trapezoidal_integral(x["int_prev"], x["e_prev"], e, x["first"], x["Ts"])
-    a = law(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"])
-    gamma = computed_torque(x["q"], x["qd"], a, x["p"])
-    return ca.Function(name, {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS, SAMPLE_OUTPUTS,
-                       {"cse": True})
+    gamma = command(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"])
+    return ca.Function(law.sample_name, {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS,
+                       SAMPLE_OUTPUTS, {"cse": True})
 
 
 def sample_forward(sample):

@@ -14,9 +14,11 @@ and C only enters as C(q, q') w for two vectors w, so the full C matrix is never
 import casadi as ca
 import numpy as np
 
-from . import model
-from .laws import C as CTRL, S as STAB, sample_function
-from .tuning.hinf import DEFAULT_TUNING, TUNING  # noqa: F401 (the law's public names)
+from .. import model
+from .registry import law
+from .structure import C as CTRL, S as STAB, computed_torque_law, sample_function
+
+LAW = law("hinf")
 
 
 def scalars(tuning):
@@ -68,13 +70,17 @@ def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
     return ca.vertcat(a_s, a_c)
 
 
+command = computed_torque_law(desired_acceleration)
+
+
 def sample():
-    return sample_function("hinf_sample", desired_acceleration, len(TUNING))
+    return sample_function(LAW, command)
 
 
 def tuning_vector(**overrides):
-    values = {**DEFAULT_TUNING, **overrides}
-    return np.array([values[k] for k in TUNING], dtype=float)
+    """The law's tuning vector for given weights (the defaults where none is given)."""
+    values = LAW.with_defaults(overrides)
+    return np.array([values[k] for k in LAW.reads], dtype=float)
 
 
 def gain_matrices(M, C, tuning):

@@ -9,11 +9,11 @@ Qw, Kw solve per DOF the Riccati pair (eqs. 42-43), which is the CARE of a tripl
 import casadi as ca
 import numpy as np
 
-from .laws import S as STAB, sample_function
-from .tuning.winf import DEFAULT_TUNING, N, TUNING_NAMES  # noqa: F401 (the law's public names)
+from .registry import N_CONTROLLED as N, law
+from .structure import S as STAB, computed_torque_law, sample_function
 
-# What the sampled law reads: Y0, Y1, L3 and the Riccati solution Qw, Kw, F.
-LAW_TUNING = (("Y0", 2), ("Y1", 2), ("L3", N), ("Qw", N), ("Kw", N), ("F", N))
+# The sampled law reads Y0, Y1, L3 and the Riccati solution Qw, Kw, F (the registry's layout).
+LAW = law("winf")
 
 
 def riccati_pair(L0, L1, L2, L3, fixed_point_iterations=60, newton_iterations=8):
@@ -53,21 +53,24 @@ def riccati_function():
 
 
 def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
-    Y0, Y1, L3 = tuning[0:2], tuning[2:4], tuning[4:11]
-    Qw, Kw, F = tuning[11:18], tuning[18:25], tuning[25:32]
+    at = LAW.layout()
+    Y0, Y1, L3, Qw, Kw, F = (tuning[at[n]] for n in ("Y0", "Y1", "L3", "Qw", "Kw", "F"))
     U1 = ca.sqrt(Y0) / ca.sqrt(Y1)
     a_s = -U1 * qd[STAB]
     a_c = qdd_r - (Qw * e_dot + Kw * e + F * integral) / L3
     return ca.vertcat(a_s, a_c)
 
 
+command = computed_torque_law(desired_acceleration)
+
+
 def sample():
-    return sample_function("winf_sample", desired_acceleration, sum(n for _, n in LAW_TUNING))
+    return sample_function(LAW, command)
 
 
-def law_tuning_vector(**overrides):
+def tuning_vector(**overrides):
     """The sampled law's tuning vector (Y0, Y1, L3, Qw, Kw, F) for given weights."""
-    t = {**DEFAULT_TUNING, **overrides}
+    t = LAW.with_defaults(overrides)
     Q, K, F, _ = riccati_function()(*(np.asarray(t[n], dtype=float) for n in ("L0", "L1", "L2", "L3")))
     values = {**t, "Qw": np.array(Q).ravel(), "Kw": np.array(K).ravel(), "F": np.array(F).ravel()}
-    return np.concatenate([np.asarray(values[n], dtype=float) for n, _ in LAW_TUNING])
+    return np.concatenate([np.asarray(values[n], dtype=float) for n in LAW.reads])
