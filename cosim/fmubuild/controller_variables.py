@@ -35,10 +35,14 @@ def controller_io_variables():
     ]
 
 
+def _unit(unit):
+    return list(unit) if isinstance(unit, tuple) else unit
+
+
 def tuning_variables(law):
     """A law's tuning entries (its registry record) as FMU parameters, in their order."""
     return [Variable(t.name, "calculatedParameter" if t.calculated else "parameter", "fixed", t.description,
-                     start=None if t.calculated else list(t.default), unit="1", size=t.size,
+                     start=None if t.calculated else list(t.default), unit=_unit(t.unit), size=t.size,
                      positive=t.positive, min=t.minimum, max=t.maximum)
             for t in law.tuning]
 

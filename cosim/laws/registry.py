@@ -33,6 +33,7 @@ class Tuning:
     positive: bool = True        # the FMU refuses a value <= 0
     minimum: float = -math.inf
     maximum: float = math.inf
+    unit: object = "1"           # the FMU variable's: a unit, one per element, or None (mixed units)
 
     def __post_init__(self):
         if self.default is not None and len(self.default) != self.size:
