@@ -55,7 +55,8 @@ def no_flight(monkeypatch):
 
 def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypatch):
     fail_for("hinf", RuntimeError("injected failure in the loop"), monkeypatch)
-    code, out, err = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
+    code, out, err = run_cli(["compare", "paper", "--controllers", "hinf,winf", "--out", str(tmp_path), *FAST],
+                             capsys)
     assert code == 3
     assert "hinf: FAILED, RuntimeError: injected failure in the loop" in err
     folder = Path(out.strip().splitlines()[-1])
@@ -64,8 +65,9 @@ def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypat
     data, diverged = read_timeseries(folder / "winf" / "timeseries.csv")
     assert data.shape == (SAMPLES_05, len(COLUMNS)) and not diverged
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
-    assert json.loads((folder / "table2.json").read_text()) == {"rows": [], "completed": False,
-                                                                 "runs": {"hinf": "failed", "winf": "completed"}}
+    assert json.loads((folder / "table2.json").read_text()) == {
+        "controllers": ["hinf", "winf"], "baseline": "winf", "rows": [], "completed": False,
+        "runs": {"hinf": "failed", "winf": "completed"}}
     assert "A run failed (hinf" in (folder / "table2.md").read_text()
     assert hidden_entries(tmp_path) == []
 

@@ -89,7 +89,7 @@ def test_qemu_killed_in_compare_fails_that_run_flies_the_other_and_table2_says_f
                                                                                       monkeypatch, elf):
     """H-infinity's QEMU is killed; W-infinity's (a new one) flies to the end."""
     killed = _kill_at(monkeypatch, "hinf", _our_qemu)
-    code, out, err = _cli(["compare", "paper", "--target", "qemu", "--stop-time", STOP,
+    code, out, err = _cli(["compare", "paper", "--controllers", "hinf,winf", "--target", "qemu", "--stop-time", STOP,
                            "--out", str(tmp_path), "--quiet", "--no-figures"], capsys)
     assert killed and code == 3, err
     folder = Path(out.strip().splitlines()[-1])
@@ -97,7 +97,8 @@ def test_qemu_killed_in_compare_fails_that_run_flies_the_other_and_table2_says_f
     winf = json.loads((folder / "winf" / "run.json").read_text())
     assert winf["status"] == "completed" and winf["simulated_until"] == pytest.approx(float(STOP))
     table = json.loads((folder / "table2.json").read_text())
-    assert table == {"rows": [], "completed": False, "runs": {"hinf": "failed", "winf": "completed"}}
+    assert table == {"controllers": ["hinf", "winf"], "baseline": "winf", "rows": [], "completed": False,
+                     "runs": {"hinf": "failed", "winf": "completed"}}
     markdown = (folder / "table2.md").read_text()
     assert "A run failed (hinf" in markdown and "diverged" not in markdown
 
