@@ -75,10 +75,11 @@ def test_tuning_vector_is_row_major_and_overridable(d):
 
 def test_dare_solution_satisfies_its_equation(d):
     """A'PA - P - A'PB (R + B'PB)^-1 B'PA + Q = 0, relative to |Q| + |A'PA|: solve_discrete_are
-    is backward stable, so rounding (25 states, |P| up to ~1e5) leaves about 1e-10 of the terms."""
+    is backward stable; rounding leaves about 1e-14 of the terms here (|P| up to 8e4), and 1e-11
+    leaves room for other LAPACK builds while a wrong Q, R or augmented A would be off by O(1)."""
     A, B, P, Q, R = d["A_aug"], d["B_aug"], d["P"], d["weights"]["Q"], d["weights"]["R"]
     residual = A.T @ P @ A - P - A.T @ P @ B @ np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A) + Q
-    assert np.abs(residual).max() < 1e-8 * (np.abs(Q).max() + np.abs(A.T @ P @ A).max())
+    assert np.abs(residual).max() < 1e-11 * (np.abs(Q).max() + np.abs(A.T @ P @ A).max())
     assert np.allclose(P, P.T, rtol=0, atol=1e-10 * np.abs(P).max())
     assert np.linalg.eigvalsh((P + P.T) / 2).min() > 0
 
@@ -190,15 +191,17 @@ def flight():
 
 
 def test_baseline_flies_the_paper_mission(flight):
-    """The whole 120 s flown without a divergence, the position kept within 0.3 m of the reference
-    after the climb (the step to 1 m at t = 0 aside) and the arm within 0.5 rad: loose bounds,
-    three to ten times what the flight shows, that catch a law that only just survives."""
+    """The whole 120 s flown without a divergence; after the climb (the step to 1 m at t = 0) the
+    position within 0.3 m of the reference, the joints within 0.3 rad and roll and pitch below
+    0.3 rad: four to eight times what the flight shows (0.05 m, 0.04 rad, 0.07 rad), loose enough
+    for a retuning, tight enough to catch a law that only just survives (the joint-rate budget of
+    0.4 rad/s flies to the end but swings the arm by 1.6 rad)."""
     t, x, e, gamma, stopped = flight
     assert stopped is None, f"diverged at t = {stopped:.3f} s"
     assert t[-1] == pytest.approx(120.0)
     after = t > 10
     assert np.abs(e[after, 1:4]).max() < 0.3
-    assert np.abs(e[after, 4:7]).max() < 0.5
+    assert np.abs(e[after, 4:7]).max() < 0.3
     assert np.abs(x[after, :2]).max() < 0.3
 
 
