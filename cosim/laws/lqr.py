@@ -7,7 +7,10 @@ e, e' the controlled DOF's tracking error and rate (psi, x, y, z, b1, b2, b3; ya
 the controller's trapezoidal integral of e. The reference's acceleration is not used: the law
 is linear state feedback around the reference, nothing else.
 
-The tuning vector is K (7x25, row-major: K[i, j] at 25 i + j), Gamma0 (7), q_s0 (2).
+The tuning vector is K (7x25, row-major: K[i, j] at 25 i + j), Gamma0 (7), q_s0 (2). Their
+defaults, the design below at the default parameters, are kept in lqr_gains.py (the registry
+reads them without CasADi): `python -m cosim.laws.lqr --write` makes it again, and
+tests/test_lqr_design.py checks it is the design's.
 """
 import functools
 
@@ -15,16 +18,19 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from . import model
-from .equilibrium import hover_equilibrium
-from .columns import Q_NAMES
-from .laws import S as STAB, SAMPLE_INPUTS, SAMPLE_OUTPUTS, tracking_error, trapezoidal_integral
-from .parameters import N_MODEL_PARAMETERS, parameter_vector
+from .. import model
+from ..columns import N_GAMMA, Q_NAMES, QC_NAMES
+from ..equilibrium import hover_equilibrium
+from ..parameters import N_MODEL_PARAMETERS, parameter_vector
+from .registry import law
+from .structure import S as STAB, sample_function
 
-N_Z = 25                     # the law's state z
-N_INPUTS = 7
-TUNING = (("K", N_INPUTS * N_Z), ("Gamma0", N_INPUTS), ("qs0", 2))
-N_TUNING = sum(n for _, n in TUNING)
+LAW = law("lqr")
+N_INPUTS = N_GAMMA
+N_S = len(Q_NAMES) - len(QC_NAMES)
+N_Z = 2 * N_S + 3 * len(QC_NAMES)      # z = [q_s - q_s0; e; q_s'; e'; int e]
+TUNING = tuple((n, LAW.entry(n).size) for n in LAW.reads)
+N_TUNING = LAW.tuning_size()
 
 TS = 0.004
 # Designed folded: the mission flies folded for 85 of its 120 s (the climb from the floor, both
@@ -77,9 +83,9 @@ def z_names():
 
 def unpack(tuning):
     """K (7x25), Gamma0, q_s0 from the tuning vector (symbolic or numeric)."""
-    K = ca.reshape(tuning[0:N_INPUTS * N_Z], N_Z, N_INPUTS).T     # column-major reshape of row-major K
-    n_k = N_INPUTS * N_Z
-    return K, tuning[n_k:n_k + N_INPUTS], tuning[n_k + N_INPUTS:N_TUNING]
+    at = LAW.layout()
+    K = ca.reshape(tuning[at["K"]], N_Z, N_INPUTS).T     # column-major reshape of row-major K
+    return K, tuning[at["Gamma0"]], tuning[at["qs0"]]
 
 
 def command(q, qd, e, e_dot, integral, qdd_r, p, tuning):
@@ -90,16 +96,9 @@ def command(q, qd, e, e_dot, integral, qdd_r, p, tuning):
 
 
 def sample():
-    """The sampled law with laws.SAMPLE_INPUTS and SAMPLE_OUTPUTS, as the other laws' samples; the
-    command is Gamma itself, with no computed-torque map."""
-    sizes = {"q": 9, "qd": 9, "q_r": 7, "qd_r": 7, "qdd_r": 7, "int_prev": 7, "e_prev": 7, "first": 1, "Ts": 1,
-             "p": N_MODEL_PARAMETERS, "tuning": N_TUNING}
-    x = {n: ca.SX.sym(n, sizes[n]) for n in SAMPLE_INPUTS}
-    e, e_dot = tracking_error(x["q"], x["qd"], x["q_r"], x["qd_r"])
-    integral = trapezoidal_integral(x["int_prev"], x["e_prev"], e, x["first"], x["Ts"])
-    gamma = command(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"])
-    return ca.Function("lqr_sample", {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS, SAMPLE_OUTPUTS,
-                       {"cse": True})
+    """The sampled law, as the other laws' samples; its command is Gamma itself, with no
+    computed-torque map."""
+    return sample_function(LAW, command)
 
 
 @functools.cache
@@ -154,22 +153,36 @@ def design(p=None, Ts=TS, b=DESIGN_POSE, weights=None):
             "A": A, "B": B, "Ad": Ad, "Bd": Bd, "A_aug": A_aug, "B_aug": B_aug, "P": P, "K_aug": K_aug}
 
 
-@functools.cache
-def _default_design():
-    d = design()
-    return d["K"], d["Gamma0"], d["qs0"]
-
-
 def tuning_vector(**overrides):
-    """The default tuning (the design at DESIGN_POSE, TS, default parameters) with K, Gamma0 or qs0
-    replaced by name."""
-    K, gamma0, qs0 = _default_design()
-    values = {"K": K, "Gamma0": gamma0, "qs0": qs0, **overrides}
-    unknown = set(values) - {n for n, _ in TUNING}
+    """The default tuning (the registry's: the design at DESIGN_POSE, TS, default parameters)
+    with K, Gamma0 or qs0 replaced by name."""
+    unknown = set(overrides) - {n for n, _ in TUNING}
     if unknown:
         raise ValueError(f"unknown tuning names {sorted(unknown)}; known: K, Gamma0, qs0")
+    values = {**LAW.defaults(), **overrides}
     out = [np.asarray(values[n], dtype=float).ravel() for n, _ in TUNING]     # ravel: K row-major
     for (n, size), v in zip(TUNING, out):
         if v.size != size:
             raise ValueError(f"tuning {n!r} has {size} values, got {v.size}")
     return np.concatenate(out)
+
+
+def gains_module(d):
+    """lqr_gains.py's text for the design d."""
+    def numbers(values):
+        return "[" + ", ".join(repr(float(v)) for v in np.asarray(values).ravel()) + "]"
+    return ('"""The LQR baseline\'s default tuning: cosim.laws.lqr.design() at the default parameters, Ts = '
+            f'{d["Ts"]:g} s,\nthe arm pose {d["b"]}. Written by `python -m cosim.laws.lqr --write`; do not edit."""\n'
+            f"K = {numbers(d['K'])}\nGamma0 = {numbers(d['Gamma0'])}\nqs0 = {numbers(d['qs0'])}\n")
+
+
+if __name__ == "__main__":
+    import argparse
+    from pathlib import Path
+    parser = argparse.ArgumentParser(description="Design the LQR baseline at the default parameters.")
+    parser.add_argument("--write", action="store_true", help="write cosim/laws/lqr_gains.py (else print it)")
+    text = gains_module(design())
+    if parser.parse_args().write:
+        Path(__file__).with_name("lqr_gains.py").write_text(text)
+    else:
+        print(text)
