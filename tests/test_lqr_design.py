@@ -1,4 +1,4 @@
-"""The linear baseline (cosim/lqr.py, docs/baseline.md): the symbolic law is the designed gain,
+"""The linear baseline (cosim/laws/lqr.py, docs/baseline.md): the symbolic law is the designed gain,
 the DARE is solved, the sampled hover loop is stable at the design pose and at the poses the
 mission's arm passes through, and the law flies the paper mission in a Python closed loop.
 
@@ -8,8 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cosim import indexes, lqr, model, stability
-from cosim.laws import C as CTRL, tracking_error, wrap_angle
+from cosim import indexes, model, stability
+from cosim.laws import lqr
+from cosim.laws.structure import C as CTRL, tracking_error, wrap_angle
 from cosim.mission import Mission
 from cosim.parameters import parameter_vector
 from cosim.scenario import load
@@ -219,14 +220,14 @@ def report(d):
 
 def main():
     import sys
-    from cosim import hinf, winf
+    from cosim.laws import hinf, winf
     design = lqr.design()
     report(design)
     laws = [("lqr", None, None)]
     if "--laws" in sys.argv:      # the nonlinear laws through the same loop, to hold it to the FMUs
         tuning = load("paper").tuning
         laws += [("hinf", hinf.sample(), hinf.tuning_vector(**tuning["hinf"])),
-                 ("winf", winf.sample(), winf.law_tuning_vector(**tuning["winf"]))]
+                 ("winf", winf.sample(), winf.tuning_vector(**tuning["winf"]))]
     for name, sample, tuning in laws:
         t, x, e, gamma, stopped = fly(sample=sample, tuning=tuning)
         print(f"{name}, paper mission:", "completed" if stopped is None else f"diverged at t = {stopped:.3f} s")
@@ -236,3 +237,16 @@ def main():
 
 if __name__ == "__main__":
     main()
+
+
+def test_the_registry_s_defaults_are_the_design(d):
+    """lqr_gains.py (the registry's defaults, read without CasADi) is design() at the default
+    parameters: `python -m cosim.laws.lqr --write` made it. The DARE's solution moves with the
+    LAPACK build by round-off only; 1e-9 of the largest gain is far above that and far below
+    any change of weights, pose or Ts."""
+    t = lqr.tuning_vector()
+    K, g0, qs0 = t[:175], t[175:182], t[182:]
+    assert np.abs(K - d["K"].ravel()).max() <= 1e-9 * np.abs(d["K"]).max()
+    assert np.abs(g0 - d["Gamma0"]).max() <= 1e-9 * np.abs(d["Gamma0"]).max()
+    assert np.abs(qs0 - d["qs0"]).max() <= 1e-12
+    assert lqr.design(b=(0.0, -0.5, 0.0))["K"][0, 0] != pytest.approx(d["K"][0, 0], rel=1e-6)   # it could tell

@@ -169,8 +169,11 @@ def tuning_vector(**overrides):
 
 def gains_module(d):
     """lqr_gains.py's text for the design d."""
+    import textwrap
+
     def numbers(values):
-        return "[" + ", ".join(repr(float(v)) for v in np.asarray(values).ravel()) + "]"
+        text = ", ".join(repr(float(v)) for v in np.asarray(values).ravel())
+        return "[\n" + textwrap.fill(text, 100, initial_indent="    ", subsequent_indent="    ") + ",\n]"
     return ('"""The LQR baseline\'s default tuning: cosim.laws.lqr.design() at the default parameters, Ts = '
             f'{d["Ts"]:g} s,\nthe arm pose {d["b"]}. Written by `python -m cosim.laws.lqr --write`; do not edit."""\n'
             f"K = {numbers(d['K'])}\nGamma0 = {numbers(d['Gamma0'])}\nqs0 = {numbers(d['qs0'])}\n")

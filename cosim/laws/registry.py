@@ -16,6 +16,7 @@ import importlib
 import math
 
 from ..columns import Q_NAMES, QC_NAMES
+from . import lqr_gains as _lqr_gains
 
 N_CONTROLLED = len(QC_NAMES)                  # psi, x, y, z, b1, b2, b3
 N_STABILIZED = len(Q_NAMES) - N_CONTROLLED    # phi, theta
@@ -152,6 +153,17 @@ LAWS = (
          _per_dof("L2", [0.1, 0.01, 0.01, 1.0, 0.1, 0.1, 0.1],
                   "weight Lambda_2 (error rate) of the controlled DOF")),
         reads=("Y0", "Y1", "L3", "Qw", "Kw", "F"), sample_goal_us=5.0),
+    # A linear baseline (docs/baseline.md): LQR with integral action at the folded hover; its
+    # defaults are the design at the default parameters, kept in lqr_gains.py.
+    Law("lqr", "LQR", "tab:green", 3, "cosim.laws.lqr",
+        "Sampled linear LQR baseline with integral action, designed at the folded hover",
+        (Tuning("K", "state-feedback gain on z = [q_s - qs0; e; q_s'; e'; int e], 7x25 row-major",
+                default=tuple(_lqr_gains.K), size=len(_lqr_gains.K), positive=False, unit=None),
+         Tuning("Gamma0", "the input at the design hover", default=tuple(_lqr_gains.Gamma0),
+                size=len(_lqr_gains.Gamma0), positive=False, unit=("N",) * 4 + ("N.m",) * 3),
+         Tuning("qs0", "roll and pitch at the design hover", default=tuple(_lqr_gains.qs0),
+                size=len(_lqr_gains.qs0), positive=False, unit="rad")),
+        reads=("K", "Gamma0", "qs0"), sample_goal_us=2.0),
 )
 
 NAMES = tuple(law.name for law in LAWS)
