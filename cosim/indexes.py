@@ -17,8 +17,14 @@ def iadu(gamma):
 
 def tracking_errors(data):
     """q_c - q_cr per sample (yaw wrapped)."""
-    e = data[:, STATE][:, 2:9] - data[:, REF]
-    e[:, 0] = wrap_angle(e[:, 0])
+    return tracking_error(data[:, STATE], data[:, REF])
+
+
+def tracking_error(q, q_r):
+    """q_c - q_cr (yaw wrapped) of q (9 values, or rows of them) and q_r (7): the controllers'
+    e; a controller FMU without an e output has it computed here (cosim/external_instance.py)."""
+    e = q[..., 2:9] - q_r
+    e[..., 0] = wrap_angle(e[..., 0])
     return e
 
 
