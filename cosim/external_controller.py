@@ -6,7 +6,7 @@ Nothing here instantiates the FMU; cosim/external_instance.py flies it.
 from pathlib import Path
 import zipfile
 
-from .tuning import CONTROLLERS
+from .laws.registry import NAMES as CONTROLLERS
 
 # The loop's controller variables, in its order; their causality, size and units come from the
 # one list our own controller FMUs are built from (cosim/fmubuild/controller_variables.py).

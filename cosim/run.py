@@ -2,6 +2,7 @@
 scenario's parameters, the mission sampled, the master run."""
 from contextlib import contextmanager
 
+from .external_controller import ControllerInterfaceError, ExternalController, external
 from .laws.registry import law as registered
 from .fmu_instance import FmuInstance
 from .link import SerialLink
@@ -35,6 +36,8 @@ def plant_start_values(scenario):
 
 def controller_start_values(scenario, controller):
     """{base name: value} the controller FMU is initialized with."""
+    if isinstance(controller, ExternalController):   # a user's FMU takes the scenario's Ts alone
+        return {"Ts": scenario.Ts} if controller.declares_Ts else {}
     return {"Ts": scenario.Ts, **controller_model_parameters(scenario), **controller_tuning(scenario, controller)}
 
 
@@ -46,9 +49,14 @@ def initialize(plant, ctrl, scenario, controller):
 @contextmanager
 def initialized_instances(scenario, controller, fmus):
     """(plant, controller) FMU instances initialized with the scenario's parameters; freed
-    on leaving the block."""
-    registered(controller)   # UnknownLaw names the known ones
-    with FmuInstance(fmus["plant"], "plant") as plant, FmuInstance(fmus[controller], controller) as ctrl:
+    on leaving the block. controller: a registered law's name, or a user's .fmu (path or checked)."""
+    controller = external(controller) or controller
+    if not isinstance(controller, ExternalController):
+        registered(controller)   # UnknownLaw names the known ones
+    from .external_instance import ExternalControllerInstance
+    with FmuInstance(fmus["plant"], "plant") as plant, \
+            (ExternalControllerInstance(controller) if isinstance(controller, ExternalController)
+             else FmuInstance(fmus[controller], controller)) as ctrl:
         initialize(plant, ctrl, scenario, controller)
         yield plant, ctrl
 
@@ -61,6 +69,9 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
     target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',
     'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow; board_timeout: s to
     wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT)."""
+    controller = external(controller) or controller
+    if isinstance(controller, ExternalController) and target not in (None, "host"):
+        raise ControllerInterfaceError(f"{controller.label}: flies on the host only (--target runs our laws' firmware)")
     mission = mission or Mission(scenario)
     series = TimeseriesWriter(series_path) if series_path is not None else None
     try:
