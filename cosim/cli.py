@@ -78,8 +78,9 @@ def _bad_input_errors():
     from .scenario import ScenarioError
     from .ssp import SspExportError
     from .campaign.engine import SchedulerError
+    from .external_controller import ControllerInterfaceError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError, SchedulerError)
+            ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError)
 
 
 def _one_line(e):
@@ -679,6 +680,15 @@ def _target(text):
     return text
 
 
+def _controller(text):
+    """argparse type: a built-in law's name, or a controller FMU of the user's, checked now."""
+    from .external_controller import ControllerInterfaceError, resolve
+    try:
+        return resolve(text)
+    except ControllerInterfaceError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def _seconds(text):
     """argparse type: a finite, positive time in seconds."""
     try:
@@ -729,7 +739,8 @@ def parser():
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
     scenario_args(r)
-    r.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
+    r.add_argument("--controller", type=_controller, metavar="{%s,PATH.fmu}" % ",".join(CONTROLLERS),
+                   help=CONTROLLER_HELP + "; or your own controller FMU (docs/interfaces.md#your-own-controller)")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("compare", help="fly one scenario with several controllers and make Table 2",
                        description="Fly a scenario with each controller (default: every registered law); writes "

@@ -200,6 +200,7 @@ def run_metadata(scenario, controller, result, indexes):
     return {
         "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
         "controller": controller, "Ts": scenario.Ts,
+        **({"controller_fmu": str(controller.path)} if hasattr(controller, "path") else {}),   # a user's FMU
         "status": run_status(result),
         "divergence": result.divergence, **({"error": result.failure} if result.failure else {}), "simulated_until": result.stop_time,
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},

@@ -258,7 +258,10 @@ def parse(table, source="<scenario>"):
         ctrl.fail(ctrl.path("Ts"), f"= {Ts} s is longer than stop_time = {stop_time} s: not one sample would fly")
     for law in LAWS:
         _check_law(ctrl.sub(law.name, {}), law, tuning[law.name])
-    controller = ctrl.get("name", "str", DEFAULT_LAW, choices=CONTROLLERS)
+    if str(ctrl.table.get("name", "")).lower().endswith(".fmu"):   # the user's own FMU, beside this file
+        controller = _external_controller(ctrl, Path(source).parent / ctrl.table["name"])
+    else:
+        controller = ctrl.get("name", "str", DEFAULT_LAW, choices=CONTROLLERS)
 
     plant = r.sub("plant", {})
     plant.unknown({"parameter_set", "ground_contact", *MODEL_PARAMETER_SIZES, *PLANT_ONLY})
@@ -386,6 +389,14 @@ def _check_law(reader, law, tuning):
         reader.fail(reader.path(problem[0]), problem[1])
 
 
+def _external_controller(reader, path):
+    from .external_controller import ControllerInterfaceError, check
+    try:
+        return check(path)
+    except ControllerInterfaceError as e:
+        reader.fail(reader.path("name"), str(e))
+
+
 def _check_inside(reader, point, planner, key="target"):
     lo, hi = planner.workspace_min, planner.workspace_max
     if any(p < a - 1e-12 or p > b + 1e-12 for p, a, b in zip(point, lo, hi)):
@@ -404,7 +415,7 @@ def to_table(s):
     for name in PLANT_ONLY:
         var = fmu_variables("plant")[name]
         plant[name] = entry(s.plant_only.get(name, var.start), var.size)
-    controller = {"Ts": s.Ts, "name": s.controller,
+    controller = {"Ts": s.Ts, "name": str(getattr(s.controller, "path", s.controller)),
                   **{law.name: law.with_defaults(s.tuning.get(law.name, {})) for law in LAWS},
                   "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()}}
     p = s.planner

@@ -115,14 +115,20 @@ def test_the_guard_sees_a_law_in_c_but_not_in_its_comments(tmp_path):
     assert [(line, what) for _, line, what in law_mentions(tmp_path, ("hinf", "winf"))] == [(2, "PIL_LAW_HINF")]
 
 
-def _choices(command, option):
+def _option(command, option):
     sub = next(a for a in cli.parser()._actions if a.dest == "command").choices[command]
-    return next(a for a in sub._actions if option in a.option_strings).choices
+    return next(a for a in sub._actions if option in a.option_strings)
+
+
+def _choices(command, option):
+    return _option(command, option).choices
 
 
 def test_the_command_line_offers_the_sources_names():
-    for command in ("run", "export-ssp"):
-        assert tuple(_choices(command, "--controller")) == registry.NAMES
+    assert tuple(_choices("export-ssp", "--controller")) == registry.NAMES
+    run = _option("run", "--controller")     # a type: a registered name, or the user's own FMU
+    assert [run.type(c) for c in registry.NAMES] == list(registry.NAMES)
+    assert run.metavar == "{%s,PATH.fmu}" % ",".join(registry.NAMES)
     assert tuple(_choices("stability", "--controllers")) == registry.NAMES
     assert tuple(_choices("stability", "--parameter-set")) == tuple(parameters.PARAMETER_SETS)
 
