@@ -3,7 +3,6 @@
 The user's FMU is tests/fixtures/pd_controller.py built with pythonfmu (another tool's FMU,
 which embeds the Python interpreter it is loaded into)."""
 from pathlib import Path
-import sys
 
 import numpy as np
 import pytest
@@ -18,8 +17,19 @@ from model_description_edits import remove, renamed, rewrite, set_attribute
 
 pythonfmu = pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
-sys.path.insert(0, str(FIXTURES))
-import pd_controller as pd  # noqa: E402  (the law, to hold the FMU to it)
+
+
+def _law_module():
+    """The fixture's source under another module name: the FMU imports its own copy as
+    pd_controller, from its resources/, and must not find this one in sys.modules instead."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("pd_controller_law", FIXTURES / "pd_controller.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+pd = _law_module()
 
 STEP = """\
 name = "step"
