@@ -23,9 +23,9 @@ def _law_module():
     """The fixture's source under another module name: the FMU imports its own copy as
     pd_controller, from its resources/, and must not find this one in sys.modules instead."""
     import importlib.util
-    spec = importlib.util.spec_from_file_location("pd_controller_law", FIXTURES / "pd_controller.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    found = importlib.util.spec_from_file_location("pd_controller_law", FIXTURES / "pd_controller.py")
+    module = importlib.util.module_from_spec(found)
+    found.loader.exec_module(module)
     return module
 
 
