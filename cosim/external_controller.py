@@ -94,9 +94,20 @@ def check(path):
     if declares_Ts:
         causality, (unit,) = expected["Ts"]
         problems += _variable_problems("Ts", variables["Ts"], causality, unit)
+    if not problems:   # what fits our interface must also pass fmpy's validation, which instantiating runs
+        problems = _validation_problems(path)
     if problems:
         raise ControllerInterfaceError(f"{path}: not a controller FMU the loop can fly:\n" + "\n".join(problems))
     return ExternalController(path, optional, declares_Ts, md.coSimulation.modelIdentifier)
+
+
+def _validation_problems(path):
+    from fmpy import read_model_description
+    try:
+        read_model_description(str(path), validate=True)
+    except Exception as e:
+        return [f"modelDescription.xml: {' '.join(p.split())}" for p in getattr(e, "problems", [str(e)])]
+    return []
 
 
 def _fmu_problems(path, md):

@@ -13,7 +13,7 @@ from cosim.columns import ERROR, MEASURED, REF, REF_ACC
 from cosim.external_controller import ControllerInterfaceError, check
 from cosim.indexes import tracking_error, tracking_errors
 from cosim.run import run_scenario
-from model_description_edits import remove, renamed, rewrite, set_attribute
+from model_description_edits import remove, renamed, rewrite, set_attribute, variables
 
 pythonfmu = pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
@@ -224,6 +224,21 @@ def test_a_model_description_fmpy_cannot_read_is_refused_with_its_reason(pd_fmu,
     with pytest.raises(ControllerInterfaceError) as e:
         check(bad)
     assert 'modelDescription.xml: Variable "Ts"' in str(e.value) and 'causality="input"' in str(e.value)
+
+
+def test_what_fits_but_fmpy_would_not_instantiate_is_refused_too(pd_fmu, tmp_path):
+    """Our units, but not defined in <UnitDefinitions>: fmpy's validation (which FmuInstance
+    runs) refuses it, so the check does, before anything flies."""
+    from cosim.fmubuild.model_parameters import Q_UNITS
+
+    def edit(root):
+        for v, unit in zip(variables(root, "q"), Q_UNITS):
+            v[0].set("unit", unit)
+    with pytest.raises(ControllerInterfaceError) as e:
+        check(rewrite(pd_fmu, tmp_path / "undefined_units.fmu", edit))
+    problems = str(e.value).splitlines()[1:]
+    assert len(problems) == 9 and all(f'"q[{i}]"' in p for i, p in enumerate(problems, 1)), problems
+    assert all(p.startswith("modelDescription.xml: The unit") for p in problems)
 
 
 def test_what_is_not_an_fmu_is_refused(tmp_path):
