@@ -8,13 +8,13 @@ import ctypes
 
 import numpy as np
 
-from .external_controller import INPUTS
+from .external_controller import INPUTS, OUTPUTS, expected_variables
 from .fmu_instance import FmuInstance, Port
 
-SIZES = {"q": 9, "qd": 9, "q_r": 7, "qd_r": 7, "qdd_r": 7, "Gamma": 7, "e": 7}
+SIZES = {name: len(units) for name, (_, units) in expected_variables().items() if name in INPUTS + OUTPUTS}
 LOOP_INPUTS = [f"{base}[{i}]" for base in INPUTS for i in range(1, SIZES[base] + 1)]
 INPUT_AT = {name: k for k, name in enumerate(LOOP_INPUTS)}
-Q, Q_R = slice(0, 9), slice(18, 25)       # in LOOP_INPUTS
+Q, Q_R = (slice(INPUT_AT[f"{b}[1]"], INPUT_AT[f"{b}[1]"] + SIZES[b]) for b in ("q", "q_r"))   # in LOOP_INPUTS
 
 
 class ExternalControllerInstance(FmuInstance):
@@ -55,8 +55,8 @@ class LoopPort:
         self._fmu = Port(instance, [self.names[k] for k in self._present]) if len(self._present) else None
         self._inputs = np.array([INPUT_AT.get(name, -1) for name in self.names])
         self._is_input = self._inputs >= 0
-        self._error_at = np.array([k for k, name in enumerate(self.names)
-                                   if name.startswith("e[") and k in self._missing], dtype=int)
+        self._error_at = np.array([k for k in self._missing if self.names[k].startswith("e[")], dtype=int)
+        self._error_element = np.array([int(self.names[k][2:-1]) - 1 for k in self._error_at], dtype=int)
 
     def _at(self, address):
         return np.ctypeslib.as_array((ctypes.c_double * self.n).from_address(address))
@@ -83,5 +83,4 @@ class LoopPort:
         inputs = self._missing[self._is_input[self._missing]]
         out[inputs] = self.instance.last_inputs[self._inputs[inputs]]
         if len(self._error_at):
-            out[self._error_at] = self.instance.missing_outputs()[[int(self.names[k][2:-1]) - 1
-                                                                  for k in self._error_at]]
+            out[self._error_at] = self.instance.missing_outputs()[self._error_element]
