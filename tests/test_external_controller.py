@@ -92,6 +92,15 @@ def test_the_check_accepts_it_and_records_its_optional_variables(pd_fmu):
     assert [c.has(b) for b in ("q", "qd", "q_r", "qd_r", "qdd_r", "Gamma", "e")] == [True] * 4 + [False, True, False]
 
 
+def test_a_checked_fmu_survives_pickling_and_copying(pd_fmu):
+    import copy
+    import pickle
+    c = check(pd_fmu)
+    for twin in (pickle.loads(pickle.dumps(c)), copy.deepcopy(c)):
+        assert (twin, twin.path, twin.optional, twin.declares_Ts, twin.label) == \
+            (c, c.path, c.optional, c.declares_Ts, c.label)
+
+
 def test_our_own_law_passes_the_check_with_every_optional_variable(fmus):
     c = check(fmus["winf"])
     assert c.optional == {"qd_r", "qdd_r", "e"} and c.declares_Ts
