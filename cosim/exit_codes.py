@@ -1,11 +1,11 @@
 """The exit codes of every command, written once: `uam-cosim --help` prints this table and the
-README's table is checked against it (tests/test_cli_faults.py)."""
+table in docs/faults.md#exit-codes is checked against it (tests/test_cli_faults.py)."""
 import textwrap
 
 EXIT_OK, EXIT_DIVERGED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_WRITE_FAILED = 0, 1, 2, 3, 4
 EXIT_REGRESSION = 5
 
-# (code, meaning, what is on disk); markdown, as the README shows it.
+# (code, meaning, what is on disk); markdown, as docs/faults.md shows it.
 EXIT_CODES = (
     ("0", "done",
      "the results folder, complete; in a campaign a divergence is a result, so a campaign whose runs all "

@@ -365,10 +365,11 @@ def test_every_exit_code_is_in_the_help(capsys):
     assert exit_codes.help_text() in text
 
 
-def test_the_readme_s_exit_codes_are_the_cli_s():
-    """One table: the README shows exit_codes.EXIT_CODES exactly, and every code the CLI
-    returns is in it."""
-    assert exit_codes.markdown_table() in (ROOT / "README.md").read_text()
+def test_the_faults_page_s_exit_codes_are_the_cli_s():
+    """One table: docs/faults.md shows exit_codes.EXIT_CODES exactly, and every code the CLI
+    returns is in it; the README points there."""
+    assert exit_codes.markdown_table() in (ROOT / "docs" / "faults.md").read_text()
+    assert "(docs/faults.md#exit-codes)" in (ROOT / "README.md").read_text()
     listed = {int(c) for code, _, _ in exit_codes.EXIT_CODES for c in code.split(", ")}
     returned = {getattr(exit_codes, n) for n in dir(exit_codes) if n.startswith("EXIT_") and n != "EXIT_CODES"}
     assert returned | {130, 143} == listed

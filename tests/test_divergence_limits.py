@@ -1,4 +1,4 @@
-"""The master's divergence detector per axis, at its documented limits (README: a run ends as
+"""The master's divergence detector per axis, at its documented limits (docs/faults.md#divergence: a run ends as
 diverged with |roll| or |pitch| above 1.2 rad, or a position error above 50 m). Yaw is a
 controlled coordinate that may take any value: no yaw makes the aircraft lost.
 

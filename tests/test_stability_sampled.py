@@ -83,7 +83,7 @@ def simulated_delay_margin(lin, max_samples=6):
 
 
 def test_delay_margin_equals_the_simulated_one():
-    """H-infinity tolerates 2 samples (8 ms) at Ts = 4 ms, W-infinity none (README)."""
+    """H-infinity tolerates 2 samples (8 ms) at Ts = 4 ms, W-infinity none (docs/link.md#free-running)."""
     for law, expected in (("hinf", 2), ("winf", 0)):
         lin = stability.linearize(law)
         assert stability.delay_margin(lin, TS) == simulated_delay_margin(lin) == expected, law

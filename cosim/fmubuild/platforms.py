@@ -11,7 +11,7 @@ linux64 holds the x86_64 binary, so the ARM one goes under the FMI 3.0 platform 
 aarch64-linux, the folder FMPy's own FMI 2.0 container importer (native/container-fmu,
 fmi2.rs: PLATFORM = "aarch64-linux" on aarch64 Linux) loads. FMPy's Python loader (fmpy.fmi1
 and fmi2: binaries/<fmpy.platform>, which is "linux64" on aarch64 too) and the FMI Library
-(FMI_PLATFORM "linux64" for any LP64 Linux) look in linux64 on ARM as well: README, "Platforms",
+(FMI_PLATFORM "linux64" for any LP64 Linux) look in linux64 on ARM as well: docs/platforms.md#aarch64-folder
 says how their users load it."""
 from dataclasses import dataclass
 from functools import cache
