@@ -144,13 +144,17 @@ def _write_problem(what, e):
 
 
 def _controller_list(text):
-    """--controllers a,b,c: distinct known controllers."""
+    """--controllers a,b,c: distinct registered laws or users' controller FMUs (checked now)."""
+    from .external_controller import ControllerInterfaceError, resolve
     names = [n.strip() for n in text.split(",") if n.strip()]
-    unknown = [n for n in names if n not in CONTROLLERS]
-    if not names or unknown or len(set(names)) != len(names):
-        raise argparse.ArgumentTypeError(
-            f"expected distinct controllers from {', '.join(CONTROLLERS)}, separated by commas; got {text!r}")
-    return names
+    try:
+        controllers = [resolve(n) for n in names]
+    except ControllerInterfaceError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if not controllers or len({str(c) for c in controllers}) != len(controllers):
+        raise argparse.ArgumentTypeError(f"expected distinct controllers ({', '.join(CONTROLLERS)} or .fmu files), "
+                                         f"separated by commas; got {text!r}")
+    return controllers
 
 
 def _prepare_target(args):
@@ -304,7 +308,7 @@ def _compared(args):
     --baseline (default W-infinity when flown, else the last)."""
     from .table2 import DEFAULT_BASELINE
     controllers = args.controllers or list(CONTROLLERS)
-    baseline = args.baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else controllers[-1])
+    baseline = args.baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else str(controllers[-1]))
     if baseline not in controllers:
         raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
     return controllers, baseline
@@ -382,7 +386,7 @@ def cmd_campaign(args):
     else:
         where = results.results_folder(args.out, f"{campaign.name}-campaign")
     with where as folder:
-        fmus = _fmus(quiet=args.quiet)
+        fmus = {**_fmus(quiet=args.quiet), **_external_fmus(campaign.controllers)}
         try:
             outcome, store = run_campaign(campaign, folder, fmus, samples=samples, resume=bool(args.resume),
                                           engine=args.engine, workers=args.workers, scheduler=args.scheduler,
@@ -410,6 +414,11 @@ def cmd_campaign(args):
               file=sys.stderr)
         return EXIT_INTERNAL
     return EXIT_WRITE_FAILED if problems else EXIT_OK
+
+
+def _external_fmus(controllers):
+    """{name: path} of the users' controller FMUs among the controllers."""
+    return {c: c.path for c in controllers if hasattr(c, "path")}
 
 
 def _forget_unflown(folder, resume):
@@ -452,7 +461,11 @@ def _campaign_maps(folder, campaign, map_axes, rows, problems):
     from .campaign import stability_map
     out = []
     for k, (x_axis, y_axis) in enumerate(map_axes):
-        m = stability_map.stability_map(campaign.base, x_axis, y_axis, campaign.controllers)
+        # a user's FMU has no symbolic law to linearize: the maps cover the registered laws
+        laws = [c for c in campaign.controllers if c in CONTROLLERS and not hasattr(c, "path")]
+        if not laws:
+            continue
+        m = stability_map.stability_map(campaign.base, x_axis, y_axis, laws)
         flown = stability_map.flown_points(rows, x_axis, y_axis)
         try:
             stability_map.save(m, folder / "maps", f"map{k}", flown)
@@ -796,7 +809,8 @@ def parser():
                                     "instead, with the versions that made it.")
     rg.add_argument("scenario", help="a built-in scenario ('paper'), a scenario TOML file, or a run's results folder")
     rg.add_argument("--reference", required=True, metavar="REF.csv", help="the reference to compare with (or to write)")
-    rg.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)
+    rg.add_argument("--controller", type=_controller, metavar="{%s,PATH.fmu}" % ",".join(CONTROLLERS),
+                    help=CONTROLLER_HELP + "; or your own controller FMU")
     rg.add_argument("--update", action="store_true",
                     help="write REF.csv from this flight (replaces only a reference made by --update)")
     rg.add_argument("--every", type=_at_least_one("samples"), default=10, metavar="N",

@@ -13,3 +13,13 @@ def fmus():
     """The project's FMUs, built from source (an up-to-date build is reused)."""
     from cosim.artifacts import build_all
     return {r.name: r.path for r in build_all(log=lambda *_: None)}
+
+
+@pytest.fixture(scope="session")
+def pd_fmu(tmp_path_factory):
+    """A user's controller FMU from another exporter: tests/fixtures/pd_controller.py built with
+    pythonfmu (the test extra)."""
+    pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
+    from pythonfmu.builder import FmuBuilder
+    return FmuBuilder.build_FMU(Path(__file__).resolve().parent / "fixtures" / "pd_controller.py",
+                                dest=tmp_path_factory.mktemp("pd"))

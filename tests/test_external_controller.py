@@ -56,12 +56,6 @@ end = 3.0
 
 
 @pytest.fixture(scope="session")
-def pd_fmu(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
-    return FmuBuilder.build_FMU(FIXTURES / "pd_controller.py", dest=tmp_path_factory.mktemp("pd"))
-
-
-@pytest.fixture(scope="session")
 def step_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("scenario") / "step.toml"
     path.write_text(STEP)

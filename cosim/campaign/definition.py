@@ -94,7 +94,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
         r.fail("name", f"{name!r} is used in folder names: at most 64 letters, digits, '.', '_' or '-'")
     scenario_name = r.get("scenario", "str")
     base = copy.deepcopy(base) if base is not None else _base_table(r, scenario_name, base_dir)
-    controllers = _controllers(r) if "controllers" in table else list(CONTROLLERS)
+    controllers = _controllers(r, base_dir) if "controllers" in table else list(CONTROLLERS)
     baseline = r.get("baseline", "str", None, choices=tuple(controllers)) if "baseline" in table else None
     stop_time = r.get("stop_time", "number", base["stop_time"], positive=True)
     if stop_time > base["stop_time"]:
@@ -137,11 +137,24 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
                     table=copy.deepcopy(table), maps=maps, baseline=baseline)
 
 
-def _controllers(r):
+def _controllers(r, base_dir):
+    """Registered laws by name and users' controller FMUs by path (from the campaign file's
+    folder), each checked now."""
+    from ..external_controller import ControllerInterfaceError, check, is_fmu_path
     v = r.table["controllers"]
-    if not isinstance(v, list) or not v or any(c not in CONTROLLERS for c in v) or len(set(v)) != len(v):
-        r.fail("controllers", f"expected a list of distinct controllers from {', '.join(CONTROLLERS)}, got {v!r}")
-    return list(v)
+    if (not isinstance(v, list) or not v or any(not is_fmu_path(c) and c not in CONTROLLERS for c in v)
+            or len(set(v)) != len(v)):
+        r.fail("controllers", f"expected a list of distinct controllers from {', '.join(CONTROLLERS)} or .fmu "
+                              f"files, got {v!r}")
+    out = []
+    for c in v:
+        try:
+            out.append(check(Path(base_dir) / c) if is_fmu_path(c) else c)
+        except ControllerInterfaceError as e:
+            r.fail("controllers", str(e))
+    if len({str(c) for c in out}) != len(out):
+        r.fail("controllers", f"two controllers share the name {next(str(c) for c in out if [str(x) for x in out].count(str(c)) > 1)!r}")
+    return out
 
 
 def _base_table(r, name, base_dir):

@@ -10,9 +10,12 @@ from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_by
 
 
 def fmu_digests(fmus):
-    """{name: the digest of the inputs each FMU was built from} (it names the FMUs' content)."""
+    """{name: the digest of the inputs each FMU was built from} (it names the FMUs' content); a
+    user's FMU, not built here, by the digest of its file."""
+    import hashlib
     from ..fmubuild.builder import recorded_digest
-    return {name: recorded_digest(path) for name, path in sorted(fmus.items())}
+    return {str(name): recorded_digest(path) or hashlib.sha256(Path(path).read_bytes()).hexdigest()
+            for name, path in sorted(fmus.items())}
 
 
 def tasks_left(samples, controllers, done):

@@ -12,6 +12,8 @@ import tempfile
 
 from fmpy import extract
 
+from ..external_controller import ExternalController
+from ..external_instance import ExternalControllerInstance
 from ..fmu_instance import FmuError, FmuInstance
 from ..link import SerialLink
 from ..master import run_loop
@@ -82,8 +84,9 @@ def fmu_file(digest, payload):
     return _FILES[digest]
 
 
-def instance(digest, payload, role):
-    """A reusable instance of an FMU, reset to its start values."""
+def instance(digest, payload, role, external=False):
+    """A reusable instance of an FMU, reset to its start values; external: a user's controller
+    FMU (role is its ExternalController), flown through its adapter."""
     key = (digest, role)
     inst = _INSTANCES.get(key)
     if inst is not None:
@@ -93,6 +96,10 @@ def instance(digest, payload, role):
             return inst
         except FmuError:     # an instance that cannot be reset is replaced
             inst.free()
+    if external:    # the checked FMU, from this worker's copy of its file
+        here = ExternalController(fmu_file(digest, payload), role.optional, role.declares_Ts, role.model_identifier)
+        inst = _INSTANCES[key] = ExternalControllerInstance(here, str(role))
+        return inst
     inst = _INSTANCES[key] = FmuInstance(fmu_file(digest, payload), role, unzip_dir=unpacked(digest, payload))
     return inst
 
@@ -128,7 +135,7 @@ def fly(scenario, controller, fmus, keep_series=False):
     divergence, simulated_until, wall_time, worker, link counters, and the time series when
     asked. A divergence is a result; any other failure raises."""
     plant = instance(*fmus["plant"], "plant")
-    ctrl = instance(*fmus[controller], controller)
+    ctrl = instance(*fmus[controller], controller, external=isinstance(controller, ExternalController))
     initialize(plant, ctrl, scenario, controller)
     result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
                       link=SerialLink(scenario.link), series=None if keep_series else _NotKept())
