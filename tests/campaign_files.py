@@ -10,6 +10,7 @@ from cosim.cli import main
 TINY = """
 name = "tiny"
 scenario = "base.toml"
+controllers = ["hinf", "winf"]
 stop_time = 0.2
 seed = 3
 runs = 2

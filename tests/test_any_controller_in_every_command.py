@@ -98,3 +98,10 @@ def test_regress_makes_and_checks_a_reference_with_a_users_fmu(pd_fmu, tmp_path,
     code, _, err = run_cli(["regress", "paper", "--controller", "lqr", "--reference", str(ref),
                             "--out", str(tmp_path / "other"), "--quiet"], capsys)
     assert code == 2 and "made by" in err and not (tmp_path / "other").exists()
+
+
+def test_a_campaign_that_names_no_controllers_flies_every_registered_law(tmp_path):
+    from cosim.campaign import definition
+    from cosim.laws.registry import NAMES
+    (tmp_path / "c.toml").write_text('scenario = "paper"\nstop_time = 0.4\nruns = 1\n')
+    assert definition.load(tmp_path / "c.toml").controllers == list(NAMES)

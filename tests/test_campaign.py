@@ -20,6 +20,7 @@ from cosim.campaign.store import INDEX_COLUMNS, RUN_FILE
 SMALL = """
 name = "small"
 scenario = "paper"
+controllers = ["hinf", "winf"]
 stop_time = 1.0
 seed = 7
 runs = 4

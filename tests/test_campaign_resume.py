@@ -109,6 +109,7 @@ def test_a_run_that_raises_in_its_worker_is_failed_not_lost_nor_a_row(tmp_path, 
 DIVERGING = """
 name = "diverging"
 scenario = "base.toml"
+controllers = ["hinf", "winf"]
 stop_time = 0.2
 design = "grid"
 

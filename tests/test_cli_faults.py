@@ -17,6 +17,7 @@ import pytest
 from cosim import cli, exit_codes, results, run as run_module
 from cosim.cli import main
 from cosim.columns import COLUMNS
+from cosim.laws.registry import NAMES
 from cosim.results import read_timeseries
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,7 +92,7 @@ def diverge(controller, monkeypatch):
 def test_compare_keeps_a_diverged_run_and_the_other(tmp_path, capsys, monkeypatch):
     """H-infinity really diverges; W-infinity flies."""
     diverge("hinf", monkeypatch)
-    code, out, _ = run_cli(["compare", "paper", "--out", str(tmp_path), *FAST], capsys)
+    code, out, _ = run_cli(["compare", "paper", "--controllers", "hinf,winf", "--out", str(tmp_path), *FAST], capsys)
     assert code == 1
     folder = Path(out.strip().splitlines()[-1])
     assert json.loads((folder / "hinf" / "run.json").read_text())["status"] == "diverged"
@@ -191,7 +192,7 @@ def _free_bytes(monkeypatch, free):
     monkeypatch.setattr(results.shutil, "disk_usage", lambda p: real(p)._replace(free=free))
 
 
-@pytest.mark.parametrize("command, series", [("run", 1), ("compare", 2)])
+@pytest.mark.parametrize("command, series", [("run", 1), ("compare", len(NAMES))])   # compare: every law
 def test_a_flight_whose_series_cannot_fit_is_refused_before_planning(tmp_path, capsys, monkeypatch, command, series):
     """1e5 s at Ts = 4 ms: 2.5e7 rows of 91 values, at most 41 GB a run; 10 GB free: exit 2 at
     once (planning the mission alone took a minute), nothing written."""

@@ -8,7 +8,9 @@ from cosim import __version__
 from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, main
 from cosim.crosscheck import STEP, host_platform
 
-MODELS = ("hinf", "mission", "plant", "winf")
+from cosim.laws.registry import NAMES  # noqa: E402
+
+MODELS = tuple(sorted(("plant", "mission", *NAMES)))   # every registered law's FMU
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,8 @@ import site
 import subprocess
 import sys
 
+from cosim.laws.registry import NAMES
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -70,8 +72,8 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
 
     compare, = (elsewhere / "results").glob("paper-compare-*")
     table = json.loads((compare / "table2.json").read_text())
-    assert table["completed"] and len(table["rows"]) == 8
-    for controller in ("hinf", "winf"):
+    assert table["completed"] and len(table["rows"]) == 8 and table["controllers"] == list(NAMES)
+    for controller in NAMES:       # compare flies every registered law
         last = (compare / controller / "timeseries.csv").read_text().splitlines()[-1]
         assert abs(float(last.split(",")[0]) - 2.0) < 1e-9   # the run reached --stop-time
     # a campaign on the installed package's Dask cluster; its built-in campaigns ship with it
@@ -79,7 +81,7 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     _run([venv / "bin" / "uam-cosim", "campaign", "tiny.toml", "--workers", "1", "--no-figures", "--quiet"],
          cwd=elsewhere, env=env)
     campaign, = (elsewhere / "results").glob("tiny-campaign-*")
-    assert json.loads((campaign / "summary.json").read_text())["runs"] == 2
+    assert json.loads((campaign / "summary.json").read_text())["runs"] == len(NAMES)
     unknown = subprocess.run([venv / "bin" / "uam-cosim", "campaign", "no-such-campaign"], cwd=elsewhere, env=env,
                              capture_output=True, text=True, timeout=60)
     assert unknown.returncode == 2 and "table2-arm-rows" in unknown.stderr
