@@ -96,7 +96,7 @@ def _fly_and_write(target, s, controller, fmus, mission, args):
     that could not be made are a problem, the run is still kept."""
     from . import figures as fig
     from . import results
-    from .master import Progress
+    from .loop.observers import Progress
     from .run import run_scenario
     bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=not args.quiet)
     problems = []
@@ -220,7 +220,7 @@ def cmd_run(args):
     _check_room(args.out, s, 1)
     mission = Mission(s)
     _prepare_target(args)
-    from .master import TargetFailure
+    from .loop.master import TargetFailure
     with results_folder(args.out, f"{s.name}-{controller}") as target:
         fmus = _fmus(quiet=args.quiet)
         try:
@@ -483,7 +483,7 @@ def cmd_stability_map(args):
     base = scenario.to_table(scenario.load(args.scenario))
     x_axis, y_axis = stability_map.parse_axis(args.x), stability_map.parse_axis(args.y)
     stability_map.check_axes(base, x_axis, y_axis)
-    from .master import Progress
+    from .loop.observers import Progress
     bar = Progress(len(args.controllers) * len(x_axis.values) * len(y_axis.values), "stability map",
                    enabled=not args.quiet)
     m = stability_map.stability_map(base, x_axis, y_axis, args.controllers, progress=lambda d, t: bar.update(d))

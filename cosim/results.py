@@ -160,7 +160,7 @@ class TimeseriesWriter:
         header = ",".join(COLUMNS)
         if divergence:
             header = f"# diverged: {divergence}\n" + header
-        elif failure:   # the board failed (cosim/master.py TargetFailure): kept, but no result
+        elif failure:   # the board failed (cosim/loop/master.py TargetFailure): kept, but no result
             header = f"{FAILED_MARK}{failure}\n" + header
         with open(self.path, "x") as out, open(self.part) as rows:
             out.write(header + "\n")

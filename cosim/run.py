@@ -6,7 +6,7 @@ from .external_controller import ControllerInterfaceError, ExternalController, e
 from .laws.registry import law as registered
 from .fmu_instance import FmuInstance
 from .link import SerialLink
-from .master import run_loop
+from .loop.master import run_loop
 from .mission import Mission
 from .parameters import parameter_values
 from .results import TimeseriesWriter

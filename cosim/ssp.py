@@ -8,6 +8,7 @@ import zipfile
 from xml.sax.saxutils import quoteattr
 
 from .artifacts import mission_fmu
+from .loop.connections import element_connections
 from .run import controller_start_values, plant_start_values
 from .time_grid import is_whole
 from .laws.registry import NAMES as CONTROLLERS
@@ -28,14 +29,9 @@ def _indexed(name, n):
 
 
 def loop_connections(controller):
-    """(from component, from variable, to component, to variable) of the loop."""
-    c = []
-    for name, n in (("q_r", 7), ("qd_r", 7), ("qdd_r", 7)):
-        c += [("mission", v, controller, v) for v in _indexed(name, n)]
-    c += [("mission", v, "plant", v) for v in _indexed("delta", 9)]
-    c += [("plant", v, controller, v) for v in _indexed("q", 9) + _indexed("qd", 9)]
-    c += [(controller, v, "plant", v) for v in _indexed("Gamma", 7)]
-    return c
+    """(from component, from variable, to component, to variable) of the loop, element by
+    element: the wiring the master flies (cosim/loop/connections.py)."""
+    return element_connections(controller)
 
 
 def loop_parameters(scenario, controller):

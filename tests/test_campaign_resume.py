@@ -142,7 +142,7 @@ def test_a_run_whose_series_is_not_kept_holds_a_bounded_part_of_it(fmus, monkeyp
     """Without --keep-series a worker's run keeps at most MAX_KEPT_ROWS rows (made 40 here, of
     the 251 a 1-s run has), and its indexes are those of the whole series (to 1e-12: the same
     running sums)."""
-    from cosim import master
+    from cosim.loop import observers
     from cosim.campaign import worker
     from cosim.campaign.engine import fmu_payloads
     real, held = worker.run_loop, []
@@ -152,7 +152,7 @@ def test_a_run_whose_series_is_not_kept_holds_a_bounded_part_of_it(fmus, monkeyp
         held.append(len(result.data))
         return result
     monkeypatch.setattr(worker, "run_loop", recording)
-    monkeypatch.setattr(master, "MAX_KEPT_ROWS", 40)
+    monkeypatch.setattr(observers, "MAX_KEPT_ROWS", 40)
     s = scenario.load("paper")
     s.stop_time = 1.0
     for law in ("hinf", "winf"):

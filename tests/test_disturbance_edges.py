@@ -4,7 +4,7 @@ before t0, the disturbance over every step from t0 on, zero again from t1 (start
 docs/mission.md#disturbances). Both edges are on the 1-ms grid and between the controller's 4-ms
 samples, so a master must stop the plant at them.
 
-Two masters deliver the disturbance: ours (cosim/master.py, from the Python mission) and the
+Two masters deliver the disturbance: ours (cosim/loop/master.py, from the Python mission) and the
 SSP loop's Jacobi master (cosim/jacobi.py, from the mission FMU)."""
 import numpy as np
 import pytest
@@ -14,7 +14,7 @@ from cosim.artifacts import mission_fmu
 from cosim.fmu_instance import FmuInstance
 from cosim.jacobi import run_jacobi
 from cosim.link import SerialLink
-from cosim.master import run_loop
+from cosim.loop.master import run_loop
 from cosim.mission import Mission
 from cosim.run import initialized_instances
 from scenarios import HOVER, make

@@ -6,7 +6,7 @@ Each limit is probed 1e-6 beyond and 1e-6 within: far above round-off of the val
 (1e-16 rad, 1e-14 m), far below any meaningful attitude or distance."""
 import pytest
 
-from cosim.master import Diverged, _check
+from cosim.loop.master import Diverged, _check
 
 MAX_TILT, MAX_POSITION_ERROR = 1.2, 50.0
 REF = [0.5, 2.7, 1.0]                      # a position reference off the origin: errors, not positions

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cosim.link import SerialLink
-from cosim.master import run_loop
+from cosim.loop.master import run_loop
 from cosim.mission import Mission
 from cosim.run import initialized_instances
 from test_master import as_float32, disturbed

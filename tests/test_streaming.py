@@ -1,10 +1,10 @@
 """A run streamed to disk in blocks is the run held in memory: same rows, same indexes (to
-round-off), the same CSV file; memory holds one record of master.CHUNK samples and a
+round-off), the same CSV file; memory holds one record of record.CHUNK samples and a
 decimated copy."""
 import numpy as np
 import pytest
 
-from cosim import master
+from cosim.loop import master, observers, record
 from cosim.indexes import ise, iadu, tracking_errors
 from cosim.link import SerialLink
 from cosim.columns import APPLIED
@@ -40,8 +40,8 @@ def test_streamed_blocks_are_the_in_memory_run_and_give_its_indexes(fmus, monkey
     s = disturbed(**changes)
     whole = fly(fmus, s)
     assert len(whole.data) > 100
-    monkeypatch.setattr(master, "CHUNK", 7)            # many record boundaries, one at an odd place
-    monkeypatch.setattr(master, "MAX_KEPT_ROWS", 20)
+    monkeypatch.setattr(record, "CHUNK", 7)            # many record boundaries, one at an odd place
+    monkeypatch.setattr(observers, "MAX_KEPT_ROWS", 20)
     sink = Blocks()
     streamed = fly(fmus, s, series=sink)
     assert len(sink.blocks) == -(-len(whole.data) // 7)
@@ -58,7 +58,7 @@ def test_streamed_blocks_are_the_in_memory_run_and_give_its_indexes(fmus, monkey
 def test_a_diverged_run_streams_up_to_its_last_good_sample(fmus, monkeypatch, tmp_path):
     s = make(dict(HOVER, disturbance=[{"start": 0.2, "z": -1e6}]))
     whole = fly(fmus, s)
-    monkeypatch.setattr(master, "CHUNK", 16)
+    monkeypatch.setattr(record, "CHUNK", 16)
     streamed = fly(fmus, s, series_path=tmp_path / "streamed.csv")
     assert streamed.diverged and streamed.divergence == whole.divergence
     write_timeseries(tmp_path / "whole.csv", whole)
@@ -89,7 +89,7 @@ def test_a_written_series_reads_back_to_the_values_flown(tmp_path):
     """The CSV keeps 10 significant digits: 5e-11 relative, and a time of 1199.996 s exactly
     enough to tell samples 4 ms apart. (A 6-digit CSV would read 1200 for it.)"""
     from cosim.columns import COLUMNS
-    from cosim.master import LoopResult
+    from cosim.loop.master import LoopResult
     from cosim.results import write_timeseries
     rng = np.random.default_rng(3)
     data = rng.normal(size=(50, len(COLUMNS))) * 10.0 ** rng.integers(-6, 4, size=(50, len(COLUMNS)))

@@ -16,7 +16,7 @@ from ..external_controller import ExternalController
 from ..external_instance import ExternalControllerInstance
 from ..fmu_instance import FmuError, FmuInstance
 from ..link import SerialLink
-from ..master import run_loop
+from ..loop.master import run_loop
 from ..mission import Mission
 from ..run import initialize
 
@@ -123,7 +123,7 @@ def mission(scenario):
 
 class _NotKept:
     """The time series of a run whose series is not kept: run_loop computes the indexes as the
-    rows go by and holds at most master.MAX_KEPT_ROWS of them, so a worker's memory does not
+    rows go by and holds at most loop.observers.MAX_KEPT_ROWS of them, so a worker's memory does not
     grow with the stop time (a whole 1e5-s series would be 18 GB)."""
 
     def write(self, block):

@@ -4,14 +4,14 @@ its one answer to each, over a transport (transport.py).
 A reply that does not come within `timeout` gets one flag sent after it (a frame whose
 closing flag was lost on the wire ends there, and the board answers it); if still nothing
 comes, the board is taken as dead: BoardError, and the master ends the run as failed (not
-diverged: the law is not at fault) with the data it has (cosim/master.py)."""
+diverged: the law is not at fault) with the data it has (cosim/loop/master.py)."""
 import math
 import time
 
 import numpy as np
 
 from ..link import FrameError, decode_frame, encode_frame
-from ..master import TargetFailure
+from ..loop.master import TargetFailure
 from . import protocol as P
 from .transport import TransportError
 

@@ -17,7 +17,7 @@ import sys
 import tempfile
 import time
 
-from ..master import TargetFailure
+from ..loop.master import TargetFailure
 from .transport import SocketTransport, TransportError
 
 MACHINE = "netduinoplus2"

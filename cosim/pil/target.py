@@ -17,7 +17,9 @@ import time
 import numpy as np
 
 from ..link import Channel, SerialLink, encode_frame
-from ..master import REC_ERROR, REC_MEASURED, REC_SENT, REC_STATE, REC_RECEIVED, Diverged
+from ..loop.master import Diverged
+from ..loop.record import OFF_CTRL_IN, REC_ERROR, REC_MEASURED, REC_RECEIVED, REC_SENT, REC_STATE
+from ..loop.targets import ControllerPorts
 from ..parameters import MODEL_PARAMETERS
 from . import protocol as P
 from .board import BoardError
@@ -108,8 +110,10 @@ class PilTarget:
         self.board_rejected = 0         # the count the board's last command frame reported
 
     def begin(self, controller_fmu, Ts, n_samples):
-        """Configure the board from the controller FMU (initialized for the scenario)."""
+        """Configure the board from the controller FMU (initialized for the scenario), which
+        then runs beside it as its float64 shadow."""
         self.Ts = Ts
+        self.ports = ControllerPorts(controller_fmu)
         self.board.configure(self.law, setup_vector(controller_fmu, self.law, Ts))
         poly = self.mission.polynomial
         c = poly.c
@@ -128,16 +132,17 @@ class PilTarget:
         self.board.reference(k, self._times[k] - self._breaks[i], self._coefficients[:, i, :].T.ravel())
         self._stretch = i
 
-    def exchange(self, k, row, shadow_set, shadow_get, row_address):
-        """Sample k: row is the record's row (the plant's state in it); fills what the board
-        held, its command and error, and what the plant received. Returns (bytes up, bytes
-        down, the board's computation time in s or None when it is not known)."""
+    def exchange(self, k, row, address):
+        """Sample k: row is the record's row (the plant's state in it), address its raw
+        address; fills what the board held, its command and error, and what the plant
+        received. Returns (bytes up, bytes down, the board's computation time in s or None
+        when it is not known)."""
         try:
-            return self._exchange(k, row, shadow_set, shadow_get, row_address)
+            return self._exchange(k, row, address + OFF_CTRL_IN)
         except (BoardError, TransportError) as e:   # QEMU gone, the port unplugged: the run fails, its data kept
             raise BoardError(f"t = {k * self.Ts:.3f} s: {e}") from None
 
-    def _exchange(self, k, row, shadow_set, shadow_get, row_address):
+    def _exchange(self, k, row, inputs_address):
         t0 = time.perf_counter()
         self._reference(k)
         up, down = self.link.uplink, self.link.downlink
@@ -148,8 +153,8 @@ class PilTarget:
         wire = one_frame(up.carry(sent))
         row[REC_MEASURED] = up.received[1:]
         self.board.send(wire)
-        shadow_set(row_address)                         # the float64 law on what the board holds
-        shadow_get(self.shadow.ctypes.data)
+        self.ports.set_inputs(inputs_address)            # the float64 law on what the board holds
+        self.ports.get_outputs(self.shadow.ctypes.data)
         frame, reply = self.board.command(k)
         gamma = reply[1:1 + P.N_GAMMA]
         if not np.all(np.isfinite(gamma)):

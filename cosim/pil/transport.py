@@ -4,7 +4,7 @@ import select
 import socket
 import time
 
-from ..master import TargetFailure
+from ..loop.master import TargetFailure
 
 
 class TransportError(TargetFailure):
