@@ -18,6 +18,12 @@ def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
     return results
 
 
+def fmu_paths(out_dir=None, force=False, names=None, log=None):
+    """{name: path} of the named FMUs (default: all), built if needed; log: a line per FMU."""
+    return {r.name: r.path for r in build_all(out_dir, force=force, names=names or FMU_NAMES,
+                                               log=log or (lambda _: None))}
+
+
 def _missing_note(missing):
     """One clause for the platforms a build left out, each with why (for a compiler not
     installed, the package that brings it; for a broken one, its error)."""

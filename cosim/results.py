@@ -108,6 +108,18 @@ def _exists(path):
         return False
 
 
+# timeseries.csv writes each value with %.10g and a comma: at most 18 bytes ("-1.234567890e-100,")
+SERIES_BYTES_PER_VALUE = 18
+
+
+def check_room(out, scenario, runs):
+    """Refuse, before the mission is planned, results that cannot fit: `runs` time series of
+    stop_time / Ts + 1 rows (an upper bound: the paper's mission writes 11 bytes a value)."""
+    rows = series_rows(scenario)
+    check_free_space(out, runs * rows * len(COLUMNS) * SERIES_BYTES_PER_VALUE,
+                     f"--out {out}: {runs} time series of {rows:,} rows")
+
+
 def _gigabytes(n):
     return f"{n / 1e9:.3g}"
 
@@ -231,3 +243,18 @@ def _jsonable(x):
     if isinstance(x, float) and not np.isfinite(x):
         return str(x)
     raise TypeError(f"not serializable: {type(x)}")
+
+
+def one_line(e):
+    """An exception as one line: its class and its message's words."""
+    if isinstance(e, MemoryError):
+        return "out of memory"
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def write_problem(what, e):
+    """One line for an OSError (or other failure) while writing results."""
+    if isinstance(e, OSError):
+        return f"{what}: not written ({e.strerror or e}{f': {e.filename}' if e.filename else ''})"
+    return f"{what}: not written ({one_line(e)})"
