@@ -1,24 +1,22 @@
 """Command line: uam-cosim {run, compare, campaign, regress, build, plot, export-ssp,
 export-mission, export-crosscheck, stability, stability-map} (a thin layer over the library).
 
-Exit codes: cosim/exit_codes.py, printed by --help.
+Each command maps its arguments onto the library (cosim/api/, docs/api.md), prints what it
+returns and chooses the exit code: cosim/exit_codes.py, printed by --help.
 """
 import argparse
 import json
 import math
-from pathlib import Path
 import signal
 import sys
 import threading
 import traceback
 
+from .api.errors import UsageError, bad_input_errors as _bad_input_errors
 from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, EXIT_REGRESSION,  # noqa: F401
                          EXIT_WRITE_FAILED, SEVERITY, help_text)
 from .laws.registry import DEFAULT as DEFAULT_LAW, NAMES as CONTROLLERS
-
-
-class UsageError(ValueError):
-    """A bad argument or input folder; the message names it."""
+from .results import one_line as _one_line, write_problem as _write_problem
 
 
 class Terminated(KeyboardInterrupt):
@@ -31,116 +29,6 @@ def _on_sigterm(signum, frame):
 
 def _worst(codes):
     return next((c for c in SEVERITY if c in codes), EXIT_OK)
-
-
-def _fmus(force=False, quiet=False, out_dir=None, names=None):
-    from .artifacts import FMU_NAMES, build_all
-    log = (lambda *_: None) if quiet else (lambda m: print(m, file=sys.stderr))
-    return {r.name: r.path for r in build_all(out_dir, force=force, names=names or FMU_NAMES, log=log)}
-
-
-def _load(args):
-    from . import scenario
-    s = scenario.load(args.scenario)
-    if getattr(args, "stop_time", None) is not None:
-        scenario.check_on_grid(args.stop_time, "--stop-time", s.source)
-        if args.stop_time < s.Ts:
-            raise scenario.ScenarioError(f"--stop-time {args.stop_time:g} s is shorter than the controller "
-                                         f"period Ts = {s.Ts:g} s of {s.source}")
-        s.stop_time = min(s.stop_time, args.stop_time)
-    if getattr(args, "link", None):
-        s.link.mode = args.link
-    return s
-
-
-def _load_flight(args):
-    """The scenario of a run or compare: a link too slow for Ts is bad input, before flying
-    (with a board, for the PIL frames, which are longer: cosim/pil/target.py)."""
-    from .link import SerialLink
-    s = _load(args)
-    if getattr(args, "target", "host") in (None, "host"):
-        SerialLink(s.link).check_period(s.Ts)
-    else:
-        from .pil.target import PilLink
-        PilLink(s.link).check_period(s.Ts)
-    return s
-
-
-def _bad_input_errors():
-    """The exceptions that mean the user's input is wrong (exit 2), whatever raises them."""
-    from .crosscheck import CrossCheckError
-    from .link import LinkTooSlow
-    from .pil.session import TargetError
-    from .regression_reference import ReferenceError
-    from .results import OutputError
-    from .rrt import PlanningError
-    from .saved_runs import DamagedResults
-    from .scenario import ScenarioError
-    from .ssp import SspExportError
-    from .campaign.engine import SchedulerError
-    from .external_controller import ControllerInterfaceError
-    return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError)
-
-
-def _one_line(e):
-    if isinstance(e, MemoryError):
-        return "out of memory"
-    text = " ".join(str(e).split())
-    return f"{type(e).__name__}: {text}" if text else type(e).__name__
-
-
-def _fly_and_write(target, s, controller, fmus, mission, args):
-    """Fly one run into target (atomically: the folder is whole or absent), its time series
-    streamed to timeseries.csv while it flies. Returns (result, indexes, problems): figures
-    that could not be made are a problem, the run is still kept."""
-    from . import figures as fig
-    from . import results
-    from .master import Progress
-    from .run import run_scenario
-    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=not args.quiet)
-    problems = []
-    with results.atomic_folder(target) as folder:
-        result, _ = run_scenario(s, controller, fmus, progress=bar, mission=mission,
-                                 series_path=folder / "timeseries.csv", target=getattr(args, "target", "host"))
-        _report(controller, result)
-        # a failed run (its board lost) keeps its series but has no control result: no indexes
-        indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
-        results.write_json(folder / "run.json", results.run_metadata(s, controller, result, indexes))
-        if not args.no_figures and indexes:
-            try:
-                fig.save_figures(folder / "figures", [(controller, result.data)], mission.paths,
-                                 obstacles=s.planner.obstacles)
-            except Exception as e:
-                problems.append(_write_problem(str(target / "figures"), e))
-    return result, indexes, problems
-
-
-def _write_failed_run(target, s, controller, error):
-    from . import results
-    with results.atomic_folder(target) as folder:
-        results.write_json(folder / "run.json", results.failed_run_metadata(s, controller, error))
-
-
-def _report(controller, result):
-    if result.failure:
-        print(f"{controller}: FAILED, {result.failure}", file=sys.stderr)
-    elif result.diverged:
-        print(f"{controller}: DIVERGED, {result.divergence}", file=sys.stderr)
-    else:
-        print(f"{controller}: completed {result.stop_time:g} s in {result.wall_time:.2f} s wall "
-              f"(real-time factor {result.stop_time / max(result.wall_time, 1e-9):.0f})", file=sys.stderr)
-    if result.delay_exact:
-        print(f"  link: free-running delay {result.delay_exact * 1e3:.3f} ms applied as "
-              f"{result.delay * 1e3:g} ms (rounded up by {(result.delay - result.delay_exact) * 1e3:.3f} ms)",
-              file=sys.stderr)
-
-
-def _write_problem(what, e):
-    """One line for an OSError (or other failure) while writing results."""
-    if isinstance(e, OSError):
-        return f"{what}: not written ({e.strerror or e}{f': {e.filename}' if e.filename else ''})"
-    return f"{what}: not written ({_one_line(e)})"
 
 
 def _controller_list(text):
@@ -157,106 +45,53 @@ def _controller_list(text):
     return controllers
 
 
-def _prepare_target(args):
-    """A board target's tools and firmware, checked and built before anything flies or is written."""
-    from .pil.session import parse_target
-    kind, port = parse_target(args.target)
-    if kind == "serial":
-        _check_serial_port(port)
-    if kind == "qemu":
-        from .pil import qemu
-        if not qemu.available():
-            raise UsageError(f"--target qemu: qemu-system-arm not found (apt-get install {qemu.PACKAGE})")
-        from .artifacts import firmware
-        firmware()
-
-
-def _check_serial_port(port):
-    """--target serial:PORT names a terminal device this process may open (on POSIX; elsewhere
-    pyserial's names, e.g. COM3). A character device is not enough: /dev/null is one."""
-    import os
-    import stat
-    if os.name != "posix":
-        return
-    try:
-        mode = os.stat(port).st_mode
-    except OSError as e:
-        raise UsageError(f"--target serial:{port}: {e.strerror}") from None
-    if not stat.S_ISCHR(mode):
-        what = "a folder" if stat.S_ISDIR(mode) else "a regular file" if stat.S_ISREG(mode) else "not a device"
-        raise UsageError(f"--target serial:{port}: {what}, not a serial port (e.g. /dev/ttyUSB0)")
-    try:   # non-blocking, no controlling terminal: only to ask what it is
-        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    except OSError as e:
-        raise UsageError(f"--target serial:{port}: cannot be opened ({e.strerror})") from None
-    try:
-        terminal = os.isatty(fd)
-    finally:
-        os.close(fd)
-    if not terminal:
-        raise UsageError(f"--target serial:{port}: a character device but not a terminal, not a serial port "
-                         "(e.g. /dev/ttyUSB0)")
-
-
-# timeseries.csv writes each value with %.10g and a comma: at most 18 bytes ("-1.234567890e-100,")
-SERIES_BYTES_PER_VALUE = 18
-
-
-def _check_room(out, s, runs):
-    """Refuse, before the mission is planned, results that cannot fit: `runs` time series of
-    s.stop_time / Ts + 1 rows (an upper bound: the paper's mission writes 11 bytes a value)."""
-    from .columns import COLUMNS
-    from .results import check_free_space, series_rows
-    rows = series_rows(s)
-    check_free_space(out, runs * rows * len(COLUMNS) * SERIES_BYTES_PER_VALUE,
-                     f"--out {out}: {runs} time series of {rows:,} rows")
-
-
-def cmd_run(args):
-    from .mission import Mission
-    from .results import results_folder
-    s = _load_flight(args)
-    controller = args.controller or s.controller
-    _check_room(args.out, s, 1)
-    mission = Mission(s)
-    _prepare_target(args)
-    from .master import TargetFailure
-    with results_folder(args.out, f"{s.name}-{controller}") as target:
-        fmus = _fmus(quiet=args.quiet)
-        try:
-            result, indexes, problems = _fly_and_write(target, s, controller, fmus, mission, args)
-        except OSError as e:
-            print(f"error: {_write_problem(str(target), e)}; the run is lost", file=sys.stderr)
-            return EXIT_WRITE_FAILED
-        except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
-            print(f"{controller}: FAILED, {_one_line(e)}", file=sys.stderr)
-            _write_failed_run(target, s, controller, _one_line(e))
-            print(target)
-            return EXIT_INTERNAL
-    for p in problems:
-        print(f"error: {p}", file=sys.stderr)
-    if indexes:
-        print(json.dumps(indexes, indent=2))
-    print(target)
-    return _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)})
-
 
 STATUS_CODES = {"failed": EXIT_INTERNAL, "diverged": EXIT_DIVERGED, "completed": EXIT_OK}
 
 
-def _run_code(result):
-    """A flown run's exit code, from its run.json status."""
-    from .results import run_status
-    return STATUS_CODES[run_status(result)]
+def _flight_code(status, lost=False, problems=()):
+    """A run's exit code: from its run.json status, or 4 if it (or part of it) was not written."""
+    return EXIT_WRITE_FAILED if lost else _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, STATUS_CODES[status]})
+
+
+def _flight_args(args):
+    """The arguments run and compare share, as the library names them."""
+    return dict(stop_time=args.stop_time, link=args.link, target=args.target, figures=not args.no_figures,
+                progress=not args.quiet)
+
+
+def cmd_run(args):
+    from .api import fly
+    flight = fly(args.scenario, args.controller, args.out, **_flight_args(args))
+    if flight.lost:
+        print(f"error: {flight.problems[0]}; the run is lost", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    for p in flight.problems:
+        print(f"error: {p}", file=sys.stderr)
+    if flight.indexes:
+        print(json.dumps(flight.indexes, indent=2))
+    print(flight.folder)
+    return _flight_code(flight.status, problems=flight.problems)
+
+
+def cmd_compare(args):
+    from .api import compare
+    c = compare(args.scenario, args.controllers, args.baseline, args.out, debug=args.debug, **_flight_args(args))
+    codes = {_flight_code(status, name in c.lost, c.problems) for name, status in c.statuses.items()}
+    for p in c.problems:
+        print(f"error: {p}", file=sys.stderr)
+    print(c.text)
+    print(c.folder)
+    return _worst(codes)
 
 
 def cmd_regress(args):
     from .regress import regress
-
-    def fly(target, s, controller, mission):
-        _fly_and_write(target, s, controller, _fmus(quiet=args.quiet), mission, _no_mission_figures(args))
     try:
-        outcome = regress(args, fly, _load_flight)
+        outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
+                          every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,
+                          rationale=args.rationale, out=args.out, stop_time=args.stop_time, link=args.link,
+                          figures=not args.no_figures, progress=not args.quiet)
     except OSError as e:
         print(f"error: {_write_problem(args.reference if args.update else 'regress', e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -270,234 +105,33 @@ def cmd_regress(args):
     return EXIT_DIVERGED if outcome.diverged else EXIT_OK
 
 
-def _no_mission_figures(args):
-    """regress keeps the run's series and run.json; its figures are the failing signals' tubes."""
-    return argparse.Namespace(**{**vars(args), "no_figures": True})
-
-
-def _status(result):
-    """run.json's status of a compare's run (None: it failed before flying)."""
-    from .results import run_status
-    return "failed" if result is None else run_status(result)
-
-
-def _compare_one(c, s, fmus, mission, target, args):
-    """Fly and write one controller's run. Returns (result or None, indexes, exit code, problems);
-    no failure of this run stops the other."""
-    try:
-        result, indexes, problems = _fly_and_write(target / c, s, c, fmus, mission, args)
-    except _bad_input_errors():
-        raise
-    except OSError as e:     # the streamed series or run.json could not be written
-        return None, {}, EXIT_WRITE_FAILED, [_write_problem(str(target / c), e)]
-    except Exception as e:
-        if args.debug:
-            traceback.print_exc()
-        message = _one_line(e)
-        print(f"{c}: FAILED, {message}", file=sys.stderr)
-        try:
-            _write_failed_run(target / c, s, c, message)
-        except Exception as w:
-            return None, {}, EXIT_INTERNAL, [_write_problem(str(target / c), w)]
-        return None, {}, EXIT_INTERNAL, []
-    return result, indexes, _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, _run_code(result)}), problems
-
-
-def _compared(args):
-    """compare's controllers and baseline: --controllers (default every registered law) and
-    --baseline (default W-infinity when flown, else the last)."""
-    from .table2 import DEFAULT_BASELINE
-    controllers = args.controllers or list(CONTROLLERS)
-    baseline = args.baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else str(controllers[-1]))
-    if baseline not in controllers:
-        raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
-    return controllers, baseline
-
-
-def _labels(controllers):
-    from .figures import STYLES
-    return {c: STYLES.get(c, {}).get("label", c) for c in controllers}
-
-
-def cmd_compare(args):
-    from . import figures as fig
-    from . import results
-    from .mission import Mission
-    from .table2 import status_notes, table2
-    controllers, baseline = _compared(args)
-    s = _load_flight(args)
-    _check_room(args.out, s, len(controllers))
-    mission = Mission(s)
-    _prepare_target(args)
-    with results.results_folder(args.out, f"{s.name}-compare") as target:
-        fmus = _fmus(quiet=args.quiet)
-        runs, indexes, codes, problems = {}, {}, set(), []
-        for c in controllers:   # each run is written as soon as it is flown
-            runs[c], indexes[c], code, p = _compare_one(c, s, fmus, mission, target, args)
-            codes.add(code)
-            problems += p
-        statuses = {c: _status(r) for c, r in runs.items()}
-        completed = all(v == "completed" for v in statuses.values())
-        table = table2(indexes, _labels(controllers), baseline) if all(indexes.values()) else None
-        text = table.markdown(statuses) if table else status_notes(statuses)
-        content = {"controllers": list(controllers), "baseline": baseline,
-                   "rows": table.rows() if table else [], "completed": completed, "runs": statuses}
-        try:
-            (target / "table2.md").write_text(text)
-            results.write_json(target / "table2.json", content)
-        except OSError as e:
-            problems.append(_write_problem(str(target / "table2"), e))
-        flown = [(c, runs[c].data) for c, v in statuses.items() if v != "failed" and len(runs[c].data) > 1]
-        if not args.no_figures and flown:
-            try:
-                with results.atomic_folder(target / "figures") as folder:
-                    fig.save_figures(folder, flown, mission.paths, table, obstacles=s.planner.obstacles)
-            except Exception as e:
-                problems.append(_write_problem(str(target / "figures"), e))
-    if problems:
-        codes.add(EXIT_WRITE_FAILED)
-    for p in problems:
-        print(f"error: {p}", file=sys.stderr)
-    print(text)
-    print(target)
-    return _worst(codes)
-
-
 def cmd_campaign(args):
-    from contextlib import nullcontext
-    from . import results
-    from .campaign import definition, engine, sampling, stability_map
-    from .campaign.runner import run_campaign
-    from .campaign.summary import markdown
-    if args.scheduler and args.engine == "local":
-        raise UsageError("campaign: --scheduler names a Dask cluster; it cannot go with --engine local")
-    campaign = definition.load(args.campaign)
-    samples = sampling.samples(campaign)      # every sample checked before anything is written
-    map_axes = stability_map.campaign_axes(campaign)
-    if args.engine == "dask":                 # a cluster that is not there: before any folder is made
-        address, named_by = engine.scheduler_address(args.scheduler)
-        if address:
-            engine.check_scheduler(address, named_by)
-    if args.resume:
-        folder = Path(args.resume)
-        if not folder.is_dir():
-            raise UsageError(f"campaign: --resume {folder} is not a folder")
-        where = nullcontext(folder)
-    else:
-        where = results.results_folder(args.out, f"{campaign.name}-campaign")
-    with where as folder:
-        fmus = {**_fmus(quiet=args.quiet), **_external_fmus(campaign.controllers)}
-        try:
-            outcome, store = run_campaign(campaign, folder, fmus, samples=samples, resume=bool(args.resume),
-                                          engine=args.engine, workers=args.workers, scheduler=args.scheduler,
-                                          keep_series=args.keep_series, show_progress=not args.quiet,
-                                          log=lambda m: print(f"note: {m}", file=sys.stderr))
-        except OSError as e:   # runs.parquet keeps every run finished before the fault
-            if _forget_unflown(folder, args.resume):
-                print(f"error: {_write_problem(str(folder), e)}; no run was kept, nor the folder", file=sys.stderr)
-                return EXIT_WRITE_FAILED
-            print(f"error: {_write_problem(str(folder), e)}; the runs finished before are in "
-                  f"{folder / 'runs.parquet'}, `--resume {folder}` flies the rest", file=sys.stderr)
-            return EXIT_WRITE_FAILED
-        except BaseException:
-            _forget_unflown(folder, args.resume)
-            raise
-        summary, problems = _campaign_outputs(folder, campaign, store.rows, map_axes, args.no_figures)
-    print(markdown(summary, campaign.name))
-    print(folder)
-    for p in problems:
+    from .api import campaign
+    r = campaign(args.campaign, args.out, resume=args.resume, engine=args.engine, workers=args.workers,
+                 scheduler=args.scheduler, keep_series=args.keep_series, figures=not args.no_figures,
+                 progress=not args.quiet)
+    if r.summary is None:     # a write fault stopped it; the problem says what is kept
+        print(f"error: {r.problems[0]}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    print(r.text)
+    print(r.folder)
+    for p in r.problems:
         print(f"error: {p}", file=sys.stderr)
-    if outcome.failed:
-        sample, controller, message = outcome.failed[0]
-        print(f"error: {len(outcome.failed)} run(s) failed (not diverged), first sample {sample} {controller}: "
-              f"{message}; `uam-cosim campaign {args.campaign} --resume {folder}` flies them again",
+    if r.outcome.failed:
+        sample, controller, message = r.outcome.failed[0]
+        print(f"error: {len(r.outcome.failed)} run(s) failed (not diverged), first sample {sample} {controller}: "
+              f"{message}; `uam-cosim campaign {args.campaign} --resume {r.folder}` flies them again",
               file=sys.stderr)
         return EXIT_INTERNAL
-    return EXIT_WRITE_FAILED if problems else EXIT_OK
-
-
-def _external_fmus(controllers):
-    """{name: path} of the users' controller FMUs among the controllers."""
-    return {c: c.path for c in controllers if hasattr(c, "path")}
-
-
-def _forget_unflown(folder, resume):
-    """A new campaign folder in which no run finished: remove the campaign.json it was started
-    with, so the folder goes too. True if it did."""
-    from .campaign.store import MANIFEST, RUN_FILE
-    if resume or (folder / RUN_FILE).exists():
-        return False
-    (folder / MANIFEST).unlink(missing_ok=True)
-    return True
-
-
-def _campaign_outputs(folder, campaign, rows, map_axes, no_figures):
-    """summary.json and .md, the figures and the maps, from every row in the folder. Returns
-    (summary, problems): what could not be written is a problem, the runs are kept."""
-    from . import results
-    from .campaign.figures import save_campaign_figures
-    from .campaign.summary import markdown, sensitivity, summarize
-    problems = []
-    summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
-    sens = sensitivity(rows, campaign, campaign.baseline)
-    if sens is not None:
-        summary["sensitivity"] = sens
-    if not no_figures:
-        try:
-            save_campaign_figures(folder, rows, campaign)
-        except Exception as e:
-            problems.append(_write_problem(str(folder / "figures"), e))
-    summary["stability_maps"] = _campaign_maps(folder, campaign, map_axes, rows, problems)
-    try:
-        results.write_json(folder / "summary.json", summary)
-        (folder / "summary.md").write_text(markdown(summary, campaign.name))
-    except OSError as e:
-        problems.append(_write_problem(str(folder / "summary"), e))
-    return summary, problems
-
-
-def _campaign_maps(folder, campaign, map_axes, rows, problems):
-    """Each [[map]] of the campaign with its flown runs drawn on it, and how far they agree."""
-    from .campaign import stability_map
-    out = []
-    for k, (x_axis, y_axis) in enumerate(map_axes):
-        # a user's FMU has no symbolic law to linearize: the maps cover the registered laws
-        laws = [c for c in campaign.controllers if c in CONTROLLERS and not hasattr(c, "path")]
-        if not laws:
-            continue
-        m = stability_map.stability_map(campaign.base, x_axis, y_axis, laws)
-        flown = stability_map.flown_points(rows, x_axis, y_axis)
-        try:
-            stability_map.save(m, folder / "maps", f"map{k}", flown)
-        except OSError as e:
-            problems.append(_write_problem(str(folder / "maps"), e))
-        out.append({"x": x_axis.target, "y": y_axis.target,
-                    "flown_vs_linear": stability_map.agreement(m, flown, campaign.stop_time,
-                                                               campaign.base["controller"]["Ts"])})
-    return out
+    return EXIT_WRITE_FAILED if r.problems else EXIT_OK
 
 
 def cmd_stability_map(args):
-    from . import results, scenario
-    from .campaign import stability_map
-    base = scenario.to_table(scenario.load(args.scenario))
-    x_axis, y_axis = stability_map.parse_axis(args.x), stability_map.parse_axis(args.y)
-    stability_map.check_axes(base, x_axis, y_axis)
-    from .master import Progress
-    bar = Progress(len(args.controllers) * len(x_axis.values) * len(y_axis.values), "stability map",
-                   enabled=not args.quiet)
-    m = stability_map.stability_map(base, x_axis, y_axis, args.controllers, progress=lambda d, t: bar.update(d))
-    bar.close(0)
-    with results.results_folder(args.out, f"{base['name']}-stability-map") as folder:
-        for p in stability_map.save(m, folder, "map"):
-            print(p)
-    for law, R in m.radius.items():
-        stable = int((R < 1).sum())
-        print(f"{law}: stable at {stable} of {R.size} points; spectral radius {R.min():.6f} .. {R.max():.6f}")
-    for target in stability_map.constant_axes(m):
-        print(f"note: {target} does not change the linearized loops (the map is constant along it); the "
-              "linearization reads Ts, the tuning, the plant's parameters, the arm pose and the link's delay",
-              file=sys.stderr)
+    from .api.stability import stability_map
+    m = stability_map(args.scenario, args.x, args.y, args.controllers, args.out, progress=not args.quiet)
+    print("\n".join(map(str, [*m.written, *m.lines])))
+    for n in m.notes:
+        print(f"note: {n}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -515,173 +149,52 @@ def _at_least_one(what):
 
 
 def cmd_build(args):
-    from .artifacts import FMU_NAMES
-    unknown = [n for n in args.names if n not in FMU_NAMES]
-    if unknown:
-        raise UsageError(f"build: no FMU named {unknown[0]!r} (known: {', '.join(FMU_NAMES)})")
-    out = Path(args.out) if args.out else None
-    if out is not None and out.exists() and not out.is_dir():
-        raise UsageError(f"build: --out {out} is a file, not a folder")
-    for path in _fmus(force=args.force, quiet=args.quiet, out_dir=out, names=args.names).values():
+    from .api.build import build
+    built = build(args.names, force=args.force, out=args.out, firmware=args.firmware,
+                  log=None if args.quiet else lambda m: print(m, file=sys.stderr))
+    for path in built.fmus.values():
         print(path)
-    if args.firmware:
-        elf = _build_firmware(args)
-        print(elf)
+    if built.firmware:
+        print(built.firmware)
     return EXIT_OK
-
-
-def _build_firmware(args):
-    """The ELF, and its size report with the stack each law used in a short flight on QEMU
-    (the stack is painted at reset; the board reports its high-water mark)."""
-    from .fmubuild.firmware import build_firmware, size_report, write_size_report
-    from .pil import qemu
-    elf = build_firmware(force=args.force, log=lambda *_: None)
-    size = size_report(elf)
-    if qemu.available():
-        size["stack_used_bytes"] = _stack_used()
-        write_size_report(elf, size)
-    if not args.quiet:
-        used = ", ".join(f"{law} {n} bytes" for law, n in size.get("stack_used_bytes", {}).items())
-        print(f"firmware: flash {size['flash_bytes']} of {size['flash_total']} bytes, static RAM "
-              f"{size['static_ram_bytes']} + stack {size['stack_bytes']} of {size['ram_total']} bytes"
-              + (f"; stack used in 1 s of the paper mission: {used}" if used else
-                 " (qemu-system-arm not found: stack use not measured)"), file=sys.stderr)
-    return elf
-
-
-def _stack_used():
-    """The stack each law used (painted, reported by the board) in 1 s of the paper mission on QEMU."""
-    from . import scenario
-    from .run import run_scenario
-    s = scenario.load("paper")
-    s.stop_time = 1.0
-    used, fmus = {}, _fmus(quiet=True)
-    for law in CONTROLLERS:
-        result, _ = run_scenario(s, law, fmus, target="qemu")
-        used[law] = result.target["board"]["stack_used_bytes"] if result.target.get("board") else None
-    return used
 
 
 def cmd_plot(args):
-    from .campaign.store import MANIFEST
-    from .figures import save_figures
-    from .saved_runs import load_runs
-    root = Path(args.folder)
-    if (root / MANIFEST).exists():
-        return _plot_campaign(root, args)
-    runs, notes = load_runs(root)
-    for n in notes:
-        print(f"note: {n}", file=sys.stderr)
-    if not runs:
-        print("note: nothing to plot, no figures written", file=sys.stderr)
-        return EXIT_OK
-    return _draw_figures(root, args, lambda out: save_figures(out, runs))
-
-
-def _draw_figures(root, args, draw):
-    """plot's output: draw(folder) into --out (default: FOLDER/figures), each PNG's path printed."""
-    out = Path(args.out) if args.out else root / "figures"
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"plot: --out {out} is a file, not a folder")
-    try:
-        written = draw(out)
-    except OSError as e:
-        print(f"error: {_write_problem(str(out), e)}", file=sys.stderr)
-        return EXIT_WRITE_FAILED
-    for p in written:
+    from .api.plot import plot
+    plotted = plot(args.folder, args.out)
+    for p in plotted.problems:
+        print(f"error: {p}", file=sys.stderr)
+    for p in plotted.written:
         print(p)
-    return EXIT_OK
-
-
-def _plot_campaign(root, args):
-    """A campaign folder's figures/ made again from its runs.parquet (its maps/ are not: they
-    are computed, not drawn from the runs)."""
-    from .campaign.figures import save_campaign_figures
-    from .campaign.runner import saved_campaign
-    campaign, rows = saved_campaign(root)
-    if not rows:
-        print(f"note: {root}: no run has finished, nothing to plot, no figures written", file=sys.stderr)
-        return EXIT_OK
-    return _draw_figures(root, args, lambda out: save_campaign_figures(root, rows, campaign, out))
-
-
-def _export_path(args, default, suffix):
-    """The file an export writes: never a folder, never a file that is there already."""
-    out = Path(args.out or default)
-    if out.suffix != suffix:
-        raise UsageError(f"{args.command}: --out {out} must end in {suffix}")
-    if out.is_dir():
-        raise UsageError(f"{args.command}: --out {out} is a folder; give a file name ending in {suffix}")
-    if out.exists():
-        raise UsageError(f"{args.command}: --out {out} exists already; remove it or choose another name")
-    if not out.parent.is_dir():
-        raise UsageError(f"{args.command}: --out {out}: the folder {out.parent} does not exist")
-    return out
+    return EXIT_WRITE_FAILED if plotted.problems else EXIT_OK
 
 
 def cmd_export_ssp(args):
-    from .ssp import export_ssp
-    s = _load(args)
-    controller = args.controller or s.controller
-    out = _export_path(args, f"{s.name}-{controller}.ssp", ".ssp")
-    print(export_ssp(s, controller, out, _fmus(quiet=True)))
+    from .api.export import export_ssp
+    print(export_ssp(args.scenario, args.controller, args.out))
     return EXIT_OK
 
 
 def cmd_export_mission(args):
-    from .artifacts import mission_fmu
-    s = _load(args)
-    out = _export_path(args, f"mission-{s.name}.fmu", ".fmu")
-    print(mission_fmu(s, out.parent, fmu_name=out.stem))
+    from .api.export import export_mission
+    print(export_mission(args.scenario, args.out))
     return EXIT_OK
 
 
 def cmd_export_crosscheck(args):
-    from .crosscheck import CrossCheckError, export_crosscheck, host_platform
-    out = Path(args.out)
-    if out.exists():
-        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
-    if not out.parent.is_dir():
-        raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
-    host_platform()          # an unsupported host is bad input, before the FMUs are built
+    from .api.export import export_crosscheck
     try:
-        print(export_crosscheck(out, _fmus(quiet=True)))
+        print(export_crosscheck(args.out))
     except OSError as e:
-        print(f"error: {_write_problem(str(out), e)}; nothing was kept", file=sys.stderr)
+        print(f"error: {_write_problem(str(args.out), e)}; nothing was kept", file=sys.stderr)
         return EXIT_WRITE_FAILED
     return EXIT_OK
 
 
 def cmd_stability(args):
-    from .parameters import parameter_vector
-    from .stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
-    b = tuple(args.pose)
-    p = parameter_vector(args.parameter_set)
-    for law in args.controllers:
-        lin = linearize(law, b=b, p=p)
-        ev = continuous_eigenvalues(lin)
-        rho = spectral_radius(lin, args.Ts)
-        margin = delay_margin(lin, args.Ts)
-        print(f"{law}: slowest continuous eigenvalue {ev[ev.real.argmax()].real:+.4f} 1/s; "
-              f"sampled at Ts = {args.Ts * 1e3:g} ms: spectral radius {rho:.6f} "
-              f"({'stable' if rho < 1 else 'UNSTABLE'}); tolerates a command delay of {margin} sample(s) "
-              f"({margin * args.Ts * 1e3:g} ms)")
-        print(f"      free-running link: {_baud_needed(margin * args.Ts)}")
+    from .api.stability import hover_stability
+    print("\n".join(hover_stability(args.controllers, pose=args.pose, Ts=args.Ts, parameter_set=args.parameter_set)))
     return EXIT_OK
-
-
-def _baud_needed(max_delay):
-    """The baud rate at which state frame + computation + command frame fit in max_delay."""
-    from .link import LinkSettings, SerialLink
-    link = SerialLink(LinkSettings(mode="free-running"))
-    up, down = link.nominal_frame_bytes()
-    budget = max_delay - link.settings.compute_time
-    if budget <= 0:
-        return (f"no baud rate suffices: the {link.settings.compute_time * 1e3:g} ms computation alone "
-                f"exceeds the {max_delay * 1e3:g} ms the law tolerates (lock-step only)")
-    baud = link.settings.bits_per_byte * (up + down) / budget
-    return (f"needs at least {baud:,.0f} baud ({up} + {down} bytes, {link.settings.compute_time * 1e3:g} ms "
-            f"computation, within {max_delay * 1e3:g} ms); 115200 baud gives {link.nominal_delay() * 1e3:.1f} ms")
 
 
 def _target(text):

@@ -48,14 +48,15 @@ def read_reference(path):
     return names, times, values, tubes, header
 
 
-def update_tube(args):
-    given = {k: getattr(args, k) for k in ("absolute", "of_range", "of_value") if getattr(args, k) is not None}
+def update_tube(absolute=None, of_range=None, of_value=None, rationale=None):
+    given = {k: v for k, v in (("absolute", absolute), ("of_range", of_range), ("of_value", of_value))
+             if v is not None}
     try:
         tube = Tube(**{**vars(MISSION_TUBE), **given})
     except ValueError as e:
         raise ReferenceError(f"regress --update: {e}") from None
-    if args.rationale:
-        return tube, [args.rationale]
+    if rationale:
+        return tube, [rationale]
     if not given:
         return tube, [MISSION_RATIONALE]
     raise ReferenceError("regress --update: a tube of your own (--absolute, --of-range, --of-value) needs "
@@ -76,39 +77,54 @@ def read_series(folder):
     return data, diverged
 
 
-def regress(args, fly, scenario_loader):
-    """fly(target, scenario, controller, mission) flies into the results folder target;
-    scenario_loader(args) is the scenario with the command line's overrides."""
+def regress(scenario_or_folder, reference, *, controller=None, update=False, every=10, absolute=None,
+            of_range=None, of_value=None, rationale=None, out="results", stop_time=None, link=None, figures=True,
+            progress=False, log=None):
+    """Check a flight against the reference REF.csv `reference`: the flight is flown here from
+    `scenario_or_folder` (a built-in name, a TOML path or a Scenario; as long as the reference
+    runs) into OUT/<scenario>-<controller>-regress-<time>/, or read from a run's results folder
+    (into OUT/<folder>-regress-<time>/). With update, REF.csv is written instead (every
+    `every`-th sample, the tube absolute/of_range/of_value with its rationale). figures: a tube
+    figure per failing signal. log(line): the flight's report (default: stderr). Returns an
+    Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
     from . import results
-    source = Path(args.scenario)
-    ref_path = Path(args.reference)
-    if args.update:
+    from .api.flight import built_fmus, fly_into
+    from .api.inputs import flight_scenario, stderr_log
+    from .scenario import Scenario
+    log = log or stderr_log
+    source = None if isinstance(scenario_or_folder, Scenario) else Path(scenario_or_folder)
+    ref_path = Path(reference)
+    if update:
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ReferenceError(f"regress --update: every must be a whole number of samples, at least 1; "
+                                 f"got {every!r}")
         check_update_target(ref_path)
-        tube, rationale = update_tube(args)
-        reference = None
+        tube, rationale = update_tube(absolute, of_range, of_value, rationale)
+        ref = None
     else:
-        reference = read_reference(ref_path)
+        ref = read_reference(ref_path)
     outcome = Outcome()
-    if source.is_dir():
-        if args.controller or args.stop_time is not None or args.link:
+    if source is not None and source.is_dir():
+        if controller or stop_time is not None or link:
             raise ReferenceError("regress: --controller, --stop-time and --link apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
-        controller = _same_controller(reference, folder_controller(source), f"the run in {source}")
-        if args.update and outcome.diverged:
+        controller = _same_controller(ref, folder_controller(source), f"the run in {source}")
+        if update and outcome.diverged:
             raise ReferenceError(f"regress --update: the run in {source} diverged ({outcome.diverged}); a "
                                  "reference is made from a complete run")
         made_from = f"results folder {source.name}"
-        stem = f"{source.name}-regress"
-        target_cm = None if args.update else results.results_folder(args.out, stem)
+        target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
+        from .external_controller import resolve
         from .mission import Mission
-        s = scenario_loader(args)
-        controller = _same_controller(reference, args.controller, "--controller") or s.controller
-        if controller != (args.controller or s.controller):
+        s = flight_scenario(scenario_or_folder, stop_time, link)
+        asked = resolve(controller) if controller is not None else None
+        controller = _same_controller(ref, asked, "--controller") or s.controller
+        if controller != (asked or s.controller):
             outcome.lines.append(f"flying {controller}, the controller that made the reference")
-        if reference is not None:
-            end = float(reference[1][-1])
+        if ref is not None:
+            end = float(ref[1][-1])
             if end < s.Ts - tolerance(s.Ts):
                 raise ReferenceError(f"regress: the reference ends at {end:g} s, before the first controller "
                                      f"period of {s.source} (Ts = {s.Ts:g} s) is over")
@@ -118,18 +134,20 @@ def regress(args, fly, scenario_loader):
             s.stop_time = end        # fly only as long as the reference
         mission = Mission(s)
         made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
-        target_cm = results.results_folder(args.out, f"{s.name}-{controller}-regress")
+        target_cm = results.results_folder(out, f"{s.name}-{controller}-regress")
         data = None
     if target_cm is None:
-        return _update(outcome, ref_path, data, args.every, tube, rationale, made_from, controller)
+        return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)
     with target_cm as target:
         outcome.folder = target
         if data is None:
-            fly(target, s, controller, mission)
+            # regress keeps the run's series and run.json; its figures are the failing signals' tubes
+            fly_into(target, s, controller, built_fmus(progress, log), mission, figures=False, progress=progress,
+                     log=log)
             data, outcome.diverged = read_series(target)
-        if args.update:
-            return _update(outcome, ref_path, data, args.every, tube, rationale, made_from, controller)
-        _check(outcome, target, data, reference, ref_path, args.no_figures)
+        if update:
+            return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)
+        _check(outcome, target, data, ref, ref_path, not figures)
     return outcome
 
 

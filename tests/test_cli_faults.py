@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from cosim import cli, exit_codes, results, run as run_module
+from cosim import exit_codes, results, run as run_module
 from cosim.cli import main
 from cosim.columns import COLUMNS
 from cosim.results import read_timeseries
@@ -203,7 +203,7 @@ def test_a_flight_whose_series_cannot_fit_is_refused_before_planning(tmp_path, c
     start = time.monotonic()
     code, _, err = run_cli([command, str(path), "--out", str(tmp_path / "r"), "--quiet"], capsys)
     assert code == 2, err
-    need = series * 25_000_001 * len(COLUMNS) * cli.SERIES_BYTES_PER_VALUE
+    need = series * 25_000_001 * len(COLUMNS) * results.SERIES_BYTES_PER_VALUE
     assert f"{series} time series of 25,000,001 rows: needs about {need / 1e9:.3g} GB" in err
     assert "10 GB free; nothing was flown" in err
     assert time.monotonic() - start < 10
@@ -216,7 +216,7 @@ def test_a_flight_that_fits_flies_and_takes_less_than_the_estimate(tmp_path, cap
     code, out, _ = run_cli(["run", "paper", "--out", str(tmp_path), *FAST], capsys)
     assert code == 0
     written = (Path(out.strip().splitlines()[-1]) / "timeseries.csv").stat().st_size
-    estimate = SAMPLES_05 * len(COLUMNS) * cli.SERIES_BYTES_PER_VALUE
+    estimate = SAMPLES_05 * len(COLUMNS) * results.SERIES_BYTES_PER_VALUE
     assert written <= estimate <= 2 * written, (written, estimate)
 
 

@@ -1,0 +1,17 @@
+"""The library behind the command line: each command that flies is a function here with
+plain keyword arguments, returning what it wrote (docs/api.md). The CLI only maps its
+arguments onto these, prints their results and chooses the exit code.
+
+    from cosim import api
+    flight = api.fly("paper", "hinf", "results", stop_time=5.0)
+    flight.folder, flight.status, flight.indexes
+
+Bad input raises one of api.bad_input_errors() before anything is written."""
+from ..regress import Outcome as RegressOutcome, regress
+from .campaign import CampaignResult, campaign
+from .compare import Comparison, compare
+from .errors import UsageError, bad_input_errors
+from .flight import Flight, fly
+
+__all__ = ["fly", "Flight", "compare", "Comparison", "campaign", "CampaignResult", "regress", "RegressOutcome",
+           "UsageError", "bad_input_errors"]

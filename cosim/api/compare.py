@@ -1,0 +1,112 @@
+"""compare(): one scenario flown by several controllers, and Table 2 of their runs (docs/api.md)."""
+from dataclasses import dataclass, field
+from pathlib import Path
+import traceback
+
+from .flight import Flight, built_fmus, fly_into, write_failed_run
+from .errors import UsageError, bad_input_errors
+from .inputs import check_target, flight_scenario, prepare_target, stderr_log
+
+
+@dataclass
+class Comparison:
+    """A compare's folder: each controller's run, Table 2 and what could not be written."""
+    folder: Path = None
+    runs: dict = field(default_factory=dict)       # {controller: Flight, or None if it failed before flying}
+    table: object = None                           # cosim.table2.Table2; None unless every run has indexes
+    statuses: dict = field(default_factory=dict)   # {controller: completed | diverged | failed}
+    problems: list = field(default_factory=list)   # what could not be written, one line each
+    text: str = ""                                 # table2.md: the table (or the status notes)
+    baseline: str = None
+    lost: list = field(default_factory=list)       # the controllers whose run could not be written
+
+
+def controllers_and_baseline(controllers=None, baseline=None):
+    """The controllers (default every registered law; each checked, distinct) and the baseline
+    (default W-infinity when flown, else the last); UsageError when it is not flown."""
+    from ..external_controller import resolve
+    from ..laws.registry import NAMES
+    from ..table2 import DEFAULT_BASELINE
+    controllers = [resolve(c) for c in controllers] if controllers else list(NAMES)
+    if len({str(c) for c in controllers}) != len(controllers):
+        raise UsageError(f"--controllers: the same controller twice ({', '.join(map(str, controllers))})")
+    baseline = baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else str(controllers[-1]))
+    if baseline not in controllers:
+        raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
+    return controllers, baseline
+
+
+def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
+            figures=True, progress=False, debug=False, log=stderr_log):
+    """Fly `scenario` with each of `controllers` (names or controller FMU paths, in Table 2's
+    column order) into OUT/<scenario>-compare-<time>/: a folder per controller, table2.md/json
+    (ratios to `baseline`) and the runs overlaid in figures/. No run's failure stops the others;
+    it is in the Comparison's statuses (and problems, where something was not written). Other
+    arguments as fly()'s; debug: log the traceback of a run's internal error."""
+    from .. import figures as fig
+    from .. import results
+    from ..mission import Mission
+    from ..table2 import status_notes, table2
+    controllers, baseline = controllers_and_baseline(controllers, baseline)
+    check_target(target)
+    s = flight_scenario(scenario, stop_time, link, target)
+    results.check_room(out, s, len(controllers))
+    mission = Mission(s)
+    prepare_target(target)
+    with results.results_folder(out, f"{s.name}-compare") as folder:
+        fmus = built_fmus(progress, log)
+        c = Comparison(folder=folder, baseline=baseline)
+        for name in controllers:   # each run is written as soon as it is flown
+            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log)
+            c.problems += c.runs[name].problems
+        c.statuses = {name: f.status for name, f in c.runs.items()}
+        c.lost = [name for name, f in c.runs.items() if f.lost]
+        c.runs = {name: f if f.result is not None else None for name, f in c.runs.items()}
+        flights = [(name, f) for name, f in c.runs.items() if f is not None]
+        indexes = {name: (f.indexes if f else {}) for name, f in c.runs.items()}
+        c.table = table2(indexes, labels(controllers), baseline) if all(indexes.values()) else None
+        c.text = c.table.markdown(c.statuses) if c.table else status_notes(c.statuses)
+        content = {"controllers": list(controllers), "baseline": baseline,
+                   "rows": c.table.rows() if c.table else [],
+                   "completed": all(v == "completed" for v in c.statuses.values()), "runs": c.statuses}
+        try:
+            (folder / "table2.md").write_text(c.text)
+            results.write_json(folder / "table2.json", content)
+        except OSError as e:
+            c.problems.append(results.write_problem(str(folder / "table2"), e))
+        flown = [(name, f.result.data) for name, f in flights if f.status != "failed" and len(f.result.data) > 1]
+        if figures and flown:
+            try:
+                with results.atomic_folder(folder / "figures") as tmp:
+                    fig.save_figures(tmp, flown, mission.paths, c.table, obstacles=s.planner.obstacles)
+            except Exception as e:
+                c.problems.append(results.write_problem(str(folder / "figures"), e))
+    return c
+
+
+def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log):
+    """Fly and write one controller's run; no failure of this run stops the others."""
+    from .. import results
+    try:
+        return fly_into(folder / name, s, name, fmus, mission, target=target, figures=figures, progress=progress,
+                        log=log)
+    except bad_input_errors():
+        raise
+    except OSError as e:     # the streamed series or run.json could not be written
+        return Flight(problems=[results.write_problem(str(folder / name), e)], lost=True)
+    except Exception as e:
+        if debug:
+            log(traceback.format_exc().rstrip("\n"))
+        message = results.one_line(e)
+        log(f"{name}: FAILED, {message}")
+        try:
+            write_failed_run(folder / name, s, name, message)
+        except Exception as w:
+            return Flight(problems=[results.write_problem(str(folder / name), w)], error=message)
+        return Flight(folder=folder / name, error=message)
+
+
+def labels(controllers):
+    """Table 2's column labels: the figures' label of each law, else its name."""
+    from ..figures import STYLES
+    return {c: STYLES.get(c, {}).get("label", c) for c in controllers}

@@ -1,0 +1,52 @@
+"""export_ssp(), export_mission(), export_crosscheck(): a scenario's loop, its mission or the
+FMUs with reference results written as files other tools read (docs/platforms.md)."""
+from pathlib import Path
+
+from .errors import UsageError
+from .inputs import load_scenario
+
+
+def export_path(command, out, default, suffix):
+    """The file an export writes: never a folder, never a file that is there already."""
+    out = Path(out or default)
+    if out.suffix != suffix:
+        raise UsageError(f"{command}: --out {out} must end in {suffix}")
+    if out.is_dir():
+        raise UsageError(f"{command}: --out {out} is a folder; give a file name ending in {suffix}")
+    if out.exists():
+        raise UsageError(f"{command}: --out {out} exists already; remove it or choose another name")
+    if not out.parent.is_dir():
+        raise UsageError(f"{command}: --out {out}: the folder {out.parent} does not exist")
+    return out
+
+
+def export_ssp(scenario, controller=None, out=None):
+    """The closed loop as an SSP 1.0 archive (default SCENARIO-CONTROLLER.ssp); its path."""
+    from ..artifacts import fmu_paths
+    from ..ssp import export_ssp as write_ssp
+    s = load_scenario(scenario)
+    controller = controller or s.controller
+    out = export_path("export-ssp", out, f"{s.name}-{controller}.ssp", ".ssp")
+    return write_ssp(s, controller, out, fmu_paths())
+
+
+def export_mission(scenario, out=None):
+    """The mission FMU that plays the scenario (default mission-SCENARIO.fmu); its path."""
+    from ..artifacts import mission_fmu
+    s = load_scenario(scenario)
+    out = export_path("export-mission", out, f"mission-{s.name}.fmu", ".fmu")
+    return mission_fmu(s, out.parent, fmu_name=out.stem)
+
+
+def export_crosscheck(out):
+    """The FMUs with reference results in the FMI Cross-Check layout, in the new folder `out`;
+    OSError if it could not be written (nothing is kept then)."""
+    from ..artifacts import fmu_paths
+    from ..crosscheck import CrossCheckError, export_crosscheck as write_crosscheck, host_platform
+    out = Path(out)
+    if out.exists():
+        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
+    if not out.parent.is_dir():
+        raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
+    host_platform()          # an unsupported host is bad input, before the FMUs are built
+    return write_crosscheck(out, fmu_paths())

@@ -1,0 +1,106 @@
+"""fly(): one scenario flown by one controller into a new results folder (docs/api.md)."""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .inputs import check_target, controller_of, flight_scenario, prepare_target, stderr_log
+
+
+@dataclass
+class Flight:
+    """One flown (or failed) run and where it was written."""
+    folder: Path = None       # the run's folder; None when nothing of it could be kept
+    result: object = None     # the master's LoopResult; None when it failed before flying or was lost
+    indexes: dict = field(default_factory=dict)    # run.json's indexes (none for a failed run)
+    status: str = "failed"    # run.json's: completed | diverged | failed
+    problems: list = field(default_factory=list)   # what could not be written, one line each
+    error: str = ""           # why it failed, one line ("" unless status is failed)
+    lost: bool = False        # its series or run.json could not be written: the run is not kept
+
+
+def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, target="host", figures=True,
+        progress=False, board_timeout=None, log=stderr_log):
+    """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
+    with `controller` (a registered law's name or a controller FMU's path; default the
+    scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
+    figures/. stop_time (s) stops earlier, link overrides the link mode, target is host, qemu or
+    serial:PORT, board_timeout the s to wait for each board reply. log(line) gets the run's
+    report (default: stderr). Bad input raises before anything is written (the classes
+    cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
+    from .. import results
+    from ..master import TargetFailure
+    from ..mission import Mission
+    check_target(target)
+    s = flight_scenario(scenario, stop_time, link, target)
+    controller = controller_of(controller, s)
+    results.check_room(out, s, 1)
+    mission = Mission(s)
+    prepare_target(target)
+    with results.results_folder(out, f"{s.name}-{controller}") as folder:
+        fmus = built_fmus(progress, log)
+        try:
+            return fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
+                            progress=progress, board_timeout=board_timeout, log=log)
+        except OSError as e:
+            return Flight(problems=[results.write_problem(str(folder), e)], lost=True)
+        except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
+            message = results.one_line(e)
+            log(f"{controller}: FAILED, {message}")
+            write_failed_run(folder, s, controller, message)
+            return Flight(folder=folder, error=message)
+
+
+def built_fmus(progress=False, log=stderr_log):
+    """{name: path} of the project's FMUs, built if needed; with progress a line for each."""
+    from ..artifacts import fmu_paths
+    return fmu_paths(log=log if progress else None)
+
+
+def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=True, progress=False,
+             board_timeout=None, log=stderr_log):
+    """Fly one run into `folder` (atomically: the folder is whole or absent), its time series
+    streamed to timeseries.csv while it flies. A Flight: figures that could not be made are a
+    problem, the run is still kept. OSError (the series or run.json) and the run's own errors
+    propagate."""
+    from .. import figures as fig
+    from .. import results, run
+    from ..master import Progress
+    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=progress)
+    problems = []
+    with results.atomic_folder(folder) as tmp:
+        result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
+                                     series_path=tmp / "timeseries.csv", target=target or "host",
+                                     board_timeout=board_timeout)
+        for line in report(controller, result):
+            log(line)
+        # a failed run (its board lost) keeps its series but has no control result: no indexes
+        indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
+        results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))
+        if figures and indexes:
+            try:
+                fig.save_figures(tmp / "figures", [(controller, result.data)], mission.paths,
+                                 obstacles=s.planner.obstacles)
+            except Exception as e:
+                problems.append(results.write_problem(str(Path(folder) / "figures"), e))
+    return Flight(Path(folder), result, indexes, results.run_status(result), problems, result.failure or "")
+
+
+def write_failed_run(folder, s, controller, error):
+    """run.json of a run that stopped on an error before it produced a result."""
+    from .. import results
+    with results.atomic_folder(folder) as tmp:
+        results.write_json(tmp / "run.json", results.failed_run_metadata(s, controller, error))
+
+
+def report(controller, result):
+    """The lines that say how a run ended (and the delay a free-running link applied)."""
+    if result.failure:
+        lines = [f"{controller}: FAILED, {result.failure}"]
+    elif result.diverged:
+        lines = [f"{controller}: DIVERGED, {result.divergence}"]
+    else:
+        lines = [f"{controller}: completed {result.stop_time:g} s in {result.wall_time:.2f} s wall "
+                 f"(real-time factor {result.stop_time / max(result.wall_time, 1e-9):.0f})"]
+    if result.delay_exact:
+        lines.append(f"  link: free-running delay {result.delay_exact * 1e3:.3f} ms applied as "
+                     f"{result.delay * 1e3:g} ms (rounded up by {(result.delay - result.delay_exact) * 1e3:.3f} ms)")
+    return lines

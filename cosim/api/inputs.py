@@ -1,0 +1,97 @@
+"""What a flight is asked to do, checked before anything flies or is written: the scenario
+with its overrides, the link against Ts, the board's tools. Bad input raises one of the
+classes cosim/cli.py maps to exit 2."""
+import copy
+from pathlib import Path
+
+from .errors import UsageError
+
+
+def load_scenario(scenario, stop_time=None, link=None):
+    """A Scenario from a built-in name, a TOML path or a loaded Scenario (copied, never
+    changed), stopped at stop_time (if earlier, on the grid) and with the link mode `link`."""
+    from .. import scenario as scenarios
+    s = copy.deepcopy(scenario) if isinstance(scenario, scenarios.Scenario) else \
+        scenarios.load(str(scenario) if isinstance(scenario, Path) else scenario)
+    if stop_time is not None:
+        scenarios.check_on_grid(stop_time, "--stop-time", s.source)
+        if stop_time < s.Ts:
+            raise scenarios.ScenarioError(f"--stop-time {stop_time:g} s is shorter than the controller "
+                                          f"period Ts = {s.Ts:g} s of {s.source}")
+        s.stop_time = min(s.stop_time, stop_time)
+    if link:
+        s.link.mode = link
+    return s
+
+
+def flight_scenario(scenario, stop_time=None, link=None, target="host"):
+    """The scenario of a run or compare: a link too slow for Ts is bad input, before flying
+    (with a board, for the PIL frames, which are longer: cosim/pil/target.py)."""
+    from ..link import SerialLink
+    s = load_scenario(scenario, stop_time, link)
+    if target in (None, "host"):
+        SerialLink(s.link).check_period(s.Ts)
+    else:
+        from ..pil.target import PilLink
+        PilLink(s.link).check_period(s.Ts)
+    return s
+
+
+def check_target(target):
+    """Bad input unless `target` names where a law can run: host, qemu or serial:PORT."""
+    from ..pil.session import parse_target
+    parse_target(target or "host")
+
+
+def prepare_target(target):
+    """A board target's tools and firmware, checked and built before anything flies or is written."""
+    from ..pil.session import parse_target
+    kind, port = parse_target(target or "host")
+    if kind == "serial":
+        check_serial_port(port)
+    if kind == "qemu":
+        from ..pil import qemu
+        if not qemu.available():
+            raise UsageError(f"--target qemu: qemu-system-arm not found (apt-get install {qemu.PACKAGE})")
+        from ..artifacts import firmware
+        firmware()
+
+
+def check_serial_port(port):
+    """--target serial:PORT names a terminal device this process may open (on POSIX; elsewhere
+    pyserial's names, e.g. COM3). A character device is not enough: /dev/null is one."""
+    import os
+    import stat
+    if os.name != "posix":
+        return
+    try:
+        mode = os.stat(port).st_mode
+    except OSError as e:
+        raise UsageError(f"--target serial:{port}: {e.strerror}") from None
+    if not stat.S_ISCHR(mode):
+        what = "a folder" if stat.S_ISDIR(mode) else "a regular file" if stat.S_ISREG(mode) else "not a device"
+        raise UsageError(f"--target serial:{port}: {what}, not a serial port (e.g. /dev/ttyUSB0)")
+    try:   # non-blocking, no controlling terminal: only to ask what it is
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError as e:
+        raise UsageError(f"--target serial:{port}: cannot be opened ({e.strerror})") from None
+    try:
+        terminal = os.isatty(fd)
+    finally:
+        os.close(fd)
+    if not terminal:
+        raise UsageError(f"--target serial:{port}: a character device but not a terminal, not a serial port "
+                         "(e.g. /dev/ttyUSB0)")
+
+
+def controller_of(controller, scenario):
+    """A registered law's name or a user's controller FMU (checked: bad input otherwise);
+    without one, the scenario's."""
+    from ..external_controller import resolve
+    return resolve(controller) if controller is not None else scenario.controller
+
+
+def stderr_log(message):
+    """The default `log` of the library's functions: a line on stderr."""
+    import sys
+    print(message, file=sys.stderr)
