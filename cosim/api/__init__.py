@@ -1,6 +1,7 @@
-"""The library behind the command line: each command that flies is a function here with
-plain keyword arguments, returning what it wrote (docs/api.md). The CLI only maps its
-arguments onto these, prints their results and chooses the exit code.
+"""The library behind the command line: each command is a function with plain keyword
+arguments, returning what it wrote (docs/api.md). The ones that fly are here; build, plot,
+export and stability are in the modules of those names. The CLI only maps its arguments onto
+them, prints their results and chooses the exit code.
 
     from cosim import api
     flight = api.fly("paper", "hinf", "results", stop_time=5.0)
