@@ -20,9 +20,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cosim.equilibrium import hover_equilibrium  # noqa: E402
-from cosim.fmu_instance import FmuInstance  # noqa: E402
-from cosim.fmu_jacobian import (CentralDifferenceJacobian, DerivativesCentralDifference,  # noqa: E402
+from cosim.analysis.equilibrium import hover_equilibrium  # noqa: E402
+from cosim.loop.fmu_instance import FmuInstance  # noqa: E402
+from cosim.analysis.fmu_jacobian import (CentralDifferenceJacobian, DerivativesCentralDifference,  # noqa: E402
                                 DirectionalJacobian, causality_names)
 from cosim.fmubuild.builder import build_fmu  # noqa: E402
 from cosim.laws.registry import NAMES  # noqa: E402

@@ -18,10 +18,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cosim.laws.registry import LAWS  # noqa: E402
-from cosim.equilibrium import hover_equilibrium  # noqa: E402
+from cosim.analysis.equilibrium import hover_equilibrium  # noqa: E402
 from cosim.artifacts import build_all  # noqa: E402
 from cosim.fmubuild.builder import FMI_HEADERS, load_definition  # noqa: E402
-from cosim.fmu_instance import FmuInstance  # noqa: E402
+from cosim.loop.fmu_instance import FmuInstance  # noqa: E402
 from cosim.parameters import parameter_vector  # noqa: E402
 
 # The plant step's goal, and each law's (its registry record's).

@@ -14,9 +14,9 @@ from cosim import scenario
 from cosim.artifacts import firmware, fmus
 from cosim.fmubuild.firmware import size_report
 from cosim.pil.target import CYCLES_PER_INSTRUCTION
-from cosim.run import run_scenario
+from cosim.loop.run import run_scenario
 from cosim.laws.registry import NAMES as CONTROLLERS, law as registered
-from cosim.table2 import table2
+from cosim.results.table2 import table2
 
 
 def fly(law, stop_time, target, mode="lock-step", baud=None):

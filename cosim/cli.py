@@ -16,7 +16,7 @@ from .api.errors import UsageError, bad_input_errors as _bad_input_errors
 from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, EXIT_REGRESSION,  # noqa: F401
                          EXIT_WRITE_FAILED, SEVERITY, help_text)
 from .laws.registry import DEFAULT as DEFAULT_LAW, NAMES as CONTROLLERS
-from .results import one_line as _one_line, write_problem as _write_problem
+from .results.folders import one_line as _one_line, write_problem as _write_problem
 
 
 class Terminated(KeyboardInterrupt):
@@ -33,7 +33,7 @@ def _worst(codes):
 
 def _controller_list(text):
     """--controllers a,b,c: distinct registered laws or users' controller FMUs (checked now)."""
-    from .external_controller import ControllerInterfaceError, resolve
+    from .laws.external import ControllerInterfaceError, resolve
     names = [n.strip() for n in text.split(",") if n.strip()]
     try:
         controllers = [resolve(n) for n in names]
@@ -86,7 +86,7 @@ def cmd_compare(args):
 
 
 def cmd_regress(args):
-    from .regress import regress
+    from .regression.regress import regress
     try:
         outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
                           every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,
@@ -208,7 +208,7 @@ def _target(text):
 
 def _controller(text):
     """argparse type: a built-in law's name, or a controller FMU of the user's, checked now."""
-    from .external_controller import ControllerInterfaceError, resolve
+    from .laws.external import ControllerInterfaceError, resolve
     try:
         return resolve(text)
     except ControllerInterfaceError as e:

@@ -12,7 +12,7 @@ import tomllib
 
 from .columns import Q_NAMES
 from .laws.registry import DEFAULT as DEFAULT_LAW, LAWS, NAMES as CONTROLLERS
-from .link import MODES, LinkSettings
+from .loop.link import MODES, LinkSettings
 from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
 
@@ -390,7 +390,7 @@ def _check_law(reader, law, tuning):
 
 
 def _external_controller(reader, path):
-    from .external_controller import ControllerInterfaceError, check
+    from .laws.external import ControllerInterfaceError, check
     try:
         return check(path)
     except ControllerInterfaceError as e:

@@ -8,7 +8,7 @@ import numpy as np
 
 sys.path.insert(0, __file__.rsplit("/tests/", 1)[0])
 
-from cosim.fmu_instance import FmuInstance  # noqa: E402
+from cosim.loop.fmu_instance import FmuInstance  # noqa: E402
 
 VALUES = [0.0, 1.0, -1.0, 1e-3, 2.5e-3, 1e308, -1e308, math.nan, math.inf, -math.inf, 5e-324, 0.004]
 

@@ -1,5 +1,5 @@
 """Controller inputs near hover, shared by the controller FMU tests."""
-from cosim.equilibrium import hover_equilibrium
+from cosim.analysis.equilibrium import hover_equilibrium
 
 
 def hover_inputs(dz=0.0):

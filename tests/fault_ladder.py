@@ -3,8 +3,8 @@ tests/test_link_faults.py and benchmarks/link_faults.py)."""
 import dataclasses
 
 from cosim import scenario
-from cosim.indexes import run_indexes
-from cosim.run import run_scenario
+from cosim.results.indexes import run_indexes
+from cosim.loop.run import run_scenario
 
 # (field of LinkSettings, rate): none, then bit errors and dropped frames, up to a dead link
 LADDER = [(None, 0.0)] + [("bit_error_rate", r) for r in (1e-5, 1e-4, 1e-3, 1e-2, 1.0)] \

@@ -3,7 +3,7 @@ import ctypes
 
 import pytest
 
-from cosim.fmu_instance import FmuError
+from cosim.loop.fmu_instance import FmuError
 
 DISCARD, ERROR = 2, 3
 

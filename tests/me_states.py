@@ -1,7 +1,7 @@
 """Model Exchange instances of the plant at chosen states, shared by the Model Exchange tests."""
 import numpy as np
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 
 K_GROUND, C_GROUND = 5000.0, 200.0          # the plant's defaults
 Z, ZD, QDD_Z = 5, 9 + 5, 9 + 5               # z, z' in the state; z'' in the derivatives

@@ -15,15 +15,15 @@ if __name__ == "__main__":
 
 from cosim import scenario  # noqa: E402
 from cosim.columns import COLUMNS  # noqa: E402
-from cosim.regression import MISSION_TUBE, excess, widths  # noqa: E402
-from cosim.run import run_scenario  # noqa: E402
+from cosim.regression.tube import MISSION_TUBE, excess, widths  # noqa: E402
+from cosim.loop.run import run_scenario  # noqa: E402
 
 DURATION = 15.0
 EVERY = 10          # keep every 10th sample (40 ms)
 KEPT = ["time"] + [c for c in COLUMNS if c.split(".")[0] in ("q", "qd", "Gamma_sent", "e", "p_ee")]
 INDEX = [COLUMNS.index(c) for c in KEPT]
 # The tube a run must stay in around its reference, the one `uam-cosim regress` uses
-# (cosim/regression.py): |y - y_ref| <= 2e-3 range(y_ref) + 1e-6, the same for every signal.
+# (cosim/regression/tube.py): |y - y_ref| <= 2e-3 range(y_ref) + 1e-6, the same for every signal.
 TUBES = [MISSION_TUBE] * len(KEPT)
 
 

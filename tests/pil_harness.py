@@ -52,7 +52,7 @@ def per_sample_bound(scenario, gamma_scale):
 
 def state_bound(law, Ts, n_samples, eps):
     """The l1 bound on |q, qd - float64 loop| for per-input command errors eps (18 values)."""
-    from cosim import stability
+    from cosim.analysis import stability
     lin = stability.linearize(law)
     Phi = lin.sampled_closed_loop(Ts)
     M = np.zeros((Phi.shape[0], N_GAMMA))

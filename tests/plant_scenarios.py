@@ -1,8 +1,8 @@
 """Open-loop plant scenarios whose outputs are kept as regression references."""
 import numpy as np
 
-from cosim.equilibrium import hover_equilibrium
-from cosim.fmu_instance import FmuInstance
+from cosim.analysis.equilibrium import hover_equilibrium
+from cosim.loop.fmu_instance import FmuInstance
 
 OUTPUTS = [f"q[{i}]" for i in range(1, 10)] + [f"qd[{i}]" for i in range(1, 10)] + \
     [f"p_ee[{i}]" for i in range(1, 4)]

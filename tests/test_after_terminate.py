@@ -6,7 +6,7 @@ import ctypes
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from fmu_errors import ERROR, raw
 
 FMUS = ["plant", "hinf", "winf", "mission"]

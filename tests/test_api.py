@@ -9,12 +9,12 @@ import pytest
 
 from cosim import api, scenario
 from cosim.cli import main
-from cosim.external_controller import ControllerInterfaceError
+from cosim.laws.external import ControllerInterfaceError
 from cosim.loop.master import LoopResult
-from cosim.regression_reference import ReferenceError
-from cosim.results import OutputError, read_timeseries
+from cosim.regression.reference import ReferenceError
+from cosim.results.folders import OutputError, read_timeseries
 from cosim.scenario import ScenarioError
-from cosim.table2 import Table2
+from cosim.results.table2 import Table2
 
 SHORT = 0.5
 QUIET = dict(stop_time=SHORT, figures=False, log=lambda line: None)

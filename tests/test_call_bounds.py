@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from controller_inputs import hover_inputs
 from fmu_errors import expect_refusal
 

@@ -158,7 +158,7 @@ def test_grid_levels_are_even_on_a_uniform_range_and_geometric_on_a_loguniform_o
 def test_a_scale_factor_multiplies_each_element_of_a_vector_target():
     """scale = true on plant.m_l (the three link masses): each sample's masses are the base's
     times the factor's value, element by element; the sibling without scale sets them all."""
-    from cosim.run import plant_start_values
+    from cosim.loop.run import plant_start_values
     base = design("random", [], runs=1).base["plant"]["m_l"]
     scaled = design("random", [{"target": "plant.m_l", "distribution": "uniform", "low": 0.8, "high": 1.2,
                                 "scale": True}], runs=5)
@@ -173,7 +173,7 @@ def test_a_scale_factor_multiplies_each_element_of_a_vector_target():
 
 
 def test_model_mismatch_reaches_the_controllers_only(tmp_path):
-    from cosim.run import controller_start_values, plant_start_values
+    from cosim.loop.run import controller_start_values, plant_start_values
     c = definition.load(campaign_file(tmp_path))
     s = sampling.samples(c)[0]
     plant, ctrl = plant_start_values(s.scenario), controller_start_values(s.scenario, "winf")
@@ -288,7 +288,7 @@ def test_kept_series_are_the_runs_whose_indexes_the_rows_hold(reference):
     """--keep-series: each run's series, from which its row's indexes come back."""
     from cosim.campaign.store import series_path
     from cosim.columns import COLUMNS
-    from cosim.indexes import run_indexes
+    from cosim.results.indexes import run_indexes
     _, folder, _ = reference
     for r in pq.read_table(folder / RUN_FILE).to_pylist():
         table = pq.read_table(series_path(folder, r["sample"], r["controller"]))

@@ -20,7 +20,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
-from cosim import results, scenario
+from cosim.results import folders as results
+from cosim import scenario
 from cosim.campaign import definition, engine, runner, sampling, worker
 from cosim.campaign.store import RUN_FILE, output_bytes
 

@@ -29,7 +29,7 @@ def test_resume_refuses_a_folder_flown_with_other_fmus(tmp_path):
     as a rebuild from changed sources gives): the resume is refused; with the same FMUs it is
     accepted. Nothing is flown for either."""
     from cosim.campaign.store import write_manifest
-    from cosim.results import OutputError
+    from cosim.results.folders import OutputError
     c = definition.load(tiny(tmp_path))
     digests = {"plant": "a" * 64, "hinf": "b" * 64, "winf": "c" * 64}
     folder = tmp_path / "folder"

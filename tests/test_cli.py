@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from cosim.cli import main, parser
-from cosim.results import atomic_folder, read_timeseries
+from cosim.results.folders import atomic_folder, read_timeseries
 
 PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
 
@@ -128,7 +128,7 @@ def test_the_baud_rate_stability_asks_for_makes_the_delay_the_law_tolerates(caps
     """At the baud rate `stability` prints, a free-running link's nominal delay (both frames with
     their start and stop bits, plus the computation) is the delay margin it printed."""
     import re
-    from cosim.link import LinkSettings, SerialLink
+    from cosim.loop.link import LinkSettings, SerialLink
     assert main(["stability", "--controllers", "hinf"]) == 0
     out = capsys.readouterr().out
     margin_ms = float(re.search(r"tolerates a command delay of \d+ sample\(s\) \(([\d.]+) ms\)", out).group(1))

@@ -14,11 +14,13 @@ import time
 
 import pytest
 
-from cosim import exit_codes, results, run as run_module
+from cosim import exit_codes
+from cosim.results import folders as results
+from cosim.loop import run as run_module
 from cosim.cli import main
 from cosim.columns import COLUMNS
 from cosim.laws.registry import NAMES
-from cosim.results import read_timeseries
+from cosim.results.folders import read_timeseries
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--stop-time", "0.5", "--quiet", "--no-figures"]
@@ -157,7 +159,7 @@ def test_disk_full_writing_one_run_keeps_the_other(tmp_path, capsys, monkeypatch
 
 
 def test_failing_figures_keep_the_run_and_exit_4(tmp_path, capsys, monkeypatch):
-    from cosim import figures
+    from cosim.results import figures
     monkeypatch.setattr(figures, "save_figures", enospc)
     code, out, err = run_cli(["run", "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
     assert code == 4
@@ -177,7 +179,7 @@ def test_failing_figures_keep_the_run_and_exit_4(tmp_path, capsys, monkeypatch):
 @pytest.mark.parametrize("command", ["run", "compare"])
 def test_a_diverged_run_whose_figures_fail_exits_4_not_1(tmp_path, capsys, monkeypatch, command):
     """Results lost is the more serious fault: a divergence is a result, kept and marked."""
-    from cosim import figures
+    from cosim.results import figures
     diverge("winf", monkeypatch)
     monkeypatch.setattr(figures, "save_figures", enospc)
     code, out, err = run_cli([command, "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
@@ -269,7 +271,7 @@ def test_two_compares_at_once_keep_both(tmp_path, monkeypatch):
 SLOW_WRITE = """
 import sys, time
 sys.path.insert(0, {root!r})
-from cosim import results
+from cosim.results import folders as results
 real = results.write_json
 def write_json(path, obj):
     if path.name == "run.json" and obj.get("controller") == "winf":
@@ -313,7 +315,7 @@ def _interruptible():
 SLOW_FLIGHT = """
 import sys, time
 sys.path.insert(0, {root!r})
-from cosim import run
+from cosim.loop import run
 def run_scenario(*a, **k):
     print("flying", flush=True)
     time.sleep(60)
@@ -459,7 +461,7 @@ def test_export_ssp_into_a_folder_is_refused_and_leaves_nothing(tmp_path, capsys
 def test_export_ssp_directly_into_a_folder_leaves_no_tmp(tmp_path, fmus):
     """The library function too: a folder as the target is refused before anything is written."""
     from cosim import scenario
-    from cosim.ssp import SspExportError, export_ssp
+    from cosim.exports.ssp import SspExportError, export_ssp
     target = tmp_path / "loop.ssp"
     target.mkdir()
     with pytest.raises(SspExportError, match="is a folder"):

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from controller_inputs import hover_inputs
 from fmu_errors import expect_refusal
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from cosim import stability
+from cosim.analysis import stability
 from cosim.laws import hinf, winf
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import parameter_vector
 from symbolic import functions
 

@@ -5,18 +5,18 @@ docs/mission.md#disturbances). Both edges are on the 1-ms grid and between the c
 samples, so a master must stop the plant at them.
 
 Two masters deliver the disturbance: ours (cosim/loop/master.py, from the Python mission) and the
-SSP loop's Jacobi master (cosim/jacobi.py, from the mission FMU)."""
+SSP loop's Jacobi master (cosim/exports/jacobi.py, from the mission FMU)."""
 import numpy as np
 import pytest
 
-import cosim.jacobi
+import cosim.exports.jacobi
 from cosim.artifacts import mission_fmu
-from cosim.fmu_instance import FmuInstance
-from cosim.jacobi import run_jacobi
-from cosim.link import SerialLink
+from cosim.loop.fmu_instance import FmuInstance
+from cosim.exports.jacobi import run_jacobi
+from cosim.loop.link import SerialLink
 from cosim.loop.master import run_loop
 from cosim.mission import Mission
-from cosim.run import initialized_instances
+from cosim.loop.run import initialized_instances
 from scenarios import HOVER, make
 from test_master_timing import DoStepSpy
 
@@ -75,7 +75,7 @@ def jacobi_plant_calls(fmus, tmp_path, monkeypatch, t0, t1, stop_time):
     s = windowed(t0, t1, stop_time)
     loop = {**fmus, "mission": mission_fmu(s, tmp_path)}
     monkeypatch.setattr(PlantDeltaSpy, "calls", [])
-    monkeypatch.setattr(cosim.jacobi, "FmuInstance", PlantDeltaSpy)
+    monkeypatch.setattr(cosim.exports.jacobi, "FmuInstance", PlantDeltaSpy)
     run_jacobi(loop, s, "hinf", H, stop_time, initial="propagated")
     assert len(PlantDeltaSpy.calls) == round(stop_time / H)
     return PlantDeltaSpy.calls

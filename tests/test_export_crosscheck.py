@@ -6,7 +6,7 @@ import pytest
 
 from cosim import __version__
 from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from cosim.crosscheck import STEP, host_platform
+from cosim.exports.crosscheck import STEP, host_platform
 
 from cosim.laws.registry import NAMES  # noqa: E402
 

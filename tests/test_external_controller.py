@@ -10,9 +10,9 @@ import pytest
 from cosim import scenario
 from cosim.cli import main
 from cosim.columns import ERROR, MEASURED, REF, REF_ACC
-from cosim.external_controller import ControllerInterfaceError, check
-from cosim.indexes import tracking_error, tracking_errors
-from cosim.run import run_scenario
+from cosim.laws.external import ControllerInterfaceError, check
+from cosim.results.indexes import tracking_error, tracking_errors
+from cosim.loop.run import run_scenario
 from model_description_edits import remove, renamed, rewrite, set_attribute, variables
 
 pythonfmu = pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
@@ -69,7 +69,7 @@ def pd_flight(pd_fmu, step_file, fmus):
 
 
 def test_the_hover_constants_of_the_fixture_are_the_model_hover():
-    from cosim.equilibrium import hover_equilibrium
+    from cosim.analysis.equilibrium import hover_equilibrium
     from cosim.parameters import parameter_values
     p = parameter_values("default")
     assert np.allclose(pd.HOVER_GAMMA, hover_equilibrium()[1], rtol=1e-12, atol=1e-15)
@@ -102,7 +102,7 @@ def test_our_own_law_passes_the_check_with_every_optional_variable(fmus):
 
 def test_the_pythonfmu_fmu_runs_here_and_its_gamma_follows_the_inputs_it_was_just_given(pd_fmu):
     """Direct feedthrough: Gamma read after a set, before any fmi2DoStep, is the law of those inputs."""
-    from cosim.external_instance import ExternalControllerInstance
+    from cosim.loop.external_instance import ExternalControllerInstance
     rng = np.random.default_rng(3)
     with ExternalControllerInstance(check(pd_fmu)) as ctrl:
         ctrl.initialize(Ts=0.004)
@@ -120,9 +120,9 @@ def test_the_pythonfmu_fmu_runs_here_and_its_gamma_follows_the_inputs_it_was_jus
 
 def test_ts_reaches_the_fmu(pd_fmu, step_file):
     """The fixture refuses a step other than its Ts (start 0.01 s): a run's Ts = 4 ms is set."""
-    from cosim.external_instance import ExternalControllerInstance
-    from cosim.fmu_instance import FmuError
-    from cosim.run import controller_start_values
+    from cosim.loop.external_instance import ExternalControllerInstance
+    from cosim.loop.fmu_instance import FmuError
+    from cosim.loop.run import controller_start_values
     c = check(pd_fmu)
     assert controller_start_values(scenario.load(str(step_file)), c) == {"Ts": 0.004}
     with ExternalControllerInstance(c) as ctrl:
@@ -280,7 +280,7 @@ def test_a_scenario_names_its_own_fmu_beside_it(pd_fmu, bad_fmus, tmp_path, caps
     """[controller] name = "x.fmu", relative to the scenario file's folder: flown; a bad one exits 2."""
     import json
     import shutil
-    from cosim.results import read_timeseries
+    from cosim.results.folders import read_timeseries
     shutil.copy(pd_fmu, tmp_path / "mine.fmu")
     shutil.copy(bad_fmus["q9_removed"], tmp_path / "bad.fmu")
     for name in ("mine", "bad"):

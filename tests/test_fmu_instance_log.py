@@ -1,7 +1,7 @@
 """Each FMU instance's log messages reach that instance, however many are alive."""
 import pytest
 
-from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.loop.fmu_instance import FmuError, FmuInstance
 
 
 def refuse_nan(instance, name):

@@ -7,7 +7,7 @@ import ctypes
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.loop.fmu_instance import FmuError, FmuInstance
 from controller_inputs import hover_inputs
 from fmu_errors import expect_refusal, raw
 

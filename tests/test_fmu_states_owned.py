@@ -8,7 +8,7 @@ import struct
 
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from counted_memory import CountedInstance
 from fmu_errors import ERROR, expect_refusal, raw
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cosim.laws import structure as laws
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.fmubuild import builder
 from cosim.fmubuild.definitions import BuildError, load_definition
 from controller_inputs import hover_inputs

@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "cosim"
-RUNTIME = ("cosim.scenario", "cosim.link", "cosim.loop.master", "cosim.jacobi")
+RUNTIME = ("cosim.scenario", "cosim.loop.link", "cosim.loop.master", "cosim.exports.jacobi")
 
 
 def _module_name(path):

@@ -7,8 +7,8 @@ Columns are addressed by their names in the results file (q.x, q_r.x, Gamma_appl
 import numpy as np
 import pytest
 
-from cosim.indexes import run_indexes
-from cosim.table2 import table2
+from cosim.results.indexes import run_indexes
+from cosim.results.table2 import table2
 from cosim.columns import COLUMNS
 
 CONTROLLED = ["psi", "x", "y", "z", "b1", "b2", "b3"]

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from cosim.indexes import iadu, ise, tracking_errors
-from cosim.table2 import table2
+from cosim.results.indexes import iadu, ise, tracking_errors
+from cosim.results.table2 import table2
 from cosim.columns import COLUMNS, REF, STATE
 
 

@@ -6,7 +6,7 @@ measured at the point); outside initialization a parameter is still refused."""
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from controller_inputs import hover_inputs
 from fd_tolerance import EPS, central_difference_tolerance
 from fmu_errors import expect_refusal

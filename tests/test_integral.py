@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from cosim.laws import hinf, structure as laws, winf
-from cosim.equilibrium import hover_equilibrium
-from cosim.fmu_instance import FmuInstance
+from cosim.analysis.equilibrium import hover_equilibrium
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector
 
 TS = 0.004

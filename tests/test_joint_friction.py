@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from cosim import model
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector
 
 FRICTION = (0.02, 0.05, 0.01)      # N m s/rad
@@ -79,7 +79,7 @@ def test_negative_friction_is_refused(fmus):
 
 def test_a_scenario_sets_friction_on_the_plant_only(tmp_path):
     from cosim import scenario
-    from cosim.run import controller_start_values, plant_start_values
+    from cosim.loop.run import controller_start_values, plant_start_values
     table = scenario.to_table(scenario.load("paper"))
     table["plant"]["joint_friction"] = list(FRICTION)
     s = scenario.parse(table)

@@ -5,7 +5,7 @@ as at 0. Times are formed as a counting master does, start + k h (one rounding e
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from controller_inputs import hover_inputs
 from fmu_errors import expect_refusal
 

@@ -4,8 +4,8 @@ bound derived from the step (fd_tolerance.py)."""
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
-from cosim.fmu_jacobian import DirectionalJacobian, causality_names, finite_difference_jacobian
+from cosim.loop.fmu_instance import FmuInstance
+from cosim.analysis.fmu_jacobian import DirectionalJacobian, causality_names, finite_difference_jacobian
 from controller_inputs import hover_inputs
 from fd_tolerance import EPS, central_difference_tolerance
 

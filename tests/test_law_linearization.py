@@ -1,12 +1,12 @@
-"""The laws' FMU derivatives at hover against cosim/stability.py's CasADi linearization, and
+"""The laws' FMU derivatives at hover against cosim/analysis/stability.py's CasADi linearization, and
 the Outputs dependencies of ModelStructure against the derivatives' sparsity."""
 import numpy as np
 import pytest
 
-from cosim import stability
-from cosim.equilibrium import hover_equilibrium
-from cosim.fmu_instance import FmuInstance
-from cosim.fmu_jacobian import DirectionalJacobian, causality_names
+from cosim.analysis import stability
+from cosim.analysis.equilibrium import hover_equilibrium
+from cosim.loop.fmu_instance import FmuInstance
+from cosim.analysis.fmu_jacobian import DirectionalJacobian, causality_names
 from cosim.laws.structure import C as CTRL
 
 TS = 0.004

@@ -4,7 +4,7 @@ import struct
 import numpy as np
 import pytest
 
-from cosim.link import (COMMAND_FRAME, STATE_FRAME, FrameError, LinkSettings, LinkTooSlow, SerialLink,
+from cosim.loop.link import (COMMAND_FRAME, STATE_FRAME, FrameError, LinkSettings, LinkTooSlow, SerialLink,
                         decode_frame, encode_frame, fletcher16)
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.link import COMMAND_FRAME, STATE_FRAME, Channel, LinkSettings, SerialLink
+from cosim.loop.link import COMMAND_FRAME, STATE_FRAME, Channel, LinkSettings, SerialLink
 from fault_ladder import fly_ladder, format_ladder
 
 

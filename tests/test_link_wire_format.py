@@ -8,7 +8,7 @@ import struct
 import numpy as np
 import pytest
 
-from cosim.link import COMMAND_FRAME, STATE_FRAME, decode_frame, encode_frame
+from cosim.loop.link import COMMAND_FRAME, STATE_FRAME, decode_frame, encode_frame
 
 
 def fletcher16_by_hand(data):
@@ -56,7 +56,7 @@ def test_an_escape_of_a_byte_that_needs_none_is_rejected():
     escapes a plain byte (0x41 sent as 0x7D 0x61) is not a frame this format can produce, so the
     receiver rejects it rather than reading it."""
     import pytest
-    from cosim.link import FrameError
+    from cosim.loop.link import FrameError
     values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
     good = frame_by_hand(COMMAND_FRAME, values)
     position = good.index(0x40)          # a plain byte of the payload (1.0f ends in 0x3F 0x80; 2.0f is 0x40)
@@ -70,7 +70,7 @@ def test_a_corrupted_closing_flag_is_rejected():
     """A bit error in the last byte leaves type, payload and checksum intact: only the closing
     flag shows the frame is not whole, so the decoder must read it."""
     import pytest
-    from cosim.link import FrameError
+    from cosim.loop.link import FrameError
     good = frame_by_hand(COMMAND_FRAME, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
     for bad in (good[:-1] + bytes([0x7E ^ 0x01]), good[:-1] + bytes([0x00])):
         with pytest.raises(FrameError, match="flag"):
@@ -81,7 +81,7 @@ def test_a_frame_of_the_other_type_is_rejected_even_with_a_right_checksum():
     """The type byte tells the directions apart: a state frame's type on a command's body, with
     its checksum recomputed, is not a command."""
     import pytest
-    from cosim.link import FrameError
+    from cosim.loop.link import FrameError
     values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
     wrong = frame_by_hand(STATE_FRAME, values)            # 7 values: a command's length
     with pytest.raises(FrameError, match="type"):
@@ -93,7 +93,7 @@ def test_the_longest_frame_is_the_longest_sent_not_the_last(drop_rate):
     """max_wire_time: a frame that needs many escapes, then plain ones; on a faulty link (the
     counting path that encodes apart, in Python) and on a fault-free one (the codec's
     link_transfer counts in C)."""
-    from cosim.link import LinkSettings, SerialLink
+    from cosim.loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(drop_rate=drop_rate))
     channel = link.downlink
     assert channel.faulty == (drop_rate > 0)

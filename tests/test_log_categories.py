@@ -6,7 +6,7 @@ import ctypes
 import pytest
 from fmpy import read_model_description
 
-from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.loop.fmu_instance import FmuError, FmuInstance
 from controller_inputs import hover_inputs
 
 CATEGORIES = ["logEvents", "logStatusError", "logAll"]

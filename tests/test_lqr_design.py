@@ -8,7 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from cosim import indexes, model, stability
+from cosim.results import indexes
+from cosim import model
+from cosim.analysis import stability
 from cosim.laws import lqr
 from cosim.laws.structure import C as CTRL, tracking_error, wrap_angle
 from cosim.mission import Mission

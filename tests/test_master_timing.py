@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from cosim.link import SerialLink
+from cosim.loop.link import SerialLink
 from cosim.loop.master import run_loop
 from cosim.mission import Mission
-from cosim.run import initialized_instances
+from cosim.loop.run import initialized_instances
 from test_master import as_float32, disturbed
 
 H = 1e-3   # the master's communication step

@@ -6,7 +6,7 @@ import pytest
 from fmpy import extract
 
 from cosim import scenario
-from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.loop.fmu_instance import FmuError, FmuInstance
 from cosim.mission import Mission
 
 

@@ -1,7 +1,7 @@
 """The first 15 s of the paper's mission for both controllers against references produced by
 tests/references/generate.py (reviewed: the climb to 1 m, the first path leg starting at 10 s).
 
-Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6 (cosim/regression.py, the tube
+Tube per signal: |y - y_ref| <= 2e-3 range(y_ref) + 1e-6 (cosim/regression/tube.py, the tube
 `uam-cosim regress` uses). Why: the link rounds every
 measurement and command to float32, so a change of 1e-12 in the start state (or an ulp of
 difference in libm elsewhere) flips some roundings. `python3 tests/mission_regression.py`

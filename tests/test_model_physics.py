@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cosim import model
-from cosim.equilibrium import hover_equilibrium
+from cosim.analysis.equilibrium import hover_equilibrium
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector, total_mass
 from symbolic import build_functions, functions
 

@@ -60,7 +60,7 @@ class Replies:
 
 
 def _command(k):
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     return encode_frame(P.COMMAND, [k, *range(1, 1 + P.N_GAMMA), 0, 100])
 

@@ -30,7 +30,7 @@ def started_board(elf, fmus):
     from cosim.pil.board import Board
     from cosim.pil.qemu import QemuBoard
     from cosim.pil.target import setup_vector
-    from cosim.run import initialized_instances
+    from cosim.loop.run import initialized_instances
     s = short_scenario(1.0)
     with QemuBoard(elf) as emulated, initialized_instances(s, "hinf", fmus) as (_, ctrl):
         board = Board(emulated.transport, timeout=0.5)
@@ -45,13 +45,13 @@ def started_board(elf, fmus):
 
 
 def _state(k, x):
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     return encode_frame(P.STATE, [k, *x])
 
 
 def test_the_board_rejects_bad_checksum_and_length_and_counts_them_in_its_replies(started_board):
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     board, x = started_board
     board.send(_state(0, x))
@@ -119,7 +119,7 @@ def test_injected_faults_reach_the_board_as_the_host_link_counts_them(fmus, elf)
     """The host decodes the very bytes it sends: the board rejects exactly those frames, one
     per rejected state frame, even where a bit error made a flag inside the frame or took the
     closing one (seed 2 has both): no stale answer, no wait for a reply that cannot come."""
-    from cosim.run import run_scenario
+    from cosim.loop.run import run_scenario
     for settings in ({"drop_rate": 0.05, "seed": 3}, {"bit_error_rate": 5e-4, "seed": 2}):
         s = short_scenario(1.0, **settings)
         result, _ = run_scenario(s, "hinf", fmus, target="qemu", board_timeout=0.5)
@@ -133,7 +133,7 @@ def test_injected_faults_reach_the_board_as_the_host_link_counts_them(fmus, elf)
 
 def _flight(board, x, second):
     """Five samples with `second` as sample 1's bytes; the commands."""
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     out = []
     for k in range(5):
@@ -146,7 +146,7 @@ def test_a_state_frame_split_by_a_flipped_bit_is_one_rejected_sample(started_boa
     """A bit error that makes a 0x7E inside a state frame: the host's decoder rejects one
     frame, so the board must run that sample once on what it holds, as for a dropped frame,
     not twice (its second answer would be taken for the next sample's command)."""
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     from cosim.pil.target import DROPPED_FRAME, one_frame
     board, x = started_board
@@ -190,7 +190,7 @@ def _gone(pid):
 
 
 def test_a_board_that_stops_answering_ends_the_run_with_its_data_and_no_qemu_left(fmus, elf):
-    from cosim.run import run_scenario
+    from cosim.loop.run import run_scenario
     s = short_scenario(20.0)
     frozen = []
 

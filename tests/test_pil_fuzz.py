@@ -19,7 +19,7 @@ def flight_inputs(fmus):
     tools_or_skip()
     from cosim.mission import Mission
     from cosim.pil.target import setup_vector
-    from cosim.run import initialized_instances
+    from cosim.loop.run import initialized_instances
     s = short_scenario(1.0)
     setups = {}
     for law in ("hinf", "winf"):
@@ -30,7 +30,7 @@ def flight_inputs(fmus):
 
 
 def _fly(board, law, inputs):
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     setups, x, coefficients = inputs
     board.configure(law, setups[law])
@@ -43,7 +43,7 @@ def _fly(board, law, inputs):
 
 
 def _garbage(rng):
-    from cosim.link import encode_frame
+    from cosim.loop.link import encode_frame
     from cosim.pil import protocol as P
     kind = rng.random()
     if kind < 0.5:

@@ -55,7 +55,7 @@ def _cli(args, capsys):
 
 def _assert_failed_run(folder, reason):
     """run.json "failed" with the reason, no indexes; the series kept and marked failed."""
-    from cosim.results import FAILED_MARK, read_timeseries
+    from cosim.results.folders import FAILED_MARK, read_timeseries
     meta = json.loads((folder / "run.json").read_text())
     assert meta["status"] == "failed" and reason in meta["error"], meta
     assert meta["divergence"] == "" and meta["indexes"] == {}

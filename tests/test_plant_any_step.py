@@ -11,7 +11,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from cosim import model
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector
 
 H_INT = 1e-3

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from fmu_errors import DISCARD, ERROR, expect_refusal, raw
 
 
@@ -196,7 +196,7 @@ def test_model_description_carries_the_h_int_minimum(plant):
 STEP_TOO_LONG = """
 import sys
 sys.path[:0] = {paths!r}
-from cosim.fmu_instance import FmuInstance, FmuError
+from cosim.loop.fmu_instance import FmuInstance, FmuError
 with FmuInstance({fmu!r}) as plant:
     plant.initialize(h_int=1e-6)
     try:

@@ -6,7 +6,7 @@ from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
 from cosim import model
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import N_MODEL_PARAMETERS, parameter_vector
 
 Q0 = [0.05, -0.03, 0.2, 0.5, 2.7, 1.0, 0.3, -0.5, 0.4]

@@ -1,7 +1,7 @@
 """The plant's Model Exchange interface (docs/interfaces.md#plant-model-exchange): its
 directional derivatives against central differences of its own fmi2GetDerivatives, CVODE on it
 against the co-simulation RK4, the closed loop at hover assembled from FMU derivatives alone
-against cosim/stability.py, the floor's event indicators, the state machine's refusals, and
+against cosim/analysis/stability.py, the floor's event indicators, the state machine's refusals, and
 fmpy's validation of the archive with both interfaces."""
 import ctypes
 
@@ -10,10 +10,10 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from cosim import stability
-from cosim.equilibrium import hover_equilibrium
-from cosim.fmu_instance import FmuError, FmuInstance
-from cosim.fmu_jacobian import DerivativesCentralDifference, DirectionalJacobian
+from cosim.analysis import stability
+from cosim.analysis.equilibrium import hover_equilibrium
+from cosim.loop.fmu_instance import FmuError, FmuInstance
+from cosim.analysis.fmu_jacobian import DerivativesCentralDifference, DirectionalJacobian
 from cosim.laws.structure import C as CTRL
 from fd_tolerance import EPS, tolerance_of
 

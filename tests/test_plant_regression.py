@@ -1,6 +1,6 @@
 """The plant FMU's outputs against references produced by tests/references/generate.py.
 
-Tolerance |got - ref| <= 1e-9 + 1e-9 |ref|, per sample (the tube of cosim/regression.py). Why: the FMU is deterministic IEEE
+Tolerance |got - ref| <= 1e-9 + 1e-9 |ref|, per sample (the tube of cosim/regression/tube.py). Why: the FMU is deterministic IEEE
 double arithmetic, so on this machine the match is exact; elsewhere libm's sin/cos may differ
 by an ulp (1e-16 relative) per evaluation. Measured here, a 1e-15 change of the start state
 moves these 2-s outputs by at most 86e-15 (hover, the open-loop attitude drifts) and 10e-15
@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim.regression import Tube, excess
+from cosim.regression.tube import Tube, excess
 from plant_scenarios import OUTPUTS, SCENARIOS
 
 REFERENCES = Path(__file__).resolve().parent / "references"
-TUBE = Tube(absolute=1e-9, of_value=1e-9)       # the tube of cosim/regression.py, relative to |ref|
+TUBE = Tube(absolute=1e-9, of_value=1e-9)       # the tube of cosim/regression/tube.py, relative to |ref|
 
 
 def outside(got, reference):

@@ -3,7 +3,7 @@ negative value through fmi2SetReal, element by element, and keeps its value. The
 the definitions, so a field declared positive later is covered without editing this file."""
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.artifacts import FMU_NAMES
 from cosim.fmubuild.definitions import load_definition
 from fmu_errors import expect_refusal

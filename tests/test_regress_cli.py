@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, EXIT_REGRESSION, EXIT_WRITE_FAILED, main
-from cosim.regression_reference import MARK
+from cosim.regression.reference import MARK
 
 PAPER = Path(__file__).resolve().parents[1] / "cosim" / "scenarios" / "paper.toml"
 FLIGHT = ["--controller", "hinf", "--quiet"]
@@ -120,7 +120,7 @@ def test_a_run_whose_signal_turns_nan_leaves_its_tube():
     """The sibling of a NaN in the reference (refused when read): a NaN in the run, where the
     reference holds a number, is outside the tube at that time (worst inf), and the other
     signal still passes. A run that ends early is NaN there too and fails the same way."""
-    from cosim.regression import MISSION_TUBE, compare
+    from cosim.regression.tube import MISSION_TUBE, compare
     t = np.linspace(0.0, 1.0, 11)
     ref = np.column_stack([np.sin(t), np.cos(t)])
     run = ref.copy()
@@ -137,7 +137,7 @@ def test_the_tube_is_absolute_plus_range_plus_value_and_the_worst_ratio_is_to_it
     """Each term of the half-width by hand on a signal that goes negative: absolute, of_range
     times max - min of the whole reference, of_value times |y_ref(t)|; each signal its own
     tube. The worst ratio |y - y_ref| / width, its time and the samples outside follow."""
-    from cosim.regression import Tube, compare, widths
+    from cosim.regression.tube import Tube, compare, widths
     t = np.linspace(0.0, 1.0, 5)
     ref = np.column_stack([[-2.0, -1.0, 0.0, 1.0, 3.0], [1.0, 1.0, 1.0, 1.0, 1.0]])
     tubes = [Tube(absolute=0.1, of_range=0.01, of_value=0.02), Tube(absolute=0.5)]
@@ -158,7 +158,7 @@ def test_the_tube_is_absolute_plus_range_plus_value_and_the_worst_ratio_is_to_it
 def test_a_run_that_ends_before_the_reference_fails_though_inside_its_tube():
     """The sibling of a run outside its tube: a run, exact where it exists, that stops one
     sample before the reference ends does not cover it and fails; to the last sample, it passes."""
-    from cosim.regression import MISSION_TUBE, compare
+    from cosim.regression.tube import MISSION_TUBE, compare
     t = np.linspace(0.0, 1.0, 11)
     ref = np.column_stack([np.sin(t)])
     short = compare(t[:-1], ref[:-1], t, ref, ["a"], [MISSION_TUBE])

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from cosim import results
+from cosim.results import folders as results
 from cosim.columns import COLUMNS
 
 

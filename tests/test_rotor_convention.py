@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from cosim.parameters import parameter_vector
 from symbolic import functions
 

@@ -3,7 +3,7 @@ bounds its input; every refusal names the file and the field."""
 import pytest
 
 from cosim import scenario
-from cosim.fmu_instance import FmuError, FmuInstance
+from cosim.loop.fmu_instance import FmuError, FmuInstance
 from cosim.fmubuild.definitions import load_definition
 from cosim.parameters import MODEL_PARAMETERS, parameter_values
 from cosim.scenario import ScenarioError

@@ -9,7 +9,7 @@ from fmpy import extract
 
 from c_harness import compile_fmu_sources, link_harness
 from cosim import scenario
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 
 TS, SAMPLES = 0.004, 750          # 3 s of the paper mission
 ORDER = ["mission", "hinf", "plant", "winf"]

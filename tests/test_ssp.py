@@ -3,7 +3,7 @@
 fmpy.ssp and libcosim both step the loop Jacobi-style (every FMU on the inputs of the previous
 step's end) with direct float64 connections; fmpy.ssp starts every connection at 0, libcosim
 first passes outputs to inputs in initialization mode. Our master in that configuration is
-cosim/jacobi.py (our lock-step master proper is Gauss-Seidel with the float32 link, which no
+cosim/exports/jacobi.py (our lock-step master proper is Gauss-Seidel with the float32 link, which no
 SSP connection can express). Same FMUs, same call sequence: the only difference left is how
 each master forms the time arguments (fmpy adds steps up, libcosim counts nanoseconds), so the
 outputs agree to round-off (measured: 1e-12 against fmpy.ssp, 2e-13 against libcosim); the
@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from cosim import scenario
-from cosim.jacobi import run_jacobi
-from cosim.ssp import SspExportError, export_ssp
+from cosim.exports.jacobi import run_jacobi
+from cosim.exports.ssp import SspExportError, export_ssp
 from other_masters import fmpy_ssp, libcosim_ssp
 
 H, SECONDS, TOL = 1e-3, 10.0, 1e-9

@@ -7,10 +7,11 @@ import sys
 import numpy as np
 import pytest
 
-from cosim import scenario, stability
+from cosim import scenario
+from cosim.analysis import stability
 from cosim.campaign import stability_map as sm
 from cosim.campaign.definition import CampaignError
-from cosim.link import LinkSettings, SerialLink
+from cosim.loop.link import LinkSettings, SerialLink
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +101,8 @@ def test_both_axes_on_one_target_are_refused(base):
 def test_the_hover_of_a_heavy_vehicle_is_found(mass):
     """Newton's residual is rounding at the size of the weight (1.8e-12 N at 1000 kg): the
     tolerance is relative to it, and the hover still balances the weight to 1e-13 of it."""
-    from cosim import equilibrium, model
+    from cosim.analysis import equilibrium
+    from cosim import model
     from cosim.parameters import parameter_vector
     p = parameter_vector(m_q=[mass])
     q, gamma = equilibrium.hover_equilibrium(b=(0.3, -0.5, 0.2), p=p)

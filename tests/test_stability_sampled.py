@@ -1,4 +1,4 @@
-"""The sampled-data loop of cosim.stability against a step-by-step simulation of the same
+"""The sampled-data loop of cosim.analysis.stability against a step-by-step simulation of the same
 linearized loop: the plant's continuous linearization integrated over each period by a fine
 RK4 with the input held (zero-order hold), the law sampled with its trapezoidal integral, and
 the command delayed by whole samples through a queue.
@@ -10,7 +10,7 @@ must equal sampled_closed_loop; its spectral radius gives the delay margin by si
 import numpy as np
 import pytest
 
-from cosim import stability
+from cosim.analysis import stability
 
 TS = 0.004
 RK4_SUBSTEPS = 20

@@ -6,7 +6,7 @@ At t = 1 s, one ulp is 2.2e-16 s and the step sums a master makes stay within 1e
 mission, so 1e-13 s is round-off; 1e-8 s and 1e-6 s are not: they are a wrong time."""
 import pytest
 
-from cosim.fmu_instance import FmuInstance
+from cosim.loop.fmu_instance import FmuInstance
 from fmu_errors import expect_refusal
 
 T = 1.0

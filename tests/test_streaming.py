@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from cosim.loop import master, observers, record
-from cosim.indexes import ise, iadu, tracking_errors
-from cosim.link import SerialLink
+from cosim.results.indexes import ise, iadu, tracking_errors
+from cosim.loop.link import SerialLink
 from cosim.columns import APPLIED
 from cosim.mission import Mission
-from cosim.results import read_timeseries, write_timeseries
-from cosim.run import initialized_instances, run_scenario
+from cosim.results.folders import read_timeseries, write_timeseries
+from cosim.loop.run import initialized_instances, run_scenario
 from scenarios import HOVER, make
 from test_master import disturbed
 
@@ -90,7 +90,7 @@ def test_a_written_series_reads_back_to_the_values_flown(tmp_path):
     enough to tell samples 4 ms apart. (A 6-digit CSV would read 1200 for it.)"""
     from cosim.columns import COLUMNS
     from cosim.loop.master import LoopResult
-    from cosim.results import write_timeseries
+    from cosim.results.folders import write_timeseries
     rng = np.random.default_rng(3)
     data = rng.normal(size=(50, len(COLUMNS))) * 10.0 ** rng.integers(-6, 4, size=(50, len(COLUMNS)))
     data[:, 0] = 1199.8 + 0.004 * np.arange(50)

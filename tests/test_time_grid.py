@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # 1e-9 literals that are other quantities than the time tolerance.
 NOT_THE_TIME_TOLERANCE = {
     "cosim/api/flight.py": "max(result.wall_time, 1e-9)",        # a floor against dividing by zero
-    "cosim/stability.py": "tolerance = 1e-9 * max(1.0",                   # an equilibrium check on forces
+    "cosim/analysis/stability.py": "tolerance = 1e-9 * max(1.0",                   # an equilibrium check on forces
     "fmu/winf/winf_law.c": "#define RICCATI_RELATIVE_RESIDUAL 1e-9",  # a solver residual
 }
 TINY = re.compile(r"(?<![\w.])1(?:\.0*)?e-0*9\b")

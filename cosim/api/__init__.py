@@ -8,7 +8,7 @@ them, prints their results and chooses the exit code.
     flight.folder, flight.status, flight.indexes
 
 Bad input raises one of api.bad_input_errors() before anything is written."""
-from ..regress import Outcome as RegressOutcome, regress
+from ..regression.regress import Outcome as RegressOutcome, regress
 from .campaign import CampaignResult, campaign
 from .compare import Comparison, compare
 from .errors import UsageError, bad_input_errors

@@ -13,7 +13,7 @@ class Comparison:
     """A compare's folder: each controller's run, Table 2 and what could not be written."""
     folder: Path = None
     runs: dict = field(default_factory=dict)       # {controller: Flight, or None if it failed before flying}
-    table: object = None                           # cosim.table2.Table2; None unless every run has indexes
+    table: object = None                           # cosim.results.table2.Table2; None unless every run has indexes
     statuses: dict = field(default_factory=dict)   # {controller: completed | diverged | failed}
     problems: list = field(default_factory=list)   # what could not be written, one line each
     text: str = ""                                 # table2.md: the table (or the status notes)
@@ -24,9 +24,9 @@ class Comparison:
 def controllers_and_baseline(controllers=None, baseline=None):
     """The controllers (default every registered law; each checked, distinct) and the baseline
     (default W-infinity when flown, else the last); UsageError when it is not flown."""
-    from ..external_controller import resolve
+    from ..laws.external import resolve
     from ..laws.registry import NAMES
-    from ..table2 import DEFAULT_BASELINE
+    from ..results.table2 import DEFAULT_BASELINE
     controllers = [resolve(c) for c in controllers] if controllers else list(NAMES)
     if len({str(c) for c in controllers}) != len(controllers):
         raise UsageError(f"--controllers: the same controller twice ({', '.join(map(str, controllers))})")
@@ -43,10 +43,10 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     (ratios to `baseline`) and the runs overlaid in figures/. No run's failure stops the others;
     it is in the Comparison's statuses (and problems, where something was not written). Other
     arguments as fly()'s; debug: log the traceback of a run's internal error."""
-    from .. import figures as fig
-    from .. import results
+    from ..results import figures as fig
+    from ..results import folders as results
     from ..mission import Mission
-    from ..table2 import status_notes, table2
+    from ..results.table2 import status_notes, table2
     controllers, baseline = controllers_and_baseline(controllers, baseline)
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
@@ -86,7 +86,7 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
 
 def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log):
     """Fly and write one controller's run; no failure of this run stops the others."""
-    from .. import results
+    from ..results import folders as results
     try:
         return fly_into(folder / name, s, name, fmus, mission, target=target, figures=figures, progress=progress,
                         log=log)
@@ -108,5 +108,5 @@ def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debu
 
 def labels(controllers):
     """Table 2's column labels: the figures' label of each law, else its name."""
-    from ..figures import STYLES
+    from ..results.figures import STYLES
     return {c: STYLES.get(c, {}).get("label", c) for c in controllers}

@@ -8,16 +8,16 @@ class UsageError(ValueError):
 
 def bad_input_errors():
     """The classes of bad input, from every module that raises one."""
-    from ..crosscheck import CrossCheckError
-    from ..link import LinkTooSlow
+    from ..exports.crosscheck import CrossCheckError
+    from ..loop.link import LinkTooSlow
     from ..pil.session import TargetError
-    from ..regression_reference import ReferenceError
-    from ..results import OutputError
+    from ..regression.reference import ReferenceError
+    from ..results.folders import OutputError
     from ..rrt import PlanningError
-    from ..saved_runs import DamagedResults
+    from ..results.saved_runs import DamagedResults
     from ..scenario import ScenarioError
-    from ..ssp import SspExportError
+    from ..exports.ssp import SspExportError
     from ..campaign.engine import SchedulerError
-    from ..external_controller import ControllerInterfaceError
+    from ..laws.external import ControllerInterfaceError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
             ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError)

@@ -23,7 +23,7 @@ def export_path(command, out, default, suffix):
 def export_ssp(scenario, controller=None, out=None):
     """The closed loop as an SSP 1.0 archive (default SCENARIO-CONTROLLER.ssp); its path."""
     from ..artifacts import fmu_paths
-    from ..ssp import export_ssp as write_ssp
+    from ..exports.ssp import export_ssp as write_ssp
     s = load_scenario(scenario)
     controller = controller or s.controller
     out = export_path("export-ssp", out, f"{s.name}-{controller}.ssp", ".ssp")
@@ -42,7 +42,7 @@ def export_crosscheck(out):
     """The FMUs with reference results in the FMI Cross-Check layout, in the new folder `out`;
     OSError if it could not be written (nothing is kept then)."""
     from ..artifacts import fmu_paths
-    from ..crosscheck import CrossCheckError, export_crosscheck as write_crosscheck, host_platform
+    from ..exports.crosscheck import CrossCheckError, export_crosscheck as write_crosscheck, host_platform
     out = Path(out)
     if out.exists():
         raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")

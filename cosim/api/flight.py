@@ -26,7 +26,7 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     serial:PORT, board_timeout the s to wait for each board reply. log(line) gets the run's
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
-    from .. import results
+    from ..results import folders as results
     from ..loop.master import TargetFailure
     from ..mission import Mission
     check_target(target)
@@ -61,8 +61,9 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
     streamed to timeseries.csv while it flies. A Flight: figures that could not be made are a
     problem, the run is still kept. OSError (the series or run.json) and the run's own errors
     propagate."""
-    from .. import figures as fig
-    from .. import results, run
+    from ..results import figures as fig
+    from ..results import folders as results
+    from ..loop import run
     from ..loop.observers import Progress
     bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=progress)
     problems = []
@@ -86,7 +87,7 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
 
 def write_failed_run(folder, s, controller, error):
     """run.json of a run that stopped on an error before it produced a result."""
-    from .. import results
+    from ..results import folders as results
     with results.atomic_folder(folder) as tmp:
         results.write_json(tmp / "run.json", results.failed_run_metadata(s, controller, error))
 

@@ -27,7 +27,7 @@ def load_scenario(scenario, stop_time=None, link=None):
 def flight_scenario(scenario, stop_time=None, link=None, target="host"):
     """The scenario of a run or compare: a link too slow for Ts is bad input, before flying
     (with a board, for the PIL frames, which are longer: cosim/pil/target.py)."""
-    from ..link import SerialLink
+    from ..loop.link import SerialLink
     s = load_scenario(scenario, stop_time, link)
     if target in (None, "host"):
         SerialLink(s.link).check_period(s.Ts)
@@ -87,7 +87,7 @@ def check_serial_port(port):
 def controller_of(controller, scenario):
     """A registered law's name or a user's controller FMU (checked: bad input otherwise);
     without one, the scenario's."""
-    from ..external_controller import resolve
+    from ..laws.external import resolve
     return resolve(controller) if controller is not None else scenario.controller
 
 

@@ -17,8 +17,8 @@ def plot(folder, out=None, *, log=stderr_log):
     figures/ from its runs.parquet, into `out` (default FOLDER/figures). log(line): notes such
     as a run that cannot be drawn, or nothing to plot."""
     from ..campaign.store import MANIFEST
-    from ..figures import save_figures
-    from ..saved_runs import load_runs
+    from ..results.figures import save_figures
+    from ..results.saved_runs import load_runs
     root = Path(folder)
     out = Path(out) if out else root / "figures"
     if (root / MANIFEST).exists():
@@ -33,7 +33,7 @@ def plot(folder, out=None, *, log=stderr_log):
 
 
 def _draw(out, draw):
-    from ..results import write_problem
+    from ..results.folders import write_problem
     if out.exists() and not out.is_dir():
         raise UsageError(f"plot: --out {out} is a file, not a folder")
     try:

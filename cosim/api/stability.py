@@ -9,7 +9,7 @@ def hover_stability(controllers, *, pose=(0.0, 0.0, 0.0), Ts=0.004, parameter_se
     """The lines `uam-cosim stability` prints: for each law its slowest eigenvalue, spectral
     radius at Ts, the command delay it tolerates and the baud rate that delay needs."""
     from ..parameters import parameter_vector
-    from ..stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
+    from ..analysis.stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
     p = parameter_vector(parameter_set)
     lines = []
     for law in controllers:
@@ -27,7 +27,7 @@ def hover_stability(controllers, *, pose=(0.0, 0.0, 0.0), Ts=0.004, parameter_se
 
 def baud_needed(max_delay):
     """The baud rate at which state frame + computation + command frame fit in max_delay."""
-    from ..link import LinkSettings, SerialLink
+    from ..loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(mode="free-running"))
     up, down = link.nominal_frame_bytes()
     budget = max_delay - link.settings.compute_time
@@ -50,7 +50,8 @@ class StabilityMap:
 def stability_map(scenario, x, y, controllers, out="results", *, progress=False):
     """Each law's hover spectral radius over the grid of axes x and y ('TARGET=LOW:HIGH:N[:log]'),
     written as map.json and map.png in a new folder."""
-    from .. import results, scenario as scenarios
+    from ..results import folders as results
+    from .. import scenario as scenarios
     from ..campaign import stability_map as maps
     from ..loop.observers import Progress
     base = scenarios.to_table(load_scenario(scenario))

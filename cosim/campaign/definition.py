@@ -140,7 +140,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
 def _controllers(r, base_dir):
     """Registered laws by name and users' controller FMUs by path (from the campaign file's
     folder), each checked now."""
-    from ..external_controller import ControllerInterfaceError, check, is_fmu_path
+    from ..laws.external import ControllerInterfaceError, check, is_fmu_path
     v = r.table["controllers"]
     if (not isinstance(v, list) or not v or any(not is_fmu_path(c) and c not in CONTROLLERS for c in v)
             or len(set(v)) != len(v)):

@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..figures import _style  # noqa: E402
+from ..results.figures import _style  # noqa: E402
 from .store import INDEX_COLUMNS  # noqa: E402
 
 MAX_MAPS = 6     # factor pairs drawn as divergence maps

@@ -1,6 +1,6 @@
 """What a campaign folder holds beside its runs: summary.json and .md, figures/ and maps/,
 made from every row in the folder (docs/campaigns.md)."""
-from ..results import write_json, write_problem
+from ..results.folders import write_json, write_problem
 from .store import MANIFEST, RUN_FILE
 
 

@@ -2,7 +2,7 @@
 runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
-from ..results import OutputError, check_free_space, check_writable
+from ..results.folders import OutputError, check_free_space, check_writable
 from . import sampling
 from .engine import CampaignProgress, run_tasks
 from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,

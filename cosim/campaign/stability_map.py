@@ -15,9 +15,9 @@ import math
 import numpy as np
 
 from .. import scenario as scenario_module
-from ..link import SerialLink
+from ..loop.link import SerialLink
 from ..parameters import parameter_vector
-from ..run import controller_tuning
+from ..loop.run import controller_tuning
 from ..scenario import ScenarioError
 from .definition import CampaignError, Factor, _walk, apply
 
@@ -93,7 +93,7 @@ def linearization_inputs(s, law):
 
 
 def radius_at(s, law):
-    from ..stability import linearize, spectral_radius
+    from ..analysis.stability import linearize, spectral_radius
     kwargs, Ts, delay = linearization_inputs(s, law)
     return spectral_radius(linearize(law, **kwargs), Ts, delay)
 
@@ -152,7 +152,7 @@ def draw(m, path, flown=None):
     matplotlib.use("Agg")
     import matplotlib.colors
     import matplotlib.pyplot as plt
-    from ..figures import _style
+    from ..results.figures import _style
     laws = list(m.radius)
     fig, axes = plt.subplots(1, len(laws), figsize=(5.8 * len(laws), 4.6), squeeze=False)
     X, Y = np.meshgrid(m.x.values, m.y.values)
@@ -231,7 +231,7 @@ def agreement(m, flown, stop_time, Ts):
 
 def save(m, folder, stem, flown=None):
     """map JSON and PNG into folder; their paths."""
-    from ..results import write_json
+    from ..results.folders import write_json
     folder.mkdir(parents=True, exist_ok=True)
     json_path, png_path = folder / f"{stem}.json", folder / f"{stem}.png"
     write_json(json_path, as_json(m))

@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 
 from .. import __version__
 from ..columns import COLUMNS, QC_NAMES
-from ..results import OutputError, series_rows, versions, write_json
+from ..results.folders import OutputError, series_rows, versions, write_json
 
 INDEX_COLUMNS = [f"ISE_{n}" for n in QC_NAMES] + ["IADU"]
 RUN_FILE, MANIFEST, SERIES = "runs.parquet", "campaign.json", "series"

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..laws.registry import PAPER_RATIO
-from ..table2 import DEFAULT_BASELINE, INDEXES
+from ..results.table2 import DEFAULT_BASELINE, INDEXES
 from .store import INDEX_COLUMNS
 
 PAPER_RATIOS = {i.column: i.paper_ratio for i in INDEXES}

@@ -12,13 +12,13 @@ import tempfile
 
 from fmpy import extract
 
-from ..external_controller import ExternalController
-from ..external_instance import ExternalControllerInstance
-from ..fmu_instance import FmuError, FmuInstance
-from ..link import SerialLink
+from ..laws.external import ExternalController
+from ..loop.external_instance import ExternalControllerInstance
+from ..loop.fmu_instance import FmuError, FmuInstance
+from ..loop.link import SerialLink
 from ..loop.master import run_loop
 from ..mission import Mission
-from ..run import initialize
+from ..loop.run import initialize
 
 _FILES = {}                 # FMU digest -> its file in this process
 _UNPACKED = {}              # FMU digest -> the folder it is unpacked in

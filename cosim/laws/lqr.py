@@ -20,7 +20,7 @@ import scipy.linalg
 
 from .. import model
 from ..columns import N_GAMMA, Q_NAMES, QC_NAMES
-from ..equilibrium import hover_equilibrium
+from ..analysis.equilibrium import hover_equilibrium
 from ..parameters import N_MODEL_PARAMETERS, parameter_vector
 from .registry import law
 from .structure import S as STAB, sample_function

@@ -1,5 +1,5 @@
 """The closed loop's wiring, once: which outputs feed which inputs (docs/link.md#the-loop). The
-master reads its ports from it and cosim/ssp.py writes it as the SSP connections, so the loop
+master reads its ports from it and cosim/exports/ssp.py writes it as the SSP connections, so the loop
 flown here and the loop exported cannot be wired differently."""
 from ..columns import N_GAMMA, Q_NAMES, QC_NAMES
 

@@ -9,7 +9,7 @@ one fmi2DoStep, and the hot path uses pre-allocated ports, so the master costs l
 the FMUs.
 
 A run ends as diverged, with the time and the cause, when the vehicle is lost (tilt, position
-error), the link is lost (cosim/link.py), or an FMU refuses what the flight made of its inputs
+error), the link is lost (cosim/loop/link.py), or an FMU refuses what the flight made of its inputs
 or state (e.g. a state beyond float32 reaching the controller as inf); the time series is kept
 up to the last complete sample. A run whose board or its connection fails (TargetFailure: the
 emulator gone, a board that stops answering, a serial port error) ends as failed, not
@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from ..columns import COLUMNS, MEASURED
-from ..fmu_instance import FmuError
+from .fmu_instance import FmuError
 from ..time_grid import ticks
 from . import record
 from .observers import IndexesObserver, Progress, SeriesObserver

@@ -16,7 +16,7 @@ class IndexesObserver:
     """Table 2's indexes over every sample."""
 
     def __init__(self):
-        from ..indexes import RunningIndexes   # here: indexes reads its columns from the columns module only
+        from ..results.indexes import RunningIndexes  # here: indexes reads its columns from the columns module only
         self.running = RunningIndexes()
 
     def add(self, rows, first):

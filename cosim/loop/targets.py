@@ -10,7 +10,7 @@ error, and what the plant received. FmuTarget is the controller FMU over the lin
 cosim/pil/target.py's PilTarget is a board, with the FMU beside it as its float64 shadow."""
 import time
 
-from ..link import SerialLink
+from .link import SerialLink
 from .record import OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, width
 from .connections import inputs
 

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from ..link import FrameError, decode_frame, encode_frame
+from ..loop.link import FrameError, decode_frame, encode_frame
 from ..loop.master import TargetFailure
 from . import protocol as P
 from .transport import TransportError

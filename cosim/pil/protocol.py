@@ -1,7 +1,7 @@
 """The PIL protocol's frames (docs/pil.md#the-protocol): the one description of them, read by
 the host (cosim/pil/board.py) and written into the firmware's pil_protocol.h by the build.
 
-Every frame is a link frame (cosim/link.py: flags, escapes, type byte, float32 values,
+Every frame is a link frame (cosim/loop/link.py: flags, escapes, type byte, float32 values,
 Fletcher-16). The host speaks first and the board answers every frame it receives with
 exactly one frame, so the two stay in lock-step. Integers (indexes, counts) travel as
 float32, exact below 2**24."""

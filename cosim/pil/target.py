@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from ..link import Channel, SerialLink, encode_frame
+from ..loop.link import Channel, SerialLink, encode_frame
 from ..loop.master import Diverged
 from ..loop.record import OFF_CTRL_IN, REC_ERROR, REC_MEASURED, REC_RECEIVED, REC_SENT, REC_STATE
 from ..loop.targets import ControllerPorts

@@ -1,12 +1,12 @@
 """A user's own controller FMU (FMI 2.0 co-simulation, made by any tool): its modelDescription
 checked against the controller interface our laws have (docs/interfaces.md#your-own-controller).
 
-Nothing here instantiates the FMU; cosim/external_instance.py flies it.
+Nothing here instantiates the FMU; cosim/loop/external_instance.py flies it.
 """
 from pathlib import Path
 import zipfile
 
-from .laws.registry import NAMES as CONTROLLERS
+from .registry import NAMES as CONTROLLERS
 
 # The loop's controller variables, in its order; their causality, size and units come from the
 # one list our own controller FMUs are built from (cosim/fmubuild/controller_variables.py).
@@ -16,7 +16,7 @@ REQUIRED = ("q", "qd", "q_r", "Gamma")
 
 def expected_variables():
     """{name: (causality, unit of each element)} of INPUTS, OUTPUTS and Ts, as ours declare them."""
-    from .fmubuild.controller_variables import controller_io_variables   # here: the runtime loads no build code
+    from ..fmubuild.controller_variables import controller_io_variables  # here: the runtime loads no build code
     return {v.name: (v.causality, v.element_units()) for v in controller_io_variables()
             if v.name in INPUTS + OUTPUTS + ("Ts",)}
 

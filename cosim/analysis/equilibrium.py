@@ -2,8 +2,8 @@
 import casadi as ca
 import numpy as np
 
-from . import model
-from .parameters import N_MODEL_PARAMETERS, parameter_slice, parameter_vector
+from .. import model
+from ..parameters import N_MODEL_PARAMETERS, parameter_slice, parameter_vector
 
 
 def _balance_function():

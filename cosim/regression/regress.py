@@ -1,5 +1,5 @@
 """`uam-cosim regress`: a flight (flown here, or a results folder's timeseries.csv) against a
-regression reference, in the tube of cosim/regression.py; or, with --update, a new reference.
+regression reference, in the tube of cosim/regression/tube.py; or, with --update, a new reference.
 
 Every input is checked before anything is flown or written: a bad one raises ReferenceError
 (exit 2, nothing written)."""
@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import regression_reference as refs
-from .columns import COLUMNS
-from .regression import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
-from .regression_reference import ReferenceError
-from .time_grid import tolerance
+from . import reference as refs
+from ..columns import COLUMNS
+from .tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
+from .reference import ReferenceError
+from ..time_grid import tolerance
 
 WORST_SHOWN = 10
 
@@ -64,7 +64,7 @@ def update_tube(absolute=None, of_range=None, of_value=None, rationale=None):
 
 
 def read_series(folder):
-    from .results import read_timeseries
+    from ..results.folders import read_timeseries
     series = folder / "timeseries.csv"
     if not series.is_file():
         raise ReferenceError(f"regress: {folder} has no timeseries.csv (give a run's results folder or a scenario)")
@@ -87,10 +87,10 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     `every`-th sample, the tube absolute/of_range/of_value with its rationale). figures: a tube
     figure per failing signal. log(line): the flight's report (default: stderr). Returns an
     Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
-    from . import results
-    from .api.flight import built_fmus, fly_into
-    from .api.inputs import flight_scenario, stderr_log
-    from .scenario import Scenario
+    from ..results import folders as results
+    from ..api.flight import built_fmus, fly_into
+    from ..api.inputs import flight_scenario, stderr_log
+    from ..scenario import Scenario
     log = log or stderr_log
     source = None if isinstance(scenario_or_folder, Scenario) else Path(scenario_or_folder)
     ref_path = Path(reference)
@@ -116,8 +116,8 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         made_from = f"results folder {source.name}"
         target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
-        from .external_controller import resolve
-        from .mission import Mission
+        from ..laws.external import resolve
+        from ..mission import Mission
         s = flight_scenario(scenario_or_folder, stop_time, link)
         asked = resolve(controller) if controller is not None else None
         controller = _same_controller(ref, asked, "--controller") or s.controller
@@ -186,8 +186,8 @@ def _update(outcome, ref_path, data, every, tube, rationale, made_from, controll
 
 
 def _check(outcome, target, data, reference, ref_path, no_figures):
-    from .regression_figures import save_tube_figures
-    from .results import write_json
+    from .figures import save_tube_figures
+    from ..results.folders import write_json
     names, times, values, tubes, header = reference
     index = [COLUMNS.index(n) for n in names]
     c = compare(data[:, 0], data[:, index], times, values, names, tubes)

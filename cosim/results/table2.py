@@ -7,8 +7,8 @@ in a campaign's runs.parquet and the paper's ratio."""
 from dataclasses import dataclass
 import math
 
-from .columns import QC_NAMES
-from .laws.registry import PAPER_RATIO
+from ..columns import QC_NAMES
+from ..laws.registry import PAPER_RATIO
 
 
 @dataclass(frozen=True)

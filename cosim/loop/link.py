@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .time_grid import tolerance
+from ..time_grid import tolerance
 
 STATE_FRAME, COMMAND_FRAME = 0x01, 0x02
 MODES = ("lock-step", "free-running")

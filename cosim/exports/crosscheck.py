@@ -21,8 +21,8 @@ import shutil
 
 import numpy as np
 
-from . import __version__
-from .laws.registry import NAMES
+from .. import __version__
+from ..laws.registry import NAMES
 
 TOOL = "uam-cosim"
 STEP = 0.004            # the controllers' sampling period Ts, a multiple of the plant's 1 ms
@@ -62,7 +62,7 @@ def _table(names, rows):
 
 
 def _hover():
-    from .equilibrium import hover_equilibrium
+    from ..analysis.equilibrium import hover_equilibrium
     q, gamma = hover_equilibrium(position=(0.0, 0.0, 1.0))
     return np.asarray(q, float), np.asarray(gamma, float)
 
@@ -156,7 +156,7 @@ def _top_readme(host, fmus):
 def export_crosscheck(out, fmus):
     """Write the folder OUT (which must not exist) from fmus {name: path}. Returns OUT."""
     from fmpy.util import read_ref_opt_file, write_csv
-    from .results import atomic_folder
+    from ..results.folders import atomic_folder
     out = Path(out)
     if out.exists():
         raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")

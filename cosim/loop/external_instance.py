@@ -8,7 +8,7 @@ import ctypes
 
 import numpy as np
 
-from .external_controller import INPUTS, OUTPUTS, expected_variables
+from ..laws.external import INPUTS, OUTPUTS, expected_variables
 from .fmu_instance import FmuInstance, Port
 
 SIZES = {name: len(units) for name, (_, units) in expected_variables().items() if name in INPUTS + OUTPUTS}
@@ -38,7 +38,7 @@ class ExternalControllerInstance(FmuInstance):
 
     def missing_outputs(self):
         """The outputs the FMU lacks, as the loop reads them: e from the inputs last set."""
-        from .indexes import tracking_error   # here: importing the runtime loads no CasADi
+        from ..results.indexes import tracking_error  # here: importing the runtime loads no CasADi
         return tracking_error(self.last_inputs[Q].copy(), self.last_inputs[Q_R])
 
 

@@ -4,5 +4,5 @@ door into the build system, entered on first use, never at import time."""
 
 def link_codec():
     """Path of the compiled codec for the current source; compiles it the first time."""
-    from .fmubuild.builder import build_link_codec
+    from ..fmubuild.builder import build_link_codec
     return build_link_codec()

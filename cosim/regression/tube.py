@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .time_grid import tolerance
+from ..time_grid import tolerance
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,8 @@ import shutil
 
 import numpy as np
 
-from . import __version__
-from .columns import COLUMNS
+from .. import __version__
+from ..columns import COLUMNS
 
 
 def versions():

@@ -1,8 +1,8 @@
 """Performance indexes of Table 2 (docs/controllers.md#performance-indexes)."""
 import numpy as np
 
-from .laws.structure import wrap_angle
-from .columns import APPLIED, QC_NAMES, REF, STATE
+from ..laws.structure import wrap_angle
+from ..columns import APPLIED, QC_NAMES, REF, STATE
 
 
 def ise(t, error):
@@ -22,7 +22,7 @@ def tracking_errors(data):
 
 def tracking_error(q, q_r):
     """q_c - q_cr (yaw wrapped) of q (9 values, or rows of them) and q_r (7): the controllers'
-    e; a controller FMU without an e output has it computed here (cosim/external_instance.py)."""
+    e; a controller FMU without an e output has it computed here (cosim/loop/external_instance.py)."""
     e = q[..., 2:9] - q_r
     e[..., 0] = wrap_angle(e[..., 0])
     return e

@@ -4,7 +4,7 @@ no link. It runs the same components, parameters and connections as the SSP expo
 exported loop can be checked against it (tests/test_ssp.py)."""
 import numpy as np
 
-from .fmu_instance import FmuInstance
+from ..loop.fmu_instance import FmuInstance
 from .ssp import loop_connections, loop_parameters
 
 INITIAL = ("zeros", "propagated")

@@ -19,7 +19,7 @@ import platform
 
 import numpy as np
 
-from .regression import Tube
+from .tube import Tube
 
 MARK = "# uam-cosim regression reference"
 
@@ -31,8 +31,8 @@ class ReferenceError(ValueError):
 def versions():
     """The versions that make a flight's numbers: the project's, the Python side's, the C
     compiler that built the FMUs' binaries and the C library whose libm they call."""
-    from .fmubuild.platforms import HOST, compiler_version
-    from .results import versions as python_versions
+    from ..fmubuild.platforms import HOST, compiler_version
+    from ..results.folders import versions as python_versions
     libc, libc_version = platform.libc_ver()
     try:
         compiler = compiler_version(HOST.compiler)

@@ -4,8 +4,8 @@ import json
 from pathlib import Path
 import warnings
 
-from .columns import COLUMNS
-from .results import read_timeseries
+from ..columns import COLUMNS
+from .folders import read_timeseries
 
 
 class DamagedResults(ValueError):

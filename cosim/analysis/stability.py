@@ -11,12 +11,12 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from . import model
-from .columns import Q_NAMES
+from .. import model
+from ..columns import Q_NAMES
 from .equilibrium import hover_equilibrium
-from .laws.registry import DEFAULT, law as registered
-from .laws.structure import C as CTRL, tracking_error
-from .parameters import N_MODEL_PARAMETERS, parameter_vector
+from ..laws.registry import DEFAULT, law as registered
+from ..laws.structure import C as CTRL, tracking_error
+from ..parameters import N_MODEL_PARAMETERS, parameter_vector
 
 
 @dataclass

@@ -7,8 +7,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .indexes import tracking_errors  # noqa: E402
-from .columns import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
-from .laws.registry import LAWS  # noqa: E402
+from ..columns import APPLIED, EE, QC_NAMES, REF, STATE  # noqa: E402
+from ..laws.registry import LAWS  # noqa: E402
 
 STYLES = {law.name: dict(color=law.colour, label=law.label) for law in LAWS}
 
@@ -103,7 +103,7 @@ def figure4(runs, waypoints=(), obstacles=()):
 
 def table2_figure(table):
     """Table 2 as bars: each controller's index over the baseline's, per index, and the paper's
-    H-inf / W-inf where the table has that pair (a cosim.table2.Table2)."""
+    H-inf / W-inf where the table has that pair (a cosim.results.table2.Table2)."""
     from .table2 import INDEXES
     fig, ax = plt.subplots(figsize=(9, 4))
     bars = [(table.labels[c], [table.ratio(i.label, c) for i in INDEXES], _style(c).get("color"))

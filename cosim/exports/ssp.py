@@ -7,11 +7,11 @@ import tempfile
 import zipfile
 from xml.sax.saxutils import quoteattr
 
-from .artifacts import mission_fmu
-from .loop.connections import element_connections
-from .run import controller_start_values, plant_start_values
-from .time_grid import is_whole
-from .laws.registry import NAMES as CONTROLLERS
+from ..artifacts import mission_fmu
+from ..loop.connections import element_connections
+from ..loop.run import controller_start_values, plant_start_values
+from ..time_grid import is_whole
+from ..laws.registry import NAMES as CONTROLLERS
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
@@ -57,7 +57,7 @@ def check_expressible(scenario, h):
     float32 framing, no faults. Refuse what it cannot say, and say why."""
     link = scenario.link
     if link.mode == "free-running":
-        from .link import SerialLink
+        from ..loop.link import SerialLink
         delay = SerialLink(link).nominal_delay()
         steps = delay / h
         detail = (f"{delay * 1e3:.3f} ms = {steps:.3f} steps of {h * 1e3:g} ms, not a whole number"
