@@ -46,7 +46,7 @@ def resident_mib():
 
 def alone(tasks, fmus):
     """Each run as `uam-cosim run` flies it: fresh instances, in this process."""
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     t0 = time.perf_counter()
     own = 0.0
     for sample, controller in tasks:

@@ -25,7 +25,7 @@ def child(stop_time, in_memory):
     from cosim.artifacts import build_all
     from cosim.laws.registry import PAPER_RATIO
     from cosim.results.folders import write_timeseries
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
     s = dataclasses.replace(scenario.load("paper"), stop_time=stop_time)
     law = PAPER_RATIO[0]    # the paper's first law, the costlier (H-infinity)

@@ -18,7 +18,7 @@ from cosim import scenario  # noqa: E402
 from cosim.artifacts import build_all  # noqa: E402
 from cosim.laws.registry import NAMES  # noqa: E402
 from cosim.mission import Mission  # noqa: E402
-from cosim.loop.run import run_scenario  # noqa: E402
+from cosim.run import run_scenario  # noqa: E402
 
 
 def main():

@@ -14,7 +14,7 @@ from cosim import scenario
 from cosim.artifacts import firmware, fmus
 from cosim.fmubuild.firmware import size_report
 from cosim.pil.target import CYCLES_PER_INSTRUCTION
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 from cosim.laws.registry import NAMES as CONTROLLERS, law as registered
 from cosim.results.table2 import table2
 

@@ -4,7 +4,7 @@ import dataclasses
 
 from cosim import scenario
 from cosim.results.indexes import run_indexes
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 
 # (field of LinkSettings, rate): none, then bit errors and dropped frames, up to a dead link
 LADDER = [(None, 0.0)] + [("bit_error_rate", r) for r in (1e-5, 1e-4, 1e-3, 1e-2, 1.0)] \

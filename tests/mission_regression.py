@@ -16,7 +16,7 @@ if __name__ == "__main__":
 from cosim import scenario  # noqa: E402
 from cosim.columns import COLUMNS  # noqa: E402
 from cosim.regression.tube import MISSION_TUBE, excess, widths  # noqa: E402
-from cosim.loop.run import run_scenario  # noqa: E402
+from cosim.run import run_scenario  # noqa: E402
 
 DURATION = 15.0
 EVERY = 10          # keep every 10th sample (40 ms)

@@ -87,7 +87,7 @@ def test_a_run_during_a_forced_build_flies_finished_fmus(tmp_path, fmus):
     forced = _build(out, "--force", "plant", "winf", env=env)
     time.sleep(1.5)   # the forced build is generating the plant's code by now (it takes several s)
     assert forced.poll() is None, "the forced build ended before the run started: the test proves nothing"
-    fly = (f"from cosim import scenario; from cosim.loop.run import run_scenario; s = scenario.load('paper'); "
+    fly = (f"from cosim import scenario; from cosim.run import run_scenario; s = scenario.load('paper'); "
            f"s.stop_time = 0.5; r, _ = run_scenario(s, 'winf', {{'plant': r'{out / 'plant.fmu'}', "
            f"'winf': r'{out / 'winf.fmu'}'}}); assert not r.diverged; print('flew', len(r.data))")
     run = subprocess.run(f"{sys.executable} build.py --out {out} plant winf && {sys.executable} -c \"{fly}\"",

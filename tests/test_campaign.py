@@ -158,7 +158,7 @@ def test_grid_levels_are_even_on_a_uniform_range_and_geometric_on_a_loguniform_o
 def test_a_scale_factor_multiplies_each_element_of_a_vector_target():
     """scale = true on plant.m_l (the three link masses): each sample's masses are the base's
     times the factor's value, element by element; the sibling without scale sets them all."""
-    from cosim.loop.run import plant_start_values
+    from cosim.run import plant_start_values
     base = design("random", [], runs=1).base["plant"]["m_l"]
     scaled = design("random", [{"target": "plant.m_l", "distribution": "uniform", "low": 0.8, "high": 1.2,
                                 "scale": True}], runs=5)
@@ -173,7 +173,7 @@ def test_a_scale_factor_multiplies_each_element_of_a_vector_target():
 
 
 def test_model_mismatch_reaches_the_controllers_only(tmp_path):
-    from cosim.loop.run import controller_start_values, plant_start_values
+    from cosim.run import controller_start_values, plant_start_values
     c = definition.load(campaign_file(tmp_path))
     s = sampling.samples(c)[0]
     plant, ctrl = plant_start_values(s.scenario), controller_start_values(s.scenario, "winf")

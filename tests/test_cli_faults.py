@@ -16,7 +16,7 @@ import pytest
 
 from cosim import exit_codes
 from cosim.results import folders as results
-from cosim.loop import run as run_module
+from cosim import run as run_module
 from cosim.cli import main
 from cosim.columns import COLUMNS
 from cosim.laws.registry import NAMES
@@ -315,7 +315,7 @@ def _interruptible():
 SLOW_FLIGHT = """
 import sys, time
 sys.path.insert(0, {root!r})
-from cosim.loop import run
+from cosim import run
 def run_scenario(*a, **k):
     print("flying", flush=True)
     time.sleep(60)

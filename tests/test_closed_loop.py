@@ -4,7 +4,7 @@ import pytest
 
 from cosim import scenario
 from cosim.columns import STATE
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 from scenarios import CLIMB, make
 
 

@@ -16,7 +16,7 @@ from cosim.exports.jacobi import run_jacobi
 from cosim.loop.link import SerialLink
 from cosim.loop.master import run_loop
 from cosim.mission import Mission
-from cosim.loop.run import initialized_instances
+from cosim.run import initialized_instances
 from scenarios import HOVER, make
 from test_master_timing import DoStepSpy
 

@@ -9,7 +9,7 @@ import pytest
 
 from cosim import scenario
 from cosim.columns import MEASURED, STATE
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 from scenarios import HOVER, make
 
 F32_MAX = float(np.finfo(np.float32).max)

@@ -12,7 +12,7 @@ from cosim.cli import main
 from cosim.columns import ERROR, MEASURED, REF, REF_ACC
 from cosim.laws.external import ControllerInterfaceError, check
 from cosim.results.indexes import tracking_error, tracking_errors
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 from model_description_edits import remove, renamed, rewrite, set_attribute, variables
 
 pythonfmu = pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
@@ -122,7 +122,7 @@ def test_ts_reaches_the_fmu(pd_fmu, step_file):
     """The fixture refuses a step other than its Ts (start 0.01 s): a run's Ts = 4 ms is set."""
     from cosim.loop.external_instance import ExternalControllerInstance
     from cosim.loop.fmu_instance import FmuError
-    from cosim.loop.run import controller_start_values
+    from cosim.run import controller_start_values
     c = check(pd_fmu)
     assert controller_start_values(scenario.load(str(step_file)), c) == {"Ts": 0.004}
     with ExternalControllerInstance(c) as ctrl:

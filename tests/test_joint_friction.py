@@ -79,7 +79,7 @@ def test_negative_friction_is_refused(fmus):
 
 def test_a_scenario_sets_friction_on_the_plant_only(tmp_path):
     from cosim import scenario
-    from cosim.loop.run import controller_start_values, plant_start_values
+    from cosim.run import controller_start_values, plant_start_values
     table = scenario.to_table(scenario.load("paper"))
     table["plant"]["joint_friction"] = list(FRICTION)
     s = scenario.parse(table)

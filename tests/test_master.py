@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from cosim.columns import APPLIED, DELTA, SENT, STATE
-from cosim.loop.run import run_scenario
+from cosim.run import run_scenario
 from scenarios import HOVER, make
 
 

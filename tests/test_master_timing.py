@@ -12,7 +12,7 @@ import pytest
 from cosim.loop.link import SerialLink
 from cosim.loop.master import run_loop
 from cosim.mission import Mission
-from cosim.loop.run import initialized_instances
+from cosim.run import initialized_instances
 from test_master import as_float32, disturbed
 
 H = 1e-3   # the master's communication step

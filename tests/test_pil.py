@@ -12,7 +12,7 @@ STOP = 2.0
 def flights(fmus):
     """{law: (PIL result, FMU result, scenario)} over the first STOP seconds."""
     tools_or_skip()
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     out = {}
     for law in ("hinf", "winf"):
         s = short_scenario(STOP)
@@ -73,7 +73,7 @@ def test_free_running_on_qemu_counts_the_firmwares_instructions_and_applies_its_
     tools_or_skip()
     import math
     from cosim.pil.target import CORE_CLOCK, CYCLES_PER_INSTRUCTION, TICKS_PER_INSTRUCTION
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     runs = []
     for _ in range(2):
         s = short_scenario(0.5, mode="free-running", baud=921600.0)
@@ -108,7 +108,7 @@ def test_the_boards_reference_is_the_hosts_where_it_accelerates(fmus, law):
     off by half changes the computed-torque command by about m * |qdd_r| / 2 (about 1 N here,
     the bound is about 0.01 N)."""
     tools_or_skip()
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     s = _manoeuvre()
     pil, _ = run_scenario(s, law, fmus, target="qemu")
     assert not pil.diverged and not pil.failure, pil.divergence or pil.failure

@@ -30,7 +30,7 @@ def started_board(elf, fmus):
     from cosim.pil.board import Board
     from cosim.pil.qemu import QemuBoard
     from cosim.pil.target import setup_vector
-    from cosim.loop.run import initialized_instances
+    from cosim.run import initialized_instances
     s = short_scenario(1.0)
     with QemuBoard(elf) as emulated, initialized_instances(s, "hinf", fmus) as (_, ctrl):
         board = Board(emulated.transport, timeout=0.5)
@@ -119,7 +119,7 @@ def test_injected_faults_reach_the_board_as_the_host_link_counts_them(fmus, elf)
     """The host decodes the very bytes it sends: the board rejects exactly those frames, one
     per rejected state frame, even where a bit error made a flag inside the frame or took the
     closing one (seed 2 has both): no stale answer, no wait for a reply that cannot come."""
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     for settings in ({"drop_rate": 0.05, "seed": 3}, {"bit_error_rate": 5e-4, "seed": 2}):
         s = short_scenario(1.0, **settings)
         result, _ = run_scenario(s, "hinf", fmus, target="qemu", board_timeout=0.5)
@@ -190,7 +190,7 @@ def _gone(pid):
 
 
 def test_a_board_that_stops_answering_ends_the_run_with_its_data_and_no_qemu_left(fmus, elf):
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     s = short_scenario(20.0)
     frozen = []
 

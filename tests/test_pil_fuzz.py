@@ -19,7 +19,7 @@ def flight_inputs(fmus):
     tools_or_skip()
     from cosim.mission import Mission
     from cosim.pil.target import setup_vector
-    from cosim.loop.run import initialized_instances
+    from cosim.run import initialized_instances
     s = short_scenario(1.0)
     setups = {}
     for law in ("hinf", "winf"):

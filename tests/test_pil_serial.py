@@ -20,7 +20,7 @@ def elf(fmus):
 @pytest.mark.parametrize("law", ["hinf", "winf"])
 def test_the_loop_over_a_serial_port_is_the_loop_over_the_socket(fmus, elf, law):
     from cosim.pil.qemu import QemuBoard
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     s = short_scenario(1.0)
     over_socket, _ = run_scenario(s, law, fmus, target="qemu")
     with QemuBoard(elf, pty=True) as emulated:
@@ -34,7 +34,7 @@ def test_the_loop_over_a_serial_port_is_the_loop_over_the_socket(fmus, elf, law)
 
 def test_a_serial_port_that_is_not_there_is_a_clear_error(fmus, tmp_path):
     from cosim.pil.transport import TransportError
-    from cosim.loop.run import run_scenario
+    from cosim.run import run_scenario
     with pytest.raises(TransportError, match="serial port .*nothing-here"):
         run_scenario(short_scenario(0.1), "hinf", fmus, target=f"serial:{tmp_path / 'nothing-here'}")
 

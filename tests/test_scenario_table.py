@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 from cosim import scenario
-from cosim.loop.run import controller_start_values, plant_start_values
+from cosim.run import controller_start_values, plant_start_values
 from cosim.laws.registry import NAMES as CONTROLLERS
 
 

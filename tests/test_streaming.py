@@ -10,7 +10,7 @@ from cosim.loop.link import SerialLink
 from cosim.columns import APPLIED
 from cosim.mission import Mission
 from cosim.results.folders import read_timeseries, write_timeseries
-from cosim.loop.run import initialized_instances, run_scenario
+from cosim.run import initialized_instances, run_scenario
 from scenarios import HOVER, make
 from test_master import disturbed
 

@@ -59,7 +59,7 @@ def stack_used():
     from .. import scenario
     from ..artifacts import fmu_paths
     from ..laws.registry import NAMES
-    from ..loop.run import run_scenario
+    from ..run import run_scenario
     s = scenario.load("paper")
     s.stop_time = 1.0
     used, fmus = {}, fmu_paths()

@@ -63,7 +63,7 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
     propagate."""
     from ..results import figures as fig
     from ..results import folders as results
-    from ..loop import run
+    from .. import run
     from ..loop.observers import Progress
     bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=progress)
     problems = []

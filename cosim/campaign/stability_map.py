@@ -17,7 +17,7 @@ import numpy as np
 from .. import scenario as scenario_module
 from ..loop.link import SerialLink
 from ..parameters import parameter_vector
-from ..loop.run import controller_tuning
+from ..run import controller_tuning
 from ..scenario import ScenarioError
 from .definition import CampaignError, Factor, _walk, apply
 

@@ -18,7 +18,7 @@ from ..loop.fmu_instance import FmuError, FmuInstance
 from ..loop.link import SerialLink
 from ..loop.master import run_loop
 from ..mission import Mission
-from ..loop.run import initialize
+from ..run import initialize
 
 _FILES = {}                 # FMU digest -> its file in this process
 _UNPACKED = {}              # FMU digest -> the folder it is unpacked in

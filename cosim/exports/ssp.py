@@ -9,7 +9,7 @@ from xml.sax.saxutils import quoteattr
 
 from ..artifacts import mission_fmu
 from ..loop.connections import element_connections
-from ..loop.run import controller_start_values, plant_start_values
+from ..run import controller_start_values, plant_start_values
 from ..time_grid import is_whole
 from ..laws.registry import NAMES as CONTROLLERS
 

@@ -20,7 +20,6 @@ import scipy.linalg
 
 from .. import model
 from ..columns import N_GAMMA, Q_NAMES, QC_NAMES
-from ..analysis.equilibrium import hover_equilibrium
 from ..parameters import N_MODEL_PARAMETERS, parameter_vector
 from .registry import law
 from .structure import S as STAB, sample_function
@@ -112,6 +111,7 @@ def _plant_jacobians():
 def plant_linearization(p, b):
     """A (18x18), B (18x7) of the plant (floor off, no joint friction) at the hover of pose b,
     with that hover's q and Gamma."""
+    from ..analysis.equilibrium import hover_equilibrium   # the design's door up: the gains flown are stored
     q0, gamma0 = hover_equilibrium(b=b, p=p)
     A, B = _plant_jacobians()(np.concatenate([q0, np.zeros(9)]), gamma0, p, model.environment())
     return np.array(A), np.array(B), q0, gamma0

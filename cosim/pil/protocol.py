@@ -72,7 +72,8 @@ def c_header():
         lines.append(f"#define PIL_{name} 0x{globals()[name]:02X}")
     # The firmware's table of laws: {PIL id, generated sample function, tuning size} each.
     lines.append("#define PIL_LAW_TABLE " + ", ".join(
-        f"{{{law.pil_id}, {law.sample_name}, {TUNING_SIZES[law.name]}}}" for law in REGISTERED))
+        f"{{.id = {law.pil_id}, .sample = {law.sample_name}, .n_tuning = {TUNING_SIZES[law.name]}}}"
+        for law in REGISTERED))
     for name in ("N_Q", "N_GAMMA", "N_E", "CHANNELS", "ORDER", "STATE_VALUES", "COMMAND_VALUES", "REFERENCE_VALUES",
                  "REPORT_VALUES", "ACK_VALUES"):
         lines.append(f"#define PIL_{name} {globals()[name]}")

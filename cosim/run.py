@@ -2,14 +2,14 @@
 scenario's parameters, the mission sampled, the master run."""
 from contextlib import contextmanager
 
-from ..laws.external import ControllerInterfaceError, ExternalController, external
-from ..laws.registry import law as registered
-from .fmu_instance import FmuInstance
-from .link import SerialLink
-from .master import run_loop
-from ..mission import Mission
-from ..parameters import parameter_values
-from ..results.folders import TimeseriesWriter
+from .laws.external import ControllerInterfaceError, ExternalController, external
+from .laws.registry import law as registered
+from .loop.fmu_instance import FmuInstance
+from .loop.link import SerialLink
+from .loop.master import run_loop
+from .mission import Mission
+from .parameters import parameter_values
+from .results.folders import TimeseriesWriter
 
 
 def controller_tuning(scenario, controller):
@@ -53,7 +53,7 @@ def initialized_instances(scenario, controller, fmus):
     controller = external(controller) or controller
     if not isinstance(controller, ExternalController):
         registered(controller)   # UnknownLaw names the known ones
-    from .external_instance import ExternalControllerInstance
+    from .loop.external_instance import ExternalControllerInstance
     with FmuInstance(fmus["plant"], "plant") as plant, \
             (ExternalControllerInstance(controller) if isinstance(controller, ExternalController)
              else FmuInstance(fmus[controller], controller)) as ctrl:
@@ -80,7 +80,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
                 result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
                                   link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
             else:
-                from ..pil.session import pil_target
+                from .pil.session import pil_target
                 with pil_target(target, controller, mission, scenario.link, timeout=board_timeout) as board:
                     result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
                                       profile=profile, series=series, target=board)
