@@ -87,6 +87,6 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     assert unknown.returncode == 2 and "table2-arm-rows" in unknown.stderr
 
     cache = tmp_path / "cache" / "uam-cosim" / version
-    assert {p.name for p in cache.glob("*.fmu")} == {"plant.fmu", "hinf.fmu", "winf.fmu", "mission.fmu"}
+    assert {p.name for p in cache.glob("*.fmu")} == {"plant.fmu", "mission.fmu", *(f"{n}.fmu" for n in NAMES)}
     assert _files(package) == installed, "the run wrote into the installed package"
 

@@ -1,6 +1,6 @@
 """What a campaign folder holds beside its runs: summary.json and .md, figures/ and maps/,
 made from every row in the folder (docs/campaigns.md)."""
-from ..results.folders import write_json, write_problem
+from ..results import folders as results   # by module: what a test puts in its place is used
 from .store import MANIFEST, RUN_FILE
 
 
@@ -18,13 +18,13 @@ def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
         try:
             save_campaign_figures(folder, rows, campaign)
         except Exception as e:
-            problems.append(write_problem(str(folder / "figures"), e))
+            problems.append(results.write_problem(str(folder / "figures"), e))
     summary["stability_maps"] = campaign_maps(folder, campaign, map_axes, rows, problems)
     try:
-        write_json(folder / "summary.json", summary)
+        results.write_json(folder / "summary.json", summary)
         (folder / "summary.md").write_text(markdown(summary, campaign.name))
     except OSError as e:
-        problems.append(write_problem(str(folder / "summary"), e))
+        problems.append(results.write_problem(str(folder / "summary"), e))
     return summary, problems
 
 
@@ -43,7 +43,7 @@ def campaign_maps(folder, campaign, map_axes, rows, problems):
         try:
             stability_map.save(m, folder / "maps", f"map{k}", flown)
         except OSError as e:
-            problems.append(write_problem(str(folder / "maps"), e))
+            problems.append(results.write_problem(str(folder / "maps"), e))
         out.append({"x": x_axis.target, "y": y_axis.target,
                     "flown_vs_linear": stability_map.agreement(m, flown, campaign.stop_time,
                                                                campaign.base["controller"]["Ts"])})
