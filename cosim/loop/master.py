@@ -70,11 +70,11 @@ class _Plant:
             raise ValueError(f"{self.gamma.names}: {self.gamma.n} values, the record has "
                              f"{record.width('received', 'received')}")
         self.plant, self.h, self.tick = plant, h, 0
-        self._step, self._c = plant._raw_do_step, ctypes.c_void_p(plant.component)
+        self.raw_step, self.component = plant._raw_do_step, ctypes.c_void_p(plant.component)
 
-    def step(self, tick, n_ticks, t_c=None, h_c=None):
-        """fmi2DoStep from tick over n_ticks (t_c, h_c: the same as ready ctypes values)."""
-        status = self._step(self._c, t_c or ctypes.c_double(tick * self.h), h_c or ctypes.c_double(n_ticks * self.h), 1)
+    def step(self, tick, n_ticks):
+        """fmi2DoStep from tick over n_ticks."""
+        status = self.raw_step(self.component, ctypes.c_double(tick * self.h), ctypes.c_double(n_ticks * self.h), 1)
         if status > 1:
             self.plant._raise("fmi2DoStep", status)
 
@@ -138,14 +138,16 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     record.fill_references(rec, first, n_samples, period, mission)
     series_out = SeriesObserver(series, n_samples)
     observers, result.keep_every = (IndexesObserver(), series_out), series_out.keep_every
-    events = _Events(p, mission, stop_time, n_stop, h, free_running)
+    events, faulty = _Events(p, mission, stop_time, n_stop, h, free_running), link.uplink.faulty
     base, stride, position_ref = rec.ctypes.data, rec.strides[0], rec[:, REC_REFS][:, 1:4]
     step_ctrl, cc = controller._raw_do_step, ctypes.c_void_p(controller.component)
+    plant_step, pc = p.raw_step, p.component
     Ts_c, clock = ctypes.c_double(Ts), (time.perf_counter if profile else (lambda: 0.0))
     bar = progress or Progress(n_stop, "", enabled=False)
     wall0, fmu_time, sample, tick, completed, i = time.perf_counter(), 0.0, 0, 0, 0, 0
     try:
         target.begin(controller, period, n_samples)
+        exchange = target.exchange
         for sample in range(n_samples):
             i = sample - first
             if i == len(rec):   # the record is full: hand it on and start again at its first row
@@ -153,13 +155,14 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 first, i = sample, 0
                 record.fill_references(rec, first, n_samples, period, mission)
             tick = p.tick = sample * n_ts
-            events.disturbance_at(tick)
+            if tick == events.next_bp:
+                events.disturbance_at(tick)
             row, c0 = base + i * stride, clock()          # -- the exchange at the sampling instant --
             p.get_into(row)
             fmu_time += clock() - c0
             if sample % CHECK_EVERY == 0:
                 _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), tick * h)
-            bytes_up, bytes_down, board_compute = target.exchange(sample, rec[i], row)
+            bytes_up, bytes_down, board_compute = exchange(sample, rec[i], row)
             if free_running:  # the frames actually sent, escapes included, in whole ticks
                 delay = (bytes_up + bytes_down) * byte_time + (compute if board_compute is None else board_compute)
                 arrival = tick + math.ceil(round(delay / h, 9))
@@ -168,9 +171,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 events.arrivals_at(tick)
                 rec[i, REC_APPLIED] = events.applied
             completed = sample + 1
-            lost = link.uplink.faulty and link.lost(Ts)
-            if lost:
-                raise Diverged(f"t = {tick * h:.3f} s: {lost}")
+            if faulty:
+                lost = link.lost(Ts)
+                if lost:
+                    raise Diverged(f"t = {tick * h:.3f} s: {lost}")
             end = min(tick + n_ts, n_stop)
             if end == tick:
                 break
@@ -181,7 +185,13 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
             status = step_ctrl(cc, t_c, Ts_c, 1)
             if status > 1:
                 controller._raise("fmi2DoStep", status)
-            tick = _advance(p, events, tick, end, n_ts, t_c, Ts_c)
+            if end - tick == n_ts and events.next_bp >= end and not events.in_flight:   # the common case
+                status = plant_step(pc, t_c, Ts_c, 1)
+                if status > 1:
+                    plant._raise("fmi2DoStep", status)
+                tick = p.tick = end
+            else:   # an event inside the period, or the last, shorter one
+                tick = _advance(p, events, tick, end, n_ts, t_c, Ts_c)
             fmu_time += clock() - c0
             if sample % PROGRESS_EVERY == 0:
                 bar.update(tick)
@@ -202,7 +212,9 @@ def _advance(p, events, tick, end, n_ts, t_c, Ts_c):
     while True:
         stop = events.next_stop(end)
         if stop - tick == n_ts:   # the common case: one whole period, no event inside
-            p.step(tick, n_ts, t_c, Ts_c)
+            status = p.raw_step(p.component, t_c, Ts_c, 1)
+            if status > 1:
+                p.plant._raise("fmi2DoStep", status)
         else:
             p.step(tick, stop - tick)
         tick = p.tick = stop     # where a refusal of the next step is reported
