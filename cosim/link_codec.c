@@ -12,8 +12,8 @@
 
 #include "link_codec.h"
 
-#define FLAG 0x7E
-#define ESCAPE 0x7D
+#define FLAG LINK_FLAG
+#define ESCAPE LINK_ESCAPE
 #define XOR 0x20
 
 #ifdef __GNUC__

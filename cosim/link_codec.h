@@ -7,6 +7,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* The flag that opens and closes a frame, and the escape (the next byte XOR 0x20): the one
+   place they are written (cosim/loop/link.py reads them from here). */
+#define LINK_FLAG 0x7E
+#define LINK_ESCAPE 0x7D
 #define LINK_MAX_VALUES 64
 #define LINK_MAX_FRAME (2 + 2 * (3 + 4 * LINK_MAX_VALUES))
 

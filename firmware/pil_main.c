@@ -203,11 +203,11 @@ int main(void)
     clock_init();
     usart_init();
     ticks_init();
-    frame[0] = 0x7E;
+    frame[0] = LINK_FLAG;
     for (;;) {
         /* A flag both ends a frame and opens the next, so a lost flag costs one frame, not sync. */
         uint8_t byte = usart_read();
-        if (byte != 0x7E) {
+        if (byte != LINK_FLAG) {
             if (len < sizeof frame - 1) frame[len++] = byte;
             else too_long = 1;
             continue;

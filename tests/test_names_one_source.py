@@ -135,3 +135,24 @@ def test_the_command_line_offers_the_sources_names():
 
 def test_scenario_reads_the_dof_names_from_the_columns():
     assert tuple(scenario.Q_NAMES) == tuple(columns.Q_NAMES)
+
+
+def test_the_frame_flag_is_written_only_in_the_codec_header():
+    """0x7E opens and closes every frame, in the master, the PIL host and the firmware alike:
+    cosim/link_codec.h defines it (LINK_FLAG), cosim/loop/link.py reads it from there."""
+    import io
+    import tokenize
+    found = []
+    for path in sorted([*(ROOT / "cosim").rglob("*.py"), *(ROOT / "benchmarks").glob("*.py")]):
+        for tok in tokenize.generate_tokens(io.StringIO(path.read_text()).readline):
+            if tok.type == tokenize.NUMBER and tok.string.lower() == "0x7e":
+                found.append(f"{path.relative_to(ROOT)}:{tok.start[0]}")
+    for path in sorted([*(ROOT / "firmware").glob("*.[ch]"), *(ROOT / "cosim").glob("*.[ch]"),
+                        *(ROOT / "fmu").rglob("*.[ch]")]):
+        if path.name == "link_codec.h":
+            continue
+        code = re.sub(r"/\*.*?\*/|//[^\n]*", "", path.read_text(), flags=re.S)
+        found += [f"{path.relative_to(ROOT)}" for _ in re.finditer(r"\b0x7[eE]\b", code)]
+    assert not found, found
+    from cosim.loop import link
+    assert link.FLAG == 0x7E and link.encode_frame(1, [0.0])[0] == link.FLAG == link.encode_frame(1, [0.0])[-1]

@@ -18,10 +18,21 @@ longest run without one.
 from dataclasses import dataclass, field
 import ctypes
 import math
+import re
 
 import numpy as np
 
+from ..build_paths import CODEC_HEADER
 from ..time_grid import tolerance
+
+
+def _codec_constant(name):
+    """A #define of the codec's header: the frame's bytes are written there once."""
+    found = re.search(rf"^#define {name} (0x[0-9A-Fa-f]+|\d+)\s*$", CODEC_HEADER.read_text(), re.M)
+    return int(found.group(1), 0)
+
+
+FLAG, ESCAPE = _codec_constant("LINK_FLAG"), _codec_constant("LINK_ESCAPE")
 
 STATE_FRAME, COMMAND_FRAME = 0x01, 0x02
 MODES = ("lock-step", "free-running")

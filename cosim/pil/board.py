@@ -10,12 +10,11 @@ import time
 
 import numpy as np
 
-from ..loop.link import FrameError, decode_frame, encode_frame
+from ..loop.link import FLAG, FrameError, decode_frame, encode_frame
 from ..loop.master import TargetFailure
 from . import protocol as P
 from .transport import TransportError
 
-FLAG = 0x7E
 DEFAULT_TIMEOUT = 2.0     # s: a reply takes a few ms; QEMU's start-up is waited for apart
 READY_TIMEOUT = 10.0      # s for a board to boot and answer
 READY_POLL = 0.2          # s between status requests while it boots

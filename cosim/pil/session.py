@@ -3,6 +3,7 @@ netduinoplus2, started and stopped here) or `serial:PORT` (a board already runni
 firmware on a serial port, e.g. serial:/dev/ttyUSB0)."""
 from contextlib import contextmanager
 
+from ..loop.link import FLAG
 from .board import Board
 from .target import PilTarget
 
@@ -44,7 +45,7 @@ def pil_target(target, law, mission, settings, elf=None, timeout=None):
         from .transport import SerialTransport
         transport = SerialTransport(port)
         try:
-            transport.write(bytes([0x7E]))     # end whatever frame the board may be reading
+            transport.write(bytes([FLAG]))     # end whatever frame the board may be reading
             yield PilTarget(_board(transport, timeout), law, mission, settings)
         finally:
             transport.close()

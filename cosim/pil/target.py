@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from ..loop.link import Channel, SerialLink, encode_frame
+from ..loop.link import FLAG, Channel, SerialLink, encode_frame
 from ..loop.master import Diverged
 from ..loop.record import OFF_CTRL_IN, REC_ERROR, REC_MEASURED, REC_RECEIVED, REC_SENT, REC_STATE
 from ..loop.targets import ControllerPorts
@@ -37,8 +37,7 @@ TICKS_PER_INSTRUCTION = CORE_CLOCK * ICOUNT_NS_PER_INSTRUCTION / NS_PER_S
 CYCLES_PER_INSTRUCTION = 1.5
 # A dropped state frame still reaches the board as a frame it rejects (two flags around one
 # byte): the board is clocked by frames in lock-step, and runs that sample on what it holds.
-DROPPED_FRAME = bytes([0x7E, 0x00, 0x7E])
-FLAG = 0x7E
+DROPPED_FRAME = bytes([FLAG, 0x00, FLAG])
 
 
 def cycles(ticks):
