@@ -14,7 +14,11 @@ from fmpy import extract, read_model_description
 
 from c_harness import compile_fmu_sources, link_harness
 
-ORDER = ["plant", "hinf", "winf", "mission"]
+from cosim.laws.registry import NAMES  # noqa: E402
+
+ORDER = ["plant", *NAMES, "mission"]       # every registered law's FMU among them
+# The harness links the same controllers (tests/c/fmu_api.h).
+CONTROLLERS = ["-DCONTROLLER_FMUS(X)=" + " ".join(f"X({n})" for n in NAMES)]
 # -O1: the sanitizers' usual level, and a third of the compile time of -O2 (it comes last, so it wins).
 SANITIZE = ["-O1", "-fsanitize=address,undefined", "-fsanitize=float-cast-overflow", "-fno-sanitize-recover=all",
             "-g", "-fno-omit-frame-pointer"]
@@ -39,7 +43,7 @@ def _arguments(fmus, work):
 
 def _build(fmus, work, flags):
     objects = [o for name in ORDER for o in compile_fmu_sources(fmus[name], work, flags)]
-    return link_harness("hostile_calls.c", objects, work, flags)
+    return link_harness("hostile_calls.c", objects, work, [*flags, *CONTROLLERS])
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +60,7 @@ def test_hostile_and_random_calls_raise_no_sanitizer_report(sanitized, seed):
     assert not REPORT.search(proc.stderr), proc.stderr[-4000:]
     assert proc.returncode == 0, (proc.returncode, proc.stdout[-500:], proc.stderr[-2000:])
     calls = int(re.search(r"calls (\d+)", proc.stdout).group(1))
-    assert calls > 4 * 12000                      # every FMU got its share, targeted calls on top
+    assert calls > len(ORDER) * 12000             # every FMU got its share, targeted calls on top
     print(f"seed {seed}: {calls} FMI calls, 0 sanitizer reports")
 
 

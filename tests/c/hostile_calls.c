@@ -1,4 +1,4 @@
-/* Hostile callers against the four FMUs linked into one program (built with ASan and UBSan by
+/* Hostile callers against the FMUs linked into one program (built with ASan and UBSan by
  * tests/test_sanitizers.py): first the targeted calls of known defects, then seeded random
  * call sequences (wrong states, unknown value references, NULL arrays, NaN, huge and tiny
  * values, steps off the grid, FMU states: reused, stale, foreign, corrupted). Any sanitizer
@@ -8,7 +8,8 @@
  * the random ones; the others are asked for Model Exchange too, and must refuse it.
  * Prints "calls N" at the end.
  *
- * hostile_calls SEED CALLS_PER_FMU MISSION_URI then, for plant, hinf, winf and mission in turn,
+ * hostile_calls SEED CALLS_PER_FMU MISSION_URI then, for plant, each controller of
+ *               CONTROLLER_FMUS (fmu_api.h) and mission in turn,
  *               GUID N_REAL VR_H_INT N_STATES VR_FIRST_STATE VR_LAST_DERIVATIVE N_EVENT_INDICATORS
  *               [-v]   (-v: print the FMUs' log; 0 where an FMU has no such variable) */
 #include <math.h>
@@ -575,17 +576,18 @@ static void random_calls(const Target *t, long n)
 
 int main(int argc, char **argv)
 {
-    if (argc != 4 + 4 * PER_FMU && argc != 5 + 4 * PER_FMU) {
+    const FmuApi *apis[] = {&fmu_plant, CONTROLLER_FMUS(FMU_API_ADDRESS) &fmu_mission};
+    enum { N_FMUS = sizeof apis / sizeof apis[0] };
+    if (argc != 4 + N_FMUS * PER_FMU && argc != 5 + N_FMUS * PER_FMU) {
         fprintf(stderr, "usage: see the comment at the top of hostile_calls.c\n");
         return 2;
     }
     rng_state = strtoull(argv[1], NULL, 10);
-    quiet = argc != 5 + 4 * PER_FMU;
+    quiet = argc != 5 + N_FMUS * PER_FMU;
     long per_fmu = atol(argv[2]);
     const char *mission_uri = argv[3];
-    const FmuApi *apis[4] = {&fmu_plant, &fmu_hinf, &fmu_winf, &fmu_mission};
-    Target targets[4];
-    for (int k = 0; k < 4; k++) {
+    Target targets[N_FMUS];
+    for (int k = 0; k < N_FMUS; k++) {
         targets[k].api = apis[k];
         char **a = argv + 4 + PER_FMU * k;
         targets[k].guid = a[0];
@@ -599,15 +601,14 @@ int main(int argc, char **argv)
             fprintf(stderr, "more than %d states or event indicators\n", MAX_STATES);
             return 2;
         }
-        targets[k].uri = k == 3 ? mission_uri : "";
+        targets[k].uri = k == N_FMUS - 1 ? mission_uri : "";
     }
-    for (int k = 0; k < 4; k++) targeted(&targets[k], &targets[(k + 1) % 4]);
+    for (int k = 0; k < N_FMUS; k++) targeted(&targets[k], &targets[(k + 1) % N_FMUS]);
     targeted_plant(&targets[0]);
-    targeted_controller(&targets[1]);
-    targeted_controller(&targets[2]);
-    targeted_mission(&targets[3]);
-    for (int k = 0; k < 4; k++) targeted_model_exchange(&targets[k]);
-    for (int k = 0; k < 4; k++) random_calls(&targets[k], per_fmu);
+    for (int k = 1; k < N_FMUS - 1; k++) targeted_controller(&targets[k]);
+    targeted_mission(&targets[N_FMUS - 1]);
+    for (int k = 0; k < N_FMUS; k++) targeted_model_exchange(&targets[k]);
+    for (int k = 0; k < N_FMUS; k++) random_calls(&targets[k], per_fmu);
     printf("calls %ld\nfailures %d\n", calls, failures);
     return failures ? 1 : 0;
 }
