@@ -9,7 +9,7 @@ import ctypes
 import numpy as np
 
 from ..laws.external import INPUTS, OUTPUTS, expected_variables
-from .fmu_instance import FmuInstance, Port
+from .fmu_instance import BufferedPort, FmuInstance, Port
 
 SIZES = {name: len(units) for name, (_, units) in expected_variables().items() if name in INPUTS + OUTPUTS}
 LOOP_INPUTS = [f"{base}[{i}]" for base in INPUTS for i in range(1, SIZES[base] + 1)]
@@ -42,7 +42,7 @@ class ExternalControllerInstance(FmuInstance):
         return tracking_error(self.last_inputs[Q].copy(), self.last_inputs[Q_R])
 
 
-class LoopPort:
+class LoopPort(BufferedPort):
     """Port's interface (n, names, set, get, set_from, get_into) over the loop's elements of
     some of INPUTS or OUTPUTS; the FMU's own variables go through one Port."""
 
@@ -60,15 +60,6 @@ class LoopPort:
 
     def _at(self, address):
         return np.ctypeslib.as_array((ctypes.c_double * self.n).from_address(address))
-
-    def set(self, values=None):
-        if values is not None:
-            self.values[:] = values
-        self.set_from(self.values.ctypes.data)
-
-    def get(self):
-        self.get_into(self.values.ctypes.data)
-        return self.values
 
     def set_from(self, address):
         values = self._at(address)

@@ -61,7 +61,22 @@ def raw_function(dll, name):
     return f
 
 
-class Port:
+class BufferedPort:
+    """set and get through the port's own buffer, on its set_from and get_into (addresses)."""
+
+    def set(self, values=None):
+        """Set from the port's own buffer (after copying values into it)."""
+        if values is not None:
+            self.values[:] = values
+        self.set_from(self.values.ctypes.data)
+
+    def get(self):
+        """Read into the port's own buffer, which is returned."""
+        self.get_into(self.values.ctypes.data)
+        return self.values
+
+
+class Port(BufferedPort):
     """A fixed list of Real variables set or read together through pre-allocated buffers."""
 
     def __init__(self, instance, names):
@@ -74,17 +89,6 @@ class Port:
         self._at = ctypes.c_void_p()
         self._set = raw_function(instance.slave.dll, "fmi2SetReal")
         self._get = raw_function(instance.slave.dll, "fmi2GetReal")
-
-    def set(self, values=None):
-        """fmi2SetReal from the port's own buffer (after copying values into it)."""
-        if values is not None:
-            self.values[:] = values
-        self.set_from(self.values.ctypes.data)
-
-    def get(self):
-        """fmi2GetReal into the port's own buffer, which is returned."""
-        self.get_into(self.values.ctypes.data)
-        return self.values
 
     def set_from(self, address):
         """fmi2SetReal from n doubles at a memory address (a row of the caller's record)."""
