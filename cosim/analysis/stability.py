@@ -80,12 +80,17 @@ class Linearization:
         return self._held(Ts)[1]
 
     def _held(self, T):
-        """(e^{A T}, int_0^T e^{A s} ds B): the plant over T with its input held."""
-        n, m = self.B.shape
-        M = np.zeros((n + m, n + m))
-        M[:n, :n], M[:n, n:] = self.A * T, self.B * T
-        E = scipy.linalg.expm(M)
-        return E[:n, :n], E[:n, n:]
+        """The plant over T with its input held (zero_order_hold)."""
+        return zero_order_hold(self.A, self.B, T)
+
+
+def zero_order_hold(A, B, T):
+    """(e^{A T}, int_0^T e^{A s} ds B): a linear plant over T with its input held."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A * T, B * T
+    E = scipy.linalg.expm(M)
+    return E[:n, :n], E[:n, n:]
 
 
 @functools.cache

@@ -26,11 +26,11 @@ def controllers_and_baseline(controllers=None, baseline=None):
     (default W-infinity when flown, else the last); UsageError when it is not flown."""
     from ..laws.external import resolve
     from ..laws.registry import NAMES
-    from ..results.table2 import DEFAULT_BASELINE
+    from ..results.table2 import baseline_of
     controllers = [resolve(c) for c in controllers] if controllers else list(NAMES)
     if len({str(c) for c in controllers}) != len(controllers):
         raise UsageError(f"--controllers: the same controller twice ({', '.join(map(str, controllers))})")
-    baseline = baseline or (DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else str(controllers[-1]))
+    baseline = baseline_of(controllers, baseline or None)
     if baseline not in controllers:
         raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
     return controllers, baseline

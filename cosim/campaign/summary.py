@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..laws.registry import PAPER_RATIO
-from ..results.table2 import DEFAULT_BASELINE, INDEXES
+from ..results.table2 import INDEXES, baseline_of
 from .store import INDEX_COLUMNS
 
 PAPER_RATIOS = {i.column: i.paper_ratio for i in INDEXES}
@@ -39,13 +39,6 @@ def _bootstrap(x, statistic, rng):
     tail = 100 * (1 - CONFIDENCE) / 2
     low, high = np.percentile(values, [tail, 100 - tail])
     return float(statistic(x)), float(low), float(high)
-
-
-def baseline_of(controllers, baseline=None):
-    """The pairs' baseline: the one asked for, else W-infinity when flown, else the last."""
-    if baseline is not None:
-        return baseline
-    return DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else list(controllers)[-1]
 
 
 def ratio_pair(controllers, baseline=None):

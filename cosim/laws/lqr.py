@@ -117,15 +117,6 @@ def plant_linearization(p, b):
     return np.array(A), np.array(B), q0, gamma0
 
 
-def zero_order_hold(A, B, Ts):
-    """(e^{A Ts}, int_0^Ts e^{A s} ds B)."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A * Ts, B * Ts
-    E = scipy.linalg.expm(M)
-    return E[:n, :n], E[:n, n:]
-
-
 ERROR_MAP = np.hstack([np.zeros((7, 2)), np.eye(7), np.zeros((7, 9))])    # e = Ce dx at the design point
 
 
@@ -138,6 +129,7 @@ def design(p=None, Ts=TS, b=DESIGN_POSE, weights=None):
     gain on s moved onto int and dx, so the sampled loop is the DARE's own closed loop."""
     p = parameter_vector() if p is None else np.asarray(p, dtype=float)
     A, B, q0, gamma0 = plant_linearization(p, b)
+    from ..analysis.stability import zero_order_hold   # the design's door up, as plant_linearization's
     Ad, Bd = zero_order_hold(A, B, Ts)
     Ce = ERROR_MAP
     A_aug = np.block([[Ad, np.zeros((18, 7))], [Ts * Ce, np.eye(7)]])

@@ -28,6 +28,14 @@ INDEXES = tuple([Index(n, f"ISE {n}", f"ISE_{n}", _PAPER[n]) for n in QC_NAMES]
 DEFAULT_BASELINE = PAPER_RATIO[1]
 
 
+def baseline_of(controllers, baseline=None):
+    """The ratios' denominator: the one asked for, else W-infinity when flown, else the last
+    controller (by name)."""
+    if baseline is not None:
+        return baseline
+    return DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else str(list(controllers)[-1])
+
+
 def ratio(value, base):
     return value / base if base > 0 else math.inf
 
@@ -100,8 +108,7 @@ def table2(indexes, labels=None, baseline=None):
     (default: the names); baseline: the ratios' denominator (default W-infinity when flown,
     else the last column)."""
     controllers = tuple(indexes)
-    if baseline is None:
-        baseline = DEFAULT_BASELINE if DEFAULT_BASELINE in controllers else controllers[-1]
+    baseline = baseline_of(controllers, baseline)
     if baseline not in controllers:
         raise ValueError(f"the baseline {baseline!r} is not among the controllers {', '.join(controllers)}")
     values = {index.label: {c: float(index.of(indexes[c])) for c in controllers} for index in INDEXES}
