@@ -13,6 +13,8 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 CHECKOUT = PACKAGE_DIR.parent
 CODEC_SOURCE = PACKAGE_DIR / "link_codec.c"
 CODEC_HEADER = PACKAGE_DIR / "link_codec.h"
+NATIVE_LOOP_SOURCE = PACKAGE_DIR / "loop" / "native_loop.c"
+NATIVE_LOOP_HEADER = PACKAGE_DIR / "loop" / "native_loop.h"
 
 
 def is_checkout():

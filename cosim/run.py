@@ -62,13 +62,14 @@ def initialized_instances(scenario, controller, fmus):
 
 
 def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
-                 target="host", board_timeout=None):
+                 target="host", board_timeout=None, master="auto"):
     """fmus: {'plant': path, <law>: path for each law}. Returns (LoopResult, Mission).
     series_path: the time series is streamed to that CSV file as the run goes, and the
     result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory.
     target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',
     'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow; board_timeout: s to
-    wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT)."""
+    wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT). master: the loop's
+    master, 'auto', 'native' or 'fmpy' (cosim/loop/master.py run_loop)."""
     controller = external(controller) or controller
     if isinstance(controller, ExternalController) and target not in (None, "host"):
         raise ControllerInterfaceError(f"{controller.label}: flies on the host only (--target runs our laws' firmware)")
@@ -78,12 +79,13 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
         with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
             if target in (None, "host"):
                 result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
-                                  link=SerialLink(scenario.link), progress=progress, profile=profile, series=series)
+                                  link=SerialLink(scenario.link), progress=progress, profile=profile, series=series,
+                                  master=master)
             else:
                 from .pil.session import pil_target
                 with pil_target(target, controller, mission, scenario.link, timeout=board_timeout) as board:
                     result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
-                                      profile=profile, series=series, target=board)
+                                      profile=profile, series=series, target=board, master=master)
                     result.target = {"target": target, **board.summary()}
             result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
     except BaseException:

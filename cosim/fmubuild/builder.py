@@ -21,7 +21,8 @@ import fmpy
 
 from .. import __version__, time_grid
 from ..machine import cores
-from ..build_paths import CODEC_HEADER, CODEC_SOURCE, PACKAGE_DIR, build_home, c_sources_dir
+from ..build_paths import (CODEC_HEADER, CODEC_SOURCE, NATIVE_LOOP_HEADER, NATIVE_LOOP_SOURCE, PACKAGE_DIR,
+                           build_home, c_sources_dir)
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
@@ -284,20 +285,32 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
 
 
 def build_link_codec(out_dir=None):
-    """The master's frame codec (cosim/link_codec.c) as a shared library named by the hash of
-    its source, flags and compiler: an existing file of that name is the right one."""
+    """The master's frame codec (cosim/link_codec.c) as a shared library."""
+    return _host_library("link_codec", [CODEC_SOURCE], [CODEC_HEADER], out_dir)
+
+
+def build_native_loop(out_dir=None):
+    """The master's loop in C (cosim/loop/native_loop.c) with the codec it sends frames through."""
+    return _host_library("native_loop", [NATIVE_LOOP_SOURCE, CODEC_SOURCE], [NATIVE_LOOP_HEADER, CODEC_HEADER],
+                         out_dir)
+
+
+def _host_library(stem, sources, headers, out_dir=None):
+    """A shared library of the master's own C, named by the hash of its sources, flags and
+    compiler: an existing file of that name is the right one."""
     out_dir = Path(out_dir) if out_dir else build_home()
-    h = hashlib.sha256(CODEC_SOURCE.read_bytes() + CODEC_HEADER.read_bytes())
+    h = hashlib.sha256(b"".join(path.read_bytes() for path in [*sources, *headers]))
     h.update(" ".join(CODEC_CFLAGS + [_compiler_version(HOST.compiler)]).encode())
-    lib = out_dir / f"link_codec-{h.hexdigest()[:16]}.so"
+    lib = out_dir / f"{stem}-{h.hexdigest()[:16]}.so"
     if lib.exists():
         return lib
     out_dir.mkdir(parents=True, exist_ok=True)
+    include = [f"-I{folder}" for folder in dict.fromkeys(header.parent for header in headers)]
     with exclusive(lock_file_for(lib, out_dir)):
         if not lib.exists():
             tmp = _unique_sibling(lib)
             try:
-                _run(["gcc", *CODEC_CFLAGS, f"-I{CODEC_HEADER.parent}", str(CODEC_SOURCE), "-o", str(tmp)])
+                _run(["gcc", *CODEC_CFLAGS, *include, *map(str, sources), "-o", str(tmp), "-lm"])
                 os.replace(tmp, lib)
             finally:
                 tmp.unlink(missing_ok=True)

@@ -35,6 +35,8 @@ from .observers import IndexesObserver, Progress, SeriesObserver
 from .record import OFF_RECEIVED, REC_APPLIED, REC_MEASURED, REC_RECEIVED, REC_REFS
 from .targets import FmuTarget
 
+MASTERS = ("auto", "native", "fmpy")
+
 MAX_TILT = 1.2          # rad: roll or pitch beyond this is a lost aircraft
 CHECK_EVERY = 10        # samples between divergence checks (40 ms at Ts = 4 ms)
 MAX_POSITION_ERROR = 50.0  # m
@@ -56,6 +58,8 @@ class LoopResult:
     keep_every: int = 1
     failure: str = ""              # the board or its connection failed (TargetFailure): no control result
     target: dict = field(default_factory=dict)    # a board's figures (cosim/pil/target.py)
+    master: str = ""               # the master that flew it: native or fmpy (cosim/loop/native.py)
+    master_reason: str = ""        # why not the native one ('' when it was)
 
 
 class _Plant:
@@ -111,8 +115,19 @@ class _Events:
         return stop
 
 
+@dataclass
+class _Cursor:
+    """Where the flight is, for the block that flies next and for the outcome of a stop."""
+    sample: int = 0       # the sample being flown (the next one, between blocks)
+    completed: int = 0    # samples whose exchange is done
+    tick: int = 0
+    max_delay: int = 0    # free-running: the longest command delay applied, in ticks
+    check_failed: object = None   # raise Diverged for the current sample's row (the native loop's stops)
+    link_lost: object = None
+
+
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
-             series=None, target=None):
+             series=None, target=None, master="auto"):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
@@ -120,16 +135,18 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     result.data; otherwise series.write(block) receives it as it is made and result.data keeps
     every result.keep_every-th sample. target: where the controller runs (cosim/loop/targets.py;
     default the controller FMU over `link`); a board's target brings its own link and uses
-    `controller` as its float64 shadow."""
+    `controller` as its float64 shadow. master: 'native' (the loop in C, cosim/loop/native.py),
+    'fmpy' (the loop here, the reference) or 'auto' (native wherever it flies the run)."""
     target = target or FmuTarget(link, profile)
     link = target.link
+    master, why = choose_master(master, controller, target, profile)
     n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
     period = n_ts * h                              # Ts on the tick grid
     free_running = link.settings.mode == "free-running"
-    compute, byte_time = link.settings.compute_time, link.settings.byte_time()
-    result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=link.nominal_delay() if free_running else 0.0)
+    result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=link.nominal_delay() if free_running else 0.0,
+                        master=master, master_reason=why)
     p = _Plant(plant, h)
     # Until a first good frame each receiver holds its own input's value at initialization.
     link.begin(Ts, controller.port("q", "qd").get(), p.gamma.get())
@@ -138,72 +155,138 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     record.fill_references(rec, first, n_samples, period, mission)
     series_out = SeriesObserver(series, n_samples)
     observers, result.keep_every = (IndexesObserver(), series_out), series_out.keep_every
-    events, faulty = _Events(p, mission, stop_time, n_stop, h, free_running), link.uplink.faulty
-    base, stride, position_ref = rec.ctypes.data, rec.strides[0], rec[:, REC_REFS][:, 1:4]
-    step_ctrl, cc = controller._raw_do_step, ctypes.c_void_p(controller.component)
-    plant_step, pc = p.raw_step, p.component
-    Ts_c, clock = ctypes.c_double(Ts), (time.perf_counter if profile else (lambda: 0.0))
+    events = _Events(p, mission, stop_time, n_stop, h, free_running)
     bar = progress or Progress(n_stop, "", enabled=False)
-    wall0, fmu_time, sample, tick, completed, i = time.perf_counter(), 0.0, 0, 0, 0, 0
+    cursor = _Cursor()
+
+    def check_failed():   # the native loop stopped where _check raises
+        i = cursor.sample - first
+        _check(rec[i, 0:6].tolist(), rec[i, REC_REFS][1:4].tolist(), cursor.tick * h)
+        raise RuntimeError(f"the native loop and _check disagree on sample {cursor.sample}")
+
+    def link_lost():
+        raise Diverged(f"t = {cursor.tick * h:.3f} s: {link.lost(Ts)}")
+
+    cursor.check_failed, cursor.link_lost = check_failed, link_lost
+    wall0, samples = time.perf_counter(), None
     try:
         target.begin(controller, period, n_samples)
-        exchange = target.exchange
-        for sample in range(n_samples):
-            i = sample - first
-            if i == len(rec):   # the record is full: hand it on and start again at its first row
+        if master == "native":
+            from .native import NativeSamples
+            samples = NativeSamples(p, controller, link, events, Ts, h, n_ts, n_stop, n_samples,
+                                    (MAX_TILT, MAX_POSITION_ERROR, CHECK_EVERY))
+        else:
+            samples = _PythonSamples(p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile)
+        while cursor.sample < n_samples:
+            if cursor.sample - first == len(rec):   # the record is full: hand it on, start again at its first row
                 _hand_on(observers, rec, len(rec), first, period, mission, free_running)
-                first, i = sample, 0
+                first = cursor.sample
                 record.fill_references(rec, first, n_samples, period, mission)
-            tick = p.tick = sample * n_ts
-            if tick == events.next_bp:
-                events.disturbance_at(tick)
-            row, c0 = base + i * stride, clock()          # -- the exchange at the sampling instant --
-            p.get_into(row)
-            fmu_time += clock() - c0
-            if sample % CHECK_EVERY == 0:
-                _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), tick * h)
-            bytes_up, bytes_down, board_compute = exchange(sample, rec[i], row)
-            if free_running:  # the frames actually sent, escapes included, in whole ticks
-                delay = (bytes_up + bytes_down) * byte_time + (compute if board_compute is None else board_compute)
-                arrival = tick + math.ceil(round(delay / h, 9))
-                result.delay = max(result.delay, (arrival - tick) * h)
-                events.in_flight.append((arrival, rec[i, REC_RECEIVED].copy()))
-                events.arrivals_at(tick)
-                rec[i, REC_APPLIED] = events.applied
-            completed = sample + 1
-            if faulty:
-                lost = link.lost(Ts)
-                if lost:
-                    raise Diverged(f"t = {tick * h:.3f} s: {lost}")
-            end = min(tick + n_ts, n_stop)
-            if end == tick:
+            finished = samples.fly(rec, first, min(first + len(rec), n_samples), cursor)
+            bar.update(cursor.tick)
+            if finished:
                 break
-            c0 = clock()   # -- the controller holds its command; the plant runs to the next sample --
-            if not free_running:   # lock-step: the command applies from its sampling instant
-                p.gamma.set_from(row + OFF_RECEIVED)
-            t_c = ctypes.c_double(tick * h)
-            status = step_ctrl(cc, t_c, Ts_c, 1)
-            if status > 1:
-                controller._raise("fmi2DoStep", status)
-            if end - tick == n_ts and events.next_bp >= end and not events.in_flight:   # the common case
-                status = plant_step(pc, t_c, Ts_c, 1)
-                if status > 1:
-                    plant._raise("fmi2DoStep", status)
-                tick = p.tick = end
-            else:   # an event inside the period, or the last, shorter one
-                tick = _advance(p, events, tick, end, n_ts, t_c, Ts_c)
-            fmu_time += clock() - c0
-            if sample % PROGRESS_EVERY == 0:
-                bar.update(tick)
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
     except FmuError as e:   # an FMU refused what the flight made of its inputs or state
-        result.diverged, result.divergence = True, f"t = {p.tick * h:.3f} s: {_refusal(rec[i], e)}"
+        result.diverged, result.divergence = True, f"t = {p.tick * h:.3f} s: {_refusal(rec[cursor.sample - first], e)}"
     except TargetFailure as e:   # the board, not the law: no control result
         result.failure = str(e)
-    _hand_on(observers, rec, completed - first, first, period, mission, free_running)
-    return _finish(result, observers, link, bar, n_stop, tick, completed, period, wall0,
-                   fmu_time + getattr(target, "fmu_time", 0.0))
+    result.delay = cursor.max_delay * h
+    _hand_on(observers, rec, cursor.completed - first, first, period, mission, free_running)
+    fmu_time = (samples.fmu_time if samples is not None else 0.0) + getattr(target, "fmu_time", 0.0)
+    return _finish(result, observers, link, bar, n_stop, cursor.tick, cursor.completed, period, wall0, fmu_time)
+
+
+class MasterUnavailable(ValueError):
+    """--master native asked for a run that only the fmpy master flies (exit 2)."""
+
+
+def choose_master(master, controller, target, profile):
+    """(the master that flies the run, why it is not the native one: '' when it is)."""
+    if master not in MASTERS:
+        raise MasterUnavailable(f"master {master!r}: expected one of {', '.join(MASTERS)}")
+    if master == "fmpy":
+        return "fmpy", "asked for"
+    from .native import library, not_covered
+    why = not_covered(controller, target, profile)
+    if not why:
+        try:
+            library()
+        except Exception as e:   # noqa: BLE001 - no compiler, or a broken one: the fmpy master flies
+            why = f"the native loop could not be built ({' '.join(str(e).split())[:200]})"
+    if why and master == "native":
+        raise MasterUnavailable(f"--master native: not for this run: {why} (--master fmpy or auto flies it)")
+    return ("fmpy", why) if why else ("native", "")
+
+
+class _PythonSamples:
+    """The sample loop on fmpy's loaded FMUs, from Python: the reference the native loop
+    equals bit for bit. The hot path uses pre-allocated ports and raw fmi2 calls."""
+
+    def __init__(self, p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile):
+        self.p, self.controller, self.target, self.link, self.events = p, controller, target, link, events
+        self.Ts, self.h, self.n_ts, self.n_stop, self.bar = Ts, h, n_ts, n_stop, bar
+        self.clock = time.perf_counter if profile else (lambda: 0.0)
+        self.fmu_time = 0.0
+
+    def fly(self, rec, first, stop, cursor):
+        """Samples cursor.sample .. stop - 1 into rec (sample first in its first row); True when
+        the stop time is reached."""
+        p, controller, events, link, h, n_ts, n_stop = (self.p, self.controller, self.events, self.link, self.h,
+                                                        self.n_ts, self.n_stop)
+        free_running, faulty, exchange = events.applied is not None, link.uplink.faulty, self.target.exchange
+        compute, byte_time = link.settings.compute_time, link.settings.byte_time()
+        base, stride, position_ref = rec.ctypes.data, rec.strides[0], rec[:, REC_REFS][:, 1:4]
+        step_ctrl, cc = controller._raw_do_step, ctypes.c_void_p(controller.component)
+        plant_step, pc = p.raw_step, p.component
+        Ts_c, clock, fmu_time = ctypes.c_double(self.Ts), self.clock, 0.0
+        try:
+            for sample in range(cursor.sample, stop):
+                cursor.sample, i = sample, sample - first
+                tick = p.tick = cursor.tick = sample * n_ts
+                if tick == events.next_bp:
+                    events.disturbance_at(tick)
+                row, c0 = base + i * stride, clock()          # -- the exchange at the sampling instant --
+                p.get_into(row)
+                fmu_time += clock() - c0
+                if sample % CHECK_EVERY == 0:
+                    _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), tick * h)
+                bytes_up, bytes_down, board_compute = exchange(sample, rec[i], row)
+                if free_running:  # the frames actually sent, escapes included, in whole ticks
+                    delay = (bytes_up + bytes_down) * byte_time + (compute if board_compute is None else board_compute)
+                    arrival = tick + math.ceil(round(delay / h, 9))
+                    cursor.max_delay = max(cursor.max_delay, arrival - tick)
+                    events.in_flight.append((arrival, rec[i, REC_RECEIVED].copy()))
+                    events.arrivals_at(tick)
+                    rec[i, REC_APPLIED] = events.applied
+                cursor.completed = sample + 1
+                if faulty and link.lost(self.Ts):
+                    cursor.link_lost()
+                end = min(tick + n_ts, n_stop)
+                if end == tick:
+                    return True
+                c0 = clock()   # -- the controller holds its command; the plant runs to the next sample --
+                if not free_running:   # lock-step: the command applies from its sampling instant
+                    p.gamma.set_from(row + OFF_RECEIVED)
+                t_c = ctypes.c_double(tick * h)
+                status = step_ctrl(cc, t_c, Ts_c, 1)
+                if status > 1:
+                    controller._raise("fmi2DoStep", status)
+                if end - tick == n_ts and events.next_bp >= end and not events.in_flight:   # the common case
+                    status = plant_step(pc, t_c, Ts_c, 1)
+                    if status > 1:
+                        p.plant._raise("fmi2DoStep", status)
+                    p.tick = cursor.tick = end
+                else:   # an event inside the period, or the last, shorter one
+                    p.tick = cursor.tick = _advance(p, events, tick, end, n_ts, t_c, Ts_c)
+                fmu_time += clock() - c0
+                if sample % PROGRESS_EVERY == 0:
+                    self.bar.update(cursor.tick)
+            cursor.sample = stop
+            return False
+        finally:
+            self.fmu_time += fmu_time
 
 
 def _advance(p, events, tick, end, n_ts, t_c, Ts_c):

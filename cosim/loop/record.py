@@ -26,7 +26,8 @@ RECORD, REC_WIDTH = _layout(("state", 2 * N_Q), ("p_ee", 3), ("measured", 2 * N_
 REC_STATE, REC_EE, REC_MEASURED, REC_REFS = (RECORD[k] for k in ("state", "p_ee", "measured", "refs"))
 REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED = (RECORD[k] for k in ("sent", "error", "received", "applied"))
 # byte offsets in a row of doubles, where each port reads or writes
-OFF_MEASURED, OFF_CTRL_OUT, OFF_RECEIVED = (8 * RECORD[k].start for k in ("measured", "sent", "received"))
+OFF_MEASURED, OFF_CTRL_OUT, OFF_RECEIVED, OFF_APPLIED = (8 * RECORD[k].start for k in
+                                                         ("measured", "sent", "received", "applied"))
 OFF_CTRL_IN = OFF_MEASURED
 
 

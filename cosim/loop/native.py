@@ -1,0 +1,201 @@
+"""The native master: run_loop's sample loop in C (cosim/loop/native_loop.c), one call per block
+of the record, calling the FMUs' fmi2 functions through the loaded binaries' own pointers. The
+FMUs are still loaded, instantiated and initialized through fmpy; the C loop releases the GIL
+(ctypes does, for a CDLL's call) while it flies.
+
+It flies what the fmpy master flies, bit for bit (tests/test_native_loop.py), except what it
+leaves to that master (`not_covered` names why): a board (--target), whose exchange is a
+conversation with the board in Python; a profiled run, which times each FMU call from Python;
+and a user's controller FMU that lacks some of the loop's optional variables, which the master
+supplies in Python. A faulty link flies natively, its frames through the link model in Python
+(called back from C), so that its random faults stay the reference's own."""
+import ctypes
+import math
+
+import numpy as np
+
+from .external_instance import LoopPort
+from .fmu_instance import Port, raw_function
+from .record import OFF_APPLIED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, REC_REFS, REC_WIDTH
+from .targets import FmuTarget
+
+_CALLS = ("fmi2DoStep", "fmi2SetReal", "fmi2GetReal")
+(BLOCK_DONE, FINISHED, CHECK_FAILED, FMU_ERROR, LINK_LOST, CALLBACK_ERROR, TOO_MANY_IN_FLIGHT,
+ LINK_ERROR) = range(8)
+MAX_IN_FLIGHT, N_GAMMA = 64, 7      # native_loop.h's NATIVE_MAX_IN_FLIGHT, NATIVE_N_GAMMA
+
+_vp, _i64, _dbl = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
+SEND = ctypes.CFUNCTYPE(_i64, _i64, _vp, _vp)
+LOST = ctypes.CFUNCTYPE(_i64)
+
+
+class _Fmu(ctypes.Structure):
+    _fields_ = [("component", _vp), ("do_step", _vp), ("set_real", _vp), ("get_real", _vp)]
+
+
+class _Flight(ctypes.Structure):
+    """struct native_flight (cosim/loop/native_loop.h), field for field."""
+    _fields_ = ([("plant", _Fmu), ("controller", _Fmu)]
+                + [(name, _vp) for name in ("plant_out_vr", "plant_gamma_vr", "plant_delta_vr", "ctrl_in_vr",
+                                            "ctrl_out_vr")]
+                + [(name, _i64) for name in ("n_plant_out", "n_delta", "n_ctrl_in", "n_ctrl_out", "n_up", "n_down",
+                                             "row_width", "off_measured", "off_refs", "off_ctrl_in", "off_ctrl_out",
+                                             "off_received", "off_applied")]
+                + [(name, _dbl) for name in ("h", "Ts", "max_tilt", "max_position_error")]
+                + [(name, _i64) for name in ("n_ts", "n_stop", "n_samples", "check_every", "free_running", "faulty",
+                                             "n_breakpoints")]
+                + [("breakpoint_ticks", _vp), ("breakpoint_values", _vp), ("n_delay", _i64), ("delay_ticks", _vp),
+                   ("up_counters", _vp), ("down_counters", _vp), ("up_frame", _vp), ("down_frame", _vp),
+                   ("send", SEND), ("lost", LOST)]
+                + [(name, _i64) for name in ("sample", "tick", "plant_tick", "completed", "bp", "next_bp", "max_delay",
+                                             "up_first_good", "down_first_good", "in_flight_head", "in_flight_count")]
+                + [("in_flight_arrival", _i64 * MAX_IN_FLIGHT), ("in_flight_gamma", (_dbl * N_GAMMA) * MAX_IN_FLIGHT),
+                   ("applied", _dbl * N_GAMMA), ("error_fmu", _i64), ("error_call", _i64), ("error_status", _i64)])
+
+
+_LIB = None
+
+
+def library():
+    """The native loop's shared library, built on first use and checked against _Flight."""
+    global _LIB
+    if _LIB is None:
+        from ..fmubuild.builder import build_native_loop
+        lib = ctypes.CDLL(str(build_native_loop()))
+        lib.native_fly.argtypes = [ctypes.POINTER(_Flight), _vp, _i64, _i64]
+        lib.native_fly.restype = ctypes.c_int
+        _check_layout(lib)
+        _LIB = lib
+    return _LIB
+
+
+def _check_layout(lib):
+    """The C struct's offsets and size equal the mirror's: a field added on one side only fails here."""
+    n = len(_Flight._fields_) + 1
+    offsets = (ctypes.c_size_t * n)()
+    lib.native_flight_offsets.restype = ctypes.c_size_t
+    count = lib.native_flight_offsets(offsets, ctypes.c_size_t(n))
+    ours = [getattr(_Flight, name).offset for name, _ in _Flight._fields_] + [ctypes.sizeof(_Flight)]
+    if count != n or list(offsets) != ours:
+        raise RuntimeError(f"cosim/loop/native.py's _Flight does not match native_loop.h: offsets {list(offsets)[:count]}"
+                           f" in C, {ours} in Python")
+
+
+def not_covered(controller, target, profile):
+    """Why the native loop does not fly this run ('' when it does)."""
+    if type(target) is not FmuTarget:
+        return "a board's exchange (--target) is a conversation with the board in Python"
+    if profile:
+        return "a profiled run times each FMU call from Python"
+    missing = set()
+    for names in (("q", "qd", "q_r", "qd_r", "qdd_r"), ("Gamma", "e")):
+        port = controller.port(*names)
+        if isinstance(port, LoopPort):
+            missing.update(port.names[k].split("[")[0] for k in port._missing)
+    if missing:
+        return f"the controller FMU lacks {', '.join(sorted(missing))}, which the master supplies in Python"
+    return ""
+
+
+def _value_references(port):
+    """The FMU's value references of a port (a LoopPort with nothing missing is one Port)."""
+    return port._fmu.vr if isinstance(port, LoopPort) else port.vr
+
+
+class NativeSamples:
+    """Flies blocks of samples in C. Made after the link's begin, with the master's pieces:
+    p (master._Plant), the controller instance, the link, events (master._Events)."""
+
+    def __init__(self, p, controller, link, events, Ts, h, n_ts, n_stop, n_samples, checks):
+        self.lib, self.p, self.controller, self.link, self.h, self.Ts = library(), p, controller, link, h, Ts
+        self.callback_error, self.fmu_time = None, 0.0   # fmu_time: a native run is not profiled
+        f = self.flight = _Flight()
+        f.plant, f.controller = self._fmu(p.plant), self._fmu(controller)
+        plant_out = p.plant.port("q", "qd", "p_ee")
+        ctrl_in, ctrl_out = controller.port("q", "qd", "q_r", "qd_r", "qdd_r"), controller.port("Gamma", "e")
+        self._keep = [_value_references(port) for port in (plant_out, p.gamma, p.delta, ctrl_in, ctrl_out)]
+        (f.plant_out_vr, f.plant_gamma_vr, f.plant_delta_vr, f.ctrl_in_vr,
+         f.ctrl_out_vr) = (ctypes.addressof(vr) for vr in self._keep)
+        f.n_plant_out, f.n_delta, f.n_ctrl_in, f.n_ctrl_out = (len(vr) for vr in
+                                                                (self._keep[0], self._keep[2], self._keep[3], self._keep[4]))
+        f.n_up, f.n_down = link.uplink.n_values, link.downlink.n_values
+        f.row_width, f.off_refs = REC_WIDTH, REC_REFS.start
+        f.off_measured, f.off_ctrl_in, f.off_ctrl_out, f.off_received, f.off_applied = (
+            offset // 8 for offset in (OFF_MEASURED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_RECEIVED, OFF_APPLIED))
+        f.h, f.Ts, (f.max_tilt, f.max_position_error, f.check_every) = h, Ts, checks
+        f.n_ts, f.n_stop, f.n_samples = n_ts, n_stop, n_samples
+        f.free_running, f.faulty = events.applied is not None, link.uplink.faulty
+        self._breakpoints(events)
+        self._delays(link, h)
+        for channel, side in ((link.uplink, "up"), (link.downlink, "down")):
+            setattr(f, f"{side}_counters", ctypes.addressof(channel._counters))
+            setattr(f, f"{side}_frame", ctypes.addressof(channel._frame))
+            setattr(f, f"{side}_first_good", channel.first_good if channel.has_good else -1)
+        self._send, self._lost = SEND(self._send_frame), LOST(self._is_lost)
+        f.send, f.lost = self._send, self._lost
+        f.bp, f.next_bp = events.bp, events.next_bp
+        if events.applied is not None:
+            f.applied[:] = events.applied.tolist()
+
+    @staticmethod
+    def _fmu(instance):
+        dll = instance.slave.dll
+        return _Fmu(instance.component, *(ctypes.cast(raw_function(dll, name), _vp) for name in _CALLS))
+
+    def _breakpoints(self, events):
+        """The disturbance from each of the mission's breakpoints on, as _Events sets it."""
+        f, mission = self.flight, events.mission
+        self._bp_ticks = np.array(events.breakpoints, dtype=np.int64)
+        self._bp_values = np.array([mission.disturbance(t * self.h) for t in events.breakpoints], dtype=float)
+        f.n_breakpoints = len(self._bp_ticks)
+        f.breakpoint_ticks, f.breakpoint_values = self._bp_ticks.ctypes.data, self._bp_values.ctypes.data
+
+    def _delays(self, link, h):
+        """Free-running: a command's delay in ticks by the bytes of its two frames, as the fmpy
+        master computes it for each (the same expression, so the same rounding)."""
+        settings, most = link.settings, sum(2 + 2 * (3 + 4 * ch.n_values) for ch in (link.uplink, link.downlink))
+        byte_time, compute = settings.byte_time(), settings.compute_time
+        self._delay_ticks = np.array([math.ceil(round((n * byte_time + compute) / h, 9)) for n in range(most + 1)],
+                                     dtype=np.int64)
+        self.flight.n_delay, self.flight.delay_ticks = len(self._delay_ticks), self._delay_ticks.ctypes.data
+
+    def _send_frame(self, direction, source, destination):
+        try:
+            return (self.link.uplink if direction == 0 else self.link.downlink).send_at(source, destination)
+        except BaseException as e:   # noqa: BLE001 - handed back to the master once C has returned
+            self.callback_error = e
+            return -1
+
+    def _is_lost(self):
+        try:
+            return 1 if self.link.lost(self.Ts) else 0
+        except BaseException as e:   # noqa: BLE001
+            self.callback_error = e
+            return -1
+
+    def fly(self, rec, first, stop, cursor):
+        """Samples cursor.sample .. stop - 1 into rec (sample first in its first row); True when
+        the stop time is reached. Raises what the fmpy master raises at the same place."""
+        f = self.flight
+        f.sample = cursor.sample
+        status = self.lib.native_fly(ctypes.byref(f), _vp(rec.ctypes.data), first, stop)
+        cursor.sample, cursor.completed, cursor.tick, self.p.tick = f.sample, f.completed, f.tick, f.plant_tick
+        cursor.max_delay = f.max_delay
+        for channel, first_good in ((self.link.uplink, f.up_first_good), (self.link.downlink, f.down_first_good)):
+            if first_good >= 0 and not channel.has_good:
+                channel.has_good, channel.first_good = True, first_good
+        if status == BLOCK_DONE:
+            return False
+        if status == FINISHED:
+            return True
+        if status == CHECK_FAILED:
+            return cursor.check_failed()
+        if status == FMU_ERROR:
+            (self.p.plant if f.error_fmu == 0 else self.controller)._raise(_CALLS[f.error_call], f.error_status)
+        if status == LINK_LOST:
+            return cursor.link_lost()
+        if status == CALLBACK_ERROR:
+            raise self.callback_error
+        raise RuntimeError(f"the native loop stopped at sample {f.sample}: "
+                           + ("more commands in flight than it holds" if status == TOO_MANY_IN_FLIGHT
+                              else f"a fault-free frame could not be made (status {status})"))
