@@ -85,17 +85,26 @@ def fmu_plant_us(path, h, calls):
         return (time.perf_counter() - t0) / (calls * round(h / 1e-3)) * 1e6
 
 
-def main():
-    fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
-    print(f"{'function':<20}{'operations':>12}{'C loop (us)':>14}{'goal (us)':>11}")
+def generated_costs(fmus):
+    """(function name, CasADi operations, microseconds per call in a C loop) of the plant's RK4
+    step and each law's sample, from the generated C as each FMU ships it."""
+    costs = []
     for name in ("plant", *(law.name for law in LAWS)):
-        with tempfile.TemporaryDirectory() as tmp:   # the generated C, as the FMU ships it
+        with tempfile.TemporaryDirectory() as tmp:
             with zipfile.ZipFile(fmus[name]) as z:
                 z.extractall(tmp, [n for n in z.namelist() if n.startswith("sources/")])
             for f in load_definition(name).functions():
                 if f.name() in GOALS_US:
-                    us = c_loop_us(f, Path(tmp) / "sources", inputs_for(f.name()))
-                    print(f"{f.name():<20}{f.n_instructions():>12}{us:>14.3f}{GOALS_US[f.name()]:>11.1f}")
+                    costs.append((f.name(), f.n_instructions(), c_loop_us(f, Path(tmp) / "sources",
+                                                                          inputs_for(f.name()))))
+    return costs
+
+
+def main():
+    fmus = {r.name: r.path for r in build_all(log=lambda *_: None)}
+    print(f"{'function':<20}{'operations':>12}{'C loop (us)':>14}{'goal (us)':>11}")
+    for name, operations, us in generated_costs(fmus):
+        print(f"{name:<20}{operations:>12}{us:>14.3f}{GOALS_US[name]:>11.1f}")
     print(f"plant FMU, 1-ms doStep calls through ctypes: {fmu_plant_us(fmus['plant'], 1e-3, 20000):.3f} us per RK4 step")
     print(f"plant FMU, 1-s doStep calls (1000 RK4 steps): {fmu_plant_us(fmus['plant'], 1.0, 20):.3f} us per RK4 step")
 

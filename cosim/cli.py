@@ -57,7 +57,7 @@ def _flight_code(status, lost=False, problems=()):
 def _flight_args(args):
     """The arguments run and compare share, as the library names them."""
     return dict(stop_time=args.stop_time, link=args.link, target=args.target, figures=not args.no_figures,
-                progress=not args.quiet)
+                progress=not args.quiet, master=args.master)
 
 
 def cmd_run(args):
@@ -91,7 +91,7 @@ def cmd_regress(args):
         outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
                           every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,
                           rationale=args.rationale, out=args.out, stop_time=args.stop_time, link=args.link,
-                          figures=not args.no_figures, progress=not args.quiet)
+                          master=args.master, figures=not args.no_figures, progress=not args.quiet)
     except OSError as e:
         print(f"error: {_write_problem(args.reference if args.update else 'regress', e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -261,6 +261,13 @@ def parser():
                         help="where the control law runs: host (the controller FMU, default), qemu (the float32 "
                              "firmware on an emulated STM32F405, started here) or serial:PORT (a board running "
                              "that firmware, e.g. serial:/dev/ttyUSB0); docs/pil.md")
+        master_arg(sp)
+
+    def master_arg(sp):
+        sp.add_argument("--master", choices=["auto", "native", "fmpy"], default="auto",
+                        help="the loop's master: native (the loop in C), fmpy (the loop in Python, the reference: "
+                             "both write the same records, bit for bit) or auto (default: native wherever it flies "
+                             "the run; run.json says which flew and why); docs/link.md#the-two-masters")
 
     r = sub.add_parser("run", help="fly one scenario with one controller",
                        description="Fly a scenario with one controller; writes timeseries.csv, run.json, figures/.")
@@ -337,6 +344,7 @@ def parser():
     rg.add_argument("--stop-time", type=_seconds, help="stop earlier than the scenario does (s, on the 1 ms grid); "
                                                        "without --update it must not stop before the reference")
     rg.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
+    master_arg(rg)
     rg.add_argument("--no-figures", action="store_true", help="draw no tube figures")
     rg.add_argument("--quiet", action="store_true", help="no progress bar")
     rg.set_defaults(func=cmd_regress)

@@ -5,6 +5,8 @@ paths planned by the RRT (or straight) and timed by a spline, minimum-jerk moves
 The pieces are then sampled into one piecewise quintic in time (value, rate and acceleration
 matched at knots every KNOT_STEP s): that polynomial is the reference, evaluated by the master
 here and, from the same coefficients, by the mission FMU, so both agree to round-off."""
+from collections import OrderedDict
+import copy
 import math
 
 import numpy as np
@@ -17,6 +19,7 @@ from .trajectory import Constant, MinJerk, SplinePath, Timeline
 
 KNOT_STEP = 0.1   # s between knots of the reference polynomial
 WINDOW = 1000     # intervals of it built at a time for sampling (100 s): memory flat in the stop time
+WINDOWS_KEPT = 8  # the windows last used, kept (336 kB each): a mission flown again is not rebuilt
 
 
 class Mission:
@@ -33,10 +36,18 @@ class Mission:
                                 f"(grown by planner.clearance = {p.clearance})")
         for i, seg in enumerate(scenario.segments):
             self._add(i, seg)
-        self.breakpoints = sorted({t for d in scenario.disturbances for t in (d.start, d.end) if np.isfinite(t)})
+        self.breakpoints = _breakpoints(scenario)
         self._stretches = self._stretch_knots(scenario)
         self.breaks = np.append(np.concatenate([k[:-1] for k in self._stretches]), scenario.stop_time)
-        self._polynomial, self._window = None, (-1, None)
+        self._polynomial, self._windows = None, OrderedDict()
+
+    def disturbed_by(self, scenario):
+        """This mission's reference with the disturbances of `scenario`, which has the same
+        start, planner, segments and stop time: nothing is planned or built again."""
+        other = copy.copy(self)      # the reference's pieces, knots and windows are shared
+        other.scenario = scenario
+        other.breakpoints = _breakpoints(scenario)
+        return other
 
     def _add(self, i, seg):
         if seg.kind == "hold":
@@ -148,9 +159,12 @@ class Mission:
         return tuple(out)
 
     def _window_polynomial(self, w):
-        if self._window[0] != w:
-            self._window = (w, self._build(w * WINDOW, min((w + 1) * WINDOW, len(self.breaks) - 1)))
-        return self._window[1]
+        if w not in self._windows:
+            self._windows[w] = self._build(w * WINDOW, min((w + 1) * WINDOW, len(self.breaks) - 1))
+            while len(self._windows) > WINDOWS_KEPT:
+                self._windows.popitem(last=False)
+        self._windows.move_to_end(w)
+        return self._windows[w]
 
     def write_table(self, path):
         path.write_text(format_table(self.polynomial, self.scenario.disturbances))
@@ -169,6 +183,11 @@ class Mission:
             if d.start <= t < d.end:
                 delta += d.delta
         return delta
+
+
+def _breakpoints(scenario):
+    """Where the disturbance changes: each one's start and end."""
+    return sorted({t for d in scenario.disturbances for t in (d.start, d.end) if np.isfinite(t)})
 
 
 def format_table(polynomial, disturbances):

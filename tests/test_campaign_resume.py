@@ -3,6 +3,7 @@ refuses (another base scenario), what it keeps (the series, with or without --ke
 the exit code of failed and diverged runs (cosim/cli.py's table, docs/campaigns.md)."""
 import json
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -139,11 +140,9 @@ def test_a_campaign_whose_runs_diverge_exits_0_with_the_divergences_as_rows(tmp_
     assert summary["controllers"]["hinf"]["divergence_rate"] == 0.5
 
 
-def test_a_run_whose_series_is_not_kept_holds_a_bounded_part_of_it(fmus, monkeypatch):
-    """Without --keep-series a worker's run keeps at most MAX_KEPT_ROWS rows (made 40 here, of
-    the 251 a 1-s run has), and its indexes are those of the whole series (to 1e-12: the same
-    running sums)."""
-    from cosim.loop import observers
+def test_a_run_whose_series_is_not_kept_holds_none_of_it(fmus, monkeypatch):
+    """Without --keep-series a worker's run keeps no rows (of the 251 a 1-s run has), and its
+    indexes are those of the whole series, exactly (the same running sums)."""
     from cosim.campaign import worker
     from cosim.campaign.engine import fmu_payloads
     real, held = worker.run_loop, []
@@ -153,14 +152,39 @@ def test_a_run_whose_series_is_not_kept_holds_a_bounded_part_of_it(fmus, monkeyp
         held.append(len(result.data))
         return result
     monkeypatch.setattr(worker, "run_loop", recording)
-    monkeypatch.setattr(observers, "MAX_KEPT_ROWS", 40)
     s = scenario.load("paper")
     s.stop_time = 1.0
     for law in ("hinf", "winf"):
         payloads = fmu_payloads({n: fmus[n] for n in ("plant", law)}, remote=False)
         kept = worker.fly(s, law, payloads, keep_series=True)
         not_kept = worker.fly(s, law, payloads, keep_series=False)
-        assert held[-2:][0] == 251 and held[-1] <= 40
+        assert held[-2:] == [251, 0]
         assert not_kept["series"] is None and len(kept["series"]) == 251
-        assert not_kept["indexes"]["IADU"] == pytest.approx(kept["indexes"]["IADU"], rel=1e-12)
-        assert not_kept["indexes"]["ISE"] == pytest.approx(kept["indexes"]["ISE"], rel=1e-12)
+        assert not_kept["indexes"] == kept["indexes"]
+
+
+def test_runs_that_differ_in_their_disturbances_share_one_planned_reference(fmus):
+    """A worker plans a mission once for every run of the same start, segments and stop time;
+    a run with other disturbances flies exactly what a mission of its own would give."""
+    from cosim.campaign import worker
+    from cosim.campaign.engine import fmu_payloads
+    from cosim.mission import Mission
+    s = scenario.load("paper")
+    s.stop_time = 42.0                      # past the 40-s gust
+    other = scenario.load("paper")
+    other.stop_time = 42.0
+    other.disturbances[0].delta[5] += 3.0
+    first, second = worker.mission(s), worker.mission(other)
+    assert second is not first and second._windows is first._windows   # planned once
+    times = np.arange(0.0, 42.0, 0.004)
+    own = Mission(other)
+    for got, expected in zip(second.sample(times), own.sample(times)):
+        assert np.array_equal(got, expected)
+    assert second.breakpoints == own.breakpoints
+    assert np.array_equal(second.disturbance_table(times), own.disturbance_table(times))
+    assert not np.array_equal(second.disturbance_table(times), first.disturbance_table(times))
+    payloads = fmu_payloads({n: fmus[n] for n in ("plant", "winf")}, remote=False)
+    shared = worker.fly(other, "winf", payloads, keep_series=True)
+    from cosim.run import run_scenario
+    alone, _ = run_scenario(other, "winf", fmus, mission=own)
+    assert np.array_equal(shared["series"], alone.data) and shared["indexes"] == alone.indexes

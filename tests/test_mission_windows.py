@@ -29,7 +29,9 @@ def test_windows_give_the_whole_polynomial_s_numbers(monkeypatch, window, step):
     times = np.concatenate([np.arange(0, 119.9, 0.001), whole.breaks, [119.9, 200.0, -1.0]])
     for got, expected in zip(windowed.sample(times), whole.sample(times)):
         assert np.array_equal(got, expected)
-    assert windowed._polynomial is None and len(windowed._window[1].x) <= window + 1
+    assert windowed._polynomial is None
+    assert len(windowed._windows) <= mission_module.WINDOWS_KEPT
+    assert all(len(p.x) <= window + 1 for p in windowed._windows.values())
 
 
 def test_a_long_flight_plans_in_flat_memory():

@@ -5,7 +5,7 @@ import traceback
 
 from .flight import Flight, built_fmus, fly_into, write_failed_run
 from .errors import UsageError, bad_input_errors
-from .inputs import check_target, flight_scenario, prepare_target, stderr_log
+from .inputs import check_master, check_target, flight_scenario, prepare_target, stderr_log
 
 
 @dataclass
@@ -37,7 +37,7 @@ def controllers_and_baseline(controllers=None, baseline=None):
 
 
 def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
-            figures=True, progress=False, debug=False, log=stderr_log):
+            figures=True, progress=False, debug=False, master="auto", log=stderr_log):
     """Fly `scenario` with each of `controllers` (names or controller FMU paths, in Table 2's
     column order) into OUT/<scenario>-compare-<time>/: a folder per controller, table2.md/json
     (ratios to `baseline`) and the runs overlaid in figures/. No run's failure stops the others;
@@ -50,6 +50,7 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     controllers, baseline = controllers_and_baseline(controllers, baseline)
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
+    check_master(master, controllers, target)
     results.check_room(out, s, len(controllers))
     mission = Mission(s)
     prepare_target(target)
@@ -57,7 +58,7 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
         fmus = built_fmus(progress, log)
         c = Comparison(folder=folder, baseline=baseline)
         for name in controllers:   # each run is written as soon as it is flown
-            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log)
+            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master)
             c.problems += c.runs[name].problems
         c.statuses = {name: f.status for name, f in c.runs.items()}
         c.lost = [name for name, f in c.runs.items() if f.lost]
@@ -84,12 +85,12 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     return c
 
 
-def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log):
+def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master):
     """Fly and write one controller's run; no failure of this run stops the others."""
     from ..results import folders as results
     try:
         return fly_into(folder / name, s, name, fmus, mission, target=target, figures=figures, progress=progress,
-                        log=log)
+                        master=master, log=log)
     except bad_input_errors():
         raise
     except OSError as e:     # the streamed series or run.json could not be written

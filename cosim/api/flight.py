@@ -2,7 +2,7 @@
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .inputs import check_target, controller_of, flight_scenario, prepare_target, stderr_log
+from .inputs import check_master, check_target, controller_of, flight_scenario, prepare_target, stderr_log
 
 
 @dataclass
@@ -18,12 +18,13 @@ class Flight:
 
 
 def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, target="host", figures=True,
-        progress=False, board_timeout=None, log=stderr_log):
+        progress=False, board_timeout=None, master="auto", log=stderr_log):
     """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
     with `controller` (a registered law's name or a controller FMU's path; default the
     scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
     figures/. stop_time (s) stops earlier, link overrides the link mode, target is host, qemu or
-    serial:PORT, board_timeout the s to wait for each board reply. log(line) gets the run's
+    serial:PORT, board_timeout the s to wait for each board reply, master the loop's master (auto,
+    native or fmpy: cosim/loop/master.py run_loop). log(line) gets the run's
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
     from ..results import folders as results
@@ -32,6 +33,7 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     controller = controller_of(controller, s)
+    check_master(master, [controller], target)
     results.check_room(out, s, 1)
     mission = Mission(s)
     prepare_target(target)
@@ -39,7 +41,7 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
         fmus = built_fmus(progress, log)
         try:
             return fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
-                            progress=progress, board_timeout=board_timeout, log=log)
+                            progress=progress, board_timeout=board_timeout, master=master, log=log)
         except OSError as e:
             return Flight(problems=[results.write_problem(str(folder), e)], lost=True)
         except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
@@ -56,7 +58,7 @@ def built_fmus(progress=False, log=stderr_log):
 
 
 def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=True, progress=False,
-             board_timeout=None, log=stderr_log):
+             board_timeout=None, master="auto", log=stderr_log):
     """Fly one run into `folder` (atomically: the folder is whole or absent), its time series
     streamed to timeseries.csv while it flies. A Flight: figures that could not be made are a
     problem, the run is still kept. OSError (the series or run.json) and the run's own errors
@@ -70,7 +72,7 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
     with results.atomic_folder(folder) as tmp:
         result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
                                      series_path=tmp / "timeseries.csv", target=target or "host",
-                                     board_timeout=board_timeout)
+                                     board_timeout=board_timeout, master=master)
         for line in report(controller, result):
             log(line)
         # a failed run (its board lost) keeps its series but has no control result: no indexes

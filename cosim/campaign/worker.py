@@ -112,22 +112,16 @@ def unpacked(digest, payload):
 
 
 def mission(scenario):
-    key = repr((scenario.q0, scenario.planner, scenario.segments, scenario.disturbances))
+    """The scenario's mission; its reference planned once for every run of the same start,
+    planner, segments and stop time (the disturbances alone do not change it)."""
+    key = repr((scenario.q0, scenario.planner, scenario.segments, scenario.stop_time))
     if key not in _MISSIONS:
         _MISSIONS[key] = Mission(scenario)
         while len(_MISSIONS) > MISSIONS_KEPT:
             _MISSIONS.popitem(last=False)
     _MISSIONS.move_to_end(key)
-    return _MISSIONS[key]
-
-
-class _NotKept:
-    """The time series of a run whose series is not kept: run_loop computes the indexes as the
-    rows go by and holds at most loop.observers.MAX_KEPT_ROWS of them, so a worker's memory does not
-    grow with the stop time (a whole 1e5-s series would be 18 GB)."""
-
-    def write(self, block):
-        pass
+    planned = _MISSIONS[key]
+    return planned if planned.scenario.disturbances == scenario.disturbances else planned.disturbed_by(scenario)
 
 
 def fly(scenario, controller, fmus, keep_series=False):
@@ -137,8 +131,10 @@ def fly(scenario, controller, fmus, keep_series=False):
     plant = instance(*fmus["plant"], "plant")
     ctrl = instance(*fmus[controller], controller, external=isinstance(controller, ExternalController))
     initialize(plant, ctrl, scenario, controller)
+    # A run whose series is not kept holds no rows: run_loop computes the indexes as they go by,
+    # so a worker's memory does not grow with the stop time (a whole 1e5-s series is 18 GB).
     result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
-                      link=SerialLink(scenario.link), series=None if keep_series else _NotKept())
+                      link=SerialLink(scenario.link), keep_rows=keep_series)
     return {"indexes": result.indexes, "diverged": result.diverged, "divergence": result.divergence,
             "simulated_until": result.stop_time, "wall_time": result.wall_time,
             "worker": f"{socket.gethostname()}:{os.getpid()}",

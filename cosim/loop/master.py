@@ -127,13 +127,13 @@ class _Cursor:
 
 
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
-             series=None, target=None, master="auto"):
+             series=None, target=None, master="auto", keep_rows=True):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
     breakpoints (a cosim.mission.Mission). series: None keeps the whole time series in
     result.data; otherwise series.write(block) receives it as it is made and result.data keeps
-    every result.keep_every-th sample. target: where the controller runs (cosim/loop/targets.py;
+    every result.keep_every-th sample; keep_rows=False keeps none (result.data is empty). target: where the controller runs (cosim/loop/targets.py;
     default the controller FMU over `link`); a board's target brings its own link and uses
     `controller` as its float64 shadow. master: 'native' (the loop in C, cosim/loop/native.py),
     'fmpy' (the loop here, the reference) or 'auto' (native wherever it flies the run)."""
@@ -153,7 +153,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     n_samples = n_stop // n_ts + 1
     rec, first = record.new(n_samples), 0          # first: the sample in the record's first row
     record.fill_references(rec, first, n_samples, period, mission)
-    series_out = SeriesObserver(series, n_samples)
+    series_out = SeriesObserver(series, n_samples, keep_rows)
     observers, result.keep_every = (IndexesObserver(), series_out), series_out.keep_every
     events = _Events(p, mission, stop_time, n_stop, h, free_running)
     bar = progress or Progress(n_stop, "", enabled=False)

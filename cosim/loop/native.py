@@ -81,6 +81,19 @@ def _check_layout(lib):
                            f" in C, {ours} in Python")
 
 
+def known_not_covered(controller, target="host"):
+    """Why the native loop will not fly this controller on this target, as far as can be known
+    before any FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
+    from ..laws.external import ExternalController, INPUTS, OUTPUTS, REQUIRED
+    if target not in (None, "host"):
+        return "a board's exchange (--target) is a conversation with the board in Python"
+    if isinstance(controller, ExternalController):
+        missing = sorted(set(INPUTS + OUTPUTS) - set(REQUIRED) - set(controller.optional))
+        if missing:
+            return f"the controller FMU lacks {', '.join(missing)}, which the master supplies in Python"
+    return ""
+
+
 def not_covered(controller, target, profile):
     """Why the native loop does not fly this run ('' when it does)."""
     if type(target) is not FmuTarget:

@@ -29,18 +29,22 @@ class IndexesObserver:
 class SeriesObserver:
     """The time series: series=None keeps all of it in memory; otherwise series.write(block)
     receives it as it is made and every keep_every-th sample is kept (at most MAX_KEPT_ROWS
-    rows, the figures' copy), so memory does not grow with the stop time."""
+    rows, the figures' copy), so memory does not grow with the stop time. keep=False keeps
+    nothing (a run whose indexes are all that is asked of it)."""
 
-    def __init__(self, series, n_samples):
-        self.series = series
+    def __init__(self, series, n_samples, keep=True):
+        self.series, self.keep = series, keep
         self.keep_every = 1 if series is None else max(1, math.ceil(n_samples / MAX_KEPT_ROWS))
         self.kept = []
 
     def add(self, rows, first):
+        if self.series is not None:
+            self.series.write(rows)
+        if not self.keep:
+            return
         if self.series is None:
             self.kept.append(rows)
         else:
-            self.series.write(rows)
             self.kept.append(rows[(-first) % self.keep_every::self.keep_every].copy())  # a view would keep them all
 
     def data(self):

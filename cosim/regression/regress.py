@@ -78,7 +78,8 @@ def read_series(folder):
 
 
 def regress(scenario_or_folder, reference, *, controller=None, update=False, every=10, absolute=None,
-            of_range=None, of_value=None, rationale=None, out="results", stop_time=None, link=None, figures=True,
+            of_range=None, of_value=None, rationale=None, out="results", stop_time=None, link=None, master="auto",
+            figures=True,
             progress=False, log=None):
     """Check a flight against the reference REF.csv `reference`: the flight is flown here from
     `scenario_or_folder` (a built-in name, a TOML path or a Scenario; as long as the reference
@@ -89,7 +90,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
     from ..results import folders as results
     from ..api.flight import built_fmus, fly_into
-    from ..api.inputs import flight_scenario, stderr_log
+    from ..api.inputs import check_master, flight_scenario, stderr_log
     from ..scenario import Scenario
     log = log or stderr_log
     source = None if isinstance(scenario_or_folder, Scenario) else Path(scenario_or_folder)
@@ -105,8 +106,8 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         ref = read_reference(ref_path)
     outcome = Outcome()
     if source is not None and source.is_dir():
-        if controller or stop_time is not None or link:
-            raise ReferenceError("regress: --controller, --stop-time and --link apply to a scenario, "
+        if controller or stop_time is not None or link or master != "auto":
+            raise ReferenceError("regress: --controller, --stop-time, --link and --master apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
         controller = _same_controller(ref, folder_controller(source), f"the run in {source}")
@@ -132,6 +133,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
                 raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
                                      f"stops at {s.stop_time:g} s")
             s.stop_time = end        # fly only as long as the reference
+        check_master(master, [controller])
         mission = Mission(s)
         made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
         target_cm = results.results_folder(out, f"{s.name}-{controller}-regress")
@@ -143,7 +145,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         if data is None:
             # regress keeps the run's series and run.json; its figures are the failing signals' tubes
             fly_into(target, s, controller, built_fmus(progress, log), mission, figures=False, progress=progress,
-                     log=log)
+                     master=master, log=log)
             data, outcome.diverged = read_series(target)
         if update:
             return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)

@@ -219,6 +219,7 @@ def run_metadata(scenario, controller, result, indexes):
         "fmu_guids": result.guids, "versions": versions(),
         "wall_time_s": result.wall_time,
         "target": result.target or {"target": "host"},
+        "master": {"used": result.master, **({"why_not_native": result.master_reason} if result.master_reason else {})},
     }
 
 
