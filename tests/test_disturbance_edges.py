@@ -53,7 +53,8 @@ def test_our_master_applies_the_disturbance_from_t0_to_t1_on_the_plant(fmus, t0,
     s = windowed(t0, t1, 0.4)
     with initialized_instances(s, "hinf", fmus) as (plant, ctrl):
         spy = DoStepSpy(plant, "delta")
-        result = run_loop(spy, ctrl, Mission(s), s.Ts, s.stop_time, h=H, link=SerialLink(s.link))
+        result = run_loop(spy, ctrl, Mission(s), s.Ts, s.stop_time, h=H, link=SerialLink(s.link),
+                          master="fmpy")   # the spy sees the calls made from Python
     assert not result.diverged, result.divergence
     assert sum(round(h / H) for _, h, _ in spy.calls) == round(s.stop_time / H)
     starts = [round(t / H) for t, _, _ in spy.calls]

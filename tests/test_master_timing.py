@@ -39,7 +39,10 @@ def fly_spied(fmus, table_changes, controller="hinf"):
     with initialized_instances(s, controller, fmus) as (plant, ctrl):
         plant_spy, ctrl_spy = DoStepSpy(plant, "Gamma"), DoStepSpy(ctrl, "Gamma")
         initial = plant.get("Gamma")
-        result = run_loop(plant_spy, ctrl_spy, Mission(s), s.Ts, s.stop_time, h=H, link=SerialLink(s.link))
+        # the spies see the calls made from Python: the fmpy master's (the native one's calls are
+        # the same, bit for bit: tests/test_native_loop.py)
+        result = run_loop(plant_spy, ctrl_spy, Mission(s), s.Ts, s.stop_time, h=H, link=SerialLink(s.link),
+                          master="fmpy")
     return result, plant_spy.calls, ctrl_spy.calls, initial, round(s.Ts / H)
 
 

@@ -124,3 +124,22 @@ def test_the_python_mirror_of_the_flight_struct_is_checked_against_the_c(monkeyp
     monkeypatch.setattr(native, "_Flight", grown)
     with pytest.raises(RuntimeError, match="does not match native_loop.h"):
         native._check_layout(lib)
+
+
+def test_an_instance_wrapped_in_python_is_left_to_the_fmpy_master(fmus):
+    """A wrapper whose calls the C would bypass (a test's spy) flies on the master that calls it."""
+    from cosim.loop.link import SerialLink
+    from cosim.loop.master import run_loop
+    from cosim.mission import Mission
+    from cosim.run import initialized_instances
+
+    class Wrapped:
+        def __init__(self, instance):
+            self._instance = instance
+
+        def __getattr__(self, name):
+            return getattr(self._instance, name)
+    s = make(HOVER)
+    with initialized_instances(s, "winf", fmus) as (plant, ctrl):
+        result = run_loop(Wrapped(plant), ctrl, Mission(s), s.Ts, s.stop_time, link=SerialLink(s.link))
+    assert result.master == "fmpy" and "wrapped in Python" in result.master_reason and not result.diverged

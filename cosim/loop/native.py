@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from .external_instance import LoopPort
-from .fmu_instance import Port, raw_function
+from .fmu_instance import FmuInstance, raw_function
 from .record import OFF_APPLIED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, REC_REFS, REC_WIDTH
 from .targets import FmuTarget
 
@@ -94,8 +94,10 @@ def known_not_covered(controller, target="host"):
     return ""
 
 
-def not_covered(controller, target, profile):
+def not_covered(plant, controller, target, profile):
     """Why the native loop does not fly this run ('' when it does)."""
+    if not all(isinstance(instance, FmuInstance) for instance in (plant, controller)):
+        return "an FMU instance wrapped in Python (e.g. a test's spy) is driven from Python"
     if type(target) is not FmuTarget:
         return "a board's exchange (--target) is a conversation with the board in Python"
     if profile:
