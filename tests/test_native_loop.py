@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cosim import scenario
+from cosim.columns import ERROR
 from cosim.laws.registry import NAMES
 from cosim.loop.master import MasterUnavailable
 from cosim.run import run_scenario
@@ -97,11 +98,20 @@ def test_a_controller_fmu_of_ones_own_with_every_variable_flies_natively(fmus):
     assert_same_flight(reference, native)
 
 
-def test_a_controller_fmu_lacking_optional_variables_is_left_to_the_fmpy_master(fmus, pd_fmu):
-    result, _ = run_scenario(make(HOVER), str(pd_fmu), fmus)
-    assert result.master == "fmpy" and "lacks e, qdd_r" in result.master_reason
-    with pytest.raises(MasterUnavailable, match="--master native: not for this run: the controller FMU lacks"):
-        run_scenario(make(HOVER), str(pd_fmu), fmus, master="native")
+def test_a_controller_fmu_lacking_optional_variables_flies_natively_through_its_ports(fmus, pd_fmu):
+    """Another exporter's FMU (pythonfmu) without qdd_r and e: the C calls back for its exchange,
+    where its ports supply what it lacks, and the record is the fmpy master's."""
+    reference, native = fly_both(make(DISTURBED), str(pd_fmu), fmus)
+    assert_same_flight(reference, native)
+    assert np.abs(native.data[:, ERROR]).max() > 1e-3   # e, which the FMU lacks, is filled in
+
+
+def test_a_board_is_left_to_the_fmpy_master_and_native_refuses_it_before_anything_is_written(tmp_path):
+    from cosim.api import fly
+    from cosim.api.errors import UsageError
+    with pytest.raises(UsageError, match="--master native: a board's exchange"):
+        fly("paper", "winf", tmp_path / "out", target="qemu", master="native")
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_profiled_run_is_left_to_the_fmpy_master_and_auto_flies_natively(fmus):

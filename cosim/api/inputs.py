@@ -97,20 +97,18 @@ def stderr_log(message):
     print(message, file=sys.stderr)
 
 
-def check_master(master, controllers=(), target="host"):
-    """Bad input unless `master` is auto, native or fmpy, and native can fly each controller
-    on this target (auto falls back to fmpy by itself, and run.json says why)."""
+def check_master(master, target="host"):
+    """Bad input unless `master` is auto, native or fmpy, and native can fly a run on this
+    target (auto falls back to fmpy by itself, and run.json says why)."""
     from ..loop.master import MASTERS
-    from ..laws.external import external
     if master not in MASTERS:
         raise UsageError(f"--master {master}: expected one of {', '.join(MASTERS)}")
     if master != "native":
         return
     from ..loop.native import known_not_covered, library
-    for controller in controllers:
-        why = known_not_covered(external(controller) or controller, target)
-        if why:
-            raise UsageError(f"--master native: {controller}: {why}; --master auto or fmpy flies it")
+    why = known_not_covered(target)
+    if why:
+        raise UsageError(f"--master native: {why}; --master auto or fmpy flies the run")
     try:
         library()
     except Exception as e:   # noqa: BLE001 - no compiler, or a broken one

@@ -6,9 +6,10 @@ FMUs are still loaded, instantiated and initialized through fmpy; the C loop rel
 It flies what the fmpy master flies, bit for bit (tests/test_native_loop.py), except what it
 leaves to that master (`not_covered` names why): a board (--target), whose exchange is a
 conversation with the board in Python; a profiled run, which times each FMU call from Python;
-and a user's controller FMU that lacks some of the loop's optional variables, which the master
-supplies in Python. A faulty link flies natively, its frames through the link model in Python
-(called back from C), so that its random faults stay the reference's own."""
+and an instance wrapped in Python, whose calls the C would bypass. Two things fly natively with
+a call back into Python from C: a faulty link's frames go through the link model there, so
+that its random faults stay the reference's own, and a user's controller FMU that lacks some of
+the loop's optional variables is set and read through its ports there, which supply them."""
 import ctypes
 import math
 
@@ -17,7 +18,7 @@ import numpy as np
 from .external_instance import LoopPort
 from .fmu_instance import FmuInstance, raw_function
 from .record import OFF_APPLIED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, REC_REFS, REC_WIDTH
-from .targets import FmuTarget
+from .targets import ControllerPorts, FmuTarget
 
 _CALLS = ("fmi2DoStep", "fmi2SetReal", "fmi2GetReal")
 (BLOCK_DONE, FINISHED, CHECK_FAILED, FMU_ERROR, LINK_LOST, CALLBACK_ERROR, TOO_MANY_IN_FLIGHT,
@@ -27,6 +28,7 @@ MAX_IN_FLIGHT, N_GAMMA = 64, 7      # native_loop.h's NATIVE_MAX_IN_FLIGHT, NATI
 _vp, _i64, _dbl = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
 SEND = ctypes.CFUNCTYPE(_i64, _i64, _vp, _vp)
 LOST = ctypes.CFUNCTYPE(_i64)
+EXCHANGE = ctypes.CFUNCTYPE(_i64, _vp)
 
 
 class _Fmu(ctypes.Structure):
@@ -46,7 +48,7 @@ class _Flight(ctypes.Structure):
                                              "n_breakpoints")]
                 + [("breakpoint_ticks", _vp), ("breakpoint_values", _vp), ("n_delay", _i64), ("delay_ticks", _vp),
                    ("up_counters", _vp), ("down_counters", _vp), ("up_frame", _vp), ("down_frame", _vp),
-                   ("send", SEND), ("lost", LOST)]
+                   ("send", SEND), ("lost", LOST), ("exchange", EXCHANGE)]
                 + [(name, _i64) for name in ("sample", "tick", "plant_tick", "completed", "bp", "next_bp", "max_delay",
                                              "up_first_good", "down_first_good", "in_flight_head", "in_flight_count")]
                 + [("in_flight_arrival", _i64 * MAX_IN_FLIGHT), ("in_flight_gamma", (_dbl * N_GAMMA) * MAX_IN_FLIGHT),
@@ -81,16 +83,11 @@ def _check_layout(lib):
                            f" in C, {ours} in Python")
 
 
-def known_not_covered(controller, target="host"):
-    """Why the native loop will not fly this controller on this target, as far as can be known
-    before any FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
-    from ..laws.external import ExternalController, INPUTS, OUTPUTS, REQUIRED
+def known_not_covered(target="host"):
+    """Why the native loop will not fly a run on this target, as far as can be known before any
+    FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
     if target not in (None, "host"):
         return "a board's exchange (--target) is a conversation with the board in Python"
-    if isinstance(controller, ExternalController):
-        missing = sorted(set(INPUTS + OUTPUTS) - set(REQUIRED) - set(controller.optional))
-        if missing:
-            return f"the controller FMU lacks {', '.join(missing)}, which the master supplies in Python"
     return ""
 
 
@@ -102,14 +99,11 @@ def not_covered(plant, controller, target, profile):
         return "a board's exchange (--target) is a conversation with the board in Python"
     if profile:
         return "a profiled run times each FMU call from Python"
-    missing = set()
-    for names in (("q", "qd", "q_r", "qd_r", "qdd_r"), ("Gamma", "e")):
-        port = controller.port(*names)
-        if isinstance(port, LoopPort):
-            missing.update(port.names[k].split("[")[0] for k in port._missing)
-    if missing:
-        return f"the controller FMU lacks {', '.join(sorted(missing))}, which the master supplies in Python"
     return ""
+
+
+def _lacks_variables(port):
+    return isinstance(port, LoopPort) and len(port._missing) > 0
 
 
 def _value_references(port):
@@ -128,6 +122,10 @@ class NativeSamples:
         f.plant, f.controller = self._fmu(p.plant), self._fmu(controller)
         plant_out = p.plant.port("q", "qd", "p_ee")
         ctrl_in, ctrl_out = controller.port("q", "qd", "q_r", "qd_r", "qdd_r"), controller.port("Gamma", "e")
+        if _lacks_variables(ctrl_in) or _lacks_variables(ctrl_out):   # its ports supply them, in Python
+            self.ports = ControllerPorts(controller)
+            self._exchange = EXCHANGE(self._exchange_in_python)
+            f.exchange, ctrl_in, ctrl_out = self._exchange, plant_out, plant_out   # (its own calls unused)
         self._keep = [_value_references(port) for port in (plant_out, p.gamma, p.delta, ctrl_in, ctrl_out)]
         (f.plant_out_vr, f.plant_gamma_vr, f.plant_delta_vr, f.ctrl_in_vr,
          f.ctrl_out_vr) = (ctypes.addressof(vr) for vr in self._keep)
@@ -178,6 +176,15 @@ class NativeSamples:
         try:
             return (self.link.uplink if direction == 0 else self.link.downlink).send_at(source, destination)
         except BaseException as e:   # noqa: BLE001 - handed back to the master once C has returned
+            self.callback_error = e
+            return -1
+
+    def _exchange_in_python(self, row):
+        try:
+            self.ports.set_inputs(row + OFF_CTRL_IN)
+            self.ports.get_outputs(row + OFF_CTRL_OUT)
+            return 0
+        except BaseException as e:   # noqa: BLE001 - an FmuError is raised again as the fmpy master raises it
             self.callback_error = e
             return -1
 

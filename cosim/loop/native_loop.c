@@ -133,11 +133,16 @@ static int fly_sample(struct native_flight *f, double *row)
     status = NATIVE_BLOCK_DONE;
     int64_t up = send(f, UP, row, row + f->off_measured, &status);
     if (up < 0) return status;
-    status = f->controller.set_real(f->controller.component, f->ctrl_in_vr, (size_t)f->n_ctrl_in, row + f->off_ctrl_in);
-    if (status > 1) return fmu_failed(f, NATIVE_CONTROLLER, NATIVE_SET_REAL, status);
-    status = f->controller.get_real(f->controller.component, f->ctrl_out_vr, (size_t)f->n_ctrl_out,
-                                    row + f->off_ctrl_out);
-    if (status > 1) return fmu_failed(f, NATIVE_CONTROLLER, NATIVE_GET_REAL, status);
+    if (f->exchange) {
+        if (f->exchange(row) < 0) return NATIVE_CALLBACK_ERROR;
+    } else {
+        status = f->controller.set_real(f->controller.component, f->ctrl_in_vr, (size_t)f->n_ctrl_in,
+                                        row + f->off_ctrl_in);
+        if (status > 1) return fmu_failed(f, NATIVE_CONTROLLER, NATIVE_SET_REAL, status);
+        status = f->controller.get_real(f->controller.component, f->ctrl_out_vr, (size_t)f->n_ctrl_out,
+                                        row + f->off_ctrl_out);
+        if (status > 1) return fmu_failed(f, NATIVE_CONTROLLER, NATIVE_GET_REAL, status);
+    }
     status = NATIVE_BLOCK_DONE;
     int64_t down = send(f, DOWN, row + f->off_ctrl_out, row + f->off_received, &status);
     if (down < 0) return status;
@@ -202,7 +207,7 @@ EXPORT size_t native_flight_offsets(size_t *out, size_t n)
         FIELD(max_tilt), FIELD(max_position_error), FIELD(n_ts), FIELD(n_stop), FIELD(n_samples),
         FIELD(check_every), FIELD(free_running), FIELD(faulty), FIELD(n_breakpoints), FIELD(breakpoint_ticks),
         FIELD(breakpoint_values), FIELD(n_delay), FIELD(delay_ticks), FIELD(up_counters), FIELD(down_counters),
-        FIELD(up_frame), FIELD(down_frame), FIELD(send), FIELD(lost), FIELD(sample), FIELD(tick),
+        FIELD(up_frame), FIELD(down_frame), FIELD(send), FIELD(lost), FIELD(exchange), FIELD(sample), FIELD(tick),
         FIELD(plant_tick), FIELD(completed), FIELD(bp), FIELD(next_bp), FIELD(max_delay), FIELD(up_first_good),
         FIELD(down_first_good), FIELD(in_flight_head), FIELD(in_flight_count), FIELD(in_flight_arrival),
         FIELD(in_flight_gamma), FIELD(applied), FIELD(error_fmu), FIELD(error_call), FIELD(error_status),

@@ -16,6 +16,9 @@ typedef int (*native_get_real)(void *component, const unsigned *vr, size_t n, do
 typedef int64_t (*native_send)(int64_t direction, void *source, void *destination);
 /* A faulty link: nonzero when it is lost, negative if it raised. */
 typedef int64_t (*native_lost)(void);
+/* A controller whose ports are kept in Python (a user's FMU that lacks optional variables):
+ * its inputs set from, its outputs read into the sample's row; negative if it raised. */
+typedef int64_t (*native_exchange)(void *row);
 
 typedef struct {
     void *component;
@@ -58,6 +61,7 @@ struct native_flight {
     uint8_t *up_frame, *down_frame;
     native_send send;
     native_lost lost;
+    native_exchange exchange;   /* NULL: the controller's ports are its own fmi2 calls */
     /* -- the flight's state, kept across calls -- */
     int64_t sample, tick, plant_tick, completed, bp, next_bp, max_delay;
     int64_t up_first_good, down_first_good;   /* index of the first good frame; -1: none yet */
