@@ -58,12 +58,15 @@ class _Flight(ctypes.Structure):
 _LIB = None
 
 
-def library():
-    """The native loop's shared library, built on first use and checked against _Flight."""
+def library(path=None):
+    """The native loop's shared library, built on first use and checked against _Flight; path:
+    load that build of it instead (the sanitizer test's), for the rest of the process."""
     global _LIB
-    if _LIB is None:
-        from ..fmubuild.builder import build_native_loop
-        lib = ctypes.CDLL(str(build_native_loop()))
+    if _LIB is None or path is not None:
+        if path is None:
+            from ..fmubuild.builder import build_native_loop
+            path = build_native_loop()
+        lib = ctypes.CDLL(str(path))
         lib.native_fly.argtypes = [ctypes.POINTER(_Flight), _vp, _i64, _i64]
         lib.native_fly.restype = ctypes.c_int
         _check_layout(lib)
