@@ -80,12 +80,13 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
             if target in (None, "host"):
                 result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
                                   link=SerialLink(scenario.link), progress=progress, profile=profile, series=series,
-                                  master=master)
+                                  master=master, sensor=scenario.sensor)
             else:
                 from .pil.session import pil_target
                 with pil_target(target, controller, mission, scenario.link, timeout=board_timeout) as board:
                     result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
-                                      profile=profile, series=series, target=board, master=master)
+                                      profile=profile, series=series, target=board, master=master,
+                                      sensor=scenario.sensor)
                     result.target = {"target": target, **board.summary()}
             result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
     except BaseException:

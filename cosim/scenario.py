@@ -13,6 +13,7 @@ import tomllib
 from .columns import Q_NAMES
 from .laws.registry import DEFAULT as DEFAULT_LAW, LAWS, NAMES as CONTROLLERS
 from .loop.link import MODES, LinkSettings
+from .loop.sensor import FIELDS as SENSOR_FIELDS, SensorSettings
 from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
 
@@ -85,6 +86,7 @@ class Scenario:
     # mismatch, [controller.model]), and the plant-only terms set in [plant] (floor, friction).
     controller_model: dict = field(default_factory=dict)
     plant_only: dict = field(default_factory=dict)
+    sensor: SensorSettings = field(default_factory=SensorSettings)   # [sensor]: noise on q, qd before the link
 
 
 class _Reader:
@@ -239,7 +241,8 @@ def check_on_grid(value, name, source):
 
 def parse(table, source="<scenario>"):
     r = _Reader(table, "", source)
-    r.unknown({"name", "stop_time", "start", "controller", "plant", "link", "planner", "segment", "disturbance"})
+    r.unknown({"name", "stop_time", "start", "controller", "plant", "link", "sensor", "planner", "segment",
+               "disturbance"})
     stop_time = r.get("stop_time", "number", positive=True)
     check_on_grid(stop_time, "stop_time", source)
     start = r.sub("start")
@@ -291,6 +294,8 @@ def parse(table, source="<scenario>"):
     for k in ("bit_error_rate", "drop_rate"):
         if getattr(link, k) > 1:
             lk.fail(lk.path(k), f"is a probability, got {getattr(link, k)!r}")
+
+    sensor = _sensor(r.sub("sensor", {}))
 
     pl = r.sub("planner", {})
     pl.unknown({"kind", "seed", "workspace_min", "workspace_max", "step", "goal_bias", "max_iterations",
@@ -351,7 +356,26 @@ def parse(table, source="<scenario>"):
     return Scenario(name=name, stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
                     parameter_set=parameter_set, plant_overrides=overrides, ground_contact=ground, link=link,
                     planner=planner, segments=segments, disturbances=disturbances, source=source,
-                    controller=controller, controller_model=controller_model, plant_only=plant_only)
+                    controller=controller, controller_model=controller_model, plant_only=plant_only, sensor=sensor)
+
+
+def _sensor(reader):
+    """[sensor]: q_<field> and qd_<field> for each of sensor.FIELDS, a number for all nine
+    channels or a list of nine (only a bias may be negative), and the seed."""
+    keys = {f"{v}_{name}" for name in SENSOR_FIELDS for v in ("q", "qd")}
+    reader.unknown(keys | {"seed"})
+    values = {}
+    for name in SENSOR_FIELDS:
+        values[name] = []
+        for v in ("q", "qd"):
+            key = f"{v}_{name}"
+            raw = reader.table.get(key, 0.0)
+            x = reader.get(key, "numbers", size=len(Q_NAMES)) if isinstance(raw, list) else \
+                [reader.get(key, "number", 0.0)] * len(Q_NAMES)
+            if name != "bias" and any(e < 0 for e in x):
+                reader.fail(reader.path(key), f"must not be negative, got {raw!r}")
+            values[name] += x
+    return SensorSettings(**values, seed=reader.get("seed", "int", 0, minimum=0))
 
 
 def _numbers(reader, key, size):
@@ -428,6 +452,17 @@ def to_table(s):
                 for g in s.segments]
     disturbances = [{"start": d.start, **({} if math.isinf(d.end) else {"end": d.end}),
                      **dict(zip(Q_NAMES, d.delta))} for d in s.disturbances]
-    return {"name": s.name, "stop_time": s.stop_time, "start": {"q": list(s.q0)}, "controller": controller,
-            "plant": plant, "link": dict(vars(s.link)), "planner": planner, "segment": segments,
-            "disturbance": disturbances}
+    table = {"name": s.name, "stop_time": s.stop_time, "start": {"q": list(s.q0)}, "controller": controller,
+             "plant": plant, "link": dict(vars(s.link)), "planner": planner, "segment": segments,
+             "disturbance": disturbances}
+    if s.sensor.active() or s.sensor.seed:   # written when it does something (earlier tables stay as they were)
+        table["sensor"] = sensor_table(s.sensor)
+    return table
+
+
+def sensor_table(sensor):
+    """[sensor] as a complete table (a list of nine for each channel group)."""
+    n = len(Q_NAMES)
+    table = {f"{v}_{name}": list(getattr(sensor, name)[k * n:(k + 1) * n])
+             for name in SENSOR_FIELDS for k, v in enumerate(("q", "qd"))}
+    return {**table, "seed": sensor.seed}

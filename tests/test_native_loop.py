@@ -64,6 +64,8 @@ CASES = {
     "link lost": make(DISTURBED, **{"link.drop_rate": 1.0}),
     "tilt beyond the limit": make(dict(HOVER, disturbance=[{"start": 0.2, "phi": 40.0}])),
     "the controller refuses an overflowed measurement": make(dict(HOVER, disturbance=[{"start": 0.2, "z": -1e6}])),
+    "sensor noise, bias, walk and resolution": make(dict(DISTURBED, sensor={
+        "q_noise": 1e-3, "qd_noise": 0.01, "q_bias": 1e-3, "qd_random_walk": 0.01, "q_resolution": 1e-4, "seed": 5})),
 }
 
 

@@ -42,4 +42,5 @@ def test_the_native_loop_flies_every_case_clean_under_the_sanitizers(tmp_path, f
     assert not REPORT.search(proc.stderr), proc.stderr[-4000:]
     assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
     lines = proc.stdout.splitlines()
-    assert len(lines) == 13 and all(": same (" in line for line in lines), proc.stdout
+    from test_native_loop import CASES
+    assert len(lines) == len(CASES) + 2 and all(": same (" in line for line in lines), proc.stdout

@@ -103,6 +103,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     _check_scenario(r, "stop_time", base)
     seed = r.get("seed", "int", 0, minimum=0)
     design = r.get("design", "str", "random", choices=DESIGNS)
+    _add_sensor_if_varied(r, base)
     factors = []
     for i, t in enumerate(r.get("factor", "tables", [], maximum=MAX_FACTORS)):
         factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source), base, design))
@@ -135,6 +136,16 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     return Campaign(name=name, scenario=scenario_name, base=base, controllers=controllers, factors=factors,
                     design=design, runs=runs, seed=seed, stop_time=stop_time, source=source,
                     table=copy.deepcopy(table), maps=maps, baseline=baseline)
+
+
+def _add_sensor_if_varied(r, base):
+    """A base scenario without [sensor] has none in its table (scenario.to_table writes it only
+    when it does something): a factor that varies it starts from the sensor's zero defaults."""
+    from ..loop.sensor import SensorSettings
+    targets = [t for f in r.table.get("factor", []) if isinstance(f, dict)
+               for t in (f.get("target") if isinstance(f.get("target"), list) else [f.get("target")])]
+    if "sensor" not in base and any(isinstance(t, str) and t.startswith("sensor.") for t in targets):
+        base["sensor"] = scenario_module.sensor_table(SensorSettings())
 
 
 def _controllers(r, base_dir):

@@ -134,7 +134,7 @@ def fly(scenario, controller, fmus, keep_series=False):
     # A run whose series is not kept holds no rows: run_loop computes the indexes as they go by,
     # so a worker's memory does not grow with the stop time (a whole 1e5-s series is 18 GB).
     result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
-                      link=SerialLink(scenario.link), keep_rows=keep_series)
+                      link=SerialLink(scenario.link), keep_rows=keep_series, sensor=scenario.sensor)
     return {"indexes": result.indexes, "diverged": result.diverged, "divergence": result.divergence,
             "simulated_until": result.stop_time, "wall_time": result.wall_time,
             "worker": f"{socket.gethostname()}:{os.getpid()}",

@@ -32,7 +32,8 @@ from .fmu_instance import FmuError
 from ..time_grid import ticks
 from . import record
 from .observers import IndexesObserver, Progress, SeriesObserver
-from .record import OFF_RECEIVED, REC_APPLIED, REC_MEASURED, REC_RECEIVED, REC_REFS
+from .record import OFF_RECEIVED, REC_APPLIED, REC_MEASURED, REC_RECEIVED, REC_REFS, REC_SENSED, REC_STATE
+from .sensor import Sensor
 from .targets import FmuTarget
 
 MASTERS = ("auto", "native", "fmpy")
@@ -127,7 +128,7 @@ class _Cursor:
 
 
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
-             series=None, target=None, master="auto", keep_rows=True):
+             series=None, target=None, master="auto", keep_rows=True, sensor=None):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
@@ -135,7 +136,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     result.data; otherwise series.write(block) receives it as it is made and result.data keeps
     every result.keep_every-th sample; keep_rows=False keeps none (result.data is empty). target: where the controller runs (cosim/loop/targets.py;
     default the controller FMU over `link`); a board's target brings its own link and uses
-    `controller` as its float64 shadow. master: 'native' (the loop in C, cosim/loop/native.py),
+    `controller` as its float64 shadow. sensor: a SensorSettings (cosim/loop/sensor.py), what
+    the sensors add to q and qd before the uplink (none by default). master: 'native' (the loop in C, cosim/loop/native.py),
     'fmpy' (the loop here, the reference) or 'auto' (native wherever it flies the run)."""
     target = target or FmuTarget(link, profile)
     link = target.link
@@ -152,7 +154,8 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     link.begin(Ts, controller.port("q", "qd").get(), p.gamma.get())
     n_samples = n_stop // n_ts + 1
     rec, first = record.new(n_samples), 0          # first: the sample in the record's first row
-    record.fill_references(rec, first, n_samples, period, mission)
+    sensor = Sensor(sensor, Ts) if sensor is not None and sensor.active() else None
+    _next_block(rec, first, n_samples, period, mission, sensor)
     series_out = SeriesObserver(series, n_samples, keep_rows)
     observers, result.keep_every = (IndexesObserver(), series_out), series_out.keep_every
     events = _Events(p, mission, stop_time, n_stop, h, free_running)
@@ -170,18 +173,18 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     cursor.check_failed, cursor.link_lost = check_failed, link_lost
     wall0, samples = time.perf_counter(), None
     try:
-        target.begin(controller, period, n_samples)
+        target.begin(controller, period, n_samples, sensed=sensor is not None)
         if master == "native":
             from .native import NativeSamples
             samples = NativeSamples(p, controller, link, events, Ts, h, n_ts, n_stop, n_samples,
-                                    (MAX_TILT, MAX_POSITION_ERROR, CHECK_EVERY))
+                                    (MAX_TILT, MAX_POSITION_ERROR, CHECK_EVERY), sensor)
         else:
-            samples = _PythonSamples(p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile)
+            samples = _PythonSamples(p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile, sensor)
         while cursor.sample < n_samples:
             if cursor.sample - first == len(rec):   # the record is full: hand it on, start again at its first row
                 _hand_on(observers, rec, len(rec), first, period, mission, free_running)
                 first = cursor.sample
-                record.fill_references(rec, first, n_samples, period, mission)
+                _next_block(rec, first, n_samples, period, mission, sensor)
             finished = samples.fly(rec, first, min(first + len(rec), n_samples), cursor)
             bar.update(cursor.tick)
             if finished:
@@ -224,8 +227,9 @@ class _PythonSamples:
     """The sample loop on fmpy's loaded FMUs, from Python: the reference the native loop
     equals bit for bit. The hot path uses pre-allocated ports and raw fmi2 calls."""
 
-    def __init__(self, p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile):
+    def __init__(self, p, controller, target, link, events, Ts, h, n_ts, n_stop, bar, profile, sensor):
         self.p, self.controller, self.target, self.link, self.events = p, controller, target, link, events
+        self.sensor = sensor
         self.Ts, self.h, self.n_ts, self.n_stop, self.bar = Ts, h, n_ts, n_stop, bar
         self.clock = time.perf_counter if profile else (lambda: 0.0)
         self.fmu_time = 0.0
@@ -240,7 +244,7 @@ class _PythonSamples:
         base, stride, position_ref = rec.ctypes.data, rec.strides[0], rec[:, REC_REFS][:, 1:4]
         step_ctrl, cc = controller._raw_do_step, ctypes.c_void_p(controller.component)
         plant_step, pc = p.raw_step, p.component
-        Ts_c, clock, fmu_time = ctypes.c_double(self.Ts), self.clock, 0.0
+        Ts_c, clock, fmu_time, sensor = ctypes.c_double(self.Ts), self.clock, 0.0, self.sensor
         try:
             for sample in range(cursor.sample, stop):
                 cursor.sample, i = sample, sample - first
@@ -250,6 +254,8 @@ class _PythonSamples:
                 row, c0 = base + i * stride, clock()          # -- the exchange at the sampling instant --
                 p.get_into(row)
                 fmu_time += clock() - c0
+                if sensor is not None:   # what the uplink sends: the sensors' reading
+                    rec[i, REC_SENSED] = sensor.measure(rec[i, REC_STATE], i)
                 if sample % CHECK_EVERY == 0:
                     _check(rec[i, 0:6].tolist(), position_ref[i].tolist(), tick * h)
                 bytes_up, bytes_down, board_compute = exchange(sample, rec[i], row)
@@ -305,6 +311,13 @@ def _advance(p, events, tick, end, n_ts, t_c, Ts_c):
             return tick
         events.disturbance_at(tick)
         events.arrivals_at(tick)
+
+
+def _next_block(rec, first, n_samples, Ts, mission, sensor):
+    """The record's next block from sample `first` on: its references and its sensor noise."""
+    record.fill_references(rec, first, n_samples, Ts, mission)
+    if sensor is not None:
+        sensor.draw(first, min(len(rec), n_samples - first))
 
 
 def _hand_on(observers, rec, n, first, Ts, mission, free_running):

@@ -17,7 +17,8 @@ import numpy as np
 
 from .external_instance import LoopPort
 from .fmu_instance import FmuInstance, raw_function
-from .record import OFF_APPLIED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, REC_REFS, REC_WIDTH
+from .record import (OFF_APPLIED, OFF_CTRL_IN, OFF_CTRL_OUT, OFF_MEASURED, OFF_RECEIVED, OFF_SENSED, REC_REFS,
+                     REC_WIDTH)
 from .targets import ControllerPorts, FmuTarget
 
 _CALLS = ("fmi2DoStep", "fmi2SetReal", "fmi2GetReal")
@@ -48,7 +49,8 @@ class _Flight(ctypes.Structure):
                                              "n_breakpoints")]
                 + [("breakpoint_ticks", _vp), ("breakpoint_values", _vp), ("n_delay", _i64), ("delay_ticks", _vp),
                    ("up_counters", _vp), ("down_counters", _vp), ("up_frame", _vp), ("down_frame", _vp),
-                   ("send", SEND), ("lost", LOST), ("exchange", EXCHANGE)]
+                   ("send", SEND), ("lost", LOST), ("exchange", EXCHANGE), ("sensed", _i64), ("off_sensed", _i64),
+                   ("noise_first", _i64), ("noise", _vp), ("resolution", _vp)]
                 + [(name, _i64) for name in ("sample", "tick", "plant_tick", "completed", "bp", "next_bp", "max_delay",
                                              "up_first_good", "down_first_good", "in_flight_head", "in_flight_count")]
                 + [("in_flight_arrival", _i64 * MAX_IN_FLIGHT), ("in_flight_gamma", (_dbl * N_GAMMA) * MAX_IN_FLIGHT),
@@ -118,7 +120,7 @@ class NativeSamples:
     """Flies blocks of samples in C. Made after the link's begin, with the master's pieces:
     p (master._Plant), the controller instance, the link, events (master._Events)."""
 
-    def __init__(self, p, controller, link, events, Ts, h, n_ts, n_stop, n_samples, checks):
+    def __init__(self, p, controller, link, events, Ts, h, n_ts, n_stop, n_samples, checks, sensor=None):
         self.lib, self.p, self.controller, self.link, self.h, self.Ts = library(), p, controller, link, h, Ts
         self.callback_error, self.fmu_time = None, 0.0   # fmu_time: a native run is not profiled
         f = self.flight = _Flight()
@@ -150,6 +152,10 @@ class NativeSamples:
         self._send, self._lost = SEND(self._send_frame), LOST(self._is_lost)
         f.send, f.lost = self._send, self._lost
         f.bp, f.next_bp = events.bp, events.next_bp
+        self.sensor = sensor
+        if sensor is not None:
+            f.sensed, f.off_sensed = 1, OFF_SENSED // 8
+            f.resolution = sensor.resolution.ctypes.data
         if events.applied is not None:
             f.applied[:] = events.applied.tolist()
 
@@ -203,6 +209,8 @@ class NativeSamples:
         the stop time is reached. Raises what the fmpy master raises at the same place."""
         f = self.flight
         f.sample = cursor.sample
+        if self.sensor is not None:   # this block's noise, drawn when the block began
+            f.noise, f.noise_first = self.sensor.block.ctypes.data, first
         status = self.lib.native_fly(ctypes.byref(f), _vp(rec.ctypes.data), first, stop)
         cursor.sample, cursor.completed, cursor.tick, self.p.tick = f.sample, f.completed, f.tick, f.plant_tick
         cursor.max_delay = f.max_delay

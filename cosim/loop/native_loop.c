@@ -121,6 +121,20 @@ static int64_t send(struct native_flight *f, int direction, const double *source
     return (int64_t)n;
 }
 
+/* What the sensors read of the row's q, qd (sensor.py's Sensor.measure): the true value plus
+ * the block's noise, rounded half to even to the resolution; written at off_sensed. */
+static const double *sense(const struct native_flight *f, double *row)
+{
+    if (!f->sensed) return row;
+    const double *noise = f->noise + (f->sample - f->noise_first) * f->n_up;
+    double *out = row + f->off_sensed;
+    for (int64_t k = 0; k < f->n_up; k++) {
+        double v = row[k] + noise[k];
+        out[k] = f->resolution[k] > 0 ? f->resolution[k] * rint(v / f->resolution[k]) : v;
+    }
+    return out;
+}
+
 static int fly_sample(struct native_flight *f, double *row)
 {
     int64_t sample = f->sample, tick = f->tick = f->plant_tick = sample * f->n_ts;
@@ -129,9 +143,10 @@ static int fly_sample(struct native_flight *f, double *row)
     /* -- the exchange at the sampling instant -- */
     status = f->plant.get_real(f->plant.component, f->plant_out_vr, (size_t)f->n_plant_out, row);
     if (status > 1) return fmu_failed(f, NATIVE_PLANT, NATIVE_GET_REAL, status);
+    const double *measurement = sense(f, row);
     if (sample % f->check_every == 0 && lost_vehicle(f, row, row + f->off_refs + 1)) return NATIVE_CHECK_FAILED;
     status = NATIVE_BLOCK_DONE;
-    int64_t up = send(f, UP, row, row + f->off_measured, &status);
+    int64_t up = send(f, UP, measurement, row + f->off_measured, &status);
     if (up < 0) return status;
     if (f->exchange) {
         if (f->exchange(row) < 0) return NATIVE_CALLBACK_ERROR;
@@ -207,7 +222,8 @@ EXPORT size_t native_flight_offsets(size_t *out, size_t n)
         FIELD(max_tilt), FIELD(max_position_error), FIELD(n_ts), FIELD(n_stop), FIELD(n_samples),
         FIELD(check_every), FIELD(free_running), FIELD(faulty), FIELD(n_breakpoints), FIELD(breakpoint_ticks),
         FIELD(breakpoint_values), FIELD(n_delay), FIELD(delay_ticks), FIELD(up_counters), FIELD(down_counters),
-        FIELD(up_frame), FIELD(down_frame), FIELD(send), FIELD(lost), FIELD(exchange), FIELD(sample), FIELD(tick),
+        FIELD(up_frame), FIELD(down_frame), FIELD(send), FIELD(lost), FIELD(exchange), FIELD(sensed),
+        FIELD(off_sensed), FIELD(noise_first), FIELD(noise), FIELD(resolution), FIELD(sample), FIELD(tick),
         FIELD(plant_tick), FIELD(completed), FIELD(bp), FIELD(next_bp), FIELD(max_delay), FIELD(up_first_good),
         FIELD(down_first_good), FIELD(in_flight_head), FIELD(in_flight_count), FIELD(in_flight_arrival),
         FIELD(in_flight_gamma), FIELD(applied), FIELD(error_fmu), FIELD(error_call), FIELD(error_status),

@@ -62,6 +62,11 @@ struct native_flight {
     native_send send;
     native_lost lost;
     native_exchange exchange;   /* NULL: the controller's ports are its own fmi2 calls */
+    /* A sensor model (cosim/loop/sensor.py): the uplink sends q, qd plus the block's additive
+       noise (n_up values per row, the row of the record's first sample first), rounded to each
+       channel's resolution where it is positive, written at off_sensed. sensed = 0: q, qd as they are. */
+    int64_t sensed, off_sensed, noise_first;
+    const double *noise, *resolution;
     /* -- the flight's state, kept across calls -- */
     int64_t sample, tick, plant_tick, completed, bp, next_bp, max_delay;
     int64_t up_first_good, down_first_good;   /* index of the first good frame; -1: none yet */

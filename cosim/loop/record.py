@@ -1,7 +1,8 @@
 """The loop's record: one row per sample, laid out as the FMU ports read and write it, so one
 port call fills or reads a run of adjacent fields (the master checks the ports' widths):
 plant outputs (q, qd, p_ee) | controller inputs (q, qd as received, q_r, qd_r, qdd_r) |
-controller outputs (Gamma, e) | Gamma as received by the plant | Gamma applied.
+controller outputs (Gamma, e) | Gamma as received by the plant | Gamma applied | q, qd as the
+sensors read them (with a sensor model: cosim/loop/sensor.py; what the uplink sends).
 
 It holds CHUNK samples and is handed on, full, to the observers as rows of COLUMNS."""
 import numpy as np
@@ -22,12 +23,15 @@ def _layout(*fields):
 
 
 RECORD, REC_WIDTH = _layout(("state", 2 * N_Q), ("p_ee", 3), ("measured", 2 * N_Q), ("refs", 3 * N_C),
-                            ("sent", N_GAMMA), ("error", N_C), ("received", N_GAMMA), ("applied", N_GAMMA))
+                            ("sent", N_GAMMA), ("error", N_C), ("received", N_GAMMA), ("applied", N_GAMMA),
+                            ("sensed", 2 * N_Q))
 REC_STATE, REC_EE, REC_MEASURED, REC_REFS = (RECORD[k] for k in ("state", "p_ee", "measured", "refs"))
-REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED = (RECORD[k] for k in ("sent", "error", "received", "applied"))
+REC_SENT, REC_ERROR, REC_RECEIVED, REC_APPLIED, REC_SENSED = (RECORD[k] for k in
+                                                              ("sent", "error", "received", "applied", "sensed"))
 # byte offsets in a row of doubles, where each port reads or writes
-OFF_MEASURED, OFF_CTRL_OUT, OFF_RECEIVED, OFF_APPLIED = (8 * RECORD[k].start for k in
-                                                         ("measured", "sent", "received", "applied"))
+OFF_MEASURED, OFF_CTRL_OUT, OFF_RECEIVED, OFF_APPLIED, OFF_SENSED = (8 * RECORD[k].start for k in
+                                                                     ("measured", "sent", "received", "applied",
+                                                                      "sensed"))
 OFF_CTRL_IN = OFF_MEASURED
 
 

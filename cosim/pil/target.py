@@ -18,7 +18,7 @@ import numpy as np
 
 from ..loop.link import FLAG, Channel, SerialLink, encode_frame
 from ..loop.master import Diverged
-from ..loop.record import OFF_CTRL_IN, REC_ERROR, REC_MEASURED, REC_RECEIVED, REC_SENT, REC_STATE
+from ..loop.record import OFF_CTRL_IN, REC_ERROR, REC_MEASURED, REC_RECEIVED, REC_SENSED, REC_SENT, REC_STATE
 from ..loop.targets import ControllerPorts
 from ..parameters import MODEL_PARAMETERS
 from . import protocol as P
@@ -108,10 +108,10 @@ class PilTarget:
         self._stretch = -1
         self.board_rejected = 0         # the count the board's last command frame reported
 
-    def begin(self, controller_fmu, Ts, n_samples):
+    def begin(self, controller_fmu, Ts, n_samples, sensed=False):
         """Configure the board from the controller FMU (initialized for the scenario), which
-        then runs beside it as its float64 shadow."""
-        self.Ts = Ts
+        then runs beside it as its float64 shadow. sensed: send what the sensors read."""
+        self.Ts, self._measured = Ts, REC_SENSED if sensed else REC_STATE
         self.ports = ControllerPorts(controller_fmu)
         self.board.configure(self.law, setup_vector(controller_fmu, self.law, Ts))
         poly = self.mission.polynomial
@@ -147,7 +147,7 @@ class PilTarget:
         up, down = self.link.uplink, self.link.downlink
         values = np.empty(P.STATE_VALUES)
         values[0] = k
-        values[1:] = row[REC_STATE]
+        values[1:] = row[self._measured]
         sent = encode_frame(P.STATE, values)
         wire = one_frame(up.carry(sent))
         row[REC_MEASURED] = up.received[1:]
