@@ -115,3 +115,34 @@ def test_a_campaign_varies_the_noise_of_a_scenario_without_a_sensor_table(tmp_pa
     c = definition.load(path)
     levels = [s.scenario.sensor.noise[9:] for s in sampling.samples(c)]
     assert levels == [[0.0] * 9, [0.05] * 9]
+
+
+def _campaign(tmp_path, text):
+    from cosim.campaign import definition
+    path = tmp_path / "c.toml"
+    path.write_text('name = "c"\nscenario = "paper"\nstop_time = 1.0\n' + text)
+    return definition.load(path)
+
+
+def test_a_campaign_s_base_table_sets_the_noise_that_its_factors_scale_and_each_sample_draws_anew(tmp_path):
+    from cosim.campaign import sampling
+    c = _campaign(tmp_path, 'runs = 3\n[base]\n"sensor.qd_noise" = 0.01\n"sensor.q_bias" = [0, 0, 0, 0.1, 0, 0, 0, 0, 0]\n'
+                            '[[factor]]\ntarget = "sensor.qd_noise"\nscale = true\ndistribution = "uniform"\n'
+                            'low = 1.0\nhigh = 2.0\n')
+    samples = sampling.samples(c)
+    for s in samples:
+        assert 0.01 <= s.scenario.sensor.noise[9] <= 0.02 and s.scenario.sensor.noise[:9] == [0.0] * 9
+        assert s.scenario.sensor.bias[3] == 0.1 and s.scenario.sensor.seed == s.scenario.link.seed
+    assert len({s.scenario.sensor.seed for s in samples}) == 3
+
+
+@pytest.mark.parametrize("base, message", [
+    ('"sensor.q_nois" = 0.1', "base.sensor.q_nois: sensor has no 'q_nois'"),
+    ('"sensor.q_noise" = [0.1, 0.2]', r"base.sensor.q_noise: expected a value like \[0.0"),
+    ('"link.mode" = 2.0', "base.link.mode: expected a value like 'lock-step'"),
+    ('"sensor.q_noise" = -0.1', "base: .*must not be negative"),
+])
+def test_a_bad_base_table_names_its_entry(tmp_path, base, message):
+    from cosim.campaign.definition import CampaignError
+    with pytest.raises(CampaignError, match=message):
+        _campaign(tmp_path, f'runs = 1\n[base]\n{base}\n')

@@ -88,7 +88,8 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     """A Campaign from a campaign file's table. base: the base scenario's complete table, when
     it is known already (a campaign folder's), instead of loading the scenario the file names."""
     r = _CampaignReader(table, "", source)
-    r.unknown({"name", "scenario", "controllers", "baseline", "stop_time", "seed", "design", "runs", "factor", "map"})
+    r.unknown({"name", "scenario", "controllers", "baseline", "stop_time", "seed", "design", "runs", "factor", "map",
+               "base"})
     name = r.get("name", "str", Path(source).stem)
     if not SAFE_NAME.fullmatch(name):
         r.fail("name", f"{name!r} is used in folder names: at most 64 letters, digits, '.', '_' or '-'")
@@ -103,7 +104,8 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     _check_scenario(r, "stop_time", base)
     seed = r.get("seed", "int", 0, minimum=0)
     design = r.get("design", "str", "random", choices=DESIGNS)
-    _add_sensor_if_varied(r, base)
+    _add_sensor_if_named(r, base)
+    _set_base(r, base)
     factors = []
     for i, t in enumerate(r.get("factor", "tables", [], maximum=MAX_FACTORS)):
         factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source), base, design))
@@ -138,12 +140,37 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
                     table=copy.deepcopy(table), maps=maps, baseline=baseline)
 
 
-def _add_sensor_if_varied(r, base):
+def _set_base(r, base):
+    """[base]: values set in the base scenario before the factors vary it, each a target as a
+    factor names it ("sensor.qd_noise" = 0.01)."""
+    changes = r.get("base", "table", {})
+    for target, value in changes.items():
+        try:
+            container, key = _walk(base, target)
+        except KeyError as e:
+            r.fail(f"base.{target}", e.args[0])
+        current = container[key]
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if isinstance(current, list) and number:   # a vector target takes one value in every element
+            value = [value] * len(current)
+        numbers = number or (isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                            for v in value))
+        if isinstance(current, (dict, str, bool)) or not numbers or isinstance(value, list) != isinstance(current, list) \
+                or (isinstance(value, list) and len(value) != len(current)):
+            r.fail(f"base.{target}", f"expected a value like {current!r}, got {r.table['base'][target]!r}")
+        container[key] = value
+    if changes:
+        _check_scenario(r, "base", base)
+
+
+def _add_sensor_if_named(r, base):
     """A base scenario without [sensor] has none in its table (scenario.to_table writes it only
-    when it does something): a factor that varies it starts from the sensor's zero defaults."""
+    when it does something): a factor or [base] that names it starts from the sensor's zero
+    defaults."""
     from ..loop.sensor import SensorSettings
     targets = [t for f in r.table.get("factor", []) if isinstance(f, dict)
                for t in (f.get("target") if isinstance(f.get("target"), list) else [f.get("target")])]
+    targets += list(r.table.get("base", {})) if isinstance(r.table.get("base"), dict) else []
     if "sensor" not in base and any(isinstance(t, str) and t.startswith("sensor.") for t in targets):
         base["sensor"] = scenario_module.sensor_table(SensorSettings())
 

@@ -7,6 +7,7 @@ from .store import MANIFEST, RUN_FILE
 def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
     """summary.json and .md, the figures and the maps. Returns (summary, problems): what could
     not be written is a problem, the runs are kept."""
+    from . import levels
     from .figures import save_campaign_figures
     from .summary import markdown, sensitivity, summarize
     problems = []
@@ -14,15 +15,19 @@ def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
     sens = sensitivity(rows, campaign, campaign.baseline)
     if sens is not None:
         summary["sensitivity"] = sens
+    by_level = levels.paired_by_level(rows, campaign, campaign.baseline)
+    if by_level is not None:
+        summary["by_level"] = by_level
     if figures:
         try:
             save_campaign_figures(folder, rows, campaign)
+            levels.save_figures(by_level, folder / "figures")
         except Exception as e:
             problems.append(results.write_problem(str(folder / "figures"), e))
     summary["stability_maps"] = campaign_maps(folder, campaign, map_axes, rows, problems)
     try:
         results.write_json(folder / "summary.json", summary)
-        (folder / "summary.md").write_text(markdown(summary, campaign.name))
+        (folder / "summary.md").write_text(markdown(summary, campaign.name) + levels.markdown(by_level))
     except OSError as e:
         problems.append(results.write_problem(str(folder / "summary"), e))
     return summary, problems

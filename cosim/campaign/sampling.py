@@ -88,6 +88,8 @@ def samples(campaign):
         table = copy.deepcopy(campaign.base)
         seed = sample_seed(campaign.seed, i)
         table["link"]["seed"] = seed
+        if "sensor" in table:     # the sensors' noise is drawn afresh in each sample too
+            table["sensor"]["seed"] = seed
         for target, value in values.items():
             if not (isinstance(value, float) and math.isnan(value)):   # NaN: the base's own values
                 apply(table, by_target[target], value)
