@@ -1,5 +1,5 @@
 """Command line: uam-cosim {run, compare, campaign, regress, build, plot, export-ssp,
-export-mission, export-crosscheck, stability, stability-map} (a thin layer over the library).
+export-mission, export-crosscheck, stability, stability-map, calibrate} (a thin layer over the library).
 
 Each command maps its arguments onto the library (cosim/api/, docs/api.md), prints what it
 returns and chooses the exit code: cosim/exit_codes.py, printed by --help.
@@ -123,6 +123,17 @@ def cmd_campaign(args):
               f"{message}; `uam-cosim campaign {args.campaign} --resume {r.folder}` flies them again",
               file=sys.stderr)
         return EXIT_INTERNAL
+    return EXIT_WRITE_FAILED if r.problems else EXIT_OK
+
+
+def cmd_calibrate(args):
+    from .api.calibrate import calibrate
+    r = calibrate(args.calibration, args.out, engine=args.engine, workers=args.workers, figures=not args.no_figures,
+                  progress=not args.quiet)
+    print(r.text)
+    print(r.folder)
+    for p in r.problems:
+        print(f"error: {p}", file=sys.stderr)
     return EXIT_WRITE_FAILED if r.problems else EXIT_OK
 
 
@@ -305,6 +316,23 @@ def parser():
     cp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
     cp.add_argument("--quiet", action="store_true", help="no progress bar")
     cp.set_defaults(func=cmd_campaign)
+    from .api.calibrate import BUILT_IN as CALIBRATIONS
+    cb = sub.add_parser("calibrate", help="fit what the paper does not print to its Table 2 ratios",
+                        description="Fit a calibration file's factors (each between its low and high) to the paper's "
+                                    "Table 2 ratios H/W by differential evolution, each generation flown at once on "
+                                    "the campaign engine; then each parameter's profile, their correlation, the "
+                                    "spread over seeds and the rows no candidate reproduces. Writes fit.md/json, "
+                                    "evaluations.csv and figures/ (docs/campaigns.md#calibration). A finding, "
+                                    "not new defaults.")
+    cb.add_argument("calibration", help="a built-in calibration (%s) or a calibration TOML file"
+                    % ", ".join(sorted(f.stem for f in CALIBRATIONS.glob("*.toml"))))
+    cb.add_argument("--out", default="results", help="folder for the results (default: results/)")
+    cb.add_argument("--engine", choices=["dask", "local"], default="dask",
+                    help="dask (default): a Dask LocalCluster; local: a process pool")
+    cb.add_argument("--workers", type=_at_least_one("workers"), help="worker processes (default: one per core)")
+    cb.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    cb.add_argument("--quiet", action="store_true", help="no progress lines")
+    cb.set_defaults(func=cmd_calibrate)
     sm = sub.add_parser("stability-map", help="the hover loops' sampled-data spectral radius over two factors",
                         description="Linearize each closed loop at hover (as `stability` does) at every point of a "
                                     "grid over two scenario targets and draw the spectral radius with its 1 contour; "

@@ -1,6 +1,6 @@
 """The library behind the command line: each command is a function with plain keyword
 arguments, returning what it wrote (docs/api.md). The ones that fly are here; build, plot,
-export and stability are in the modules of those names. The CLI only maps its arguments onto
+export, stability and calibrate are in the modules of those names. The CLI only maps its arguments onto
 them, prints their results and chooses the exit code.
 
     from cosim import api

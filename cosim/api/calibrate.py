@@ -1,0 +1,46 @@
+"""calibrate(): fit quantities the paper does not print to its Table 2 ratios (docs/campaigns.md#calibration)."""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import UsageError
+from .flight import built_fmus
+from .inputs import stderr_log
+
+BUILT_IN = Path(__file__).resolve().parents[1] / "calibrations"
+
+
+@dataclass
+class Calibration:
+    folder: Path = None
+    text: str = ""                       # fit.md
+    fit: object = None
+    problems: list = field(default_factory=list)
+
+
+def calibrate(name_or_path, out="results", *, engine="dask", workers=None, figures=True, progress=False,
+              log=stderr_log):
+    """Fit a calibration file's factors (a built-in name or a TOML path) into
+    OUT/<name>-calibrate-<time>/: fit.json, fit.md, evaluations.csv, figures/. Bad input raises
+    before anything is written."""
+    from ..calibration import fit_file, report
+    from ..calibration.evaluator import Evaluator
+    from ..calibration.fit import run_fit
+    from ..results import folders as results
+    from ..scenario import find_file
+    from ..campaign.definition import CampaignError
+    if engine not in ("dask", "local"):
+        raise UsageError(f"calibrate: engine {engine!r}: expected dask or local")
+    spec = fit_file.load(find_file(str(name_or_path), BUILT_IN, "calibration", CampaignError))
+    name = spec.campaign.name
+    with results.results_folder(out, f"{name}-calibrate") as folder:
+        fmus = built_fmus(progress, log)
+        with Evaluator(spec, fmus, engine=engine, workers=workers) as evaluator:
+            fit = run_fit(spec, evaluator, progress=log if progress else (lambda line: None))
+        report.write_report(folder, spec, fit, name)
+        problems = []
+        if figures:
+            try:
+                report.save_figures(folder / "figures", spec, fit)
+            except Exception as e:
+                problems.append(results.write_problem(str(folder / "figures"), e))
+    return Calibration(folder, report.markdown(spec, fit, name), fit, problems)

@@ -1,0 +1,101 @@
+"""`uam-cosim calibrate` (cosim/calibration/): the calibration file's checks, the fit's wiring and
+its identifiability report on an evaluator whose answer is known, and a small real fit flown
+end to end."""
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cosim.calibration import fit_file, report
+from cosim.calibration.evaluator import Evaluation, Evaluator
+from cosim.calibration.fit import run_fit
+from cosim.campaign.definition import CampaignError
+
+HEAD = 'name = "f"\nscenario = "paper"\nstop_time = 2.0\n'
+L0_B1 = ('[[factor]]\nname = "L0 b1 x"\ntarget = "controller.winf.L0[4]"\nscale = true\ndistribution = "loguniform"\n'
+         'low = 1.0\nhigh = 1000.0\n')
+GUST = '[[factor]]\ntarget = "disturbance[0].y"\ndistribution = "uniform"\nlow = -1.0\nhigh = 1.0\n'
+
+
+def spec_of(tmp_path, text):
+    path = tmp_path / "fit.toml"
+    path.write_text(HEAD + text)
+    return fit_file.load(path)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('design = "grid"\n' + L0_B1, "design, runs: a calibration chooses its own samples"),
+    ('controllers = ["lqr", "winf"]\n' + L0_B1, "controllers, baseline: a calibration fits the paper's ratio"),
+    ('', "factor: give at least one quantity to fit"),
+    (L0_B1.replace('distribution = "loguniform"\nlow = 1.0\nhigh = 1000.0', 'values = [1.0, 2.0]'),
+     "factor\\[0\\]: a fitted quantity is uniform or loguniform"),
+    (L0_B1 + '[fit]\nrows = ["b4"]\n', "fit.rows: expected a list of Table 2 rows"),
+    (L0_B1 + '[fit]\nseeds = [-1]\n', "fit.seeds: expected a list of seeds"),
+    (L0_B1 + '[fit]\nbudget = 3\n', "fit.budget: unknown field"),
+])
+def test_a_bad_calibration_file_names_its_field(tmp_path, text, message):
+    with pytest.raises(CampaignError, match=message):
+        spec_of(tmp_path, text)
+
+
+class KnownAnswer:
+    """An evaluator whose ratios are functions of the parameters: b1 = paper x (p0 / 30), psi
+    = paper x p0 / 30 too, and the second parameter moves nothing."""
+    flown = 0
+
+    def __init__(self, spec):
+        self.spec = spec
+
+    def evaluate(self, points):
+        out = []
+        for values in points:
+            e = Evaluation([float(v) for v in values])
+            for row, paper in fit_file.PAPER.items():
+                factor = values[0] / 30.0 if row in ("ISE_b1", "ISE_psi") else 10.0
+                e.ratios[row], e.per_seed[row] = paper * factor, [paper * factor]
+            e.objective = float(np.mean(np.square(e.residuals(self.spec.rows))))
+            out.append(e)
+            self.flown += 2
+        return out
+
+
+def test_the_fit_finds_a_known_answer_and_reports_what_it_cannot_tell(tmp_path):
+    spec = spec_of(tmp_path, L0_B1 + GUST + '[fit]\nrows = ["b1", "psi"]\ngenerations = 12\npopulation = 8\n')
+    fit = run_fit(spec, KnownAnswer(spec))
+    assert fit.best.values[0] == pytest.approx(30.0, rel=0.1)            # where b1 and psi are the paper's
+    assert fit.best.objective < 1e-2 <= fit.at_base.objective
+    assert fit.rank == 1                                                # the gust's y moves no fitted row
+    lines = report.markdown(spec, fit, "f")
+    assert "rank 1 of 2" in lines and "disturbance[0].y: " in lines and "(flat: not identifiable" in lines
+    assert set(fit.unreproduced) == {"ISE_x", "ISE_y", "ISE_z", "ISE_b2", "ISE_b3", "IADU"}   # all stuck at 10x
+    assert len(fit.generations) == 12 and fit.generations == sorted(fit.generations, reverse=True)
+    profile = fit.profiles["L0 b1 x"]
+    assert len(profile) == spec.profile_points and min(profile, key=lambda e: e.objective).values[0] < 100
+
+
+def test_a_small_fit_flies_end_to_end_and_its_figures_agree_with_its_runs(tmp_path, fmus):
+    from cosim.api.calibrate import calibrate
+    path = tmp_path / "small.toml"
+    path.write_text(HEAD + L0_B1 + '[fit]\nrows = ["b1"]\ngenerations = 1\npopulation = 2\nprofile_points = 3\n')
+    result = calibrate(path, tmp_path / "out", engine="local", workers=2, progress=False)
+    saved = json.loads((result.folder / "fit.json").read_text())
+    with open(result.folder / "evaluations.csv") as f:
+        rows = list(csv.DictReader(f))
+    search = [r for r in rows if r["stage"] == "search"]
+    assert len(search) == saved["evaluations"] == len(result.fit.history) and len(rows) == 1 + len(search) + 3
+    best = result.fit.best
+    assert best.objective == min(float(r["objective"]) for r in rows if r["stage"] in ("base", "search"))
+    assert best.objective == pytest.approx(math.log(best.ratios["ISE_b1"] / fit_file.PAPER["ISE_b1"]) ** 2)
+    # a stiffer W-infinity arm loop lowers its b1 error: H/W on b1 grows along the profile
+    profile = sorted(result.fit.profiles["L0 b1 x"], key=lambda e: e.values[0])
+    assert [e.ratios["ISE_b1"] for e in profile] == sorted(e.ratios["ISE_b1"] for e in profile)
+    assert (result.folder / "figures" / "profiles.png").stat().st_size > 10_000
+    # the runs are the loop's own: flown again, the best candidate gives the same ratios exactly
+    with Evaluator(result_spec(path), fmus, engine="local", workers=1) as again:
+        assert again.evaluate([best.values])[0].ratios == best.ratios
+
+
+def result_spec(path):
+    return fit_file.load(path)
