@@ -19,7 +19,7 @@ L0_B1 = ('[[factor]]\nname = "L0 b1 x"\ntarget = "controller.winf.L0[4]"\nscale 
 GUST = '[[factor]]\ntarget = "disturbance[0].y"\ndistribution = "uniform"\nlow = -1.0\nhigh = 1.0\n'
 
 
-def spec_of(tmp_path, text):
+def plan_of(tmp_path, text):
     path = tmp_path / "fit.toml"
     path.write_text(HEAD + text)
     return fit_file.load(path)
@@ -37,7 +37,7 @@ def spec_of(tmp_path, text):
 ])
 def test_a_bad_calibration_file_names_its_field(tmp_path, text, message):
     with pytest.raises(CampaignError, match=message):
-        spec_of(tmp_path, text)
+        plan_of(tmp_path, text)
 
 
 class KnownAnswer:
@@ -45,8 +45,8 @@ class KnownAnswer:
     = paper x p0 / 30 too, and the second parameter moves nothing."""
     flown = 0
 
-    def __init__(self, spec):
-        self.spec = spec
+    def __init__(self, plan):
+        self.plan = plan
 
     def evaluate(self, points):
         out = []
@@ -55,24 +55,24 @@ class KnownAnswer:
             for row, paper in fit_file.PAPER.items():
                 factor = values[0] / 30.0 if row in ("ISE_b1", "ISE_psi") else 10.0
                 e.ratios[row], e.per_seed[row] = paper * factor, [paper * factor]
-            e.objective = float(np.mean(np.square(e.residuals(self.spec.rows))))
+            e.objective = float(np.mean(np.square(e.residuals(self.plan.rows))))
             out.append(e)
             self.flown += 2
         return out
 
 
 def test_the_fit_finds_a_known_answer_and_reports_what_it_cannot_tell(tmp_path):
-    spec = spec_of(tmp_path, L0_B1 + GUST + '[fit]\nrows = ["b1", "psi"]\ngenerations = 12\npopulation = 8\n')
-    fit = run_fit(spec, KnownAnswer(spec))
+    plan = plan_of(tmp_path, L0_B1 + GUST + '[fit]\nrows = ["b1", "psi"]\ngenerations = 12\npopulation = 8\n')
+    fit = run_fit(plan, KnownAnswer(plan))
     assert fit.best.values[0] == pytest.approx(30.0, rel=0.1)            # where b1 and psi are the paper's
     assert fit.best.objective < 1e-2 <= fit.at_base.objective
     assert fit.rank == 1                                                # the gust's y moves no fitted row
-    lines = report.markdown(spec, fit, "f")
+    lines = report.markdown(plan, fit, "f")
     assert "rank 1 of 2" in lines and "disturbance[0].y: " in lines and "(flat: not identifiable" in lines
     assert set(fit.unreproduced) == {"ISE_x", "ISE_y", "ISE_z", "ISE_b2", "ISE_b3", "IADU"}   # all stuck at 10x
     assert len(fit.generations) == 12 and fit.generations == sorted(fit.generations, reverse=True)
     profile = fit.profiles["L0 b1 x"]
-    assert len(profile) == spec.profile_points and min(profile, key=lambda e: e.objective).values[0] < 100
+    assert len(profile) == plan.profile_points and min(profile, key=lambda e: e.objective).values[0] < 100
 
 
 def test_a_small_fit_flies_end_to_end_and_its_figures_agree_with_its_runs(tmp_path, fmus):
@@ -93,9 +93,9 @@ def test_a_small_fit_flies_end_to_end_and_its_figures_agree_with_its_runs(tmp_pa
     assert [e.ratios["ISE_b1"] for e in profile] == sorted(e.ratios["ISE_b1"] for e in profile)
     assert (result.folder / "figures" / "profiles.png").stat().st_size > 10_000
     # the runs are the loop's own: flown again, the best candidate gives the same ratios exactly
-    with Evaluator(result_spec(path), fmus, engine="local", workers=1) as again:
+    with Evaluator(result_plan(path), fmus, engine="local", workers=1) as again:
         assert again.evaluate([best.values])[0].ratios == best.ratios
 
 
-def result_spec(path):
+def result_plan(path):
     return fit_file.load(path)

@@ -30,17 +30,17 @@ def calibrate(name_or_path, out="results", *, engine="dask", workers=None, figur
     from ..campaign.definition import CampaignError
     if engine not in ("dask", "local"):
         raise UsageError(f"calibrate: engine {engine!r}: expected dask or local")
-    spec = fit_file.load(find_file(str(name_or_path), BUILT_IN, "calibration", CampaignError))
-    name = spec.campaign.name
+    plan = fit_file.load(find_file(str(name_or_path), BUILT_IN, "calibration", CampaignError))
+    name = plan.campaign.name
     with results.results_folder(out, f"{name}-calibrate") as folder:
         fmus = built_fmus(progress, log)
-        with Evaluator(spec, fmus, engine=engine, workers=workers) as evaluator:
-            fit = run_fit(spec, evaluator, progress=log if progress else (lambda line: None))
-        report.write_report(folder, spec, fit, name)
+        with Evaluator(plan, fmus, engine=engine, workers=workers) as evaluator:
+            fit = run_fit(plan, evaluator, progress=log if progress else (lambda line: None))
+        report.write_report(folder, plan, fit, name)
         problems = []
         if figures:
             try:
-                report.save_figures(folder / "figures", spec, fit)
+                report.save_figures(folder / "figures", plan, fit)
             except Exception as e:
                 problems.append(results.write_problem(str(folder / "figures"), e))
-    return Calibration(folder, report.markdown(spec, fit, name), fit, problems)
+    return Calibration(folder, report.markdown(plan, fit, name), fit, problems)

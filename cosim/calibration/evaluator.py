@@ -45,9 +45,9 @@ def scenario_at(campaign, values, seed):
 class Evaluator:
     """Flies candidates in parallel; a context manager that owns its cluster or pool."""
 
-    def __init__(self, spec, fmus, engine="dask", workers=None):
-        self.spec, self.engine, self.workers = spec, engine, workers or cores()
-        self.payloads = engines.fmu_payloads({n: fmus[n] for n in ("plant", *spec.pair)}, remote=False)
+    def __init__(self, plan, fmus, engine="dask", workers=None):
+        self.plan, self.engine, self.workers = plan, engine, workers or cores()
+        self.payloads = engines.fmu_payloads({n: fmus[n] for n in ("plant", *plan.pair)}, remote=False)
         self.flown = 0
 
     def __enter__(self):
@@ -75,13 +75,13 @@ class Evaluator:
 
     def evaluate(self, points):
         """An Evaluation of each point (a list of factor values), flown all at once."""
-        spec, out, futures = self.spec, [], []
+        plan, out, futures = self.plan, [], []
         for values in points:
             e = Evaluation([float(v) for v in values])
             out.append(e)
             try:
-                runs = [(seed, c, self._submit(scenario_at(spec.campaign, values, seed), c))
-                        for seed in spec.seeds for c in spec.pair]
+                runs = [(seed, c, self._submit(scenario_at(plan.campaign, values, seed), c))
+                        for seed in plan.seeds for c in plan.pair]
             except ScenarioError as error:
                 e.failure = f"not a valid scenario: {str(error).split(': ', 1)[-1]}"
                 runs = []
@@ -90,24 +90,24 @@ class Evaluator:
             results = {(seed, c): f.result() for seed, c, f in runs}
             self.flown += len(runs)
             if runs:
-                _score(e, results, spec)
+                _score(e, results, plan)
         return out
 
 
-def _score(e, results, spec):
-    top, base = spec.pair
+def _score(e, results, plan):
+    top, base = plan.pair
     diverged = [f"{c} (seed {seed}): {r['divergence']}" for (seed, c), r in results.items() if r["diverged"]]
     if diverged:
         e.failure = f"diverged: {diverged[0]}"
         return
     for col in PAPER:
         ratios = []
-        for seed in spec.seeds:
+        for seed in plan.seeds:
             h, w = (_columns(results[(seed, c)])[col] for c in (top, base))
             ratios.append(h / w if w > 0 else math.inf)
         e.per_seed[col] = ratios
         e.ratios[col] = float(np.exp(np.mean(np.log(ratios)))) if all(0 < x < math.inf for x in ratios) else math.nan
-    residuals = [math.log(e.ratios[r] / PAPER[r]) if e.ratios[r] > 0 else math.inf for r in spec.rows]
+    residuals = [math.log(e.ratios[r] / PAPER[r]) if e.ratios[r] > 0 else math.inf for r in plan.rows]
     e.objective = float(np.mean(np.square(residuals))) if all(map(math.isfinite, residuals)) else FAILED_OBJECTIVE
 
 

@@ -15,7 +15,7 @@ PAPER = {i.column: i.paper_ratio for i in INDEXES}
 
 
 @dataclass
-class FitSpec:
+class FitPlan:
     campaign: object                  # the campaign the factors come from (design and runs unused)
     rows: list                        # the Table 2 columns fitted
     seeds: list                       # the link's and sensors' seeds the objective is averaged over
@@ -63,7 +63,7 @@ def parse(table, source="<calibration>", base_dir="."):
     if not isinstance(seeds, list) or not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0
                                                        for s in seeds):
         r.fail("fit.seeds", f"expected a list of seeds (integers >= 0), got {seeds!r}")
-    return FitSpec(campaign=campaign, rows=[names[x] for x in rows], seeds=seeds,
+    return FitPlan(campaign=campaign, rows=[names[x] for x in rows], seeds=seeds,
                    generations=r.get("generations", "int", 8, positive=True, maximum=200),
                    population=r.get("population", "int", 4, positive=True, maximum=50),
                    seed=r.get("seed", "int", 0, minimum=0),

@@ -18,14 +18,14 @@ def _evaluation(e):
             "failure": e.failure}
 
 
-def fit_json(spec, fit):
-    factors = [f.target for f in spec.factors]
-    return {"factors": factors, "rows": [_name(r) for r in spec.rows], "seeds": spec.seeds,
-            "ratio": list(spec.pair), "paper": {_name(k): v for k, v in PAPER.items()},
+def fit_json(plan, fit):
+    factors = [f.target for f in plan.factors]
+    return {"factors": factors, "rows": [_name(r) for r in plan.rows], "seeds": plan.seeds,
+            "ratio": list(plan.pair), "paper": {_name(k): v for k, v in PAPER.items()},
             "at_base": _evaluation(fit.at_base), "best": _evaluation(fit.best),
             "generations": fit.generations, "evaluations": len(fit.history), "converged": fit.converged,
             "profiles": {k: [_evaluation(e) for e in v] for k, v in fit.profiles.items()},
-            "jacobian_rank": fit.rank, "jacobian": fit.jacobian, "correlation": fit.correlation,
+            "jacobian_rank": fit.rank, "jacobian_condition": fit.condition, "jacobian": fit.jacobian, "correlation": fit.correlation,
             "unreproduced": {_name(k): v for k, v in fit.unreproduced.items()}}
 
 
@@ -37,13 +37,13 @@ def _ratio_cell(e, row):
     return f"{e.ratios[row]:.3g}{spread}"
 
 
-def markdown(spec, fit, name):
-    top, base = spec.pair
-    factors = [f.target for f in spec.factors]
+def markdown(plan, fit, name):
+    top, base = plan.pair
+    factors = [f.target for f in plan.factors]
     lines = [f"# Calibration {name}", "",
              f"Fitted: {', '.join(factors)}, to the paper's {top}/{base} ratios of "
-             f"{', '.join(_name(r) for r in spec.rows)} (objective: the mean of log(ours / paper)^2), averaged "
-             f"over seeds {spec.seeds}; {len(fit.history)} candidates in {len(fit.generations)} generations.", "",
+             f"{', '.join(_name(r) for r in plan.rows)} (objective: the mean of log(ours / paper)^2), averaged "
+             f"over seeds {plan.seeds}; {len(fit.history)} candidates in {len(fit.generations)} generations.", "",
              "| | " + " | ".join(factors) + " | objective |", "|---|" + "---|" * (len(factors) + 1)]
     for label, e in (("as the scenario is", fit.at_base), ("best fit", fit.best)):
         lines.append(f"| {label} | " + " | ".join(f"{v:.4g}" for v in e.values) + f" | {e.objective:.4g} |")
@@ -53,15 +53,16 @@ def markdown(spec, fit, name):
     lines += ["", f"Table 2's ratios {top}/{base} (the range over the seeds in brackets):", "",
               "| row | paper | as the scenario is | best fit |", "|---|---|---|---|"]
     for row in PAPER:
-        fitted = " (fitted)" if row in spec.rows else ""
+        fitted = " (fitted)" if row in plan.rows else ""
         lines.append(f"| {_name(row)}{fitted} | {PAPER[row]:.3g} | {_ratio_cell(fit.at_base, row)} | "
                      f"{_ratio_cell(fit.best, row)} |")
     lines += ["", "## Identifiability", ""]
     if fit.correlation is not None:
         lines.append(f"The residuals' Jacobian at the best fit has rank {fit.rank} of {len(factors)}"
-                     + (" (every parameter is determined by these rows)." if fit.rank == len(factors) else
+                     + (" (every parameter moves these rows" if fit.rank == len(factors) else
                         ": some combination of the parameters does not change the fitted rows, and the fit "
-                        "cannot tell its values apart."))
+                        "cannot tell its values apart (") + f"; condition number {fit.condition:.3g}: the larger, "
+                     "the less the weakest combination of the parameters moves them).")
         lines += ["", "Correlation of the fitted parameters (Gauss-Newton, in log10 for loguniform ones):", "",
                   "| | " + " | ".join(factors) + " |", "|---|" + "---|" * len(factors)]
         for f, row in zip(factors, fit.correlation):
@@ -84,8 +85,8 @@ def markdown(spec, fit, name):
     return "\n".join(lines) + "\n"
 
 
-def write_evaluations(path, spec, fit):
-    factors = [f.target for f in spec.factors]
+def write_evaluations(path, plan, fit):
+    factors = [f.target for f in plan.factors]
     with open(path, "w", newline="") as out:
         w = csv.writer(out)
         w.writerow(["stage", *factors, "objective", *(f"ratio_{_name(r)}" for r in PAPER), "failure"])
@@ -96,16 +97,16 @@ def write_evaluations(path, spec, fit):
                 w.writerow([stage, *e.values, e.objective, *(e.ratios.get(r, "") for r in PAPER), e.failure])
 
 
-def save_figures(folder, spec, fit):
+def save_figures(folder, plan, fit):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     folder.mkdir(parents=True, exist_ok=True)
-    n = len(spec.factors)
+    n = len(plan.factors)
     fig, axes = plt.subplots(1, n, figsize=(4 * n, 3.4), squeeze=False)
-    for ax, f in zip(axes[0], spec.factors):
+    for ax, f in zip(axes[0], plan.factors):
         evaluations = fit.profiles[f.target]
-        k = spec.factors.index(f)
+        k = plan.factors.index(f)
         x = [e.values[k] for e in evaluations]
         ax.plot(x, [e.objective for e in evaluations], marker="o")
         ax.axvline(fit.best.values[k], color="C3", linestyle="--", label="best fit")
@@ -116,7 +117,7 @@ def save_figures(folder, spec, fit):
         ax.set_xlabel(f.target)
         ax.set_ylabel("objective")
         ax.legend(fontsize=8)
-    fig.suptitle("Profile of the objective along each parameter (the others at the best fit)")
+    fig.suptitle("Profile of the objective along each parameter (the others at the search's best)")
     fig.tight_layout()
     fig.savefig(folder / "profiles.png", dpi=100)
     plt.close(fig)
@@ -131,14 +132,14 @@ def save_figures(folder, spec, fit):
     ax.set_yscale("log")
     ax.axhline(1.0, color="0.4", linewidth=0.8)
     ax.set_xticks(x, [_name(r) for r in rows])
-    ax.set_ylabel(f"{spec.pair[0]}/{spec.pair[1]}")
+    ax.set_ylabel(f"{plan.pair[0]}/{plan.pair[1]}")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(folder / "ratios.png", dpi=100)
     plt.close(fig)
 
 
-def write_report(folder, spec, fit, name):
-    write_json(folder / "fit.json", fit_json(spec, fit))
-    (folder / "fit.md").write_text(markdown(spec, fit, name))
-    write_evaluations(folder / "evaluations.csv", spec, fit)
+def write_report(folder, plan, fit, name):
+    write_json(folder / "fit.json", fit_json(plan, fit))
+    (folder / "fit.md").write_text(markdown(plan, fit, name))
+    write_evaluations(folder / "evaluations.csv", plan, fit)
