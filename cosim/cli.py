@@ -1,4 +1,4 @@
-"""Command line: uam-cosim {run, compare, campaign, regress, build, plot, export-ssp,
+"""Command line: uam-cosim {run, compare, campaign, regress, report, build, plot, export-ssp,
 export-mission, export-crosscheck, stability, stability-map} (a thin layer over the library).
 
 Each command maps its arguments onto the library (cosim/api/, docs/api.md), prints what it
@@ -57,7 +57,7 @@ def _flight_code(status, lost=False, problems=()):
 def _flight_args(args):
     """The arguments run and compare share, as the library names them."""
     return dict(stop_time=args.stop_time, link=args.link, target=args.target, figures=not args.no_figures,
-                progress=not args.quiet)
+                report=not args.no_report, progress=not args.quiet)
 
 
 def cmd_run(args):
@@ -91,7 +91,7 @@ def cmd_regress(args):
         outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
                           every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,
                           rationale=args.rationale, out=args.out, stop_time=args.stop_time, link=args.link,
-                          figures=not args.no_figures, progress=not args.quiet)
+                          figures=not args.no_figures, report=not args.no_report, progress=not args.quiet)
     except OSError as e:
         print(f"error: {_write_problem(args.reference if args.update else 'regress', e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -100,8 +100,12 @@ def cmd_regress(args):
         print(outcome.folder)
     if outcome.diverged:
         print(f"the run diverged: {outcome.diverged}", file=sys.stderr)
+    for p in outcome.problems:
+        print(f"error: {p}", file=sys.stderr)
     if not outcome.passed:
         return EXIT_DIVERGED if args.update else EXIT_REGRESSION
+    if outcome.problems:
+        return EXIT_WRITE_FAILED
     return EXIT_DIVERGED if outcome.diverged else EXIT_OK
 
 
@@ -109,7 +113,7 @@ def cmd_campaign(args):
     from .api import campaign
     r = campaign(args.campaign, args.out, resume=args.resume, engine=args.engine, workers=args.workers,
                  scheduler=args.scheduler, keep_series=args.keep_series, figures=not args.no_figures,
-                 progress=not args.quiet)
+                 report=not args.no_report, progress=not args.quiet)
     if r.summary is None:     # a write fault stopped it; the problem says what is kept
         print(f"error: {r.problems[0]}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -146,6 +150,19 @@ def _at_least_one(what):
             raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
         return value
     return parse
+
+
+def cmd_report(args):
+    from .api.report import report
+    try:
+        made = report(args.folder, video=args.video)
+    except OSError as e:
+        print(f"error: {_write_problem(str(args.folder), e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    print(made.path)
+    if made.video:
+        print(made.video)
+    return EXIT_OK
 
 
 def cmd_build(args):
@@ -237,6 +254,7 @@ def _finite(text):
     return value
 
 
+NO_REPORT_HELP = "write no report.html (the interactive report with the 3D replay; docs/report.md)"
 CONTROLLER_HELP = (f"the control law, one of {', '.join(CONTROLLERS)} (default: the scenario's [controller] "
                    f"name, which is {DEFAULT_LAW} when the scenario names none)")
 
@@ -256,6 +274,7 @@ def parser():
         sp.add_argument("--stop-time", type=_seconds, help="stop earlier than the scenario does (s, on the 1 ms grid)")
         sp.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+        sp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
         sp.add_argument("--quiet", action="store_true", help="no progress bar")
         sp.add_argument("--target", type=_target, default="host", metavar="host|qemu|serial:PORT",
                         help="where the control law runs: host (the controller FMU, default), qemu (the float32 "
@@ -296,6 +315,7 @@ def parser():
                     help="a running Dask scheduler, e.g. tcp://HOST:8786 (its workers need uam-cosim installed)")
     cp.add_argument("--keep-series", action="store_true", help="also keep every run's time series (series/*.parquet)")
     cp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+    cp.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     cp.add_argument("--quiet", action="store_true", help="no progress bar")
     cp.set_defaults(func=cmd_campaign)
     sm = sub.add_parser("stability-map", help="the hover loops' sampled-data spectral radius over two factors",
@@ -338,6 +358,7 @@ def parser():
                                                        "without --update it must not stop before the reference")
     rg.add_argument("--link", choices=["lock-step", "free-running"], help="override the link mode")
     rg.add_argument("--no-figures", action="store_true", help="draw no tube figures")
+    rg.add_argument("--no-report", action="store_true", help=NO_REPORT_HELP)
     rg.add_argument("--quiet", action="store_true", help="no progress bar")
     rg.set_defaults(func=cmd_regress)
     b = sub.add_parser("build", help="build the FMUs from source", description="Build the FMUs from source (skips up-to-date ones) and print their paths.")
@@ -357,6 +378,15 @@ def parser():
     pl.add_argument("folder", help="a run, compare or campaign results folder")
     pl.add_argument("--out", help="where to write the PNGs (default: FOLDER/figures)")
     pl.set_defaults(func=cmd_plot)
+    rp = sub.add_parser("report", help="(re)make a results folder's report.html",
+                        description="Write FOLDER/report.html: the runs' settings and status, Table 2 (or the "
+                                    "campaign's summary), the time series as interactive plots and a 3D replay "
+                                    "of the flight, in one file that opens from disk with no network "
+                                    "(docs/report.md). Replaces only a report.html this tool wrote.")
+    rp.add_argument("folder", help="a run, compare, regress or campaign results folder")
+    rp.add_argument("--video", metavar="FILE.mp4|FILE.gif",
+                    help="also render the replay as a video (MP4 needs ffmpeg; a relative name goes into FOLDER)")
+    rp.set_defaults(func=cmd_report)
     e = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 file",
                        description="Write SystemStructure.ssd (mission -> controller -> plant -> controller, "
                                    "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "

@@ -19,10 +19,10 @@ class CampaignResult:
 
 
 def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers=None, scheduler=None,
-             keep_series=False, figures=True, progress=False, log=stderr_log):
+             keep_series=False, figures=True, report=True, progress=False, log=stderr_log):
     """Fly a campaign (a built-in name or a TOML path) into OUT/<name>-campaign-<time>/, or
     with resume=FOLDER only the runs missing from that earlier folder of the same campaign:
-    runs.parquet, summary.md/json, figures/ and maps/. engine: 'dask' (a LocalCluster of
+    runs.parquet, summary.md/json, figures/, maps/ and report.html (unless report is False). engine: 'dask' (a LocalCluster of
     `workers`, or the scheduler at `scheduler`) or 'local' (a process pool). keep_series also
     keeps every run's time series. A divergence is a result; a failed run is in outcome.failed.
     log(line) gets the notes (default: stderr). Bad input raises before anything is written."""
@@ -67,6 +67,9 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
             forget_unflown(folder, resume)
             raise
         summary, problems = campaign_outputs(folder, c, store.rows, map_axes, figures)
+        if report:
+            from .flight import write_report
+            problems += write_report(folder, None)
     return CampaignResult(folder, summary, outcome, problems, c, markdown(summary, c.name))
 
 

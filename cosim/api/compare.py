@@ -3,7 +3,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 import traceback
 
-from .flight import Flight, built_fmus, fly_into, write_failed_run
+from .flight import Flight, built_fmus, fly_into, write_failed_run, write_report
 from .errors import UsageError, bad_input_errors
 from .inputs import check_target, flight_scenario, prepare_target, stderr_log
 
@@ -37,10 +37,11 @@ def controllers_and_baseline(controllers=None, baseline=None):
 
 
 def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
-            figures=True, progress=False, debug=False, log=stderr_log):
+            figures=True, report=True, progress=False, debug=False, log=stderr_log):
     """Fly `scenario` with each of `controllers` (names or controller FMU paths, in Table 2's
     column order) into OUT/<scenario>-compare-<time>/: a folder per controller, table2.md/json
-    (ratios to `baseline`) and the runs overlaid in figures/. No run's failure stops the others;
+    (ratios to `baseline`), the runs overlaid in figures/ and report.html (unless report is False;
+    one report for the whole comparison, its runs side by side). No run's failure stops the others;
     it is in the Comparison's statuses (and problems, where something was not written). Other
     arguments as fly()'s; debug: log the traceback of a run's internal error."""
     from ..results import figures as fig
@@ -81,6 +82,8 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
                     fig.save_figures(tmp, flown, mission.paths, c.table, obstacles=s.planner.obstacles)
             except Exception as e:
                 c.problems.append(results.write_problem(str(folder / "figures"), e))
+        if report and (folder / "table2.json").exists():
+            c.problems += write_report(folder, s)
     return c
 
 

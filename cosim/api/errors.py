@@ -19,5 +19,7 @@ def bad_input_errors():
     from ..exports.ssp import SspExportError
     from ..campaign.engine import SchedulerError
     from ..laws.external import ControllerInterfaceError
+    from ..report.folder_data import ReportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError)
+            ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError,
+            ReportError)

@@ -18,11 +18,11 @@ class Flight:
 
 
 def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, target="host", figures=True,
-        progress=False, board_timeout=None, log=stderr_log):
+        report=True, progress=False, board_timeout=None, log=stderr_log):
     """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
     with `controller` (a registered law's name or a controller FMU's path; default the
     scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
-    figures/. stop_time (s) stops earlier, link overrides the link mode, target is host, qemu or
+    figures/ and report.html (unless report is False). stop_time (s) stops earlier, link overrides the link mode, target is host, qemu or
     serial:PORT, board_timeout the s to wait for each board reply. log(line) gets the run's
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
@@ -38,15 +38,29 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     with results.results_folder(out, f"{s.name}-{controller}") as folder:
         fmus = built_fmus(progress, log)
         try:
-            return fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
-                            progress=progress, board_timeout=board_timeout, log=log)
+            flight = fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
+                              progress=progress, board_timeout=board_timeout, log=log)
         except OSError as e:
             return Flight(problems=[results.write_problem(str(folder), e)], lost=True)
         except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
             message = results.one_line(e)
             log(f"{controller}: FAILED, {message}")
             write_failed_run(folder, s, controller, message)
-            return Flight(folder=folder, error=message)
+            flight = Flight(folder=folder, error=message)
+        if report:
+            flight.problems += write_report(folder, s)
+        return flight
+
+
+def write_report(folder, s):
+    """A results folder's report.html after its flight: [] when written, else the one-line
+    problem (the folder's runs are kept whatever becomes of the report)."""
+    from ..report.writer import report_problem, write_report as write
+    try:
+        write(folder, s)
+        return []
+    except Exception as e:    # plotly missing, a write fault, ...: the runs are kept, the report is a problem
+        return [report_problem(folder, e)]
 
 
 def built_fmus(progress=False, log=stderr_log):

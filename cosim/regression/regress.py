@@ -24,6 +24,7 @@ class Outcome:
     lines: list = field(default_factory=list)     # what to print
     folder: Path = None                           # the results folder written, if any
     reference: Path = None                        # the reference written by --update
+    problems: list = field(default_factory=list)  # what could not be written (report.html), one line each
 
 
 def check_update_target(path):
@@ -79,13 +80,14 @@ def read_series(folder):
 
 def regress(scenario_or_folder, reference, *, controller=None, update=False, every=10, absolute=None,
             of_range=None, of_value=None, rationale=None, out="results", stop_time=None, link=None, figures=True,
-            progress=False, log=None):
+            report=True, progress=False, log=None):
     """Check a flight against the reference REF.csv `reference`: the flight is flown here from
     `scenario_or_folder` (a built-in name, a TOML path or a Scenario; as long as the reference
     runs) into OUT/<scenario>-<controller>-regress-<time>/, or read from a run's results folder
     (into OUT/<folder>-regress-<time>/). With update, REF.csv is written instead (every
     `every`-th sample, the tube absolute/of_range/of_value with its rationale). figures: a tube
-    figure per failing signal. log(line): the flight's report (default: stderr). Returns an
+    figure per failing signal; report: the folder's report.html (outcome.problems says where
+    it could not be written). log(line): the flight's report (default: stderr). Returns an
     Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
     from ..results import folders as results
     from ..api.flight import built_fmus, fly_into
@@ -104,7 +106,8 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     else:
         ref = read_reference(ref_path)
     outcome = Outcome()
-    if source is not None and source.is_dir():
+    data_from_folder = source is not None and source.is_dir()
+    if data_from_folder:
         if controller or stop_time is not None or link:
             raise ReferenceError("regress: --controller, --stop-time and --link apply to a scenario, "
                                  f"not to the results folder {source}")
@@ -148,6 +151,9 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         if update:
             return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)
         _check(outcome, target, data, ref, ref_path, not figures)
+        if report:
+            from ..api.flight import write_report
+            outcome.problems += write_report(target, None if data_from_folder else s)
     return outcome
 
 

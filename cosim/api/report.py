@@ -1,0 +1,30 @@
+"""report(): a results folder's report.html made (again), and its optional video (docs/report.md)."""
+from dataclasses import dataclass
+from pathlib import Path
+
+from .inputs import stderr_log
+
+
+@dataclass
+class Reported:
+    path: Path = None         # report.html
+    video: Path = None        # the replay's MP4 or GIF, when asked for
+
+
+def report(folder, *, video=None, log=stderr_log):
+    """Write FOLDER/report.html for a run, compare, regress or campaign folder, replacing only a
+    report this tool wrote (ReportError for another report.html, or a folder that is not one of
+    ours). video: a file name ending in .mp4 or .gif (relative names go into the folder), not
+    there yet; ReportError where the tool it needs (ffmpeg, for MP4) is missing, checked before
+    anything is written."""
+    from ..report.writer import write_report
+    from ..report import video as videos
+    root = Path(folder)
+    target = None
+    if video:
+        target = videos.check_target(root, video)
+    out = Reported()
+    if target is not None:     # first, so the report lists it among the raw files
+        out.video = videos.write_video(root, target, log=log)
+    out.path = write_report(root)
+    return out

@@ -1,0 +1,187 @@
+"""What a report is made from, read from a results folder: its kind (run, compare, regress,
+campaign), each run's run.json and time series, Table 2, regress.json or the campaign summary,
+the scenario's events and obstacles, and the raw files to link to."""
+from dataclasses import dataclass, field
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..columns import COLUMNS, Q_NAMES
+from ..results.folders import FAILED_MARK
+
+REPORT = "report.html"
+
+
+class ReportError(ValueError):
+    """The folder is not one a report can be made of; the message names the file."""
+
+
+@dataclass
+class Run:
+    name: str                 # the controller, as run.json names it
+    folder: Path
+    meta: dict                # run.json
+    data: np.ndarray = None   # the time series (None for a failed run or one too short to draw)
+
+    @property
+    def status(self):
+        return self.meta.get("status", "unknown")
+
+    @property
+    def reason(self):
+        """Why the run ended early: the divergence or the error ('' when it completed)."""
+        return self.meta.get("divergence") or self.meta.get("error") or ""
+
+
+@dataclass
+class Event:
+    time: float
+    label: str
+
+
+@dataclass
+class Folder:
+    kind: str                 # run | compare | regress | campaign
+    root: Path
+    runs: list = field(default_factory=list)
+    table2: dict = None       # table2.json
+    regress: dict = None      # regress.json
+    summary: dict = None      # a campaign's summary.json
+    scenario: object = None   # the Scenario flown (events, obstacles, parameters), None for a campaign
+    files: list = field(default_factory=list)   # the raw files, relative to root
+    name: str = ""            # a campaign's name (campaign.json)
+
+    @property
+    def title(self):
+        name = self.scenario.name if self.scenario is not None else self.name or self.root.name
+        return f"{name}: {self.kind}"
+
+
+def read_json(path):
+    try:
+        value = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise ReportError(f"report: {path}: not readable JSON ({' '.join(str(e).split())})") from None
+    if not isinstance(value, dict):
+        raise ReportError(f"report: {path}: expected a JSON object")
+    return value
+
+
+def read_series(path):
+    """A timeseries.csv as an array (n x len(COLUMNS)), read by pyarrow's multithreaded CSV
+    reader (the paper mission's series is 30 MB: numpy's reader takes seconds); the '# diverged'
+    or '# failed' first line is skipped."""
+    import pyarrow.csv as pacsv
+    with open(path) as f:
+        first = f.readline()
+    try:
+        table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=1 if first.startswith("#") else 0))
+    except Exception as e:
+        raise ReportError(f"report: {path}: not a time series of this tool ({' '.join(str(e).split())})") from None
+    if table.column_names != COLUMNS:
+        raise ReportError(f"report: {path}: its columns are not this tool's ({len(table.column_names)} columns, "
+                          f"expected {len(COLUMNS)})")
+    if table.num_rows == 0:
+        return np.empty((0, len(COLUMNS)))
+    return np.column_stack([np.asarray(c.to_numpy(), dtype=float) for c in table.columns])
+
+
+def read_run(folder):
+    meta = read_json(folder / "run.json")
+    csv = folder / "timeseries.csv"
+    data = None
+    if meta.get("status") != "failed" and csv.exists():
+        with open(csv) as f:
+            failed = f.readline().startswith(FAILED_MARK)
+        if not failed:
+            data = read_series(csv)
+            if len(data) < 2:
+                data = None
+    return Run(str(meta.get("controller", folder.name)), folder, meta, data)
+
+
+def kind_of(root):
+    from ..campaign.store import MANIFEST
+    if (root / MANIFEST).exists():
+        return "campaign"
+    if (root / "regress.json").exists():
+        return "regress"
+    if (root / "run.json").exists():
+        return "run"
+    if (root / "table2.json").exists():
+        return "compare"
+    raise ReportError(f"report: {root} is not a results folder of this tool (no run.json, table2.json, "
+                      "regress.json or campaign.json)")
+
+
+def read_folder(root, scenario=None):
+    from ..campaign.store import MANIFEST
+    """A results folder as the report shows it. scenario: the Scenario that was flown (when the
+    report is made right after the flight); else it is loaded from run.json's source."""
+    root = Path(root)
+    if not root.is_dir():
+        raise ReportError(f"report: {root} is not a folder (give a run, compare, regress or campaign folder)")
+    kind = kind_of(root)
+    f = Folder(kind, root)
+    if kind == "campaign":
+        summary = root / "summary.json"
+        f.summary = read_json(summary) if summary.exists() else None
+        f.name = str(read_json(root / MANIFEST).get("name", root.name))
+    else:
+        if kind == "compare":
+            f.table2 = read_json(root / "table2.json")
+            names = [str(c) for c in f.table2.get("controllers", [])]
+            f.runs = [read_run(root / n) for n in names if (root / n / "run.json").exists()]
+        else:
+            # a regress of a results folder holds only regress.json and its figures, no run
+            f.runs = [read_run(root)] if (root / "run.json").exists() else []
+            if kind == "regress":
+                f.regress = read_json(root / "regress.json")
+        f.scenario = scenario if scenario is not None else scenario_of(f.runs)
+    f.files = raw_files(root)
+    return f
+
+
+def scenario_of(runs):
+    """The scenario a folder's runs flew, from run.json's source (a built-in name or a TOML
+    file's path): its events, obstacles and model parameters."""
+    from ..scenario import ScenarioError, load
+    if not runs:
+        return None
+    source = runs[0].meta.get("scenario", {}).get("source") or runs[0].meta.get("scenario", {}).get("name")
+    try:
+        return load(source)
+    except ScenarioError as e:
+        raise ReportError(f"report: {runs[0].folder / 'run.json'}: the scenario it was flown from cannot be read "
+                          f"again, and the replay needs its model parameters and events ({e})") from None
+
+
+def raw_files(root):
+    """The files below root a reader may want (relative paths), the report itself left out."""
+    out = []
+    for p in sorted(root.rglob("*")):
+        rel = p.relative_to(root)
+        if p.is_file() and not any(part.startswith(".") for part in rel.parts) and rel.as_posix() != REPORT:
+            out.append(rel)
+    return out
+
+
+def events(scenario):
+    """The mission's disturbance events (each disturbance's start, and its end when it ends
+    before the stop time), from the scenario: [Event], in time order."""
+    out = []
+    for d in scenario.disturbances:
+        acting = ", ".join(f"{n} {v:+g}" for n, v in zip(Q_NAMES, d.delta) if v)
+        out.append(Event(float(d.start), f"disturbance on ({acting}) starts"))
+        if np.isfinite(d.end) and d.end < scenario.stop_time:
+            out.append(Event(float(d.end), f"disturbance on ({acting}) ends"))
+    return sorted((e for e in out if e.time <= scenario.stop_time), key=lambda e: e.time)
+
+
+def pick_up_time(scenario):
+    """When the end effector picks up the object: the start of a disturbance that never ends and
+    pulls down (z < 0), a load held from then on; None when the mission has none."""
+    z = Q_NAMES.index("z")
+    loads = [d.start for d in scenario.disturbances if not np.isfinite(d.end) and d.delta[z] < 0]
+    return float(min(loads)) if loads else None

@@ -1,0 +1,92 @@
+"""The replay as a video for papers and slides: matplotlib's animation of the same poses the
+page shows (one 3D view per run), written as MP4 with ffmpeg or as GIF with Pillow."""
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from .folder_data import ReportError, read_folder
+
+FPS = 25
+SPEED = 4.0        # simulated seconds per second of video: the paper's 120 s mission in 30 s
+FFMPEG_PACKAGE = "ffmpeg"
+
+
+def check_target(root, name):
+    """The video's path (a relative name goes into the folder): a new .mp4 or .gif whose tool is
+    here; ReportError otherwise, before anything is written."""
+    path = Path(name)
+    path = path if path.is_absolute() else Path(root) / path
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise ReportError(f"report --video {name}: give a file name ending in .mp4 or .gif")
+    if path.exists():
+        raise ReportError(f"report --video {path}: exists already; it is left as it is")
+    if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ReportError(f"report --video {name}: an MP4 needs ffmpeg, which is not installed "
+                          f"(apt-get install {FFMPEG_PACKAGE}); a .gif needs nothing more")
+    if not path.parent.is_dir():
+        raise ReportError(f"report --video {path}: the folder {path.parent} does not exist")
+    return path
+
+
+def write_video(root, path, log=None):
+    """Render the replay of the folder at root into path (checked by check_target); returns path.
+    Written beside and renamed: whole or absent."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+    from .scene import frames
+    from .style import style
+    folder = read_folder(root)
+    made = frames(folder, SPEED / FPS)
+    if made is None:
+        raise ReportError(f"report --video: {root} has no run with a time series to replay")
+    times, runs = made
+    s = folder.scenario
+    lo = np.array(s.planner.workspace_min, dtype=float)
+    hi = np.array(s.planner.workspace_max, dtype=float)
+    fig = plt.figure(figsize=(4.2 * len(runs), 4.4))
+    views = []
+    for n, (r, pose, obj) in enumerate(runs):
+        ax = fig.add_subplot(1, len(runs), n + 1, projection="3d")
+        ax.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2]), xlabel="x", ylabel="y", zlabel="z")
+        ax.set_box_aspect(hi - lo)
+        colour = style(r.name)["color"]
+        ax.plot(*pose["reference"].T, "k--", lw=0.7)
+        ax.plot(*pose["origin"].T, color=colour, lw=0.8, alpha=0.5)
+        body = [ax.plot([], [], [], color="0.2", lw=2)[0] for _ in range(2)]
+        arm = ax.plot([], [], [], color="0.35", lw=2.5, marker="o", ms=2)[0]
+        thing = ax.plot([], [], [], "s", color="darkorange", ms=4)[0]
+        ax.set_title(style(r.name)["label"], fontsize=10)
+        views.append((r, pose, obj, body, arm, thing))
+    clock = fig.text(0.01, 0.02, "", fontsize=9)
+    pick = None
+    from .folder_data import pick_up_time
+    pick = pick_up_time(s)
+
+    def draw(k):
+        for r, pose, obj, body, arm, thing in views:
+            h = pose["hubs"][k]
+            for line, (a, b) in zip(body, ((0, 2), (1, 3))):
+                line.set_data_3d(*np.stack([h[a], h[b]]).T)
+            arm.set_data_3d(*np.vstack([pose["origin"][k], pose["arm"][k]]).T)
+            if obj is not None:
+                where = pose["arm"][k, 3] if times[k] >= pick else obj
+                thing.set_data_3d([where[0]], [where[1]], [where[2]])
+        clock.set_text(f"t = {times[k]:6.2f} s")
+        return []
+
+    writer = animation.FFMpegWriter(fps=FPS) if path.suffix.lower() == ".mp4" else animation.PillowWriter(fps=FPS)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
+        if path.exists():
+            raise ReportError(f"report --video {path}: made meanwhile by someone else; it is left as it is")
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+        plt.close(fig)
+    if log:
+        log(f"video: {len(times)} frames at {FPS} fps, {SPEED:g}x real time")
+    return path
