@@ -17,12 +17,13 @@ def report(folder, *, video=None, log=stderr_log):
     ours). video: a file name ending in .mp4 or .gif (relative names go into the folder), not
     there yet; ReportError where the tool it needs (ffmpeg, for MP4) is missing, checked before
     anything is written."""
-    from ..report.writer import write_report
+    from ..report.folder_data import kind_of
+    from ..report.writer import check_target as check_report, write_report
     from ..report import video as videos
     root = Path(folder)
-    target = None
-    if video:
-        target = videos.check_target(root, video)
+    kind_of(root)         # a folder of ours
+    check_report(root)    # refused before a video is made
+    target = videos.check_target(root, video) if video else None
     out = Reported()
     if target is not None:     # first, so the report lists it among the raw files
         out.video = videos.write_video(root, target, log=log)

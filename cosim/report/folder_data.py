@@ -103,6 +103,8 @@ def read_run(folder):
 
 def kind_of(root):
     from ..campaign.store import MANIFEST
+    if not root.is_dir():
+        raise ReportError(f"report: {root} is not a folder (give a run, compare, regress or campaign folder)")
     if (root / MANIFEST).exists():
         return "campaign"
     if (root / "regress.json").exists():
@@ -120,8 +122,6 @@ def read_folder(root, scenario=None):
     """A results folder as the report shows it. scenario: the Scenario that was flown (when the
     report is made right after the flight); else it is loaded from run.json's source."""
     root = Path(root)
-    if not root.is_dir():
-        raise ReportError(f"report: {root} is not a folder (give a run, compare, regress or campaign folder)")
     kind = kind_of(root)
     f = Folder(kind, root)
     if kind == "campaign":

@@ -1,21 +1,37 @@
 // The interactive time series: each figure's axes are linked inside it by plotly (matches);
-// this links the time axis across the figures, so zooming one zooms them all.
+// this links the time axis across the figures, so zooming one zooms them all. A figure is
+// drawn when it comes near the screen, so the page (and its replay) is ready sooner.
 (function () {
   "use strict";
   const figures = JSON.parse(document.getElementById("report-data").textContent).figures;
-  const divs = figures.map(f => {
-    const div = document.getElementById(f.id);
-    Plotly.newPlot(div, f.figure.data, f.figure.layout, {responsive: true, displaylogo: false});
-    return div;
-  });
-  let syncing = false;
-  divs.forEach(d => d.on("plotly_relayout", e => {
+  const divs = figures.map(f => document.getElementById(f.id));
+  let range = null, syncing = false;     // the time axis all figures show (null: the whole run)
+
+  function follow(d, e) {
     if (syncing) return;
-    let update = null;
-    if ("xaxis.range[0]" in e) update = {"xaxis.range": [e["xaxis.range[0]"], e["xaxis.range[1]"]]};
-    else if (e["xaxis.autorange"]) update = {"xaxis.autorange": true};
-    if (!update) return;
+    if ("xaxis.range[0]" in e) range = [e["xaxis.range[0]"], e["xaxis.range[1]"]];
+    else if (e["xaxis.autorange"]) range = null;
+    else return;
+    const update = range ? {"xaxis.range": range} : {"xaxis.autorange": true};
     syncing = true;
-    Promise.all(divs.filter(o => o !== d).map(o => Plotly.relayout(o, update))).finally(() => { syncing = false; });
-  }));
+    Promise.all(divs.filter(o => o !== d && o.dataset.plotted).map(o => Plotly.relayout(o, update)))
+      .finally(() => { syncing = false; });
+  }
+
+  function draw(k) {
+    const div = divs[k], f = figures[k];
+    if (div.dataset.drawn) return;
+    div.dataset.drawn = "1";
+    const layout = Object.assign({}, f.figure.layout);
+    if (range) layout.xaxis = Object.assign({}, layout.xaxis, {range: range, autorange: false});
+    Plotly.newPlot(div, f.figure.data, layout, {responsive: true, displaylogo: false}).then(() => {
+      div.on("plotly_relayout", e => follow(div, e));
+      div.dataset.plotted = "1";
+    });
+  }
+
+  const seen = new IntersectionObserver(entries => entries.forEach(e => {
+    if (e.isIntersecting) draw(divs.indexOf(e.target));
+  }), {rootMargin: "600px"});
+  divs.forEach((div, k) => { div.style.minHeight = (figures[k].figure.layout.height || 450) + "px"; seen.observe(div); });
 })();

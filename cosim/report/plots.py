@@ -7,7 +7,7 @@ from ..columns import APPLIED, REF, STATE
 from ..results.indexes import tracking_errors
 from .style import style
 
-MAX_POINTS = 4000
+MAX_POINTS = 2500
 
 FIG2 = [("roll phi (rad)", "q", 0), ("pitch theta (rad)", "q", 1), ("yaw error (rad)", "e", 0),
         ("x error (m)", "e", 1), ("y error (m)", "e", 2), ("z error (m)", "e", 3),
@@ -35,7 +35,7 @@ def figure(runs, panels, columns, title, event_times, arm_reference=False):
         signals = {"q": d[:, STATE][:, :9], "e": tracking_errors(d), "u": d[:, APPLIED]}
         st = style(r.name)
         for k, (label, block, col) in enumerate(panels):
-            fig.add_trace(go.Scattergl(x=t, y=signals[block][:, col].astype("f4"), mode="lines", name=st["label"],
+            fig.add_trace(go.Scatter(x=t, y=signals[block][:, col].astype("f4"), mode="lines", name=st["label"],
                                        legendgroup=r.name, showlegend=k == 0, line=dict(color=st["color"], width=1),
                                        line_shape="hv" if block == "u" else "linear"),
                           row=k // columns + 1, col=k % columns + 1)
@@ -43,7 +43,7 @@ def figure(runs, panels, columns, title, event_times, arm_reference=False):
         d = runs[0].data[thinned(len(runs[0].data))]
         for k, (label, block, col) in enumerate(panels):
             if block == "q" and col >= 6:
-                fig.add_trace(go.Scattergl(x=d[:, 0].astype("f4"), y=d[:, REF][:, col - 2].astype("f4"), mode="lines",
+                fig.add_trace(go.Scatter(x=d[:, 0].astype("f4"), y=d[:, REF][:, col - 2].astype("f4"), mode="lines",
                                            name="reference", legendgroup="reference", showlegend=col == 6,
                                            line=dict(color="black", width=1, dash="dash")),
                               row=k // columns + 1, col=k % columns + 1)

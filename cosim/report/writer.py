@@ -64,6 +64,6 @@ def report_problem(root, e):
     """One line for a report that could not be made after a flight (the run itself is kept)."""
     from ..results.folders import write_problem
     if isinstance(e, ImportError):
-        return (f"{Path(root) / REPORT}: not written ({e.name or 'a library'} is not installed: "
+        return (f"{Path(root) / REPORT}: not written ({(e.name or 'plotly').split('.')[0]} is not installed: "
                 "pip install plotly); the rest of the folder is written")
     return write_problem(str(Path(root) / REPORT), e)
