@@ -138,6 +138,10 @@ def test_a_video_is_a_gif_anywhere_and_an_mp4_only_with_ffmpeg(flown, monkeypatc
     assert 'href="replay.gif"' in (flown.folder / "report.html").read_text()
     assert main(["report", str(flown.folder), "--video", "replay.gif"]) == 2       # never over a file
     assert "exists already" in capsys.readouterr().err
+    if shutil.which("ffmpeg"):
+        assert main(["report", str(flown.folder), "--video", "replay.mp4"]) == 0
+        assert (flown.folder / "replay.mp4").read_bytes()[4:8] == b"ftyp"          # an MP4 container
+        (flown.folder / "replay.mp4").unlink()
     monkeypatch.setattr(shutil, "which", lambda name: None)
     assert main(["report", str(flown.folder), "--video", "replay.mp4"]) == 2
     assert f"needs ffmpeg, which is not installed (apt-get install {video.FFMPEG_PACKAGE})" in capsys.readouterr().err

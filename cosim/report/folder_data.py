@@ -144,17 +144,23 @@ def read_folder(root, scenario=None):
 
 
 def scenario_of(runs):
-    """The scenario a folder's runs flew, from run.json's source (a built-in name or a TOML
-    file's path): its events, obstacles and model parameters."""
-    from ..scenario import ScenarioError, load
+    """The scenario a folder's runs flew: run.json's complete table of it (its events,
+    obstacles and model parameters), or for a folder written before run.json held it, its
+    source (a built-in name or a TOML file's path) read again."""
+    from ..scenario import ScenarioError, load, parse
     if not runs:
         return None
-    source = runs[0].meta.get("scenario", {}).get("source") or runs[0].meta.get("scenario", {}).get("name")
+    meta, where = runs[0].meta.get("scenario", {}), runs[0].folder / "run.json"
     try:
-        return load(source)
-    except ScenarioError as e:
-        raise ReportError(f"report: {runs[0].folder / 'run.json'}: the scenario it was flown from cannot be read "
-                          f"again, and the replay needs its model parameters and events ({e})") from None
+        if isinstance(meta.get("table"), dict):
+            table = dict(meta["table"])
+            # the controller is not replayed: a user's FMU named there need not be at hand
+            table["controller"] = {k: v for k, v in table.get("controller", {}).items() if k != "name"}
+            return parse(table, str(where))
+        return load(meta.get("source") or meta.get("name"))
+    except (ScenarioError, TypeError) as e:
+        raise ReportError(f"report: {where}: the scenario it was flown from cannot be read again, and the "
+                          f"replay needs its model parameters and events ({e})") from None
 
 
 def raw_files(root):

@@ -176,12 +176,12 @@ def files_html(files):
                                              for f in files) + "</ul>"
 
 
-REPLAY_CONTROLS = """<div id="replay-bar"><button id="replay-play">play</button>
+REPLAY_CONTROLS = """<section id="replay-section"><div id="replay-bar"><button id="replay-play">play</button>
 <label>speed <select id="replay-speed"><option>0.25</option><option>0.5</option><option selected>1</option>
 <option>2</option><option>4</option><option>8</option></select></label>
 <div id="replay-track"><input type="range" id="replay-time" min="0" max="0" value="0" step="1">
 <div id="replay-events"></div></div><span id="replay-clock">0.00 s</span></div>
-<div id="replay-event-list"></div><div id="replay-views"></div>"""
+<div id="replay-event-list"></div><div id="replay-views"></div></section>"""
 
 
 def page(folder, scene, figures, markdown_summary=""):

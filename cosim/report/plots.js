@@ -7,11 +7,23 @@
   const divs = figures.map(f => document.getElementById(f.id));
   let range = null, syncing = false;     // the time axis all figures show (null: the whole run)
 
+  // A zoom on any panel's time axis (xaxis, xaxis2, ...: plotly names the one zoomed, as
+  // "xaxisN.range[0]" and "[1]", or "xaxisN.range" when set from code; "autorange" resets).
+  function zoomed(e) {
+    for (const key of Object.keys(e)) {
+      const m = /^(xaxis\d*)\.(range(\[0\])?|autorange)$/.exec(key);
+      if (!m) continue;
+      if (m[2] === "autorange") return e[key] ? "whole" : undefined;
+      return m[3] ? [e[key], e[m[1] + ".range[1]"]] : e[key];
+    }
+    return undefined;
+  }
+
   function follow(d, e) {
     if (syncing) return;
-    if ("xaxis.range[0]" in e) range = [e["xaxis.range[0]"], e["xaxis.range[1]"]];
-    else if (e["xaxis.autorange"]) range = null;
-    else return;
+    const z = zoomed(e);
+    if (z === undefined) return;
+    range = z === "whole" ? null : z;
     const update = range ? {"xaxis.range": range} : {"xaxis.autorange": true};
     syncing = true;
     Promise.all(divs.filter(o => o !== d && o.dataset.plotted).map(o => Plotly.relayout(o, update)))

@@ -208,9 +208,17 @@ def run_status(result):
     return "failed" if result.failure else "diverged" if result.diverged else "completed"
 
 
+def scenario_metadata(scenario):
+    """run.json's scenario: its name, file and stop time, and its complete table
+    (scenario.to_table), so the folder can be replayed (report.html) without the file."""
+    from ..scenario import to_table
+    return {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time,
+            "table": to_table(scenario)}
+
+
 def run_metadata(scenario, controller, result, indexes):
     return {
-        "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
+        "scenario": scenario_metadata(scenario),
         "controller": controller, "Ts": scenario.Ts,
         **({"controller_fmu": str(controller.path)} if hasattr(controller, "path") else {}),   # a user's FMU
         "status": run_status(result),
@@ -225,7 +233,7 @@ def run_metadata(scenario, controller, result, indexes):
 def failed_run_metadata(scenario, controller, error):
     """run.json of a run that stopped on an error before it produced a result."""
     return {
-        "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
+        "scenario": scenario_metadata(scenario),
         "controller": controller, "Ts": scenario.Ts, "status": "failed", "error": error,
         "versions": versions(),
     }
