@@ -48,7 +48,7 @@ def test_fly_writes_what_run_writes(tmp_path, capsys):
     assert isinstance(flight, api.Flight) and isinstance(flight.result, LoopResult)
     assert flight.status == "completed" and flight.problems == [] and not flight.lost and flight.error == ""
     assert flight.folder.parent == tmp_path / "lib" and flight.folder.name.startswith("paper-hinf-")
-    assert tree(flight.folder) == tree(folder) == ["run.json", "timeseries.csv"]
+    assert tree(flight.folder) == tree(folder) == ["report.html", "run.json", "timeseries.csv"]
     assert flight.indexes == json.loads(out[:out.rindex("}") + 1]) == run_json(flight.folder)["indexes"]
     assert run_json(flight.folder)["scenario"] == run_json(folder)["scenario"]
     assert (flight.folder / "timeseries.csv").read_bytes() == (folder / "timeseries.csv").read_bytes()
@@ -96,11 +96,12 @@ def test_regress_as_a_library_writes_and_checks_what_the_command_does(tmp_path, 
     assert code == 0 and checked.passed and not checked.diverged
     assert "\n".join(checked.lines) in out
     folder = Path(out.strip().splitlines()[-1])
-    assert tree(checked.folder) == tree(folder) == ["regress.json", "run.json", "timeseries.csv"]
+    assert tree(checked.folder) == tree(folder) == ["regress.json", "report.html", "run.json", "timeseries.csv"]
     assert json.loads((checked.folder / "regress.json").read_text()) == json.loads((folder / "regress.json").read_text())
     # a results folder in place of a scenario: checked without flying
     again = api.regress(checked.folder, ref, out=tmp_path / "again")
     assert again.passed and again.folder.name.startswith(checked.folder.name + "-regress-")
+    assert tree(again.folder) == ["regress.json", "report.html"] and again.problems == []
 
 
 def test_a_physical_change_fails_the_library_regress(tmp_path):

@@ -79,7 +79,7 @@ def test_every_command_has_its_line():
     lines = [line for line in section.splitlines() if line.startswith("- `")]
     named = [re.match(r"- `([\w-]+)", line).group(1) for line in lines]
     assert sorted(named) == subcommands()   # one line each, no command missing or twice
-    assert len(subcommands()) == 11
+    assert len(subcommands()) == 12
 
 
 def test_the_quick_start_is_the_installed_command():

@@ -79,7 +79,8 @@ def test_a_results_folder_is_checked_without_flying(reference, tmp_path, capsys)
     code, out, _ = run_cli(["regress", str(folder), "--reference", str(reference), "--out", str(tmp_path / "r")], capsys)
     assert code == EXIT_OK, out
     written = next((tmp_path / "r").iterdir())
-    assert written.name.startswith(folder.name + "-regress") and sorted(p.name for p in written.iterdir()) == ["regress.json"]
+    assert written.name.startswith(folder.name + "-regress")
+    assert sorted(p.name for p in written.iterdir()) == ["regress.json", "report.html"]
 
 
 def test_a_results_folder_of_another_flight_fails(reference, tmp_path, capsys):

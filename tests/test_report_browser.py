@@ -52,6 +52,8 @@ def page(compared):
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--enable-unsafe-swiftshader",
                                                                     "--use-angle=swiftshader"])
         tab = browser.new_page(viewport={"width": 1500, "height": 1100})
+        tab.set_default_timeout(LOAD_MS)
+        tab.set_default_navigation_timeout(LOAD_MS)
         tab.asked, tab.errors = [], []
 
         def route(r):
@@ -144,7 +146,7 @@ def test_the_vehicle_moves_on_screen_the_way_the_data_say(page, compared):
     assert cosines.min() > 0.99
     shot = os.environ.get("UAM_COSIM_REPLAY_SCREENSHOT")
     if shot:       # the README's picture, from this run: every trace back, the default camera
-        page.reload()
+        page.reload(timeout=LOAD_MS)
         page.wait_for_function("document.body.dataset.replayFrame === '0'", timeout=LOAD_MS)
         scrub(page, frame_of(page, 3.75))
         page.locator("#replay-section").screenshot(path=shot)
@@ -154,12 +156,15 @@ def test_play_moves_the_timeline_and_pause_stops_it(page):
     scrub(page, 0)
     page.select_option("#replay-speed", "0.25")     # the 4 s hop in 16 s: paused long before its end
     page.click("#replay-play")
-    page.wait_for_function("+document.body.dataset.replayFrame >= 3", timeout=LOAD_MS)
-    page.click("#replay-play")
-    assert page.inner_text("#replay-play") == "play"
+    page.wait_for_function("+document.body.dataset.replayFrame >= 1", polling=50, timeout=LOAD_MS)
+    # paused in the same task that sees it playing (a slow machine could otherwise reach the end first)
+    was = page.evaluate("() => { const b = document.getElementById('replay-play'); const t = b.textContent; "
+                        "b.click(); return t; }")
+    assert was == "pause" and page.inner_text("#replay-play") == "play"
     page.wait_for_timeout(500)            # the frame being drawn when paused is finished
     stopped = page.evaluate("+document.body.dataset.replayFrame")
     page.wait_for_timeout(1500)
+    assert 1 <= stopped < page.evaluate("window.uamReplay.times.length - 1")
     assert page.evaluate("+document.body.dataset.replayFrame") == stopped
     assert page.evaluate("+document.getElementById('replay-time').value") == stopped
 

@@ -73,6 +73,7 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     compare, = (elsewhere / "results").glob("paper-compare-*")
     table = json.loads((compare / "table2.json").read_text())
     assert table["completed"] and len(table["rows"]) == 8 and table["controllers"] == list(NAMES)
+    assert "uam-cosim report" in (compare / "report.html").read_text()[:4096]   # its scripts ship in the wheel
     for controller in NAMES:       # compare flies every registered law
         last = (compare / controller / "timeseries.csv").read_text().splitlines()[-1]
         assert abs(float(last.split(",")[0]) - 2.0) < 1e-9   # the run reached --stop-time

@@ -68,23 +68,34 @@ def read_json(path):
     return value
 
 
+# The columns a report draws: the time, q (the poses, tracking errors), q_r, the applied inputs
+# and p_ee; the others (rates, measurements, the sent inputs, delta) are left unread.
+DRAWN = ("time", "q.", "q_r.", "Gamma_applied.", "p_ee.")
+
+
 def read_series(path):
-    """A timeseries.csv as an array (n x len(COLUMNS)), read by pyarrow's multithreaded CSV
-    reader (the paper mission's series is 30 MB: numpy's reader takes seconds); the '# diverged'
-    or '# failed' first line is skipped."""
+    """A timeseries.csv as an array (n x len(COLUMNS)) holding the DRAWN columns (the others
+    NaN), read by pyarrow's multithreaded CSV reader: the paper mission's series is 30 MB, which
+    numpy's reader takes seconds over. The '# diverged' or '# failed' first line is skipped."""
+    import pyarrow as pa
     import pyarrow.csv as pacsv
     with open(path) as f:
         first = f.readline()
+        header = f.readline() if first.startswith("#") else first
+    if header.strip().split(",") != COLUMNS:
+        raise ReportError(f"report: {path}: its columns are not this tool's (expected the {len(COLUMNS)} of "
+                          "cosim/columns.py)")
+    drawn = [c for c in COLUMNS if c == "time" or c.startswith(DRAWN[1:])]
     try:
-        table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=1 if first.startswith("#") else 0))
+        table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=1 if first.startswith("#") else 0),
+                               convert_options=pacsv.ConvertOptions(include_columns=drawn,
+                                                                    column_types={c: pa.float64() for c in drawn}))
     except Exception as e:
         raise ReportError(f"report: {path}: not a time series of this tool ({' '.join(str(e).split())})") from None
-    if table.column_names != COLUMNS:
-        raise ReportError(f"report: {path}: its columns are not this tool's ({len(table.column_names)} columns, "
-                          f"expected {len(COLUMNS)})")
-    if table.num_rows == 0:
-        return np.empty((0, len(COLUMNS)))
-    return np.column_stack([np.asarray(c.to_numpy(), dtype=float) for c in table.columns])
+    data = np.full((table.num_rows, len(COLUMNS)), np.nan)
+    for name in drawn:
+        data[:, COLUMNS.index(name)] = table.column(name).to_numpy()
+    return data
 
 
 def read_run(folder):

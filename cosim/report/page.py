@@ -186,7 +186,7 @@ REPLAY_CONTROLS = """<section id="replay-section"><div id="replay-bar"><button i
 
 def page(folder, scene, figures, markdown_summary=""):
     """The whole HTML text of a Folder's report; scene: scene.scene()'s dict or None; figures:
-    [(id, plotly Figure)]."""
+    [(id, plotly.js's {data, layout})]."""
     from plotly.offline import get_plotlyjs
     from .style import style
 
@@ -216,9 +216,7 @@ def page(folder, scene, figures, markdown_summary=""):
         if folder.regress is not None:
             body += [figures_html(folder.root, [f for f in folder.files if f.parts[0] == "figures"])]
     body += ["<h2>Raw files</h2>", files_html(folder.files)]
-    # plotly writes its figures' JSON itself (numpy arrays as typed base64 arrays, NaN as null)
-    payload = (f'{{"scene":{plain_json(scene)},"figures":['
-               + ",".join(f'{{"id":{plain_json(i)},"figure":{f.to_json()}}}' for i, f in figures) + "]}")
+    payload = plain_json({"scene": scene, "figures": [{"id": i, "figure": f} for i, f in figures]})
     js = resources.files(__package__)
     return "\n".join([
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',

@@ -1,4 +1,4 @@
-"""The paper's Fig. 2 (attitude, tracking errors, arm) and Fig. 3 (inputs) as interactive plotly
+"""The paper's Fig. 2 (attitude, tracking errors, arm) and Fig. 3 (inputs) as interactive plotly.js
 figures: every run overlaid, all time axes linked, the mission's events as dotted lines. Each
 trace is thinned to at most MAX_POINTS samples (the page stays small; the CSV keeps them all)."""
 import numpy as np
@@ -22,46 +22,71 @@ def thinned(n, most=MAX_POINTS):
     return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
 
 
-def figure(runs, panels, columns, title, event_times, arm_reference=False):
-    from plotly.subplots import make_subplots
-    import plotly.graph_objects as go
+def series(values):
+    """An array as plotly.js reads a typed array: {dtype, bdata} (float32, base64)."""
+    from .scene import packed
+    return {"dtype": "f4", "bdata": packed(values)}
+
+
+def trace(t, y, name, group, legend, axis, line, step=False):
+    """One panel's line as plotly.js takes it: a plain dict (plotly.py's validation of each of
+    the ~50 traces took much of the report's time)."""
+    return {"type": "scatter", "mode": "lines", "x": series(t), "y": series(y), "name": name, "legendgroup": group,
+            "showlegend": legend, "xaxis": f"x{axis}", "yaxis": f"y{axis}", "line": {**line, **({"shape": "hv"} if step else {})}}
+
+
+def grid_layout(panels, columns, title, event_times, gap=(0.06, 0.08)):
+    """plotly.js's layout of a grid of panels (what plotly's make_subplots computes, written out:
+    its validation took a second a figure): every time axis matches the first, each panel's
+    title above it, the events as dotted lines on every panel."""
     rows = int(np.ceil(len(panels) / columns))
-    fig = make_subplots(rows=rows, cols=columns, shared_xaxes="all", subplot_titles=[p[0] for p in panels],
-                        vertical_spacing=0.08, horizontal_spacing=0.06)
-    for n, r in enumerate(runs):
-        idx = thinned(len(r.data))
-        d = r.data[idx]
-        t = d[:, 0].astype("f4")
+    width, height = (1 - gap[0] * (columns - 1)) / columns, (1 - gap[1] * (rows - 1)) / rows
+    axis = lambda k: "" if k == 0 else str(k + 1)    # noqa: E731 (plotly's names: x, x2, x3, ...)
+    layout = {"title": {"text": title}, "height": 260 * rows, "margin": {"l": 50, "r": 20, "t": 70, "b": 40},
+              "hovermode": "x unified", "plot_bgcolor": "white", "showlegend": True,
+              "legend": {"orientation": "h", "y": 1.06, "x": 1, "xanchor": "right"}, "annotations": [], "shapes": []}
+    for k, (label, _, _) in enumerate(panels):
+        r, c = divmod(k, columns)
+        x0, y1 = c * (width + gap[0]), 1 - r * (height + gap[1])
+        a = axis(k)
+        layout[f"xaxis{a}"] = {"domain": [x0, x0 + width], "anchor": f"y{a}", "gridcolor": "#e5e5e5",
+                               "showspikes": True, "spikemode": "across", "spikethickness": 1,
+                               **({"matches": "x"} if k else {}),
+                               **({"title": {"text": "time (s)"}} if k + columns >= len(panels) else
+                                  {"showticklabels": False})}
+        layout[f"yaxis{a}"] = {"domain": [y1 - height, y1], "anchor": f"x{a}", "gridcolor": "#e5e5e5",
+                               "zerolinecolor": "#bbbbbb"}
+        layout["annotations"].append({"text": label, "x": x0 + width / 2, "y": y1, "xref": "paper", "yref": "paper",
+                                      "xanchor": "center", "yanchor": "bottom", "showarrow": False,
+                                      "font": {"size": 13}})
+        layout["shapes"] += [{"type": "line", "x0": t, "x1": t, "xref": f"x{a}", "y0": 0, "y1": 1,
+                              "yref": f"y{a} domain", "line": {"color": "grey", "width": 1, "dash": "dot"}}
+                             for t in event_times]
+    return layout, [axis(k) for k in range(len(panels))]
+
+
+def figure(runs, panels, columns, title, event_times, arm_reference=False):
+    """The figure as plotly.js's {data, layout}, every run overlaid."""
+    layout, axis = grid_layout(panels, columns, title, event_times)
+    data = []
+    for r in runs:
+        d = r.data[thinned(len(r.data))]
         signals = {"q": d[:, STATE][:, :9], "e": tracking_errors(d), "u": d[:, APPLIED]}
         st = style(r.name)
         for k, (label, block, col) in enumerate(panels):
-            fig.add_trace(go.Scatter(x=t, y=signals[block][:, col].astype("f4"), mode="lines", name=st["label"],
-                                       legendgroup=r.name, showlegend=k == 0, line=dict(color=st["color"], width=1),
-                                       line_shape="hv" if block == "u" else "linear"),
-                          row=k // columns + 1, col=k % columns + 1)
+            data.append(trace(d[:, 0], signals[block][:, col], st["label"], r.name, k == 0, axis[k],
+                              {"color": st["color"], "width": 1}, step=block == "u"))
     if arm_reference and runs:
         d = runs[0].data[thinned(len(runs[0].data))]
         for k, (label, block, col) in enumerate(panels):
             if block == "q" and col >= 6:
-                fig.add_trace(go.Scatter(x=d[:, 0].astype("f4"), y=d[:, REF][:, col - 2].astype("f4"), mode="lines",
-                                           name="reference", legendgroup="reference", showlegend=col == 6,
-                                           line=dict(color="black", width=1, dash="dash")),
-                              row=k // columns + 1, col=k % columns + 1)
-    # the events as one list of shapes (plotly's add_vline validates each shape on every subplot, slowly)
-    axes = [""] + [str(k) for k in range(2, rows * columns + 1)]
-    fig.update_layout(shapes=[dict(type="line", x0=t, x1=t, xref=f"x{a}", y0=0, y1=1, yref=f"y{a} domain",
-                                   line=dict(color="grey", width=1, dash="dot"))
-                              for t in event_times for a in axes[:len(panels)]])
-    fig.update_xaxes(showspikes=True, spikemode="across", spikethickness=1)
-    for c in range(1, columns + 1):
-        fig.update_xaxes(title_text="time (s)", row=rows, col=c)
-    fig.update_layout(title=title, height=260 * rows, margin=dict(l=50, r=20, t=70, b=40), hovermode="x unified",
-                      template="plotly_white", legend=dict(orientation="h", y=1.06, x=1, xanchor="right"))
-    return fig
+                data.append(trace(d[:, 0], d[:, REF][:, col - 2], "reference", "reference", col == 6, axis[k],
+                                  {"color": "black", "width": 1, "dash": "dash"}))
+    return {"data": data, "layout": layout}
 
 
 def time_series_figures(folder, event_times):
-    """[(id, plotly Figure)] of the folder's drawable runs: Fig. 2 and Fig. 3."""
+    """[(id, {data, layout})] of the folder's drawable runs: Fig. 2 and Fig. 3."""
     runs = [r for r in folder.runs if r.data is not None]
     if not runs:
         return []

@@ -95,7 +95,7 @@
       scene: {xaxis: {range: [lo[0], hi[0]], title: "x (m)"}, yaxis: {range: [lo[1], hi[1]], title: "y (m)"},
               zaxis: {range: [lo[2], hi[2]], title: "z (m)"}, aspectmode: "manual",
               aspectratio: {x: span[0] / big * 1.5, y: span[1] / big * 1.5, z: span[2] / big * 1.5},
-              camera: {eye: {x: 1.2, y: -1.6, z: 0.9}}}};
+              camera: {eye: {x: 0.75, y: -1.0, z: 0.5}}}};   // near enough to see the arm
     views.push({div, run: r, first, count: moving.length});
     Plotly.newPlot(div, [...fixed, ...moving], layout, {responsive: true, displaylogo: false});
   });
