@@ -87,8 +87,8 @@ def test_the_report_command_refuses_a_report_html_it_did_not_write(flown, tmp_pa
     mine = "<html><body>my own notes</body></html>"
     (folder / "report.html").write_text(mine)
     before = sorted(p.name for p in folder.iterdir())
-    for video in ([], ["--video", "replay.gif"]):     # nor is a video made beside it
-        assert main(["report", str(folder), *video]) == 2
+    for extra in ([], ["--video", "replay.gif"]):     # nor is a video made beside it
+        assert main(["report", str(folder), *extra]) == 2
         err = capsys.readouterr().err
         assert "was not written by uam-cosim" in err and str(folder / "report.html") in err
         assert (folder / "report.html").read_text() == mine

@@ -6,7 +6,6 @@ play moves it, the event markers jump to the events, and Table 2's numbers are t
 UAM_COSIM_REPLAY_SCREENSHOT=PATH also saves the replay's screenshot there (docs/report-replay.png)."""
 import json
 import os
-from pathlib import Path
 import shutil
 
 import numpy as np

@@ -66,7 +66,7 @@
   });
   runs.forEach((r, n) => {
     const div = divs[n];
-    const path = (a, stride) => { const p = []; for (let k = 0; k < nFrames; k++) p.push(point(a, k, 0, 1)); return lines(p); };
+    const path = a => { const p = []; for (let k = 0; k < nFrames; k++) p.push(point(a, k, 0, 1)); return lines(p); };
     const fixed = [
       Object.assign({type: "mesh3d", i: [0, 0], j: [1, 2], k: [2, 3], color: "#d9d2c3", opacity: 0.5, name: "floor",
                      hoverinfo: "name"}, {x: [lo[0], hi[0], hi[0], lo[0]], y: [lo[1], lo[1], hi[1], hi[1]], z: [0, 0, 0, 0]}),

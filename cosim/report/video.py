@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .folder_data import ReportError, read_folder
+from .folder_data import ReportError, pick_up_time, read_folder
 
 FPS = 25
 SPEED = 4.0        # simulated seconds per second of video: the paper's 120 s mission in 30 s
@@ -61,8 +61,6 @@ def write_video(root, path, log=None):
         ax.set_title(style(r.name)["label"], fontsize=10)
         views.append((r, pose, obj, body, arm, thing))
     clock = fig.text(0.01, 0.02, "", fontsize=9)
-    pick = None
-    from .folder_data import pick_up_time
     pick = pick_up_time(s)
 
     def draw(k):
