@@ -10,6 +10,7 @@ import sys
 
 import casadi as ca
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 
 from cosim import api, model
@@ -157,3 +158,10 @@ def test_a_campaign_folder_gets_a_report_of_its_summary(tmp_path, capsys):
     summary = json.loads((folder / "summary.json").read_text())
     assert "Campaign tiny" in page and f"{summary['runs']} runs of {summary['samples']} samples." in page
     assert 'href="runs.parquet"' in page
+    data = json.loads(re.search(r'<script type="application/json" id="report-data">(.*?)</script>', page,
+                                re.S).group(1).replace("<\\/", "</"))
+    (spread,) = data["figures"]
+    boxes = [t for t in spread["figure"]["data"] if t["yaxis"] == "y8"]      # IADU, Table 2's last row
+    rows = pq.read_table(folder / "runs.parquet").to_pylist()
+    assert {b["legendgroup"]: b["y"] for b in boxes} == {c: [r["IADU"] for r in rows if r["controller"] == c]
+                                                        for c in ("hinf", "winf")}

@@ -48,6 +48,7 @@ class Folder:
     table2: dict = None       # table2.json
     regress: dict = None      # regress.json
     summary: dict = None      # a campaign's summary.json
+    campaign_runs: list = field(default_factory=list)   # a campaign's runs.parquet rows
     scenario: object = None   # the Scenario flown (events, obstacles, parameters), None for a campaign
     files: list = field(default_factory=list)   # the raw files, relative to root
     name: str = ""            # a campaign's name (campaign.json)
@@ -139,6 +140,7 @@ def read_folder(root, scenario=None):
         summary = root / "summary.json"
         f.summary = read_json(summary) if summary.exists() else None
         f.name = str(read_json(root / MANIFEST).get("name", root.name))
+        f.campaign_runs = read_campaign_runs(root)
     else:
         if kind == "compare":
             f.table2 = read_json(root / "table2.json")
@@ -152,6 +154,19 @@ def read_folder(root, scenario=None):
         f.scenario = scenario if scenario is not None else scenario_of(f.runs)
     f.files = raw_files(root)
     return f
+
+
+def read_campaign_runs(root):
+    """A campaign's runs.parquet as rows (dicts); [] before any run has finished."""
+    import pyarrow.parquet as pq
+    from ..campaign.store import RUN_FILE
+    path = root / RUN_FILE
+    if not path.exists():
+        return []
+    try:
+        return pq.read_table(path).to_pylist()
+    except Exception as e:
+        raise ReportError(f"report: {path}: not a readable Parquet file ({' '.join(str(e).split())})") from None
 
 
 def scenario_of(runs):

@@ -197,8 +197,10 @@ def page(folder, scene, figures, markdown_summary=""):
             f'<p class="note">made {datetime.datetime.now().isoformat(timespec="seconds")} from {escape(str(folder.root))}'
             f" (`uam-cosim report FOLDER` makes it again)</p>"]
     if folder.kind == "campaign":
-        body += ["<h2>Summary</h2>", summary_html(folder.summary, markdown_summary), "<h2>Figures</h2>",
-                 figures_html(folder.root, folder.files)]
+        body += ["<h2>Summary</h2>", summary_html(folder.summary, markdown_summary)]
+        if figures:
+            body += ["<h2>The runs</h2>"] + [f'<div id="{i}" class="figure"></div>' for i, _ in figures]
+        body += ["<h2>Figures</h2>", figures_html(folder.root, folder.files)]
     else:
         body += ["<h2>Runs</h2>", status_html(folder.runs, labels), "<h2>Table 2</h2>",
                  table2_html(folder.table2, labels) if folder.table2 is not None else

@@ -42,9 +42,10 @@ def grid_layout(panels, columns, title, event_times, gap=(0.06, 0.08)):
     rows = int(np.ceil(len(panels) / columns))
     width, height = (1 - gap[0] * (columns - 1)) / columns, (1 - gap[1] * (rows - 1)) / rows
     axis = lambda k: "" if k == 0 else str(k + 1)    # noqa: E731 (plotly's names: x, x2, x3, ...)
-    layout = {"title": {"text": title}, "height": 260 * rows, "margin": {"l": 50, "r": 20, "t": 70, "b": 40},
+    layout = {"title": {"text": title}, "height": 260 * rows + 20, "margin": {"l": 50, "r": 20, "t": 90, "b": 40},
               "hovermode": "x unified", "plot_bgcolor": "white", "showlegend": True,
-              "legend": {"orientation": "h", "y": 1.06, "x": 1, "xanchor": "right"}, "annotations": [], "shapes": []}
+              "legend": {"orientation": "h", "y": 1.08, "yanchor": "bottom", "x": 1, "xanchor": "right"},
+              "annotations": [], "shapes": []}
     for k, (label, _, _) in enumerate(panels):
         r, c = divmod(k, columns)
         x0, y1 = c * (width + gap[0]), 1 - r * (height + gap[1])
@@ -92,3 +93,32 @@ def time_series_figures(folder, event_times):
         return []
     return [("fig2", figure(runs, FIG2, 3, "Fig. 2: attitude, tracking errors and arm angles", event_times, True)),
             ("fig3", figure(runs, FIG3, 4, "Fig. 3: control inputs (as applied)", event_times))]
+
+
+def campaign_figure(rows):
+    """A campaign's indexes, one panel per Table 2 row: each completed run a point per
+    controller (hover: its sample), over a box of their spread, on a log scale. None without
+    a completed run."""
+    from ..results.table2 import INDEXES
+    done = [r for r in rows if r.get("completed")]
+    if not done:
+        return None
+    controllers = list(dict.fromkeys(str(r["controller"]) for r in done))
+    layout, axis = grid_layout([(i.label, "", 0) for i in INDEXES], 4, "Each run's indexes, per controller "
+                               "(completed runs; a diverged run's indexes cover only the time before it)", [])
+    for k, index in enumerate(INDEXES):
+        a = axis[k]
+        layout[f"yaxis{a}"]["type"] = "log"
+        x = layout[f"xaxis{a}"]
+        for key in ("matches", "title", "showticklabels", "showspikes", "spikemode", "spikethickness"):
+            x.pop(key, None)      # a category per controller, each panel its own
+    data = []
+    for c in controllers:
+        st = style(c)
+        mine = [r for r in done if str(r["controller"]) == c]
+        for k, index in enumerate(INDEXES):
+            data.append({"type": "box", "y": [r[index.column] for r in mine], "name": st["label"],
+                         "legendgroup": c, "showlegend": k == 0, "boxpoints": "all", "jitter": 0.4,
+                         "text": [f"sample {r['sample']}" for r in mine], "marker": {"color": st["color"], "size": 4},
+                         "line": {"color": st["color"]}, "xaxis": f"x{axis[k]}", "yaxis": f"y{axis[k]}"})
+    return {"data": data, "layout": layout}

@@ -54,8 +54,10 @@ def render(folder):
     from .scene import scene
     if folder.kind == "campaign":
         from ..campaign.summary import markdown
+        from .plots import campaign_figure
         text = markdown(folder.summary, folder.name) if folder.summary is not None else ""
-        return page(folder, None, [], text)
+        spread = campaign_figure(folder.campaign_runs)
+        return page(folder, None, [("campaign-indexes", spread)] if spread else [], text)
     times = [e.time for e in events(folder.scenario)] if folder.scenario is not None else []
     return page(folder, scene(folder), time_series_figures(folder, times))
 
