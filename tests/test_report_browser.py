@@ -108,6 +108,13 @@ def test_the_replay_is_drawn(page):
     assert page.locator(".replay-view").count() == 2
 
 
+def test_turning_one_view_turns_the_others(page):
+    eye = {"x": 0.3, "y": -1.4, "z": 0.8}
+    page.evaluate("eye => Plotly.relayout('replay-0', {'scene.camera.eye': eye})", eye)
+    page.wait_for_function("eye => { const e = document.getElementById('replay-1').layout.scene.camera.eye; "
+                           "return e && Math.abs(e.x - eye.x) < 1e-9 && Math.abs(e.y - eye.y) < 1e-9; }", arg=eye)
+
+
 def test_the_events_are_marked_on_the_timeline_and_jump_there(page):
     buttons = page.locator("#replay-event-list button")
     assert [b.split(":")[0] for b in buttons.all_inner_texts()] == ["1 s", "2 s", "3.5 s"]

@@ -102,10 +102,12 @@
 
   // Cameras together: turning one view turns the others.
   let syncing = false;
+  // (a drag reports "scene.camera", code may set a part of it such as "scene.camera.eye")
   views.forEach(v => v.div.on("plotly_relayout", e => {
-    if (syncing || !e["scene.camera"]) return;
+    if (syncing || !Object.keys(e).some(k => k.startsWith("scene.camera"))) return;
+    const camera = JSON.parse(JSON.stringify(v.div.layout.scene.camera));
     syncing = true;
-    Promise.all(views.filter(w => w !== v).map(w => Plotly.relayout(w.div, {"scene.camera": e["scene.camera"]})))
+    Promise.all(views.filter(w => w !== v).map(w => Plotly.relayout(w.div, {"scene.camera": camera})))
       .finally(() => { syncing = false; });
   }));
 
