@@ -106,6 +106,7 @@ def campaign_figure(rows):
     controllers = list(dict.fromkeys(str(r["controller"]) for r in done))
     layout, axis = grid_layout([(i.label, "", 0) for i in INDEXES], 4, "Each run's indexes, per controller "
                                "(completed runs; a diverged run's indexes cover only the time before it)", [])
+    layout["hovermode"] = "closest"      # a run's point, not every box at that category
     for k, index in enumerate(INDEXES):
         a = axis[k]
         layout[f"yaxis{a}"]["type"] = "log"

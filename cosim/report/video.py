@@ -1,5 +1,6 @@
 """The replay as a video for papers and slides: matplotlib's animation of the same poses the
 page shows (one 3D view per run), written as MP4 with ffmpeg or as GIF with Pillow."""
+import os
 import shutil
 from pathlib import Path
 
@@ -76,7 +77,7 @@ def write_video(root, path, log=None):
         return []
 
     writer = animation.FFMpegWriter(fps=FPS) if path.suffix.lower() == ".mp4" else animation.PillowWriter(fps=FPS)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     try:
         animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
         if path.exists():
