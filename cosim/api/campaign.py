@@ -22,8 +22,9 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
              keep_series=False, figures=True, report=True, progress=False, log=stderr_log):
     """Fly a campaign (a built-in name or a TOML path) into OUT/<name>-campaign-<time>/, or
     with resume=FOLDER only the runs missing from that earlier folder of the same campaign:
-    runs.parquet, summary.md/json, figures/, maps/ and report.html (unless report is False). engine: 'dask' (a LocalCluster of
-    `workers`, or the scheduler at `scheduler`) or 'local' (a process pool). keep_series also
+    runs.parquet, summary.md/json, figures/, maps/ and report.html (unless report is False).
+    engine: 'dask' (a LocalCluster of `workers`, or the scheduler at `scheduler`) or 'local' (a
+    process pool). keep_series also
     keeps every run's time series. A divergence is a result; a failed run is in outcome.failed.
     log(line) gets the notes (default: stderr). Bad input raises before anything is written."""
     from contextlib import nullcontext

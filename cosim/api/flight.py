@@ -22,8 +22,9 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
     with `controller` (a registered law's name or a controller FMU's path; default the
     scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
-    figures/ and report.html (unless report is False). stop_time (s) stops earlier, link overrides the link mode, target is host, qemu or
-    serial:PORT, board_timeout the s to wait for each board reply. log(line) gets the run's
+    figures/ and report.html (unless report is False). stop_time (s) stops earlier, link
+    overrides the link mode, target is host, qemu or serial:PORT, board_timeout the s to wait
+    for each board reply. log(line) gets the run's
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
     from ..results import folders as results
