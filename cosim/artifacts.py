@@ -2,26 +2,39 @@
 entered only when a function here is called, never at import time. The scenario a mission
 FMU plays is handed to the builder from here. (The codec's door is codec_library.py.)"""
 from .laws.registry import NAMES as CONTROLLERS
+from .laws.solves import DEFAULT_SOLVE
 
 FMU_NAMES = ("plant", *CONTROLLERS, "mission")
 DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays
 
 
-def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print):
-    """Build (or find up to date) each named FMU; [BuildResult]. Default folder: the build home."""
+def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print, solve=DEFAULT_SOLVE):
+    """Build (or find up to date) each named FMU; [BuildResult]. Default folder: the build home.
+    solve: the controllers' computed-torque solve (cosim/laws/solves.py; another than the
+    default builds the variants of the laws that have one, into the build home's subfolder)."""
     from .fmubuild.builder import build_fmu
     results = []
     for name in names:
-        result = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None)
+        result = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None,
+                           **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
         log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}{_missing_note(result.missing)}")
         results.append(result)
     return results
 
 
-def fmu_paths(out_dir=None, force=False, names=None, log=None):
+def fmu_paths(out_dir=None, force=False, names=None, log=None, solve=DEFAULT_SOLVE):
     """{name: path} of the named FMUs (default: all), built if needed; log: a line per FMU."""
     return {r.name: r.path for r in build_all(out_dir, force=force, names=names or FMU_NAMES,
-                                               log=log or (lambda _: None))}
+                                               log=log or (lambda _: None), solve=solve)}
+
+
+def solve_variant_fmus(solve, log=None):
+    """{law: path} of the controller FMUs built with `solve` (nothing for the default's, whose
+    FMUs are the project's); only laws with a computed-torque map have a variant."""
+    from .laws.registry import law
+    if solve == DEFAULT_SOLVE:
+        return {}
+    return fmu_paths(names=[n for n in CONTROLLERS if law(n).computed_torque], log=log, solve=solve)
 
 
 def _missing_note(missing):
@@ -37,10 +50,11 @@ def fmus(force=False):
     return {r.name: r.path for r in build_all(force=force, log=lambda *_: None)}
 
 
-def firmware(force=False):
-    """The PIL firmware ELF (cosim/fmubuild/firmware.py), built if needed."""
+def firmware(force=False, solve=DEFAULT_SOLVE):
+    """The PIL firmware ELF (cosim/fmubuild/firmware.py) with the computed-torque solve `solve`,
+    built if needed."""
     from .fmubuild.firmware import build_firmware
-    return build_firmware(force=force, log=lambda *_: None)
+    return build_firmware(force=force, log=lambda *_: None, solve=solve)
 
 
 def mission_fmu(scenario, out_dir, fmu_name="mission"):

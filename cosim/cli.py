@@ -16,6 +16,7 @@ from .api.errors import UsageError, bad_input_errors as _bad_input_errors
 from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, EXIT_REGRESSION,  # noqa: F401
                          EXIT_WRITE_FAILED, SEVERITY, help_text)
 from .laws.registry import DEFAULT as DEFAULT_LAW, NAMES as CONTROLLERS
+from .laws.solves import DEFAULT_SOLVE, SOLVES
 from .results.folders import one_line as _one_line, write_problem as _write_problem
 
 
@@ -150,7 +151,7 @@ def _at_least_one(what):
 
 def cmd_build(args):
     from .api.build import build
-    built = build(args.names, force=args.force, out=args.out, firmware=args.firmware,
+    built = build(args.names, force=args.force, out=args.out, firmware=args.firmware, solve=args.solve,
                   log=None if args.quiet else lambda m: print(m, file=sys.stderr))
     for path in built.fmus.values():
         print(path)
@@ -358,6 +359,10 @@ def parser():
     b.add_argument("--firmware", action="store_true",
                    help="also build the PIL firmware (both laws in float32 for the STM32F405/407, with "
                         "arm-none-eabi-gcc) into <build home>/firmware/: the ELF, its map and size.json")
+    b.add_argument("--solve", choices=SOLVES, default=DEFAULT_SOLVE,
+                   help="the laws' computed-torque solve (default: the paper's normal equations); qr builds "
+                        "the variants into <build home>/solve-qr/, which a scenario's [controller] solve "
+                        "= \"qr\" flies")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
                         description="Figures 2-4 from a run folder, or overlaid from a compare folder; a "

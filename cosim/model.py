@@ -280,6 +280,40 @@ def spd_solve(A, b):
     return ca.horzcat(*cols)
 
 
+def least_squares_qr(A, b):
+    """x = argmin |A x - b| for A (m x n, full column rank n), by Householder QR written out
+    symbolically: R x = (Q' b)[:n]. Unlike the normal equations A'A x = A'b, whose condition
+    number is kappa(A)^2, the reflections are orthogonal, so only kappa(A) scales the rounding.
+    A column already zero below its diagonal (structurally: B's joint block) needs no reflection."""
+    m, n = A.shape
+    R = [[A[i, j] for j in range(n)] for i in range(m)]
+    y = [b[i] for i in range(m)]
+    for k in range(n):
+        below = [R[i][k] for i in range(k + 1, m)]
+        if all(ca.SX(e).is_zero() for e in below):
+            continue
+        x0 = R[k][k]
+        norm = ca.sqrt(x0 * x0 + sum((e * e for e in below), 0))
+        alpha = ca.if_else(x0 < 0, norm, -norm)          # -sign(x0) |x|: no cancellation in v0
+        v = [x0 - alpha] + below
+        vtv = 2 * norm * (norm + ca.fabs(x0))              # v'v, exactly, without squaring v0 again
+        def reflect(column):
+            s = 2 * sum((v[i - k] * column[i] for i in range(k, m)), 0) / vtv
+            return [column[i] if i < k else column[i] - s * v[i - k] for i in range(m)]
+        for j in range(k + 1, n):
+            col = reflect([R[i][j] for i in range(m)])
+            for i in range(k, m):
+                R[i][j] = col[i]
+        y = reflect(y)
+        R[k][k] = alpha
+        for i in range(k + 1, m):
+            R[i][k] = 0
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((R[i][j] * x[j] for j in range(i + 1, n)), 0)) / R[i][i]
+    return ca.vertcat(*x)
+
+
 def ground_force(q, qd, k_ground, c_ground, contact=None):
     """Generalized force of the compliant floor on z: a spring-damper that only pushes. With
     `contact` (1 or 0: Model Exchange holds the branch between events, as FMI 2.0 asks), the

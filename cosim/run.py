@@ -4,6 +4,7 @@ from contextlib import contextmanager
 
 from .laws.external import ControllerInterfaceError, ExternalController, external
 from .laws.registry import law as registered
+from .laws.solves import DEFAULT_SOLVE
 from .loop.fmu_instance import FmuInstance
 from .loop.link import SerialLink
 from .loop.master import run_loop
@@ -61,6 +62,16 @@ def initialized_instances(scenario, controller, fmus):
         yield plant, ctrl
 
 
+def solve_variant(scenario, fmus, target):
+    """(fmus, the firmware ELF or None for the default's) for the scenario's computed-torque
+    solve: another than the default flies the laws' variants built with it (cosim/laws/solves.py)."""
+    if scenario.solve == DEFAULT_SOLVE:
+        return fmus, None
+    from .artifacts import firmware, solve_variant_fmus
+    elf = firmware(solve=scenario.solve) if target == "qemu" else None   # a serial board is flashed already
+    return {**fmus, **solve_variant_fmus(scenario.solve)}, elf
+
+
 def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
                  target="host", board_timeout=None, master="auto"):
     """fmus: {'plant': path, <law>: path for each law}. Returns (LoopResult, Mission).
@@ -73,6 +84,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
     controller = external(controller) or controller
     if isinstance(controller, ExternalController) and target not in (None, "host"):
         raise ControllerInterfaceError(f"{controller.label}: flies on the host only (--target runs our laws' firmware)")
+    fmus, elf = solve_variant(scenario, fmus, target)
     mission = mission or Mission(scenario)
     series = TimeseriesWriter(series_path) if series_path is not None else None
     try:
@@ -83,7 +95,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
                                   master=master)
             else:
                 from .pil.session import pil_target
-                with pil_target(target, controller, mission, scenario.link, timeout=board_timeout) as board:
+                with pil_target(target, controller, mission, scenario.link, elf=elf, timeout=board_timeout) as board:
                     result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
                                       profile=profile, series=series, target=board, master=master)
                     result.target = {"target": target, **board.summary()}

@@ -12,6 +12,7 @@ import tomllib
 
 from .columns import Q_NAMES
 from .laws.registry import DEFAULT as DEFAULT_LAW, LAWS, NAMES as CONTROLLERS
+from .laws.solves import DEFAULT_SOLVE, SOLVES
 from .loop.link import MODES, LinkSettings
 from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
@@ -85,6 +86,7 @@ class Scenario:
     # mismatch, [controller.model]), and the plant-only terms set in [plant] (floor, friction).
     controller_model: dict = field(default_factory=dict)
     plant_only: dict = field(default_factory=dict)
+    solve: str = DEFAULT_SOLVE     # the laws' computed-torque solve (cosim/laws/solves.py)
 
 
 class _Reader:
@@ -248,7 +250,7 @@ def parse(table, source="<scenario>"):
     _check_limits(start, "q", q0, "plant", variable="q0")
 
     ctrl = r.sub("controller", {})
-    ctrl.unknown({"Ts", "name", "model", *CONTROLLERS})
+    ctrl.unknown({"Ts", "name", "model", "solve", *CONTROLLERS})
     tuning = {law.name: _tuning(ctrl.sub(law.name, {}), law) for law in LAWS}
     Ts = ctrl.get("Ts", "number", 0.004)
     for law in CONTROLLERS:
@@ -262,6 +264,7 @@ def parse(table, source="<scenario>"):
         controller = _external_controller(ctrl, Path(source).parent / ctrl.table["name"])
     else:
         controller = ctrl.get("name", "str", DEFAULT_LAW, choices=CONTROLLERS)
+    solve = ctrl.get("solve", "str", DEFAULT_SOLVE, choices=SOLVES)
 
     plant = r.sub("plant", {})
     plant.unknown({"parameter_set", "ground_contact", *MODEL_PARAMETER_SIZES, *PLANT_ONLY})
@@ -351,7 +354,8 @@ def parse(table, source="<scenario>"):
     return Scenario(name=name, stop_time=stop_time, q0=q0, Ts=Ts, tuning=tuning,
                     parameter_set=parameter_set, plant_overrides=overrides, ground_contact=ground, link=link,
                     planner=planner, segments=segments, disturbances=disturbances, source=source,
-                    controller=controller, controller_model=controller_model, plant_only=plant_only)
+                    controller=controller, controller_model=controller_model, plant_only=plant_only,
+                    solve=solve)
 
 
 def _numbers(reader, key, size):
@@ -417,7 +421,8 @@ def to_table(s):
         plant[name] = entry(s.plant_only.get(name, var.start), var.size)
     controller = {"Ts": s.Ts, "name": str(getattr(s.controller, "path", s.controller)),
                   **{law.name: law.with_defaults(s.tuning.get(law.name, {})) for law in LAWS},
-                  "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()}}
+                  "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()},
+                  **({} if s.solve == DEFAULT_SOLVE else {"solve": s.solve})}   # the default's table as before
     p = s.planner
     planner = {"kind": p.kind, "seed": p.seed, "workspace_min": list(p.workspace_min),
                "workspace_max": list(p.workspace_max), "step": p.step, "goal_bias": p.goal_bias,

@@ -2,6 +2,7 @@
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..laws.solves import DEFAULT_SOLVE, SOLVES
 from .errors import UsageError
 from .inputs import stderr_log
 
@@ -13,35 +14,47 @@ class Built:
     size: dict = None                          # its size report (flash, RAM, stack used)
 
 
-def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log):
+def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, solve=DEFAULT_SOLVE):
     """Build the named FMUs (default all; up-to-date ones are skipped unless force) into `out`
-    (default the build home), and with firmware the PIL firmware. log(line): one per FMU, and the
-    firmware's size (None: nothing)."""
+    (default the build home), and with firmware the PIL firmware. solve: the laws' computed-torque
+    solve (cosim/laws/solves.py); another than the default builds the variants of the laws that
+    have the map (default: all of those) into the build home's subfolder. log(line): one per FMU,
+    and the firmware's size (None: nothing)."""
     from ..artifacts import FMU_NAMES, fmu_paths
+    from ..laws.registry import LAWS
     names = list(names or [])
     unknown = [n for n in names if n not in FMU_NAMES]
     if unknown:
         raise UsageError(f"build: no FMU named {unknown[0]!r} (known: {', '.join(FMU_NAMES)})")
+    if solve not in SOLVES:
+        raise UsageError(f"build: --solve {solve!r}: expected one of {', '.join(SOLVES)}")
+    if solve != DEFAULT_SOLVE:
+        variants = [law.name for law in LAWS if law.computed_torque]
+        others = [n for n in names if n not in variants]
+        if others:
+            raise UsageError(f"build: --solve {solve}: {others[0]} has no computed-torque map (those that do: "
+                             f"{', '.join(variants)})")
+        names = names or variants
     out = Path(out) if out else None
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"build: --out {out} is a file, not a folder")
-    built = Built(fmu_paths(out, force=force, names=names, log=log))
+    built = Built(fmu_paths(out, force=force, names=names, log=log, solve=solve))
     if firmware:
-        built.firmware, built.size = build_firmware(force)
+        built.firmware, built.size = build_firmware(force, solve)
         if log:
             log(firmware_line(built.size))
     return built
 
 
-def build_firmware(force=False):
+def build_firmware(force=False, solve=DEFAULT_SOLVE):
     """(the ELF, its size report): with QEMU, the report also holds the stack each law used in
     a short flight (the stack is painted at reset; the board reports its high-water mark)."""
     from ..fmubuild.firmware import build_firmware as build_elf, size_report, write_size_report
     from ..pil import qemu
-    elf = build_elf(force=force, log=lambda *_: None)
+    elf = build_elf(force=force, log=lambda *_: None, solve=solve)
     size = size_report(elf)
     if qemu.available():
-        size["stack_used_bytes"] = stack_used()
+        size["stack_used_bytes"] = stack_used(solve)
         write_size_report(elf, size)
     return elf, size
 
@@ -54,7 +67,7 @@ def firmware_line(size):
                " (qemu-system-arm not found: stack use not measured)"))
 
 
-def stack_used():
+def stack_used(solve=DEFAULT_SOLVE):
     """The stack each law used (painted, reported by the board) in 1 s of the paper mission on QEMU."""
     from .. import scenario
     from ..artifacts import fmu_paths
@@ -62,6 +75,7 @@ def stack_used():
     from ..run import run_scenario
     s = scenario.load("paper")
     s.stop_time = 1.0
+    s.solve = solve
     used, fmus = {}, fmu_paths()
     for law in NAMES:
         result, _ = run_scenario(s, law, fmus, target="qemu")

@@ -23,6 +23,7 @@ from .. import __version__, time_grid
 from ..machine import cores
 from ..build_paths import (CODEC_HEADER, CODEC_SOURCE, NATIVE_LOOP_HEADER, NATIVE_LOOP_SOURCE, PACKAGE_DIR,
                            build_home, c_sources_dir)
+from ..laws.solves import DEFAULT_SOLVE, solve_folder
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
@@ -109,6 +110,8 @@ def inputs_digest(definition, resources, platforms):
     that compiler is installed. Parameters' defaults live in those modules."""
     h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} fmpy {fmpy.__version__}".encode())
     h.update(" ".join(OWN_CFLAGS + GENERATED_CFLAGS).encode())
+    if getattr(definition, "VARIANT", ""):
+        h.update(f"\0variant {definition.VARIANT}".encode())
     for p in platforms:
         h.update(f"\0{p.folder} {_compiler_version(p.compiler)} {' '.join(p.compile_flags + p.link_flags)}".encode())
     # fmu/ sits in the checkout and cosim/_c_sources in an installed package: both under PACKAGE_DIR.parent
@@ -249,11 +252,25 @@ def _build_tree(definition, work, obj_dir, platforms):
     _compile(platforms, sources, own, generated, binaries, obj_dir)
 
 
-def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
-    """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: the build home) unless
-    the FMU there was built from the same inputs. `scenario` is the one the mission FMU plays
-    (required for it). Replaces only an FMU this build made; writes nothing else into out_dir."""
+def _choose_solve(definition, solve):
+    """A controller FMU built with another computed-torque solve than the default: a variant,
+    with its own GUID and a description that says so."""
+    if not hasattr(definition, "SOLVE"):
+        raise BuildError(f"the {definition.IDENTIFIER} FMU has no computed-torque solve to choose")
+    solve_folder(solve)                     # a known solve, or ValueError
+    definition.SOLVE = solve
+    definition.VARIANT = f"solve={solve}"
+    definition.DESCRIPTION += f" Computed torque solved by {solve}."
+
+
+def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, solve=DEFAULT_SOLVE):
+    """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: the build home, or for
+    a solve other than the default its subfolder, cosim/laws/solves.py) unless the FMU there was
+    built from the same inputs. `scenario` is the one the mission FMU plays (required for it).
+    Replaces only an FMU this build made; writes nothing else into out_dir."""
     definition = load_definition(name)
+    if solve != DEFAULT_SOLVE:
+        _choose_solve(definition, solve)
     if definition.IDENTIFIER != name:
         raise BuildError(f"{name}/definition.py declares IDENTIFIER {definition.IDENTIFIER!r}")
     has_resources = hasattr(definition, "resources")
@@ -261,7 +278,7 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None):
         raise BuildError(f"the {name} FMU plays a scenario: pass one")
     _check_parameter_block(definition)
     home = build_home()
-    out_dir = Path(out_dir) if out_dir else home
+    out_dir = Path(out_dir) if out_dir else home / solve_folder(solve)
     fmu_path = out_dir / f"{fmu_name or name}.fmu"
     out_dir.mkdir(parents=True, exist_ok=True)
     (home / "work").mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,7 @@ import tempfile
 from .. import __version__
 from ..build_paths import CODEC_HEADER, CODEC_SOURCE, build_home, firmware_sources_dir
 from ..laws.registry import LAWS
+from ..laws.solves import DEFAULT_SOLVE, solve_folder
 from ..laws.structure import SAMPLE_INPUTS, SAMPLE_OUTPUTS
 from .definitions import BuildError
 from .file_lock import exclusive, lock_file_for
@@ -45,8 +46,9 @@ def available():
     return shutil.which(COMPILER) is not None
 
 
-def firmware_dir(home=None):
-    return Path(home or build_home()) / "firmware"
+def firmware_dir(home=None, solve=DEFAULT_SOLVE):
+    """<build home>/firmware, or for another computed-torque solve <build home>/solve-<solve>/firmware."""
+    return Path(home or build_home()) / solve_folder(solve) / "firmware"
 
 
 def _run(cmd, cwd=None):
@@ -56,13 +58,14 @@ def _run(cmd, cwd=None):
     return proc.stdout
 
 
-def _law_functions():
-    """Each law's sample function, in the registry's order (the firmware's table of laws)."""
+def _law_functions(solve=DEFAULT_SOLVE):
+    """Each law's sample function with the computed-torque solve `solve`, in the registry's
+    order (the firmware's table of laws)."""
     from ..pil.protocol import TUNING_SIZES
     functions = []
     for law in LAWS:
         name = law.name
-        f = law.definition().sample()
+        f = law.definition().sample(solve)
         if tuple(f.name_in()) != SAMPLE_INPUTS or tuple(f.name_out()) != SAMPLE_OUTPUTS:
             raise BuildError(f"{f.name()}: its arguments are not the controller core's {SAMPLE_INPUTS}")
         n_tuning = f.size1_in(SAMPLE_INPUTS.index("tuning"))
@@ -73,11 +76,11 @@ def _law_functions():
     return functions
 
 
-def _generate(folder):
+def _generate(folder, solve=DEFAULT_SOLVE):
     """laws_generated.c/.h (float32) and pil_protocol.h into folder."""
     import casadi as ca
     from ..pil.protocol import c_header
-    functions = _law_functions()
+    functions = _law_functions(solve)
     cg = ca.CodeGenerator("laws_generated.c", {"with_header": True, "prefix": "pil_generated",
                                                "casadi_real": "float", "casadi_int": "int"})
     for f in functions:
@@ -99,9 +102,11 @@ def _sources():
     return sorted(src.glob("*.[ch]")) + sorted(src.glob("*.ld")) + [CODEC_SOURCE, CODEC_HEADER]
 
 
-def inputs_digest():
+def inputs_digest(solve=DEFAULT_SOLVE):
     import casadi as ca
     h = hashlib.sha256(f"{__version__} CasADi {ca.__version__}".encode())
+    if solve != DEFAULT_SOLVE:
+        h.update(f"\0solve {solve}".encode())
     h.update(_run([COMPILER, "--version"]).encode())
     h.update(" ".join(OWN_FLAGS + GENERATED_FLAGS + LINK_FLAGS).encode())
     import importlib.util
@@ -141,21 +146,22 @@ def write_size_report(elf, size):
     os.replace(tmp, path)
 
 
-def build_firmware(force=False, home=None, log=print):
-    """The firmware ELF, built if its inputs changed; its path. BuildError without the compiler."""
+def build_firmware(force=False, home=None, log=print, solve=DEFAULT_SOLVE):
+    """The firmware ELF with the computed-torque solve `solve`, built if its inputs changed; its
+    path. BuildError without the compiler."""
     if not available():
         raise BuildError(f"{COMPILER} not found: the PIL firmware needs it (apt-get install {PACKAGES})")
-    out = firmware_dir(home)
+    out = firmware_dir(home, solve)
     elf = out / ELF_NAME
     digest_file = out / "inputs.sha256"
     out.mkdir(parents=True, exist_ok=True)
-    digest = inputs_digest()
+    digest = inputs_digest(solve)
     with exclusive(lock_file_for(elf, Path(home or build_home()))):
         if not force and elf.exists() and digest_file.exists() and digest_file.read_text().strip() == digest:
             return elf
         work = Path(tempfile.mkdtemp(prefix="firmware-", dir=out))
         try:
-            _build_into(work)
+            _build_into(work, solve)
             for name in (ELF_NAME, "uam_pil.map", "size.json"):   # the digest last: it vouches for the rest
                 os.replace(work / name, out / name)
             (work / "inputs.sha256").write_text(digest + "\n")
@@ -166,9 +172,9 @@ def build_firmware(force=False, home=None, log=print):
     return elf
 
 
-def _build_into(work):
+def _build_into(work, solve=DEFAULT_SOLVE):
     src = firmware_sources_dir()
-    _generate(work)
+    _generate(work, solve)
     include = [f"-I{work}", f"-I{src}", f"-I{CODEC_HEADER.parent}"]
     objects = []
     jobs = [(work / "laws_generated.c", GENERATED_FLAGS)] + [(src / s, OWN_FLAGS) for s in FIRMWARE_SOURCES]

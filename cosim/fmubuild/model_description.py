@@ -109,7 +109,7 @@ def model_description(definition, source_files, generation_tool):
   </ModelStructure>
 </fmiModelDescription>
 """
-    guid = "{" + str(uuid.uuid5(SOURCE_NAMESPACE, definition.IDENTIFIER + body)) + "}"
+    guid = "{" + str(uuid.uuid5(SOURCE_NAMESPACE, definition.IDENTIFIER + getattr(definition, 'VARIANT', '') + body)) + "}"
     head = f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{definition.IDENTIFIER}" guid="{guid}" description={quoteattr(definition.DESCRIPTION)} generationTool="{generation_tool}" variableNamingConvention="structured" numberOfEventIndicators="{getattr(definition, 'EVENT_INDICATORS', 0)}">
 """

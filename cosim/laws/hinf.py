@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import model
 from .registry import law
+from .solves import DEFAULT_SOLVE
 from .structure import C as CTRL, S as STAB, computed_torque_law, sample_function
 
 LAW = law("hinf")
@@ -73,8 +74,8 @@ def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
 command = computed_torque_law(desired_acceleration)
 
 
-def sample():
-    return sample_function(LAW, command)
+def sample(solve=DEFAULT_SOLVE):
+    return sample_function(LAW, command, solve)
 
 
 def tuning_vector(**overrides):

@@ -94,9 +94,9 @@ def command(q, qd, e, e_dot, integral, qdd_r, p, tuning):
     return gamma0 - ca.mtimes(K, z)
 
 
-def sample():
+def sample(solve=None):
     """The sampled law, as the other laws' samples; its command is Gamma itself, with no
-    computed-torque map."""
+    computed-torque map (so no solve: `solve` is taken and ignored, as every law's sample takes it)."""
     return sample_function(LAW, command)
 
 

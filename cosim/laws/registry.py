@@ -57,6 +57,7 @@ class Law:
     reads: tuple                 # the entries the law's tuning vector holds, in its order
     check: object = None         # (tuning values) -> (entry, reason) the FMU also refuses, or None
     sample_goal_us: float = None  # benchmarks/generated_code.py: the generated sample's goal (us)
+    computed_torque: bool = True  # ends in the computed-torque map, whose solve can be chosen (solves.py)
 
     def __post_init__(self):
         names = [t.name for t in self.tuning]
@@ -163,7 +164,7 @@ LAWS = (
                 size=len(_lqr_gains.Gamma0), positive=False, unit=("N",) * 4 + ("N.m",) * 3),
          Tuning("qs0", "roll and pitch at the design hover", default=tuple(_lqr_gains.qs0),
                 size=len(_lqr_gains.qs0), positive=False, unit="rad")),
-        reads=("K", "Gamma0", "qs0"), sample_goal_us=2.0),
+        reads=("K", "Gamma0", "qs0"), sample_goal_us=2.0, computed_torque=False),
 )
 
 NAMES = tuple(law.name for law in LAWS)

@@ -9,6 +9,7 @@ import numpy as np
 from .. import model
 from ..columns import QC_NAMES, Q_NAMES
 from ..parameters import N_MODEL_PARAMETERS
+from .solves import DEFAULT_SOLVE, SOLVES
 
 S = list(model.STABILIZED)
 C = list(model.CONTROLLED)
@@ -36,21 +37,27 @@ def trapezoidal_integral(int_prev, e_prev, e, first, Ts):
     return ca.if_else(first, ca.DM.zeros(e.shape[0]), int_prev + Ts / 2 * (e + e_prev))
 
 
-def computed_torque(q, qd, a, p):
-    """Gamma = (B'B)^-1 B' (M a + C q' + G), by a linear solve (B has full column rank 7)."""
+def computed_torque(q, qd, a, p, solve=DEFAULT_SOLVE):
+    """Gamma = (B'B)^-1 B' (M a + C q' + G) (B has full column rank 7): by a linear solve of the
+    normal equations, as the paper writes it, or by QR of B (solve "qr"; cosim/laws/solves.py)."""
     B = model.input_matrix(q, p)
-    return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, model.inverse_dynamics(q, qd, a, p)))
+    w = model.inverse_dynamics(q, qd, a, p)
+    if solve == "qr":
+        return model.least_squares_qr(B, w)
+    if solve != DEFAULT_SOLVE:
+        raise ValueError(f"solve {solve!r}: expected one of {', '.join(SOLVES)}")
+    return model.spd_solve(ca.mtimes(B.T, B), ca.mtimes(B.T, w))
 
 
 def computed_torque_law(desired_acceleration):
     """The command of a law written as a desired acceleration a(q, q', e, e', int e, q_cr'', p,
-    tuning): Gamma = computed_torque(q, q', a, p). A law may instead give Gamma itself."""
-    def command(q, qd, e, e_dot, integral, qdd_r, p, tuning):
-        return computed_torque(q, qd, desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning), p)
+    tuning): Gamma = computed_torque(q, q', a, p, solve). A law may instead give Gamma itself."""
+    def command(q, qd, e, e_dot, integral, qdd_r, p, tuning, solve=DEFAULT_SOLVE):
+        return computed_torque(q, qd, desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning), p, solve)
     return command
 
 
-def sample_function(law, command):
+def sample_function(law, command, solve=DEFAULT_SOLVE):
     """The sampled controller of `law` (its registry record) as one Function with inputs
     SAMPLE_INPUTS and outputs SAMPLE_OUTPUTS: (q, qd, q_r, qd_r, qdd_r, int_prev, e_prev, first,
     Ts, p, tuning) -> (Gamma, e, int); command(q, qd, e, e', int e, q_cr'', p, tuning) -> Gamma."""
@@ -60,7 +67,8 @@ def sample_function(law, command):
     x = {n: ca.SX.sym(n, sizes[n]) for n in SAMPLE_INPUTS}
     e, e_dot = tracking_error(x["q"], x["qd"], x["q_r"], x["qd_r"])
     integral = trapezoidal_integral(x["int_prev"], x["e_prev"], e, x["first"], x["Ts"])
-    gamma = command(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"])
+    gamma = command(x["q"], x["qd"], e, e_dot, integral, x["qdd_r"], x["p"], x["tuning"],
+                    **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
     return ca.Function(law.sample_name, {**x, "Gamma": gamma, "e": e, "int": integral}, SAMPLE_INPUTS,
                        SAMPLE_OUTPUTS, {"cse": True})
 

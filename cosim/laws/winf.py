@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from .registry import N_CONTROLLED as N, law
+from .solves import DEFAULT_SOLVE
 from .structure import S as STAB, computed_torque_law, sample_function
 
 # The sampled law reads Y0, Y1, L3 and the Riccati solution Qw, Kw, F (the registry's layout).
@@ -64,8 +65,8 @@ def desired_acceleration(q, qd, e, e_dot, integral, qdd_r, p, tuning):
 command = computed_torque_law(desired_acceleration)
 
 
-def sample():
-    return sample_function(LAW, command)
+def sample(solve=DEFAULT_SOLVE):
+    return sample_function(LAW, command, solve)
 
 
 def tuning_vector(**overrides):

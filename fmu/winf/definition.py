@@ -11,6 +11,8 @@ C_SOURCES = ["common/sampled_controller.c", "winf/winf_law.c"]
 SAMPLE_FUNCTION = LAW.sample_name   # the generated function the controller core calls
 # Y0, Y1, L3, Qw, Kw, F are adjacent (the registry checks it): together the law's tuning vector.
 VARIABLES = controller_variables(LAW)
+# The computed-torque solve (cosim/laws/solves.py); the build sets another for a variant.
+SOLVE = "normal-equations"
 
 
 def functions():
@@ -21,4 +23,4 @@ def functions():
     riccati = winf.riccati_function()
     # Its forward derivative carries seeds on L0..L3 into Qw, Kw, F (fmi2GetDirectionalDerivative
     # in initialization mode, where the weights are knowns).
-    return [winf.sample(), riccati, model.forward_function(riccati)]
+    return [winf.sample(SOLVE), riccati, model.forward_function(riccati)]
