@@ -122,16 +122,21 @@ def test_stability_prints_delay_margins(capsys):
     assert code == 0
     assert "hinf" in out and "tolerates a command delay of 2 sample(s) (8 ms)" in out
     assert "winf" in out and "tolerates a command delay of 0 sample(s)" in out
+    assert "stable below 0.479 sample(s) (1.92 ms); 1 whole sample(s): spectral radius 1.0014" in out
+    assert "stable below 2.546 sample(s) (10.18 ms)" in out
 
 
 def test_the_baud_rate_stability_asks_for_makes_the_delay_the_law_tolerates(capsys):
     """At the baud rate `stability` prints, a free-running link's nominal delay (both frames with
-    their start and stop bits, plus the computation) is the delay margin it printed."""
+    their start and stop bits, plus the computation) is the longest delay on the master's 1-ms
+    grid below the (fractional) delay margin it printed."""
+    import math
     import re
     from cosim.loop.link import LinkSettings, SerialLink
     assert main(["stability", "--controllers", "hinf"]) == 0
     out = capsys.readouterr().out
-    margin_ms = float(re.search(r"tolerates a command delay of \d+ sample\(s\) \(([\d.]+) ms\)", out).group(1))
+    margin_ms = float(re.search(r"stable below [\d.]+ sample\(s\) \(([\d.]+) ms\)", out).group(1))
     baud = float(re.search(r"needs at least ([\d,]+) baud", out).group(1).replace(",", ""))
     delay = SerialLink(LinkSettings(mode="free-running", baud=baud)).nominal_delay()
-    assert delay == pytest.approx(margin_ms * 1e-3, abs=1e-6)      # the printed baud is rounded to 1
+    # the master rounds the delay up to whole 1-ms steps: the largest on that grid below the margin
+    assert delay == pytest.approx(math.floor(margin_ms) * 1e-3, abs=1e-6)      # the printed baud is rounded to 1

@@ -141,3 +141,31 @@ def test_the_spectral_radius_is_continuous_in_the_delay(lin):
     for d in (1, 2):
         assert stability.spectral_radius(lin, TS, d - 1e-7) == pytest.approx(stability.spectral_radius(lin, TS, d),
                                                                              abs=1e-6)
+
+
+def simulated_fractional_radius(lin, delay):
+    m = int(np.floor(delay))
+    f = delay - m
+    size = 32 + 7 * (m + 1)
+    sim = np.column_stack([simulate_one_sample_fractional(lin, np.eye(size)[:, j], m, f) for j in range(size)])
+    return np.max(np.abs(np.linalg.eigvals(sim)))
+
+
+@pytest.mark.parametrize("law, whole, fractional", [("hinf", 2, 2.546), ("winf", 0, 0.479)])
+def test_the_fractional_delay_margin_lies_between_the_whole_ones_where_the_simulated_loop_turns_unstable(
+        law, whole, fractional):
+    """At Ts = 4 ms W-infinity tolerates 0.479 of a sample and H-infinity 2.546 samples
+    (docs/link.md#free-running): within the whole-sample margin and the next sample, and at the
+    crossing of the loop simulated with the command switching inside the sample (independent of
+    the matrix): stable 1e-3 of a sample below, unstable 1e-3 above."""
+    lin = stability.linearize(law)
+    margin = stability.fractional_delay_margin(lin, TS)
+    assert stability.delay_margin(lin, TS) == whole == int(np.floor(margin))
+    assert margin == pytest.approx(fractional, abs=1e-3)
+    assert simulated_fractional_radius(lin, margin - 1e-3) < 1 < simulated_fractional_radius(lin, margin + 1e-3)
+
+
+def test_the_fractional_margin_finds_an_unstable_loop_and_no_crossing():
+    lin = stability.linearize("winf")
+    assert stability.fractional_delay_margin(lin, 0.04) == -1.0       # W-infinity unstable at 40 ms
+    assert stability.fractional_delay_margin(lin, TS, max_samples=0) == 0.0

@@ -162,3 +162,29 @@ def delay_margin(lin, Ts, max_samples=20):
             break
         margin = d
     return margin
+
+
+def fractional_delay_margin(lin, Ts, max_samples=20, tolerance=1e-4, scan=16):
+    """The largest command delay, in samples and fractions of one, below which the sampled loop
+    is stable at every delay: a scan in steps of 1/scan of a sample finds the first unstable
+    delay, then bisection between it and the last stable one, to `tolerance` of a sample, on
+    the split hold sampled_closed_loop models exactly (the older command for the delay's
+    fraction of the period, the newer for the rest). -1.0 when the loop is unstable without
+    delay; max_samples when no delay up to it is unstable."""
+    if spectral_radius(lin, Ts) >= 1:
+        return -1.0
+    stable = 0.0
+    for step in range(1, max_samples * scan + 1):
+        unstable = step / scan
+        if spectral_radius(lin, Ts, unstable) >= 1:
+            break
+        stable = unstable
+    else:
+        return float(max_samples)
+    while unstable - stable > tolerance:
+        middle = (stable + unstable) / 2
+        if spectral_radius(lin, Ts, middle) >= 1:
+            unstable = middle
+        else:
+            stable = middle
+    return stable

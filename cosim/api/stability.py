@@ -9,7 +9,8 @@ def hover_stability(controllers, *, pose=(0.0, 0.0, 0.0), Ts=0.004, parameter_se
     """The lines `uam-cosim stability` prints: for each law its slowest eigenvalue, spectral
     radius at Ts, the command delay it tolerates and the baud rate that delay needs."""
     from ..parameters import parameter_vector
-    from ..analysis.stability import continuous_eigenvalues, delay_margin, linearize, spectral_radius
+    from ..analysis.stability import (continuous_eigenvalues, delay_margin, fractional_delay_margin, linearize,
+                                      spectral_radius)
     p = parameter_vector(parameter_set)
     lines = []
     for law in controllers:
@@ -17,23 +18,36 @@ def hover_stability(controllers, *, pose=(0.0, 0.0, 0.0), Ts=0.004, parameter_se
         ev = continuous_eigenvalues(lin)
         rho = spectral_radius(lin, Ts)
         margin = delay_margin(lin, Ts)
+        fraction = fractional_delay_margin(lin, Ts)
         lines.append(f"{law}: slowest continuous eigenvalue {ev[ev.real.argmax()].real:+.4f} 1/s; "
                      f"sampled at Ts = {Ts * 1e3:g} ms: spectral radius {rho:.6f} "
                      f"({'stable' if rho < 1 else 'UNSTABLE'}); tolerates a command delay of {margin} sample(s) "
                      f"({margin * Ts * 1e3:g} ms)")
-        lines.append(f"      free-running link: {baud_needed(margin * Ts)}")
+        if fraction >= 0:
+            lines.append(f"      a delay ending inside a sample: stable below {fraction:.3f} sample(s) "
+                         f"({fraction * Ts * 1e3:.2f} ms); {margin + 1} whole sample(s): spectral radius "
+                         f"{spectral_radius(lin, Ts, margin + 1):.4f}")
+        lines.append(f"      free-running link: {baud_needed(max(fraction, 0) * Ts)}")
     return lines
 
 
-def baud_needed(max_delay):
-    """The baud rate at which state frame + computation + command frame fit in max_delay."""
+# The master's communication step (run_loop's h): it applies the link's delay rounded up to it.
+MASTER_STEP = 1e-3
+
+
+def baud_needed(tolerated, step=MASTER_STEP):
+    """The baud rate at which state frame + computation + command frame, rounded up to whole
+    steps as the master applies them, stay below the tolerated delay (s)."""
+    import math
     from ..loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(mode="free-running"))
     up, down = link.nominal_frame_bytes()
+    max_delay = math.floor(tolerated / step + 1e-9) * step     # the longest delay on the step grid
     budget = max_delay - link.settings.compute_time
     if budget <= 0:
         return (f"no baud rate suffices: the {link.settings.compute_time * 1e3:g} ms computation alone "
-                f"exceeds the {max_delay * 1e3:g} ms the law tolerates (lock-step only)")
+                f"leaves nothing of the {max_delay * 1e3:g} ms (on the {step * 1e3:g}-ms grid) of the "
+                f"{tolerated * 1e3:.2f} ms the law tolerates (lock-step only)")
     baud = link.settings.bits_per_byte * (up + down) / budget
     return (f"needs at least {baud:,.0f} baud ({up} + {down} bytes, {link.settings.compute_time * 1e3:g} ms "
             f"computation, within {max_delay * 1e3:g} ms); 115200 baud gives {link.nominal_delay() * 1e3:.1f} ms")
