@@ -8,12 +8,16 @@ def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
     """summary.json and .md, the figures and the maps. Returns (summary, problems): what could
     not be written is a problem, the runs are kept."""
     from .figures import save_campaign_figures
+    from .divergence_fit import as_json, divergence_thresholds
     from .summary import markdown, sensitivity, summarize
     problems = []
     summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
     sens = sensitivity(rows, campaign, campaign.baseline)
     if sens is not None:
         summary["sensitivity"] = sens
+    thresholds = divergence_thresholds(rows, campaign)
+    if thresholds:
+        summary["divergence"] = as_json(thresholds)
     if figures:
         try:
             save_campaign_figures(folder, rows, campaign)

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..laws.registry import PAPER_RATIO
+from .divergence_fit import markdown as divergence_markdown
 from ..results.table2 import INDEXES, baseline_of
 from .store import INDEX_COLUMNS
 
@@ -216,4 +217,5 @@ def markdown(summary, name):
             else:
                 lines.append(f"| {col} | 0 | | | | |{tail}")
     lines += sensitivity_markdown(summary.get("sensitivity"))
+    lines += divergence_markdown(summary.get("divergence"))
     return "\n".join(lines) + "\n"
