@@ -127,7 +127,7 @@ def markdown(thresholds):
     lines = ["", "## Where runs diverge", "",
              "Per controller that diverged in some runs, a logistic fit of its divergence against each "
              "factor (log10 of a log-uniform one), most telling first: the factor's value at a 50 % "
-             "divergence rate with its 95 % profile-likelihood interval (- where unbounded), the "
+             "divergence rate with its 95 % profile-likelihood interval (- where unbounded, and then no point), the "
              "likelihood-ratio test against one rate for all runs, and the data's boundary "
              "(separated: no run diverged on the completing side).", "",
              "| controller | factor | 50 % at | 95 % interval | LR chi2 | p | highest completed | "
@@ -135,7 +135,8 @@ def markdown(thresholds):
     number = lambda v: "-" if v is None else f"{v:.3g}"
     for c, fits in thresholds.items():
         for t in fits:
-            lines.append(f"| {c} | {t['factor']} | {number(t['estimate'])} | {number(t['low'])} - "
+            bounded = t["low"] is not None and t["high"] is not None and (t["low"] > 0 or not t["log_scale"])
+            lines.append(f"| {c} | {t['factor']} | {number(t['estimate'] if bounded else None)} | {number(t['low'])} - "
                          f"{number(t['high'])} | {t['lr_statistic']:.1f} | {t['p_value']:.2g} | "
                          f"{number(t['highest_completed'])} | {number(t['lowest_diverged'])} | "
                          f"{'yes' if t['separated'] else 'no'} |")
