@@ -4,7 +4,7 @@ float64; in float32 the normal equations' error scales with kappa(B)^2, QR's wit
 import numpy as np
 import pytest
 
-from float32_host import Float32Function
+from cosim.pil.host_float32 import Float32Function
 
 U32 = 2.0 ** -24
 N_POSES = 200
@@ -148,3 +148,31 @@ def test_a_variant_is_another_model_and_only_a_law_with_the_map_has_one():
         build_fmu("lqr", solve="qr")
     with pytest.raises(BuildError, match="no computed-torque solve"):
         build_fmu("plant", solve="qr")
+
+
+def test_build_refuses_a_solve_it_does_not_know_or_an_fmu_without_the_map():
+    from cosim.api.build import build
+    from cosim.api.errors import UsageError
+    with pytest.raises(UsageError, match="plant has no computed-torque map"):
+        build(["plant"], solve="qr", log=None)
+    with pytest.raises(UsageError, match="expected one of"):
+        build(["winf"], solve="svd", log=None)
+
+
+def test_on_the_board_the_qr_firmware_flies_closer_to_its_float64_law(fmus):
+    """W-infinity's first second on the emulated STM32F405, each solve's firmware beside its own
+    FMU: the variant's FMU flies (another GUID) and its largest command difference per sample
+    is at least 5 times smaller."""
+    from pil_harness import short_scenario, tools_or_skip
+    from cosim.run import run_scenario
+    tools_or_skip()
+    flown = {}
+    for solve in ("normal-equations", "qr"):
+        s = short_scenario(1.0)
+        s.solve = solve
+        result, _ = run_scenario(s, "winf", fmus, target="qemu")
+        assert not result.diverged and not result.failure
+        flown[solve] = result
+    assert flown["qr"].guids["winf"] != flown["normal-equations"].guids["winf"]
+    ne, qr = (flown[k].target["command_difference_relative_max"] for k in ("normal-equations", "qr"))
+    assert qr < ne / 5

@@ -1,7 +1,8 @@
-"""A CasADi Function evaluated in float32 on the host: generated with casadi_real = float and
-compiled with the firmware's float flags (-fsingle-precision-constant, float_math.h), so its
-arithmetic is the board's IEEE single precision without the board (x86-64's SSE rounds each
-float operation as the Cortex-M4F's FPU does; only sinf/cosf's last bits are the host libm's)."""
+"""A CasADi Function (a law, a solve) evaluated in float32 on the host: generated with
+casadi_real = float and compiled with the firmware's float flags (-fsingle-precision-constant,
+float_math.h, no contraction into fused multiply-adds), so its arithmetic is IEEE single
+precision, operation by operation, as on the board's FPU, without the board (only sinf and
+cosf's last bits are the host libm's rather than newlib's)."""
 import ctypes
 import os
 import subprocess

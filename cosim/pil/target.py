@@ -103,6 +103,7 @@ class PilTarget:
         self.max_difference = np.zeros(P.N_GAMMA)
         self.max_relative = 0.0
         self.ticks = np.zeros(0, dtype=np.int64)   # per sample, sized by begin
+        self.relative_difference = np.zeros(0)     # per sample: max |Gamma - shadow| / max |shadow|
         self.exchange_time = 0.0
         self.samples = 0
         self._stretch = -1
@@ -123,6 +124,7 @@ class PilTarget:
         self._times = t
         self._stretches = np.clip(np.searchsorted(poly.x, t, side="right") - 1, 0, c.shape[1] - 1)
         self.ticks = np.zeros(n_samples, dtype=np.int64)
+        self.relative_difference = np.zeros(n_samples)
 
     def _reference(self, k):
         i = self._stretches[k]
@@ -165,7 +167,8 @@ class PilTarget:
         np.maximum(self.max_difference, difference, out=self.max_difference)
         scale = np.max(np.abs(self.shadow[:P.N_GAMMA]))
         if scale > 0:
-            self.max_relative = max(self.max_relative, float(np.max(difference)) / scale)
+            self.relative_difference[k] = float(np.max(difference)) / scale
+            self.max_relative = max(self.max_relative, self.relative_difference[k])
         self.board_rejected = int(reply[-2])
         self.ticks[k] = int(reply[-1])
         down.carry(frame)
@@ -188,6 +191,8 @@ class PilTarget:
                "exchange_time_mean": self.exchange_time / self.samples if self.samples else None,
                "command_difference_max": self.max_difference.tolist(),
                "command_difference_relative_max": self.max_relative}
+        if self.samples:      # the typical sample, beside the worst
+            out["command_difference_relative_median"] = float(np.median(self.relative_difference[:self.samples]))
         if self.icount and self.samples:
             instructions = ticks / TICKS_PER_INSTRUCTION
             out["instructions_per_sample"] = {"mean": float(instructions.mean()), "max": float(instructions.max()),
