@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 
 from cosim import model, scenario
-from cosim.laws import hinf, winf
+from cosim.laws.registry import LAWS
 from cosim.laws.solves import SOLVES
 from cosim.parameters import parameter_vector
 from cosim.pil.host_float32 import Float32Function
@@ -63,7 +63,7 @@ def main():
         ne, qr = errors["normal-equations"], errors["qr"]
         print(f"  normal equations / QR: {ne.max() / qr.max():.0f} times at the worst, "
               f"{np.median(ne / qr):.0f} times at the median state")
-        for module in (hinf, winf):
+        for module in [law.definition() for law in LAWS if law.computed_torque]:
             tuning = module.tuning_vector()
             worst = {}
             for solve in SOLVES:
