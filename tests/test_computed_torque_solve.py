@@ -176,3 +176,18 @@ def test_on_the_board_the_qr_firmware_flies_closer_to_its_float64_law(fmus):
     assert flown["qr"].guids["winf"] != flown["normal-equations"].guids["winf"]
     ne, qr = (flown[k].target["command_difference_relative_max"] for k in ("normal-equations", "qr"))
     assert qr < ne / 5
+
+
+def test_a_scenario_with_qr_flies_the_variant_fmus_on_the_host(fmus):
+    """The variant (another GUID) flies; in float64 both solves give the same loop, to the link's
+    float32 rounding."""
+    from cosim import scenario
+    from cosim.run import run_scenario
+    flown = {}
+    for solve in ("normal-equations", "qr"):
+        s = scenario.load("paper")
+        s.stop_time, s.solve = 0.4, solve
+        flown[solve], _ = run_scenario(s, "hinf", fmus)
+    assert flown["qr"].guids["hinf"] != flown["normal-equations"].guids["hinf"]
+    a, b = (np.asarray(flown[k].data, dtype=float) for k in ("normal-equations", "qr"))
+    assert a.shape == b.shape and np.allclose(a, b, rtol=1e-5, atol=1e-7)
