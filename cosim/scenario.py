@@ -422,7 +422,7 @@ def to_table(s):
     controller = {"Ts": s.Ts, "name": str(getattr(s.controller, "path", s.controller)),
                   **{law.name: law.with_defaults(s.tuning.get(law.name, {})) for law in LAWS},
                   "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()},
-                  **({} if s.solve == DEFAULT_SOLVE else {"solve": s.solve})}   # the default's table as before
+                  "solve": s.solve}
     p = s.planner
     planner = {"kind": p.kind, "seed": p.seed, "workspace_min": list(p.workspace_min),
                "workspace_max": list(p.workspace_max), "step": p.step, "goal_bias": p.goal_bias,

@@ -121,10 +121,14 @@ def test_the_float32_law_with_qr_is_closer_to_its_float64_law(paper, law, tmp_pa
     assert worst["normal-equations"] > 10 * worst["qr"]
 
 
-def test_a_scenario_chooses_the_solve_and_the_default_table_is_unchanged():
+def test_a_scenario_chooses_the_solve_and_a_campaign_can_vary_it():
     from cosim import scenario
+    from cosim.campaign.definition import parse
     s = scenario.load("paper")
-    assert s.solve == "normal-equations" and "solve" not in scenario.to_table(s)["controller"]
+    assert s.solve == "normal-equations" and scenario.to_table(s)["controller"]["solve"] == "normal-equations"
+    campaign = parse({"name": "solves", "scenario": "paper", "design": "grid", "factor": [
+        {"target": "controller.solve", "values": ["normal-equations", "qr"]}]})
+    assert [f.target for f in campaign.factors] == ["controller.solve"]
     table = scenario.to_table(s)
     table["controller"]["solve"] = "qr"
     qr = scenario.parse(table)
