@@ -195,3 +195,15 @@ def test_a_scenario_with_qr_flies_the_variant_fmus_on_the_host(fmus):
     assert flown["qr"].guids["hinf"] != flown["normal-equations"].guids["hinf"]
     a, b = (np.asarray(flown[k].data, dtype=float) for k in ("normal-equations", "qr"))
     assert a.shape == b.shape and np.allclose(a, b, rtol=1e-5, atol=1e-7)
+
+
+def test_run_json_names_a_variant_solve_only():
+    from cosim import scenario
+    from cosim.results.folders import run_metadata
+    from types import SimpleNamespace
+    result = SimpleNamespace(failure=None, diverged=False, divergence="", stop_time=1.0, link={}, guids={},
+                             wall_time=0.0, target=None, master="fmpy", master_reason=None)
+    s = scenario.load("paper")
+    assert "solve" not in run_metadata(s, "winf", result, {})
+    s.solve = "qr"
+    assert run_metadata(s, "winf", result, {})["solve"] == "qr"

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import __version__
 from ..columns import COLUMNS
+from ..laws.solves import DEFAULT_SOLVE
 
 
 def versions():
@@ -213,6 +214,7 @@ def run_metadata(scenario, controller, result, indexes):
         "scenario": {"name": scenario.name, "source": scenario.source, "stop_time": scenario.stop_time},
         "controller": controller, "Ts": scenario.Ts,
         **({"controller_fmu": str(controller.path)} if hasattr(controller, "path") else {}),   # a user's FMU
+        **({"solve": scenario.solve} if getattr(scenario, "solve", DEFAULT_SOLVE) != DEFAULT_SOLVE else {}),  # a variant
         "status": run_status(result),
         "divergence": result.divergence, **({"error": result.failure} if result.failure else {}), "simulated_until": result.stop_time,
         "indexes": indexes, "link": {"mode": scenario.link.mode, "baud": scenario.link.baud, **result.link},
