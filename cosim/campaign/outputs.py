@@ -9,6 +9,7 @@ def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
     not be written is a problem, the runs are kept."""
     from . import levels
     from .figures import save_campaign_figures
+    from .divergence_fit import as_json, divergence_thresholds
     from .summary import markdown, sensitivity, summarize
     problems = []
     summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
@@ -18,6 +19,9 @@ def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
     by_level = levels.paired_by_level(rows, campaign, campaign.baseline)
     if by_level is not None:
         summary["by_level"] = by_level
+    thresholds = divergence_thresholds(rows, campaign)
+    if thresholds:
+        summary["divergence"] = as_json(thresholds)
     if figures:
         try:
             save_campaign_figures(folder, rows, campaign)
