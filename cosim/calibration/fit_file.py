@@ -7,6 +7,7 @@ import math
 
 from ..campaign import definition
 from ..campaign.definition import CampaignError
+from ..laws.registry import PAPER_RATIO
 from ..results.table2 import INDEXES
 from ..scenario import read_toml
 
@@ -24,7 +25,7 @@ class FitPlan:
     seed: int = 0                     # the optimizer's
     profile_points: int = 7           # per parameter, over its bounds
     source: str = ""
-    pair: tuple = field(default=("hinf", "winf"))
+    pair: tuple = field(default=PAPER_RATIO)   # the ratio fitted: the paper's
 
     @property
     def factors(self):
@@ -37,7 +38,6 @@ def load(path):
 
 
 def parse(table, source="<calibration>", base_dir="."):
-    from ..laws.registry import PAPER_RATIO
     table = copy.deepcopy(table)
     fit = table.pop("fit", {})
     r = definition._CampaignReader(fit, "fit", source)
