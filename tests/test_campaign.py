@@ -14,6 +14,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from cosim.campaign import definition, sampling
+from cosim.campaign.parts import finished
 from cosim.campaign.runner import run_campaign
 from cosim.campaign.store import INDEX_COLUMNS, RUN_FILE
 
@@ -191,10 +192,10 @@ def test_a_killed_worker_costs_a_retry_never_a_lost_or_doubled_row(tmp_path, fmu
     killed = []
 
     def kill_when_started():
-        while not (folder / RUN_FILE).exists():
+        while not finished(folder):
             time.sleep(0.005)
         os.kill(pids[0], signal.SIGKILL)
-        killed.append(len(pq.read_table(folder / RUN_FILE)))
+        killed.append(finished(folder))
 
     killer = threading.Thread(target=kill_when_started)
     killer.start()
@@ -207,8 +208,11 @@ def test_a_killed_worker_costs_a_retry_never_a_lost_or_doubled_row(tmp_path, fmu
 
 
 def test_resume_after_the_driver_is_killed_completes_without_duplicates(tmp_path, fmus, reference):
+    """40 samples, so that the driver is killed (SIGKILL) mid-campaign though it writes the runs
+    finished within a quarter of a second together: the resume reads the parts it left and flies
+    the rest, every run once, and the first 4 samples are the reference's, bit for bit."""
     _, ref_folder, _ = reference
-    path = campaign_file(tmp_path)
+    path = campaign_file(tmp_path, SMALL.replace("runs = 4", "runs = 40"))
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(path), "--out", str(out), "--workers", "1",
            "--engine", "local", "--no-figures", "--quiet"]
@@ -216,21 +220,24 @@ def test_resume_after_the_driver_is_killed_completes_without_duplicates(tmp_path
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            runs = list(out.glob(f"*/{RUN_FILE}"))
-            if runs and len(pq.read_table(runs[0])) >= 2:
+            folders = list(out.glob("*/"))
+            if folders and finished(folders[0]) >= 2:
                 break
             time.sleep(0.01)
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
         proc.wait()
-    folder = runs[0].parent
-    kept = len(pq.read_table(folder / RUN_FILE))
-    assert 2 <= kept < 8, f"{kept} runs were kept when the driver was killed"
+    folder = folders[0]
+    kept = finished(folder)       # in the parts a killed driver leaves (no runs.parquet yet)
+    assert 2 <= kept < 80, f"{kept} runs were kept when the driver was killed"
+    assert not (folder / RUN_FILE).exists()
     done = subprocess.run(cmd[:-2] + ["--resume", str(folder), "--no-figures", "--quiet"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert key_rows(folder) == key_rows(ref_folder)
-    assert (folder / "summary.json").exists()
+    rows = key_rows(folder)
+    assert sorted((r[0], r[1]) for r in rows) == [(s, k) for s in range(40) for k in ("hinf", "winf")]
+    assert [r for r in rows if r[0] < 4] == key_rows(ref_folder)
+    assert (folder / "summary.json").exists() and not (folder / "runs.parts").exists()
 
 
 def test_resume_refuses_another_campaigns_folder(tmp_path, reference):

@@ -22,7 +22,8 @@ import pytest
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
 from cosim.results import folders as results
 from cosim import scenario
-from cosim.campaign import definition, engine, runner, sampling, worker
+from cosim.campaign import definition, engine, runner, worker
+from cosim.campaign.parts import finished
 from cosim.campaign.store import RUN_FILE, output_bytes
 
 
@@ -105,7 +106,7 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, eng
                             start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while not list(out.glob(f"*/{RUN_FILE}")) and time.monotonic() < deadline:
+        while not any(finished(f) for f in out.glob("*/")) and time.monotonic() < deadline:
             time.sleep(0.01)
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=120)
@@ -162,11 +163,10 @@ def test_the_output_estimate_bounds_the_series_a_campaign_writes(tmp_path, fmus,
     free_bytes(monkeypatch, 10 * 10**9)
     folder = started(tmp_path, fmus, samples=0, keep_series=True)
     c = definition.load(tmp_path / "tiny.toml")
-    tasks = [(s, law) for s in sampling.samples(c) for law in c.controllers]
     code, err = run_cli(["campaign", str(tmp_path / "tiny.toml"), "--resume", str(folder), *LOCAL], capsys)
     assert code == 0, err
     written = sum(p.stat().st_size for p in folder.rglob("*.parquet"))
-    estimate = output_bytes(tasks, keep_series=True)
+    estimate = output_bytes(c, 4, keep_series=True)
     assert written <= estimate <= 3 * written, (written, estimate)
 
 
@@ -261,7 +261,7 @@ def test_the_scratch_folders_of_killed_workers_are_removed_by_the_next_campaign(
                             start_new_session=True, env=env)
     try:
         deadline = time.monotonic() + 120
-        while not list(out.glob(f"*/{RUN_FILE}")) and time.monotonic() < deadline:
+        while not any(finished(f) for f in out.glob("*/")) and time.monotonic() < deadline:
             time.sleep(0.01)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)

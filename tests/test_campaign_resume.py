@@ -69,6 +69,7 @@ def test_a_campaign_with_a_failed_run_exits_3_and_resume_flies_it(tmp_path, fmus
     real = runner.run_tasks
 
     def one_fails(tasks, store, fmus, **kw):
+        tasks = list(tasks)
         outcome = real(tasks[1:], store, fmus, **kw)
         outcome.failed.append((tasks[0][0].index, tasks[0][1], "RuntimeError: the worker's disk vanished"))
         return outcome

@@ -37,7 +37,7 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     if scheduler and engine == "local":
         raise UsageError("campaign: --scheduler names a Dask cluster; it cannot go with --engine local")
     c = definition.load(str(name_or_path) if isinstance(name_or_path, Path) else name_or_path)
-    samples = sampling.samples(c)      # every sample checked before anything is written
+    sampling.check_ahead(c, CHECKED_AHEAD)   # before anything is written; the rest as they fly
     map_axes = stability_map.campaign_axes(c)
     if engine == "dask":               # a cluster that is not there: before any folder is made
         address, named_by = engines.scheduler_address(scheduler)
@@ -53,21 +53,26 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     with where as folder:
         fmus = {**built_fmus(progress, log), **external_fmus(c.controllers)}
         try:
-            outcome, store = run_campaign(c, folder, fmus, samples=samples, resume=bool(resume), engine=engine,
+            outcome, store = run_campaign(c, folder, fmus, resume=bool(resume), engine=engine,
                                           workers=workers, scheduler=scheduler, keep_series=keep_series,
                                           show_progress=progress, log=lambda m: log(f"note: {m}"))
-        except OSError as e:   # runs.parquet keeps every run finished before the fault
+        except OSError as e:   # runs.parquet, or its parts, keep every run finished before the fault
             problem = results.write_problem(str(folder), e)
             if forget_unflown(folder, resume):
                 return CampaignResult(problems=[f"{problem}; no run was kept, nor the folder"], campaign=c)
             return CampaignResult(folder=folder, campaign=c, problems=[
-                f"{problem}; the runs finished before are in {folder / 'runs.parquet'}, `--resume {folder}` "
-                "flies the rest"])
+                f"{problem}; the runs finished before are kept in {folder}, `--resume {folder}` flies the rest"])
         except BaseException:
             forget_unflown(folder, resume)
             raise
-        summary, problems = campaign_outputs(folder, c, store.rows, map_axes, figures)
+        summary, problems = campaign_outputs(folder, c, store.table(), map_axes, figures)
     return CampaignResult(folder, summary, outcome, problems, c, markdown(summary, c.name))
+
+
+# The samples checked before the folder is made (about 1.4 ms each): a campaign of up to this
+# many finds a bad combination of values as bad input with nothing written, a larger one starts
+# within a second and checks the rest as they fly.
+CHECKED_AHEAD = 500
 
 
 def external_fmus(controllers):

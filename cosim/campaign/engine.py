@@ -6,9 +6,10 @@ rescheduled on the others (and, on a LocalCluster, a fresh worker started by its
 distributed's allowed-failures; each result is written here as it arrives, keyed by (sample,
 controller), so a retried run is neither lost nor written twice. The FMUs reach a worker as
 paths on this machine's cluster, or as bytes broadcast once to every worker of a remote one."""
-from concurrent.futures import ProcessPoolExecutor, as_completed as pool_as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 import hashlib
+import itertools
 import logging
 import multiprocessing
 import os
@@ -101,17 +102,30 @@ def fmu_payloads(fmus, remote):
 
 def run_tasks(tasks, store, fmus, engine="dask", workers=None, client=None, scheduler=None,
               keep_series=False, progress=None):
-    """Fly tasks [(Sample, controller)] and add each finished run to store. client: an existing
-    distributed.Client; scheduler: the address of one to connect to; neither: a LocalCluster of
-    `workers` processes (default: as many as cores). Returns an Outcome."""
+    """Fly tasks, (Sample, controller) pairs of a list or made one at a time by an iterator, and
+    add each finished run to store. At most a window of them is in flight (window_size): the
+    driver holds those, never the whole campaign. client: an existing distributed.Client;
+    scheduler: the address of one to connect to; neither: a LocalCluster of `workers` processes
+    (default: as many as cores). Returns an Outcome."""
     outcome = Outcome()
-    progress = progress or CampaignProgress("", len(tasks), enabled=False)
-    if not tasks:
+    progress = progress or CampaignProgress("", 0, enabled=False)
+    tasks = iter(tasks)
+    first = next(tasks, None)
+    if first is None:
         return outcome
     run = _run_local if engine == "local" else _run_dask
-    run(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress)
+    run(itertools.chain([first], tasks), store, fmus, workers, client, scheduler, keep_series, outcome, progress)
     progress.update(outcome, final=True)
     return outcome
+
+
+WINDOW_PER_PROCESS, MIN_WINDOW = 4, 16
+
+
+def window_size(processes):
+    """Runs in flight for `processes` worker processes: enough that none waits for the driver
+    between two runs, however short; a few per process, so that a cluster that grows is fed."""
+    return max(MIN_WINDOW, WINDOW_PER_PROCESS * processes)
 
 
 def _record(store, sample, controller, result, outcome):
@@ -139,14 +153,18 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
         payloads = fmu_payloads(fmus, remote)
         if remote:   # the FMUs' bytes once to every worker, not once per run
             payloads = {n: (d, client.scatter(b, broadcast=True)) for n, (d, b) in payloads.items()}
-        futures = {}
-        for sample, controller in tasks:
-            mine = {n: payloads[n] for n in ("plant", controller)}
-            f = client.submit(worker.fly, sample.scenario, controller, mine, keep_series, pure=False,
-                              key=f"uam-run-{os.getpid()}-{sample.index}-{controller}-{time.monotonic_ns()}")
-            futures[f] = (sample, controller)
-        for f in as_completed(futures):
-            sample, controller = futures.pop(f)
+        in_flight, done = {}, as_completed()
+
+        def submit(n):
+            for sample, controller in itertools.islice(tasks, n):
+                mine = {name: payloads[name] for name in ("plant", controller)}
+                f = client.submit(worker.fly, sample.scenario, controller, mine, keep_series, pure=False,
+                                  key=f"uam-run-{os.getpid()}-{sample.index}-{controller}-{time.monotonic_ns()}")
+                in_flight[f.key] = (sample, controller)
+                done.add(f)
+        submit(window_size(sum(client.nthreads().values()) or workers or cores()))
+        for f in done:
+            sample, controller = in_flight.pop(f.key)
             try:
                 result = f.result()
             except Exception as e:     # the run raised, or killed its workers allowed-failures times
@@ -154,6 +172,7 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
             else:
                 _record(store, sample, controller, result, outcome)
             f.release()
+            submit(1)
             progress.update(outcome)
     finally:
         if own:
@@ -186,21 +205,30 @@ def _same_machine(client):
 def _run_local(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
     payloads = fmu_payloads(fmus, remote=False)
     context = multiprocessing.get_context("spawn")   # a clean interpreter: no state of ours copied
-    with ProcessPoolExecutor(max_workers=workers or cores(), mp_context=context,
+    processes = workers or cores()
+    with ProcessPoolExecutor(max_workers=processes, mp_context=context,
                              initializer=worker.leave_interrupt_to_the_driver) as pool:
-        futures = {pool.submit(worker.fly, s.scenario, c, {n: payloads[n] for n in ("plant", c)}, keep_series):
-                   (s, c) for s, c in tasks}
+        in_flight = {}
+
+        def submit(n):
+            for s, c in itertools.islice(tasks, n):
+                in_flight[pool.submit(worker.fly, s.scenario, c, {name: payloads[name] for name in ("plant", c)},
+                                      keep_series)] = (s, c)
         try:
-            for f in pool_as_completed(futures):
-                sample, controller = futures[f]
-                try:
-                    result = f.result()
-                except Exception as e:
-                    outcome.failed.append((sample.index, controller, f"{type(e).__name__}: {e}"))
-                else:
-                    _record(store, sample, controller, result, outcome)
-                progress.update(outcome)
+            submit(window_size(processes))
+            while in_flight:
+                finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    sample, controller = in_flight.pop(f)
+                    try:
+                        result = f.result()
+                    except Exception as e:
+                        outcome.failed.append((sample.index, controller, f"{type(e).__name__}: {e}"))
+                    else:
+                        _record(store, sample, controller, result, outcome)
+                    progress.update(outcome)
+                submit(len(finished))
         except BaseException:
-            for f in futures:
+            for f in in_flight:
                 f.cancel()
             raise

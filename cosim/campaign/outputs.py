@@ -1,15 +1,18 @@
 """What a campaign folder holds beside its runs: summary.json and .md, figures/ and maps/,
 made from every row in the folder (docs/campaigns.md)."""
 from ..results import folders as results   # by module: what a test puts in its place is used
-from .store import MANIFEST, RUN_FILE
+from .parts import sources
+from .store import MANIFEST
 
 
-def campaign_outputs(folder, campaign, rows, map_axes, figures=True):
-    """summary.json and .md, the figures and the maps. Returns (summary, problems): what could
-    not be written is a problem, the runs are kept."""
+def campaign_outputs(folder, campaign, runs, map_axes, figures=True):
+    """summary.json and .md, the figures and the maps, from runs (runs.parquet's table, or its
+    rows as dicts). Returns (summary, problems): what could not be written is a problem, the
+    runs are kept."""
     from .figures import save_campaign_figures
     from .summary import markdown, sensitivity, summarize
     problems = []
+    rows = runs.to_pylist() if hasattr(runs, "to_pylist") else runs
     summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
     sens = sensitivity(rows, campaign, campaign.baseline)
     if sens is not None:
@@ -53,7 +56,7 @@ def campaign_maps(folder, campaign, map_axes, rows, problems):
 def forget_unflown(folder, resume):
     """A new campaign folder in which no run finished: remove the campaign.json it was started
     with, so the folder goes too. True if it did."""
-    if resume or (folder / RUN_FILE).exists():
+    if resume or sources(folder):
         return False
     (folder / MANIFEST).unlink(missing_ok=True)
     return True

@@ -1,9 +1,10 @@
-"""A campaign from its file to its folder: every sample checked before anything is written, the
-runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
+"""A campaign from its file to its folder: the runs still missing flown, their samples made as
+they go, each run kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
 from ..results.folders import OutputError, check_free_space, check_writable
-from . import sampling
+from . import parts, sampling
+from .definition import CampaignError
 from .engine import CampaignProgress, run_tasks
 from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
                     write_manifest)
@@ -19,9 +20,20 @@ def fmu_digests(fmus):
 
 
 def tasks_left(samples, controllers, done):
-    """(Sample, controller) not in `done`, the controllers of one sample together (so paired
-    comparisons fill in as the campaign goes)."""
-    return [(s, c) for s in samples for c in controllers if (s.index, c) not in done]
+    """Yield (Sample, controller) not in `done`, the controllers of one sample together (so
+    paired comparisons fill in as the campaign goes). samples: the Samples, or a SampleMaker
+    with the campaign's number of samples, which then makes only the samples that still fly."""
+    if isinstance(samples, sampling.SampleMaker):
+        maker = samples
+        samples = (maker.at(i) for i in range(maker.campaign.runs) if any((i, c) not in done for c in controllers))
+    return ((s, c) for s in samples for c in controllers if (s.index, c) not in done)
+
+
+def runs_left(samples, campaign, done):
+    """How many runs tasks_left yields, without making the samples."""
+    if isinstance(samples, sampling.SampleMaker):
+        return campaign.runs * len(campaign.controllers) - len(done)
+    return sum((s.index, c) not in done for s in samples for c in campaign.controllers)
 
 
 def check_resume(folder, campaign, digests):
@@ -41,7 +53,7 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     folder). A resume keeps the series if the folder was started with them, or keep_series asks
     for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
-    samples = samples if samples is not None else sampling.samples(campaign)
+    samples = samples if samples is not None else sampling.SampleMaker(campaign)
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
         manifest = check_resume(folder, campaign, digests)
@@ -55,17 +67,36 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     if resume and not manifest["keep_series"]:
         if keep_series:     # asked for now: the folder keeps series from here on
             mark_keep_series(folder, manifest)
-            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.rows)} runs "
+            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.done)} runs "
                 "flown before have none")
     elif resume:
         keep_series = True  # a folder started with --keep-series keeps them for every run
-    tasks = tasks_left(samples, campaign.controllers, store.done)
-    check_free_space(folder, output_bytes(tasks, keep_series),
-                     f"campaign {campaign.name}: {len(tasks)} runs" + (" with their series" if keep_series else ""))
-    progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
-    outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
-                        keep_series=keep_series, progress=progress)
+    total = runs_left(samples, campaign, store.done)
+    check_free_space(folder, output_bytes(campaign, total, keep_series),
+                     f"campaign {campaign.name}: {total} runs" + (" with their series" if keep_series else ""))
+    progress = CampaignProgress(campaign.name, total, enabled=show_progress)
+    tasks = _stopping_at_a_bad_sample(tasks_left(samples, campaign.controllers, store.done), folder)
+    try:
+        outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
+                            keep_series=keep_series, progress=progress)
+    except BaseException:
+        try:
+            store.compact()
+        except OSError:     # the parts keep the runs, and a resume reads them
+            pass
+        raise
+    store.compact()
     return outcome, store
+
+
+def _stopping_at_a_bad_sample(tasks, folder):
+    """A sample made as it flies (beyond those check_ahead checked) that is no valid scenario
+    stops the campaign as bad input; the message says that the runs flown before it are kept."""
+    try:
+        yield from tasks
+    except CampaignError as e:
+        raise CampaignError(f"{e}; the campaign stopped there, the runs finished before it are kept in "
+                            f"{folder}") from None
 
 
 def saved_campaign(folder):
@@ -78,4 +109,4 @@ def saved_campaign(folder):
     except (KeyError, TypeError, ValueError) as e:     # ValueError: a CampaignError or ScenarioError
         raise OutputError(f"plot: {Path(folder) / MANIFEST}: its campaign is not valid ({type(e).__name__}: {e})") \
             from None
-    return campaign, RunStore(folder, schema(campaign)).rows
+    return campaign, parts.all_runs(folder, schema(campaign)).to_pylist()

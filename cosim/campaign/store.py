@@ -1,13 +1,17 @@
 """A campaign's folder: campaign.json (what was asked, and the fingerprint a resume must match),
 runs.parquet (a row per finished run) and, when asked, series/ (each run's time series).
 
-runs.parquet is replaced atomically after every finished run (written beside it, then renamed),
-so at any moment, a kill included, it is a valid Parquet file holding every run finished so far,
-and each row's series file, when kept, was written before the row."""
+While a campaign flies, its finished runs are appended as parts (runs.parts/, see parts.py) and
+folded into runs.parquet when it ends; each row's series file, when kept, was written before the
+row."""
 import hashlib
 import json
+import math
 import os
 from pathlib import Path
+import threading
+from types import SimpleNamespace
+import time
 
 import numpy as np
 import pyarrow as pa
@@ -16,9 +20,11 @@ import pyarrow.parquet as pq
 from .. import __version__
 from ..columns import COLUMNS, QC_NAMES
 from ..results.folders import OutputError, series_rows, versions, write_json
+from . import parts
+from .parts import RUN_FILE
 
 INDEX_COLUMNS = [f"ISE_{n}" for n in QC_NAMES] + ["IADU"]
-RUN_FILE, MANIFEST, SERIES = "runs.parquet", "campaign.json", "series"
+MANIFEST, SERIES = "campaign.json", "series"
 
 
 def fingerprint(campaign, fmu_digests):
@@ -57,62 +63,154 @@ def row(sample, controller, outcome):
             "worker": outcome["worker"]}
 
 
+class DoneRuns:
+    """The (sample, controller) runs a folder holds: a byte per sample and controller, so a
+    campaign of 1e5 samples keeps 2e5 bytes here, not 2e5 tuples."""
+
+    def __init__(self):
+        self._by = {}
+        self.count = 0
+
+    def add(self, sample, controller):
+        """False if the run was there already."""
+        marks = self._by.setdefault(str(controller), bytearray())
+        if sample >= len(marks):
+            marks.extend(bytes(max(sample + 1 - len(marks), len(marks))))
+        if marks[sample]:
+            return False
+        marks[sample] = 1
+        self.count += 1
+        return True
+
+    def __contains__(self, key):
+        marks = self._by.get(str(key[1]), b"")
+        return key[0] < len(marks) and bool(marks[key[0]])
+
+    def __len__(self):
+        return self.count
+
+
 class RunStore:
-    """The rows of a campaign folder, kept in memory and on disk together."""
+    """The runs of a campaign folder: the keys of those it holds in memory, their rows on disk
+    (runs.parquet and the parts appended since, cosim/campaign/parts.py). A finished run is
+    written at once when the last write is FLUSH_SECONDS old, else with the others that finish
+    within that time (by a writer thread, so a lull writes them too): short runs cost one part
+    per FLUSH_SECONDS, not one file each, and a killed driver loses at most the runs reported to
+    it in the last FLUSH_SECONDS, which a resume flies again."""
+
+    FLUSH_SECONDS = 0.25
 
     def __init__(self, folder, schema):
         self.folder, self.schema = Path(folder), schema
         self.path = self.folder / RUN_FILE
-        self.rows = []
-        if self.path.exists():
-            try:
-                table = pq.read_table(self.path)
-            except (pa.ArrowException, OSError, ValueError) as e:
-                raise OutputError(f"{self.path}: not a readable Parquet file ({' '.join(str(e).split())}); "
-                                  "it is left as it is, nothing was flown") from None
-            if table.schema.names != schema.names:
-                raise OutputError(f"{self.path}: its columns are not this campaign's; it is left as it is")
-            self.rows = table.to_pylist()
-        self.done = {(r["sample"], r["controller"]) for r in self.rows}
+        self.done = DoneRuns()
+        for sample, controller in parts.keys(self.folder, schema):
+            self.done.add(sample, controller)
+        self._next = parts.next_part_number(self.folder)
+        self._pending, self._lock = [], threading.Lock()
+        self._last_write, self._error, self._writer, self._stop = 0.0, None, None, threading.Event()
 
     def add(self, r, series=None):
-        key = (r["sample"], r["controller"])
-        if key in self.done:      # a run reported twice (a retry that both attempts finished)
+        """Keep a finished run (its series first, when given); False if it was kept already (a
+        retry that both attempts finished)."""
+        self._raise_writer_error()
+        if (r["sample"], r["controller"]) in self.done:
             return False
         if series is not None:
             write_series(self.folder, r["sample"], r["controller"], series)
-        self.rows.append(r)
-        self.done.add(key)
-        self._write()
+        self.done.add(r["sample"], r["controller"])
+        with self._lock:
+            self._pending.append(r)
+        if time.monotonic() - self._last_write >= self.FLUSH_SECONDS:
+            self.flush()
+        elif self._writer is None:
+            self._writer = threading.Thread(target=self._write_lulls, name="campaign-run-writer", daemon=True)
+            self._writer.start()
         return True
 
-    def _write(self):
-        table = self.table()
-        tmp = self.path.with_name(f".{RUN_FILE}.{os.getpid()}.tmp")
-        try:
-            pq.write_table(table, tmp)
-            os.replace(tmp, self.path)
-        finally:
-            tmp.unlink(missing_ok=True)
+    def flush(self):
+        """Write the runs not written yet as a part."""
+        with self._lock:
+            rows, self._pending = self._pending, []
+            if not rows:
+                return
+            try:
+                parts.write_part(self.folder, self._next, pa.Table.from_pylist(rows, schema=self.schema))
+            except BaseException:
+                self._pending = rows + self._pending    # kept for the next attempt, and close() reports it
+                raise
+            self._next += 1
+            self._last_write = time.monotonic()
+
+    def _write_lulls(self):
+        while not self._stop.wait(self.FLUSH_SECONDS):
+            try:
+                if self._pending and time.monotonic() - self._last_write >= self.FLUSH_SECONDS:
+                    self.flush()
+            except OSError as e:      # raised in the driver's thread at its next add or close
+                self._error = e
+                return
+
+    def _raise_writer_error(self):
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def close(self):
+        """Stop the writer thread and write what is pending; the parts stay (compact folds them)."""
+        self._stop.set()
+        if self._writer is not None:
+            self._writer.join()
+            self._writer = None
+        self._error = None         # what it could not write is still pending: flush says why
+        self.flush()
+
+    def compact(self):
+        """close(), then runs.parquet made of every run (parts.compact)."""
+        self.close()
+        parts.compact(self.folder, self.schema)
 
     def table(self):
-        return pa.Table.from_pylist(sorted(self.rows, key=lambda r: (r["sample"], r["controller"])),
-                                    schema=self.schema)
+        """Every run the folder holds, sorted by (sample, controller)."""
+        self.flush()
+        return parts.all_runs(self.folder, self.schema)
+
+    @property
+    def rows(self):
+        return self.table().to_pylist()
 
 
-ROW_BYTES = 4096           # a runs.parquet row, over-estimated (the file is rewritten after each run)
+# A run's row, over-estimated, per column: alone in a part (280 bytes a column were measured,
+# mostly metadata), then its share of runs.parquet.
+ROW_COLUMN_BYTES = 400
 # A series file: 11 bytes a value (float64 values that do not compress took 9.1 to 10.2 bytes in
 # Parquet, its pages and dictionary attempt included) and 1 KB a column (metadata, statistics).
 VALUE_BYTES, COLUMN_BYTES = 11, 1024
 
 
-def output_bytes(tasks, keep_series):
-    """At most what flying tasks [(Sample, controller)] adds to the folder: its rows and, with
-    keep_series, each run's series (a sample every Ts, from 0 to the stop time)."""
-    total = ROW_BYTES * len(tasks)
+def output_bytes(campaign, runs, keep_series):
+    """At most what flying `runs` runs of the campaign adds to its folder: their rows and, with
+    keep_series, each run's series (a sample every Ts, from 0 to the stop time), at the shortest
+    Ts and longest stop time a factor can give (found without making the samples)."""
+    total = ROW_COLUMN_BYTES * len(schema(campaign)) * runs
     if keep_series:
-        total += sum(len(COLUMNS) * (VALUE_BYTES * series_rows(s.scenario) + COLUMN_BYTES) for s, _ in tasks)
+        total += runs * len(COLUMNS) * (VALUE_BYTES * longest_series(campaign) + COLUMN_BYTES)
     return total
+
+
+def longest_series(campaign):
+    """The most rows a sample's series can have: series_rows at the extremes of the factors on
+    controller.Ts and stop_time (the base's values when no factor moves them)."""
+    def extremes(path, base):
+        out = [base]
+        for f in campaign.factors:
+            if path in f.paths:
+                values = f.values if f.categorical else [f.low, f.high]
+                out += [v * base if f.scale else v for v in values if math.isfinite(v)]
+        return out
+    ts = min(extremes("controller.Ts", campaign.base["controller"]["Ts"]))
+    stop = max(extremes("stop_time", campaign.base["stop_time"]))
+    return series_rows(SimpleNamespace(stop_time=stop, Ts=ts))
 
 
 def series_path(folder, sample, controller):

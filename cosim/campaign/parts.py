@@ -1,0 +1,136 @@
+"""runs.parquet made of parts: while a campaign flies, its finished runs are appended as small
+Parquet files in runs.parts/ (each written beside, then renamed: a part is whole or absent), and
+at the end they are compacted into the one runs.parquet users read (docs/campaigns.md#the-results-folder).
+
+Appending costs the same at the millionth run as at the first, where rewriting runs.parquet
+after every run grew with the rows. A part is deleted only once the runs.parquet that holds its
+rows is on disk (written beside, fsync'd, renamed, the folder fsync'd); a kill between the two
+leaves rows in both, which every reader takes once."""
+import os
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from ..results.folders import OutputError
+
+RUN_FILE, PARTS = "runs.parquet", "runs.parts"
+PART_SUFFIX = ".parquet"
+KEY = ["sample", "controller"]
+
+
+def part_paths(folder):
+    """The folder's parts in the order they were written (their names count up)."""
+    parts = Path(folder) / PARTS
+    if not parts.is_dir():
+        return []
+    return sorted(p for p in parts.iterdir() if p.suffix == PART_SUFFIX and not p.name.startswith("."))
+
+
+def next_part_number(folder):
+    paths = part_paths(folder)
+    return int(paths[-1].stem) + 1 if paths else 0
+
+
+def write_part(folder, number, table):
+    parts = Path(folder) / PARTS
+    parts.mkdir(exist_ok=True)
+    path = parts / f"{number:08d}{PART_SUFFIX}"
+    tmp = parts / f".{path.name}.tmp"
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def read(path, schema, columns=None):
+    """A runs.parquet or a part as a table of the campaign's schema; OutputError, naming the file
+    and leaving it as it is, if it is damaged or holds another campaign's columns."""
+    try:
+        table = pq.read_table(path, columns=columns)
+        names = pq.read_schema(path).names
+    except (pa.ArrowException, OSError, ValueError) as e:
+        raise OutputError(f"{path}: not a readable Parquet file ({' '.join(str(e).split())}); "
+                          "it is left as it is, nothing was flown") from None
+    if names != schema.names:
+        raise OutputError(f"{path}: its columns are not this campaign's; it is left as it is")
+    return table
+
+
+def sources(folder):
+    """runs.parquet (when there is one), then the parts: the files that hold the folder's runs."""
+    main = Path(folder) / RUN_FILE
+    return ([main] if main.exists() else []) + part_paths(folder)
+
+
+def keys(folder, schema):
+    """Yield (sample, controller) of every row in the folder's files, file by file (a run in two
+    files, as a kill during compaction leaves it, is yielded twice)."""
+    for path in sources(folder):
+        t = read(path, schema, columns=KEY)
+        yield from zip(t.column("sample").to_pylist(), t.column("controller").to_pylist())
+
+
+def all_runs(folder, schema):
+    """Every run of the folder's files once, sorted by (sample, controller): runs.parquet's
+    content after compaction. Columnar: about 200 bytes a run in memory."""
+    tables = [read(p, schema).cast(schema) for p in sources(folder)]
+    if not tables:
+        return schema.empty_table()
+    table = pa.concat_tables(tables)
+    table = table.take(pc.sort_indices(table, sort_keys=[(k, "ascending") for k in KEY]))  # stable: first kept
+    if len(table) > 1:
+        s, c = table.column("sample").combine_chunks(), table.column("controller").combine_chunks()
+        repeat = pc.and_(pc.equal(s[1:], s[:-1]), pc.equal(c[1:], c[:-1]))
+        table = table.filter(pa.concat_arrays([pa.array([True]), pc.invert(repeat)]))
+    return table
+
+
+def compact(folder, schema):
+    """Fold the parts into runs.parquet: written beside, fsync'd, renamed and the folder fsync'd,
+    then the parts deleted. Nothing to do without parts. Returns the number of runs."""
+    parts = part_paths(folder)
+    if not parts:
+        return None
+    folder = Path(folder)
+    table = all_runs(folder, schema)
+    path, tmp = folder / RUN_FILE, folder / f".{RUN_FILE}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "wb") as f:
+            pq.write_table(table, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    _fsync_folder(folder)
+    for p in parts:
+        p.unlink()
+    try:
+        (folder / PARTS).rmdir()
+    except OSError:           # a leftover of a killed write (.tmp) stays, and so its folder
+        pass
+    return len(table)
+
+
+def _fsync_folder(folder):
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def finished(folder):
+    """How many runs the folder's files hold now, read from their footers: for watching a
+    campaign that flies (a run in two files, as a kill during compaction leaves it, counts twice)."""
+    n = 0
+    for path in sources(folder):
+        try:
+            n += pq.read_metadata(path).num_rows
+        except FileNotFoundError:      # a part compacted away while we looked
+            pass
+    return n
