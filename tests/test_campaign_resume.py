@@ -71,7 +71,8 @@ def test_a_campaign_with_a_failed_run_exits_3_and_resume_flies_it(tmp_path, fmus
     def one_fails(tasks, store, fmus, **kw):
         tasks = list(tasks)
         outcome = real(tasks[1:], store, fmus, **kw)
-        outcome.failed.append((tasks[0][0].index, tasks[0][1], "RuntimeError: the worker's disk vanished"))
+        index, law = tasks[0]             # the runner names samples by index: the workers make them
+        outcome.failed.append((index, law, "RuntimeError: the worker's disk vanished"))
         return outcome
     monkeypatch.setattr(runner, "run_tasks", one_fails)
     out = tmp_path / "out"

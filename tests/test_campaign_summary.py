@@ -277,3 +277,50 @@ def test_degenerate_rows_give_no_numpy_warning():
     finite = [3, 4, 5]          # H/W = 2, 3, 5; 0 and inf (an index of 0 on either side) have no finite log
     expected = stats.spearmanr([m_q[k] for k in finite], [math.log(pairs[k][0] / pairs[k][1]) for k in finite]).statistic
     assert sensitivity(rows, c)["spearman"]["plant.m_q"]["IADU"] == pytest.approx(expected, abs=1e-12)
+
+
+def test_the_bootstrap_in_chunks_draws_what_one_call_draws(monkeypatch):
+    """The resamples are drawn a few rows at a time (bounded memory at 1e5 pairs): with chunks of
+    2 rows of 7 values (an odd count each time would shift the generator's 32-bit halves), the
+    interval and the generator's next draw are those of one (BOOTSTRAP, n) draw."""
+    from cosim.campaign import summary
+    x = np.random.default_rng(3).lognormal(size=7)
+    rng = np.random.default_rng(11)
+    picks = rng.integers(0, len(x), size=(summary.BOOTSTRAP, len(x)))
+    values = np.median(x[picks], axis=1)
+    expected = (float(np.median(x)), *[float(v) for v in np.percentile(values, [2.5, 97.5])])
+    after = rng.integers(0, 1000, size=4)
+    monkeypatch.setattr(summary, "BOOTSTRAP_VALUES", 20)      # 20 // 7 -> chunks of 2 rows
+    chunked = np.random.default_rng(11)
+    assert summary._bootstrap(x, np.median, chunked) == expected
+    assert list(chunked.integers(0, 1000, size=4)) == list(after)
+
+
+def test_the_summary_of_runs_parquets_table_is_that_of_its_rows():
+    """The summary reads runs.parquet's columns (not 1e5 dicts): from the table it gives what
+    the rows give, diverged runs, missing pairs, zero indexes (infinite ratios) and a categorical
+    factor included."""
+    import json
+    import random
+    import pyarrow as pa
+    from cosim.campaign.store import schema
+    c = definition.parse({"name": "d", "scenario": "paper", "stop_time": 1.0, "runs": 60, "seed": 4, "factor": [
+        {"target": "plant.m_q", "distribution": "uniform", "low": 2.0, "high": 2.4},
+        {"target": "link.mode", "values": ["lock-step", "free-running"]}]})
+    rnd = random.Random(2)
+    rows = []
+    for i, values in enumerate(sampling.factor_values(c)):
+        for law in c.controllers:
+            if rnd.random() < 0.1:
+                continue
+            done = rnd.random() > 0.15
+            rows.append({"sample": i, "controller": law, "seed": i, **values,
+                         **{col: 0.0 if rnd.random() < 0.05 else rnd.lognormvariate(0, 2) for col in INDEX_COLUMNS},
+                         "completed": done, "diverged": not done, "divergence": "", "simulated_until": 1.0,
+                         "frames_rejected": 0, "wall_time": 0.1, "worker": "w"})
+    table = pa.Table.from_pylist(rows, schema=schema(c))
+    from_rows = [summarize(rows, c.controllers, seed=c.seed), sensitivity(rows, c)]
+    from_table = [summarize(table, c.controllers, seed=c.seed), sensitivity(table, c)]
+    assert from_rows[0]["paired"]["hinf"]["ISE_x"]["pairs"] > 30
+    assert set(from_rows[1]["spearman"]) == {"plant.m_q"}      # the categorical factor has no ranks
+    assert json.dumps(from_table, sort_keys=True) == json.dumps(from_rows, sort_keys=True)

@@ -19,7 +19,8 @@ import time
 
 from ..machine import cores
 from . import worker
-from .store import row
+from .batches import DONE, FAILED, Batches, fly_batch, index_of
+from .definition import CampaignError
 
 class SchedulerError(ValueError):
     """--scheduler (or Dask's configuration) names no Dask scheduler that answers (exit 2)."""
@@ -101,12 +102,14 @@ def fmu_payloads(fmus, remote):
 
 
 def run_tasks(tasks, store, fmus, engine="dask", workers=None, client=None, scheduler=None,
-              keep_series=False, progress=None):
-    """Fly tasks, (Sample, controller) pairs of a list or made one at a time by an iterator, and
-    add each finished run to store. At most a window of them is in flight (window_size): the
-    driver holds those, never the whole campaign. client: an existing distributed.Client;
-    scheduler: the address of one to connect to; neither: a LocalCluster of `workers` processes
-    (default: as many as cores). Returns an Outcome."""
+              keep_series=False, progress=None, campaign=None):
+    """Fly tasks, (Sample, controller) pairs, or (sample index, controller) pairs of `campaign`
+    whose samples the workers make, from a list or an iterator that makes them one at a time, and
+    add each finished run to store. They go in batches (batches.py), at most a window of them in
+    flight (window_size): the driver holds those, never the whole campaign. client: an existing
+    distributed.Client; scheduler: the address of one to connect to; neither: a LocalCluster of
+    `workers` processes (default: as many as cores). Returns an Outcome; CampaignError if a
+    sample made in a worker is not a valid scenario (the runs finished before it are in store)."""
     outcome = Outcome()
     progress = progress or CampaignProgress("", 0, enabled=False)
     tasks = iter(tasks)
@@ -114,7 +117,9 @@ def run_tasks(tasks, store, fmus, engine="dask", workers=None, client=None, sche
     if first is None:
         return outcome
     run = _run_local if engine == "local" else _run_dask
-    run(itertools.chain([first], tasks), store, fmus, workers, client, scheduler, keep_series, outcome, progress)
+    flight = Flight(Batches(itertools.chain([first], tasks)), store, outcome, progress,
+                    (campaign, f"{os.getpid()}-{time.time_ns()}", keep_series))
+    run(flight, fmus, workers, client, scheduler)
     progress.update(outcome, final=True)
     return outcome
 
@@ -123,19 +128,46 @@ WINDOW_PER_PROCESS, MIN_WINDOW = 4, 16
 
 
 def window_size(processes):
-    """Runs in flight for `processes` worker processes: enough that none waits for the driver
-    between two runs, however short; a few per process, so that a cluster that grows is fed."""
+    """Tasks in flight for `processes` worker processes: enough that none waits for the driver
+    between two tasks; a few per process, so that a cluster that grows is fed."""
     return max(MIN_WINDOW, WINDOW_PER_PROCESS * processes)
 
 
-def _record(store, sample, controller, result, outcome):
-    series = result.pop("series", None)
-    if store.add(row(sample, controller, result), series):
-        outcome.done += 1
-        outcome.diverged += bool(result["diverged"])
+@dataclass
+class Flight:
+    """What both engines share: the batches still to send, where results go, and what every
+    task is given beside its runs (the campaign, its token and keep_series)."""
+    batches: Batches
+    store: object
+    outcome: Outcome
+    progress: CampaignProgress
+    common: tuple
+
+    def finished(self, runs, result=None, error=None):
+        """A task came back: its result (seconds, per-run outcomes) or the error it raised."""
+        if error is not None:      # the task raised, or killed its workers allowed-failures times
+            for item, controller in runs:
+                self.outcome.failed.append((index_of(item), controller, f"{type(error).__name__}: {error}"))
+        else:
+            seconds, results = result
+            self.batches.finished(seconds, len(runs))
+            bad = None
+            for index, controller, kind, payload in results:
+                if kind == DONE:
+                    r, series = payload
+                    if self.store.add(r, series):
+                        self.outcome.done += 1
+                        self.outcome.diverged += bool(r["diverged"])
+                elif kind == FAILED:
+                    self.outcome.failed.append((index, controller, payload))
+                else:
+                    bad = bad or payload
+            if bad:
+                raise CampaignError(bad)
+        self.progress.update(self.outcome)
 
 
-def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
+def _run_dask(flight, fmus, workers, client, scheduler):
     from distributed import Client, as_completed
     own = client is None
     cluster = None
@@ -156,24 +188,26 @@ def _run_dask(tasks, store, fmus, workers, client, scheduler, keep_series, outco
         in_flight, done = {}, as_completed()
 
         def submit(n):
-            for sample, controller in itertools.islice(tasks, n):
-                mine = {name: payloads[name] for name in ("plant", controller)}
-                f = client.submit(worker.fly, sample.scenario, controller, mine, keep_series, pure=False,
-                                  key=f"uam-run-{os.getpid()}-{sample.index}-{controller}-{time.monotonic_ns()}")
-                in_flight[f.key] = (sample, controller)
+            for _ in range(n):
+                runs = flight.batches.take()
+                if not runs:
+                    return
+                index, controller = index_of(runs[0][0]), runs[0][1]
+                f = client.submit(fly_batch, flight.common[0], flight.common[1], runs, payloads, flight.common[2],
+                                  pure=False, key=f"uam-runs-{os.getpid()}-{index}-{controller}-{time.monotonic_ns()}")
+                in_flight[f.key] = runs
                 done.add(f)
         submit(window_size(sum(client.nthreads().values()) or workers or cores()))
         for f in done:
-            sample, controller = in_flight.pop(f.key)
+            runs = in_flight.pop(f.key)
             try:
                 result = f.result()
-            except Exception as e:     # the run raised, or killed its workers allowed-failures times
-                outcome.failed.append((sample.index, controller, f"{type(e).__name__}: {e}"))
+            except Exception as e:
+                flight.finished(runs, error=e)
             else:
-                _record(store, sample, controller, result, outcome)
+                flight.finished(runs, result)
             f.release()
             submit(1)
-            progress.update(outcome)
     finally:
         if own:
             client.close()
@@ -202,7 +236,7 @@ def _same_machine(client):
     return hosts <= {socket.gethostname()}
 
 
-def _run_local(tasks, store, fmus, workers, client, scheduler, keep_series, outcome, progress):
+def _run_local(flight, fmus, workers, client, scheduler):
     payloads = fmu_payloads(fmus, remote=False)
     context = multiprocessing.get_context("spawn")   # a clean interpreter: no state of ours copied
     processes = workers or cores()
@@ -211,22 +245,24 @@ def _run_local(tasks, store, fmus, workers, client, scheduler, keep_series, outc
         in_flight = {}
 
         def submit(n):
-            for s, c in itertools.islice(tasks, n):
-                in_flight[pool.submit(worker.fly, s.scenario, c, {name: payloads[name] for name in ("plant", c)},
-                                      keep_series)] = (s, c)
+            for _ in range(n):
+                runs = flight.batches.take()
+                if not runs:
+                    return
+                in_flight[pool.submit(fly_batch, flight.common[0], flight.common[1], runs, payloads,
+                                      flight.common[2])] = runs
         try:
             submit(window_size(processes))
             while in_flight:
                 finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
                 for f in finished:
-                    sample, controller = in_flight.pop(f)
+                    runs = in_flight.pop(f)
                     try:
                         result = f.result()
                     except Exception as e:
-                        outcome.failed.append((sample.index, controller, f"{type(e).__name__}: {e}"))
+                        flight.finished(runs, error=e)
                     else:
-                        _record(store, sample, controller, result, outcome)
-                    progress.update(outcome)
+                        flight.finished(runs, result)
                 submit(len(finished))
         except BaseException:
             for f in in_flight:

@@ -12,9 +12,10 @@ def campaign_outputs(folder, campaign, runs, map_axes, figures=True):
     from .figures import save_campaign_figures
     from .summary import markdown, sensitivity, summarize
     problems = []
-    rows = runs.to_pylist() if hasattr(runs, "to_pylist") else runs
-    summary = summarize(rows, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
-    sens = sensitivity(rows, campaign, campaign.baseline)
+    summary = summarize(runs, campaign.controllers, seed=campaign.seed, baseline=campaign.baseline)
+    sens = sensitivity(runs, campaign, campaign.baseline)
+    # the figures and the maps draw every run: only they need the runs as rows
+    rows = runs.to_pylist() if hasattr(runs, "to_pylist") and (figures or map_axes) else runs
     if sens is not None:
         summary["sensitivity"] = sens
     if figures:

@@ -3,7 +3,7 @@ they go, each run kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
 from ..results.folders import OutputError, check_free_space, check_writable
-from . import parts, sampling
+from . import parts
 from .definition import CampaignError
 from .engine import CampaignProgress, run_tasks
 from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
@@ -19,19 +19,19 @@ def fmu_digests(fmus):
             for name, path in sorted(fmus.items())}
 
 
-def tasks_left(samples, controllers, done):
-    """Yield (Sample, controller) not in `done`, the controllers of one sample together (so
-    paired comparisons fill in as the campaign goes). samples: the Samples, or a SampleMaker
-    with the campaign's number of samples, which then makes only the samples that still fly."""
-    if isinstance(samples, sampling.SampleMaker):
-        maker = samples
-        samples = (maker.at(i) for i in range(maker.campaign.runs) if any((i, c) not in done for c in controllers))
+def tasks_left(samples, controllers, done, runs=0):
+    """Yield the runs not in `done`, the controllers of one sample together (so paired
+    comparisons fill in as the campaign goes): (Sample, controller) of the given samples, or
+    without them (None) (sample index, controller) of the campaign's `runs` samples, which the
+    workers make."""
+    if samples is None:
+        return ((i, c) for i in range(runs) for c in controllers if (i, c) not in done)
     return ((s, c) for s in samples for c in controllers if (s.index, c) not in done)
 
 
 def runs_left(samples, campaign, done):
     """How many runs tasks_left yields, without making the samples."""
-    if isinstance(samples, sampling.SampleMaker):
+    if samples is None:
         return campaign.runs * len(campaign.controllers) - len(done)
     return sum((s.index, c) not in done for s in samples for c in campaign.controllers)
 
@@ -50,10 +50,9 @@ def check_resume(folder, campaign, digests):
 def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="dask", workers=None, client=None,
                  scheduler=None, keep_series=False, show_progress=True, log=lambda message: None):
     """Fly what is missing of `campaign` into `folder` (new, or with resume its own earlier
-    folder). A resume keeps the series if the folder was started with them, or keep_series asks
+    folder): its samples, or without them (None) every sample, made as it flies. A resume keeps the series if the folder was started with them, or keep_series asks
     for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
-    samples = samples if samples is not None else sampling.SampleMaker(campaign)
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
         manifest = check_resume(folder, campaign, digests)
@@ -75,28 +74,22 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     check_free_space(folder, output_bytes(campaign, total, keep_series),
                      f"campaign {campaign.name}: {total} runs" + (" with their series" if keep_series else ""))
     progress = CampaignProgress(campaign.name, total, enabled=show_progress)
-    tasks = _stopping_at_a_bad_sample(tasks_left(samples, campaign.controllers, store.done), folder)
+    tasks = tasks_left(samples, campaign.controllers, store.done, campaign.runs)
     try:
         outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
-                            keep_series=keep_series, progress=progress)
-    except BaseException:
+                            keep_series=keep_series, progress=progress, campaign=campaign)
+    except BaseException as e:
         try:
             store.compact()
         except OSError:     # the parts keep the runs, and a resume reads them
             pass
+        if isinstance(e, CampaignError):   # a sample made as it flew, beyond those checked ahead
+            kept = f"the {len(store.done)} runs finished are kept in {folder}" if len(store.done) else \
+                "no run had finished"
+            raise CampaignError(f"{e}; the campaign stopped there, {kept}") from None
         raise
     store.compact()
     return outcome, store
-
-
-def _stopping_at_a_bad_sample(tasks, folder):
-    """A sample made as it flies (beyond those check_ahead checked) that is no valid scenario
-    stops the campaign as bad input; the message says that the runs flown before it are kept."""
-    try:
-        yield from tasks
-    except CampaignError as e:
-        raise CampaignError(f"{e}; the campaign stopped there, the runs finished before it are kept in "
-                            f"{folder}") from None
 
 
 def saved_campaign(folder):

@@ -31,11 +31,17 @@ def _stats(values):
     return {"n": int(len(v)), "median": float(p50), "mean": float(v.mean()), "p5": float(p5), "p95": float(p95)}
 
 
+BOOTSTRAP_VALUES = 4_000_000   # resampled values held at once (32 MB): the resamples go in chunks
+
+
 def _bootstrap(x, statistic, rng):
-    """(estimate, low, high) of statistic over x, percentile bootstrap."""
+    """(estimate, low, high) of statistic over x, percentile bootstrap. The resamples are drawn
+    in chunks of an even number of rows, which gives the very draws of one (BOOTSTRAP, n) call
+    (the generator fills 32-bit halves in pairs), in bounded memory however many pairs."""
     x = np.asarray(x, dtype=float)
-    picks = rng.integers(0, len(x), size=(BOOTSTRAP, len(x)))
-    values = statistic(x[picks], axis=1)
+    rows = max(2, BOOTSTRAP_VALUES // max(len(x), 1) // 2 * 2)
+    values = np.concatenate([statistic(x[rng.integers(0, len(x), size=(min(rows, BOOTSTRAP - k), len(x)))], axis=1)
+                             for k in range(0, BOOTSTRAP, rows)])
     tail = 100 * (1 - CONFIDENCE) / 2
     low, high = np.percentile(values, [tail, 100 - tail])
     return float(statistic(x)), float(low), float(high)
@@ -51,35 +57,76 @@ def ratio_pair(controllers, baseline=None):
     return (others[0], base) if others else None
 
 
+class Runs:
+    """runs.parquet's columns as numpy arrays, from its table or from its rows (dicts): the
+    summary of 1e5 runs holds a few columns of floats, not 1e5 dicts."""
+
+    def __init__(self, runs):
+        self._table = runs if hasattr(runs, "column_names") else None
+        self._rows = None if self._table is not None else list(runs)
+        self._columns = {}
+
+    def __len__(self):
+        return len(self._table) if self._table is not None else len(self._rows)
+
+    def __getitem__(self, name):
+        if name not in self._columns:
+            if self._table is not None:
+                column = self._table.column(name).to_numpy(zero_copy_only=False)
+            else:
+                column = np.array([r[name] for r in self._rows])
+            if column.dtype.kind not in "biuf":     # strings: compared element by element
+                column = column.astype(object)
+            self._columns[name] = column
+        return self._columns[name]
+
+    def of(self, controller, completed_only=False):
+        """(samples, row positions) of a controller's runs, sorted by sample."""
+        mine = np.array([c == controller for c in self["controller"]], dtype=bool)
+        if completed_only:
+            mine &= self["completed"].astype(bool)
+        pos = np.flatnonzero(mine)
+        pos = pos[np.argsort(self["sample"][pos], kind="stable")]
+        return self["sample"][pos], pos
+
+
+def _paired_samples(runs, top, base):
+    """The samples both controllers completed, sorted, and the row positions of each's run."""
+    ts, tp = runs.of(top, completed_only=True)
+    bs, bp = runs.of(base, completed_only=True)
+    both = np.intersect1d(ts, bs)
+    return both, tp[np.searchsorted(ts, both)], bp[np.searchsorted(bs, both)]
+
+
 def summarize(rows, controllers, seed=0, baseline=None):
-    """summary.json's content from runs.parquet's rows (dicts): `paired` holds, for each
-    controller but the baseline, its Table 2 rows paired with the baseline's."""
+    """summary.json's content from runs.parquet's table or rows (dicts): `paired` holds, for
+    each controller but the baseline, its Table 2 rows paired with the baseline's."""
+    runs = Runs(rows)
     base = baseline_of(controllers, baseline)
-    out = {"runs": len(rows), "samples": len({r["sample"] for r in rows}), "controllers": {}, "baseline": base,
+    out = {"runs": len(runs), "samples": len(np.unique(runs["sample"])), "controllers": {}, "baseline": base,
            "paired": {}}
+    completed = runs["completed"].astype(bool)
     for c in controllers:
-        mine = [r for r in rows if r["controller"] == c]
-        completed = [r for r in mine if r["completed"]]
+        mine = np.array([x == c for x in runs["controller"]], dtype=bool)
+        n, done = int(mine.sum()), mine & completed
         out["controllers"][c] = {
-            "runs": len(mine), "diverged": len(mine) - len(completed),
-            "divergence_rate": (len(mine) - len(completed)) / len(mine) if mine else None,
-            "indexes": {col: _stats([r[col] for r in completed]) for col in INDEX_COLUMNS}}
+            "runs": n, "diverged": n - int(done.sum()),
+            "divergence_rate": (n - int(done.sum())) / n if n else None,
+            "indexes": {col: _stats(runs[col][done]) for col in INDEX_COLUMNS}}
     for c in controllers:
         if c != base:   # one generator per pair, seeded alike: a pair's figures do not depend on the others
-            out["paired"][c] = _paired(rows, c, base, np.random.default_rng(seed))
+            out["paired"][c] = _paired(runs, c, base, np.random.default_rng(seed))
     return out
 
 
-def _paired(rows, top, base, rng):
+def _paired(runs, top, base, rng):
     """Table 2's rows of `top` over `base` on the samples both completed; the paper's ratio
     beside H-infinity over W-infinity."""
-    by = {(r["sample"], r["controller"]): r for r in rows}
-    both = sorted(s for s, c in by if c == top and by.get((s, base), {}).get("completed")
-                  and by[(s, top)]["completed"])
+    both, tp, bp = _paired_samples(runs, top, base)
     paired = {}
     for col in INDEX_COLUMNS:
-        h = np.array([by[(s, top)][col] for s in both], dtype=float)
-        w = np.array([by[(s, base)][col] for s in both], dtype=float)
+        h = np.asarray(runs[col][tp], dtype=float)
+        w = np.asarray(runs[col][bp], dtype=float)
         entry = {"pairs": len(both)}
         if (top, base) == PAPER_RATIO:
             entry["paper_ratio"] = PAPER_RATIOS[col]
@@ -96,11 +143,13 @@ def _paired(rows, top, base, rng):
     return paired
 
 
-def _ratios(by, sample, pair):
-    h, w = by.get((sample, pair[0])), by.get((sample, pair[1]))
-    if not h or not w or not h["completed"] or not w["completed"]:
-        return None
-    return {col: (h[col] / w[col] if w[col] > 0 else math.inf) for col in INDEX_COLUMNS}
+def _ratios(runs, h, w):
+    """{index column: the ratio of run h's to run w's} (row positions), inf where w's is not positive."""
+    out = {}
+    for col in INDEX_COLUMNS:
+        a, b = float(runs[col][h]), float(runs[col][w])
+        out[col] = a / b if b > 0 else math.inf
+    return out
 
 
 def sensitivity(rows, campaign, baseline=None):
@@ -112,25 +161,32 @@ def sensitivity(rows, campaign, baseline=None):
     pair = ratio_pair(campaign.controllers, baseline)
     if pair is None:
         return None
-    by = {(r["sample"], r["controller"]): r for r in rows}
+    runs = Runs(rows)
+    both, tp, bp = _paired_samples(runs, *pair)
     if campaign.design == "oat":
-        out = {"design": "oat", "pair": list(pair), "base": _ratios(by, 0, pair), "factors": {}}
+        at = {int(s): (h, w) for s, h, w in zip(both, tp, bp)}
+
+        def ratios(sample):
+            return _ratios(runs, *at[sample]) if sample in at else None
+        out = {"design": "oat", "pair": list(pair), "base": ratios(0), "factors": {}}
         for i, entry in enumerate(oat_layout(campaign)):
             if entry is not None:
                 f, level = entry
-                out["factors"].setdefault(f.target, []).append({"value": level, "ratios": _ratios(by, i, pair)})
+                out["factors"].setdefault(f.target, []).append({"value": level, "ratios": ratios(i)})
         return out
     out = {"design": campaign.design, "pair": list(pair), "spearman": {}}
-    samples = sorted({s for s, _ in by})
-    pairs = [(s, _ratios(by, s, pair)) for s in samples]
-    pairs = [(s, r) for s, r in pairs if r is not None]
     for f in campaign.factors:
-        x = np.array([by[(s, pair[0])][f.target] for s, _ in pairs], dtype=object)
-        if len(pairs) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in x):
+        x = runs[f.target][tp]
+        if len(both) < 3 or x.dtype.kind not in "iuf":     # a categorical factor has no rank order here
             continue
         x = x.astype(float)
-        with np.errstate(divide="ignore"):    # a ratio of 0 (H's index 0) has no log: left out, as inf is
-            logs = {col: np.log([r[col] for _, r in pairs]) for col in INDEX_COLUMNS}
+        logs = {}
+        for col in INDEX_COLUMNS:
+            h, w = np.asarray(runs[col][tp], dtype=float), np.asarray(runs[col][bp], dtype=float)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(w > 0, h / np.where(w > 0, w, 1.0), math.inf)
+            with np.errstate(divide="ignore"):    # a ratio of 0 (H's index 0) has no log: left out, as inf is
+                logs[col] = np.log(ratio)
         out["spearman"][f.target] = {col: _spearman(x, logs[col]) for col in INDEX_COLUMNS}
     return out
 
