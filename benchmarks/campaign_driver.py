@@ -97,13 +97,17 @@ start = time.perf_counter()
 outcome, store = run_campaign(c, folder, fmus(), client=client, show_progress=False)
 flown = time.perf_counter() - start
 peak_flight = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-runs = store.table() if hasattr(store, "table") else store.rows
+import importlib.util   # the code before parts summarized rows (dicts)
+runs = store.table() if importlib.util.find_spec("cosim.campaign.parts") else store.rows
 campaign_outputs(Path(folder), c, runs, [], figures=False)
 json.dump({"runs": outcome.done, "seconds": flown, "with_summary": time.perf_counter() - start, "peak_flight_mib": peak_flight,
            "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}, open(report, "w"))
 client.close()
 cluster.close()
 """
+
+
+FIRST_TIMEOUT = 180          # seconds the first run is waited for (the code before planned every sample first)
 
 
 def finished_runs(folder):
@@ -141,8 +145,15 @@ def campaign_command(code, tmp, samples, first_only=False):
                 break
         if n > count:
             count, last = n, time.monotonic() - start
+        if first_only and time.monotonic() - start > FIRST_TIMEOUT:
+            os.killpg(proc.pid, signal.SIGINT)
+            break
         time.sleep(0.05)
-    _, err = proc.communicate()
+    try:
+        _, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:      # an interrupt it did not answer
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
     if first_only:
         return {"first": first}
     figures = json.loads(report.read_text())
@@ -195,7 +206,8 @@ def main():
             print("  alone: " + driver_alone(args.before, tmp, small // 2)[0])
             print("  " + line("flown", campaign_command(args.before, tmp, small // 2)))
             first = campaign_command(args.before, tmp, args.first_of, first_only=True)["first"]
-            print(f"  first finished run of {args.first_of} samples after {first:.1f} s")
+            print(f"  first finished run of {args.first_of} samples " +
+                  (f"after {first:.1f} s" if first else f"not within {FIRST_TIMEOUT} s"))
             print("after:")
         peaks = {}
         for runs in args.alone:
@@ -205,7 +217,8 @@ def main():
         for runs in args.flown:
             print("  " + line("flown", campaign_command(ROOT, tmp, runs // 2)))
         first = campaign_command(ROOT, tmp, args.first_of, first_only=True)["first"]
-        print(f"  first finished run of {args.first_of} samples after {first:.1f} s (goal <= 5 s)")
+        print(f"  first finished run of {args.first_of} samples " +
+              (f"after {first:.1f} s" if first else f"not within {FIRST_TIMEOUT} s") + " (goal <= 5 s)")
         if len(peaks) > 1:
             small, large = min(peaks), max(peaks)
             print(f"driver peak memory {peaks[small]:.0f} MiB at {small} runs, {peaks[large]:.0f} MiB at {large} runs "

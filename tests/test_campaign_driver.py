@@ -198,3 +198,23 @@ def test_a_bad_sample_beyond_those_checked_ahead_stops_the_campaign_as_bad_input
         assert samples and max(samples) < 3 and f"kept in {folder}" in err
     else:
         assert "no run had finished" in err
+
+
+def test_batches_hold_a_tenth_of_a_second_of_runs_at_the_speed_measured():
+    """One run until one has come back; then as many runs as TASK_SECONDS holds at the speed
+    measured, believed at once when faster (a worker's first run loads its FMUs), in part when
+    slower; never more than MAX_BATCH, never none."""
+    from cosim.campaign.batches import TASK_SECONDS, Batches
+    b = Batches(range(10_000))
+    assert b.take() == [0]
+    b.finished(1.2, 1)                          # the first run: FMUs loaded
+    assert len(b.take()) == 1
+    b.finished(0.01, 2)                         # 5 ms a run
+    assert len(b.take()) == round(TASK_SECONDS / 0.005) == 20
+    b.finished(0.5, 20)                         # 25 ms a run: a busy core, believed in part
+    assert len(b.take()) == round(TASK_SECONDS / (0.7 * 0.005 + 0.3 * 0.025))
+    b.finished(1e-6, 64)
+    assert len(b.take()) == MAX_BATCH
+    rest = Batches(range(3))
+    rest.finished(1e-6, 1)
+    assert rest.take() == [0, 1, 2] and rest.take() == []

@@ -33,9 +33,11 @@ class Batches:
         return list(itertools.islice(self.tasks, size))
 
     def finished(self, seconds, runs):
-        """A task of `runs` runs took `seconds` in its worker."""
+        """A task of `runs` runs took `seconds` in its worker: a faster run is believed at once (a
+        worker's first run loads its FMUs, a second or so), a slower one in part (a run that
+        waited for a busy core is no reason to send single runs again)."""
         now = seconds / max(runs, 1)
-        self.per_run = now if self.per_run is None else 0.7 * self.per_run + 0.3 * now
+        self.per_run = now if self.per_run is None or now < self.per_run else 0.7 * self.per_run + 0.3 * now
 
 
 def index_of(item):
