@@ -87,9 +87,11 @@ def test_runs_go_to_parts_then_one_sorted_runs_parquet_and_a_run_in_both_is_kept
     again = RunStore(folder, schema(c))
     assert len(again.done) == 4 and (1, "winf") in again.done and (2, "hinf") not in again.done
     assert again.add(a_row(2, "hinf"))
+    monkeypatch.setattr(parts, "SAMPLES_PER_GROUP", 2)      # compacted 2 samples at a time
     again.compact()
     keys = [(r["sample"], r["controller"]) for r in pq.read_table(folder / RUN_FILE).to_pylist()]
     assert keys == [(0, "hinf"), (1, "winf"), (2, "hinf"), (3, "hinf"), (3, "winf")]
+    assert pq.ParquetFile(folder / RUN_FILE).num_row_groups == 2
 
 
 def test_runs_that_finish_together_share_a_part_and_a_lull_writes_them(tmp_path, monkeypatch):

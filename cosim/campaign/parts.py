@@ -46,11 +46,13 @@ def write_part(folder, number, table):
     return path
 
 
-def read(path, schema, columns=None):
-    """A runs.parquet or a part as a table of the campaign's schema; OutputError, naming the file
-    and leaving it as it is, if it is damaged or holds another campaign's columns."""
+def read(path, schema, columns=None, samples=None):
+    """A runs.parquet or a part as a table of the campaign's schema (only the rows of samples in
+    range(*samples), if given: read by row group); OutputError, naming the file and leaving it as
+    it is, if it is damaged or holds another campaign's columns."""
+    filters = None if samples is None else [("sample", ">=", samples[0]), ("sample", "<", samples[1])]
     try:
-        table = pq.read_table(path, columns=columns)
+        table = pq.read_table(path, columns=columns, filters=filters)
         names = pq.read_schema(path).names
     except (pa.ArrowException, OSError, ValueError) as e:
         raise OutputError(f"{path}: not a readable Parquet file ({' '.join(str(e).split())}); "
@@ -76,12 +78,13 @@ def keys(folder, schema):
 
 def all_runs(folder, schema):
     """Every run of the folder's files once, sorted by (sample, controller): runs.parquet's
-    content after compaction. Columnar: about 200 bytes a run in memory."""
-    tables = [read(p, schema).cast(schema) for p in sources(folder)]
-    if not tables:
-        return schema.empty_table()
-    table = pa.concat_tables(tables)
-    table = table.take(pc.sort_indices(table, sort_keys=[(k, "ascending") for k in KEY]))  # stable: first kept
+    content after compaction. Columnar: about 250 bytes a run in memory."""
+    return _once(pa.concat_tables([read(p, schema).cast(schema) for p in sources(folder)] or [schema.empty_table()]))
+
+
+def _once(table):
+    """table sorted by (sample, controller), a run in it twice kept once (the first: the sort is stable)."""
+    table = table.take(pc.sort_indices(table, sort_keys=[(k, "ascending") for k in KEY]))
     if len(table) > 1:
         s, c = table.column("sample").combine_chunks(), table.column("controller").combine_chunks()
         repeat = pc.and_(pc.equal(s[1:], s[:-1]), pc.equal(c[1:], c[:-1]))
@@ -89,18 +92,34 @@ def all_runs(folder, schema):
     return table
 
 
+SAMPLES_PER_GROUP = 4096    # samples compacted at a time: a row group of runs.parquet, ~1 MB a controller
+
+
 def compact(folder, schema):
     """Fold the parts into runs.parquet: written beside, fsync'd, renamed and the folder fsync'd,
-    then the parts deleted. Nothing to do without parts. Returns the number of runs."""
+    then the parts deleted. Nothing to do without parts. It goes SAMPLES_PER_GROUP samples at a
+    time, each a row group, reading only the files (and their row groups) that hold such
+    samples: parts hold the runs of the samples that were in flight together, so its memory
+    does not grow with the runs. Returns the number of runs."""
     parts = part_paths(folder)
     if not parts:
         return None
     folder = Path(folder)
-    table = all_runs(folder, schema)
+    spans = [s for s in map(lambda p: _span(p, schema), sources(folder)) if s]   # (file, first, last sample)
     path, tmp = folder / RUN_FILE, folder / f".{RUN_FILE}.{os.getpid()}.tmp"
+    runs = 0
     try:
         with open(tmp, "wb") as f:
-            pq.write_table(table, f)
+            with pq.ParquetWriter(f, schema) as writer:
+                first, last = (min(s[1] for s in spans), max(s[2] for s in spans)) if spans else (0, -1)
+                for a in range(first, last + 1, SAMPLES_PER_GROUP):
+                    b = a + SAMPLES_PER_GROUP
+                    tables = [read(p, schema, samples=None if a <= lo and hi < b else (a, b)).cast(schema)
+                              for p, lo, hi in spans if lo < b and hi >= a]
+                    group = _once(pa.concat_tables(tables)) if tables else schema.empty_table()
+                    if len(group):
+                        writer.write_table(group)
+                        runs += len(group)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -113,7 +132,20 @@ def compact(folder, schema):
         (folder / PARTS).rmdir()
     except OSError:           # a leftover of a killed write (.tmp) stays, and so its folder
         pass
-    return len(table)
+    return runs
+
+
+def _span(path, schema):
+    """(path, its first sample, its last) from the file's statistics (read if it has none); None if empty."""
+    try:
+        meta = pq.read_metadata(path)
+        stats = [meta.row_group(g).column(0).statistics for g in range(meta.num_row_groups)]
+    except (pa.ArrowException, OSError, ValueError):
+        stats = [None]          # read() below names the damage
+    if stats and all(st is not None and st.has_min_max for st in stats):
+        return path, min(st.min for st in stats), max(st.max for st in stats)
+    samples = read(path, schema, columns=["sample"]).column("sample")
+    return (path, pc.min(samples).as_py(), pc.max(samples).as_py()) if len(samples) else None
 
 
 def _fsync_folder(folder):
