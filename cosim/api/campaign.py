@@ -69,7 +69,7 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     return CampaignResult(folder, summary, outcome, problems, c, markdown(summary, c.name))
 
 
-# The samples checked before the folder is made (about 1.4 ms each): a campaign of up to this
+# The samples checked before the folder is made (about 0.5 ms each): a campaign of up to this
 # many finds a bad combination of values as bad input with nothing written, a larger one starts
 # within a second and checks the rest as they fly.
 CHECKED_AHEAD = 500
