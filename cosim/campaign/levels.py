@@ -7,7 +7,7 @@ import numpy as np
 
 from .sampling import grid_levels
 from .store import INDEX_COLUMNS
-from .summary import _index_name, _paired, ratio_pair
+from .summary import Runs, _index_name, _paired, ratio_pair
 
 
 def _is_seed(factor):
@@ -25,7 +25,7 @@ def paired_by_level(rows, campaign, baseline=None):
         levels = grid_levels(f)
         if _is_seed(f) or len(levels) < 2:
             continue
-        out[f.target] = [{"level": level, "paired": _paired([r for r in rows if r.get(f.target) == level], *pair,
+        out[f.target] = [{"level": level, "paired": _paired(Runs([r for r in rows if r.get(f.target) == level]), *pair,
                                                             np.random.default_rng(campaign.seed))}
                          for level in levels]
     return {"ratio": list(pair), "factors": out} if out else None

@@ -1,9 +1,10 @@
-"""A campaign from its file to its folder: every sample checked before anything is written, the
-runs still missing flown, each kept as it finishes (docs/campaigns.md)."""
+"""A campaign from its file to its folder: the runs still missing flown, their samples made as
+they go, each run kept as it finishes (docs/campaigns.md)."""
 from pathlib import Path
 
 from ..results.folders import OutputError, check_free_space, check_writable
-from . import sampling
+from . import parts
+from .definition import CampaignError
 from .engine import CampaignProgress, run_tasks
 from .store import (MANIFEST, RunStore, fingerprint, mark_keep_series, output_bytes, read_manifest, schema,
                     write_manifest)
@@ -18,10 +19,21 @@ def fmu_digests(fmus):
             for name, path in sorted(fmus.items())}
 
 
-def tasks_left(samples, controllers, done):
-    """(Sample, controller) not in `done`, the controllers of one sample together (so paired
-    comparisons fill in as the campaign goes)."""
-    return [(s, c) for s in samples for c in controllers if (s.index, c) not in done]
+def tasks_left(samples, controllers, done, runs=0):
+    """Yield the runs not in `done`, the controllers of one sample together (so paired
+    comparisons fill in as the campaign goes): (Sample, controller) of the given samples, or
+    without them (None) (sample index, controller) of the campaign's `runs` samples, which the
+    workers make."""
+    if samples is None:
+        return ((i, c) for i in range(runs) for c in controllers if (i, c) not in done)
+    return ((s, c) for s in samples for c in controllers if (s.index, c) not in done)
+
+
+def runs_left(samples, campaign, done):
+    """How many runs tasks_left yields, without making the samples."""
+    if samples is None:
+        return campaign.runs * len(campaign.controllers) - len(done)
+    return sum((s.index, c) not in done for s in samples for c in campaign.controllers)
 
 
 def check_resume(folder, campaign, digests):
@@ -38,10 +50,9 @@ def check_resume(folder, campaign, digests):
 def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="dask", workers=None, client=None,
                  scheduler=None, keep_series=False, show_progress=True, log=lambda message: None):
     """Fly what is missing of `campaign` into `folder` (new, or with resume its own earlier
-    folder). A resume keeps the series if the folder was started with them, or keep_series asks
+    folder): its samples, or without them (None) every sample, made as it flies. A resume keeps the series if the folder was started with them, or keep_series asks
     for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
-    samples = samples if samples is not None else sampling.samples(campaign)
     digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
     if resume:
         manifest = check_resume(folder, campaign, digests)
@@ -55,16 +66,29 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     if resume and not manifest["keep_series"]:
         if keep_series:     # asked for now: the folder keeps series from here on
             mark_keep_series(folder, manifest)
-            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.rows)} runs "
+            log(f"--keep-series: series/ holds the runs flown from now on; the {len(store.done)} runs "
                 "flown before have none")
     elif resume:
         keep_series = True  # a folder started with --keep-series keeps them for every run
-    tasks = tasks_left(samples, campaign.controllers, store.done)
-    check_free_space(folder, output_bytes(tasks, keep_series),
-                     f"campaign {campaign.name}: {len(tasks)} runs" + (" with their series" if keep_series else ""))
-    progress = CampaignProgress(campaign.name, len(tasks), enabled=show_progress)
-    outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
-                        keep_series=keep_series, progress=progress)
+    total = runs_left(samples, campaign, store.done)
+    check_free_space(folder, output_bytes(campaign, total, keep_series),
+                     f"campaign {campaign.name}: {total} runs" + (" with their series" if keep_series else ""))
+    progress = CampaignProgress(campaign.name, total, enabled=show_progress)
+    tasks = tasks_left(samples, campaign.controllers, store.done, campaign.runs)
+    try:
+        outcome = run_tasks(tasks, store, fmus, engine=engine, workers=workers, client=client, scheduler=scheduler,
+                            keep_series=keep_series, progress=progress, campaign=campaign)
+    except BaseException as e:
+        try:
+            store.compact()
+        except OSError:     # the parts keep the runs, and a resume reads them
+            pass
+        if isinstance(e, CampaignError):   # a sample made as it flew, beyond those checked ahead
+            kept = f"the {len(store.done)} runs finished are kept in {folder}" if len(store.done) else \
+                "no run had finished"
+            raise CampaignError(f"{e}; the campaign stopped there, {kept}") from None
+        raise
+    store.compact()
     return outcome, store
 
 
@@ -78,4 +102,4 @@ def saved_campaign(folder):
     except (KeyError, TypeError, ValueError) as e:     # ValueError: a CampaignError or ScenarioError
         raise OutputError(f"plot: {Path(folder) / MANIFEST}: its campaign is not valid ({type(e).__name__}: {e})") \
             from None
-    return campaign, RunStore(folder, schema(campaign)).rows
+    return campaign, parts.all_runs(folder, schema(campaign)).to_pylist()
