@@ -96,8 +96,10 @@ def divergence_thresholds(rows, campaign):
         return {}
     out = {}
     for c in campaign.controllers:
-        name = str(getattr(c, "path", c))
+        name = str(c)    # as runs.parquet names it (a user's FMU by its file's stem)
         runs = [r for r in rows if r["controller"] == name]
+        if not runs:
+            continue
         fits = []
         for f in campaign.factors:
             values = [r[f.target] for r in runs]
