@@ -99,3 +99,24 @@ def test_a_small_fit_flies_end_to_end_and_its_figures_agree_with_its_runs(tmp_pa
 
 def result_plan(path):
     return fit_file.load(path)
+
+
+def test_a_candidate_that_raises_or_has_no_finite_ratio_fails_alone(tmp_path, fmus):
+    """A free-running link too slow for Ts raises when the run begins: the candidate fails with
+    that reason and the others are scored; an index of 0 in the baseline leaves no ratio."""
+    from cosim.calibration.evaluator import _score
+    from cosim.calibration.fit import from_u
+    plan = plan_of(tmp_path, '[base]\n"link.mode" = "free-running"\n[[factor]]\ntarget = "link.baud"\n'
+                             'distribution = "loguniform"\nlow = 9600.0\nhigh = 921600.0\n[fit]\nrows = ["b1"]\n')
+    with Evaluator(plan, fmus, engine="local", workers=1) as evaluator:
+        slow, fast = evaluator.evaluate([[9600.0], [921600.0]])
+    assert slow.failure.startswith("failed: hinf (seed 0): LinkTooSlow") and slow.objective == 100.0
+    assert not fast.failure and math.isfinite(fast.objective)
+    results = {(0, c): {"diverged": False, "indexes": {"ISE": {k: 1.0 for k in ("psi", "x", "y", "z", "b1", "b2",
+                                                                              "b3")}, "IADU": 1.0}} for c in plan.pair}
+    results[(0, plan.pair[1])]["indexes"]["ISE"]["b1"] = 0.0
+    e = Evaluation([1.0])
+    _score(e, results, plan)
+    assert e.failure == "a fitted row's ratio is not finite: ISE_b1" and e.objective == 100.0
+    f = plan.factors[0]
+    assert from_u(f, math.log10(f.high)) == f.high and from_u(f, math.log10(f.low)) == f.low

@@ -47,3 +47,14 @@ def test_a_random_design_has_no_levels(tmp_path):
     c = definition.load(tmp_path / "r.toml")
     assert levels.paired_by_level(fake_rows(c, lambda level, seed: 2.0), c) is None
     assert levels.markdown(None) == "" and levels.save_figures(None, tmp_path) == []
+
+
+def test_a_level_that_is_a_setting_is_written_as_it_is(tmp_path):
+    from cosim.campaign.summary import _index_name  # noqa: F401 (the summary's own module loads)
+    by = {"ratio": ["hinf", "winf"], "factors": {"link.mode": [
+        {"level": "lock-step", "paired": {c: {"pairs": 1, "ratio_median": 2.0, "ratio_ci95": [2.0, 2.0]}
+                                          for c in levels.INDEX_COLUMNS}},
+        {"level": "free-running", "paired": {c: {"pairs": 0} for c in levels.INDEX_COLUMNS}}]}}
+    text = levels.markdown(by)
+    assert "| lock-step | 2 (2 - 2) |" in text and "| free-running | - |" in text
+    assert [p.name for p in levels.save_figures(by, tmp_path)] == ["ratio-by-level0.png"]

@@ -155,3 +155,15 @@ def test_an_instance_wrapped_in_python_is_left_to_the_fmpy_master(fmus):
     with initialized_instances(s, "winf", fmus) as (plant, ctrl):
         result = run_loop(Wrapped(plant), ctrl, Mission(s), s.Ts, s.stop_time, link=SerialLink(s.link))
     assert result.master == "fmpy" and "wrapped in Python" in result.master_reason and not result.diverged
+
+
+def test_a_delay_longer_than_the_native_loop_holds_is_left_to_the_fmpy_master(fmus):
+    """Free-running with 0.3 s of computation keeps about 75 commands on the wire at Ts = 4 ms:
+    more than the native loop's 64, so auto flies it on the fmpy master and says why."""
+    s = make(dict(HOVER, stop_time=0.5), **{"link.mode": "free-running", "link.baud": 921600,
+                                            "link.compute_time": 0.3})
+    result, _ = run_scenario(s, "winf", fmus)
+    assert result.master == "fmpy" and "more than 64 commands on the wire" in result.master_reason
+    assert len(result.data) == 126 and result.delay > 0.3
+    with pytest.raises(MasterUnavailable, match="more than 64 commands"):
+        run_scenario(s, "winf", fmus, master="native")

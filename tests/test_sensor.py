@@ -146,3 +146,26 @@ def test_a_bad_base_table_names_its_entry(tmp_path, base, message):
     from cosim.campaign.definition import CampaignError
     with pytest.raises(CampaignError, match=message):
         _campaign(tmp_path, f'runs = 1\n[base]\n{base}\n')
+
+
+def test_the_sensor_draws_the_same_numbers_in_any_blocks():
+    from cosim.loop.sensor import Sensor, SensorSettings
+    settings = SensorSettings(noise=[1e-3] * 18, random_walk=[0.01] * 18, seed=9)
+    whole = Sensor(settings, 0.004).draw(0, 5000).copy()
+    for sizes in ((2500, 2500), (1000, 4000), (37,) * 135 + (5,)):
+        s, parts, first = Sensor(settings, 0.004), [], 0
+        for n in sizes:
+            parts.append(s.draw(first, n).copy())
+            first += n
+        assert np.array_equal(np.vstack(parts), whole)
+
+
+def test_a_campaign_s_base_table_takes_the_controllers_model_and_settings_of_their_kind(tmp_path):
+    from cosim.campaign.definition import CampaignError
+    c = _campaign(tmp_path, 'runs = 1\n[base]\n"controller.model.m_l" = 0.1\n"link.mode" = "free-running"\n'
+                            '"link.baud" = 921600\n')
+    assert c.base["controller"]["model"]["m_l"] == [0.1] * 3 and c.base["link"]["mode"] == "free-running"
+    with pytest.raises(CampaignError, match="base.stop_time: the campaign's own stop_time sets it"):
+        _campaign(tmp_path, 'runs = 1\n[base]\nstop_time = 5.0\n')
+    with pytest.raises(CampaignError, match="base.link.mode: expected a value like 'lock-step', got 2"):
+        _campaign(tmp_path, 'runs = 1\n[base]\n"link.mode" = 2\n')

@@ -54,7 +54,11 @@ class Evaluator:
         if self.engine == "dask":
             from distributed import Client
             self._cluster = engines.local_cluster(self.workers)
-            self._client = Client(self._cluster)
+            try:
+                self._client = Client(self._cluster)
+            except BaseException:
+                self._cluster.close()
+                raise
         else:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
                                              initializer=worker.leave_interrupt_to_the_driver)
@@ -62,8 +66,10 @@ class Evaluator:
 
     def __exit__(self, *exc):
         if self.engine == "dask":
-            self._client.close()
-            self._cluster.close()
+            try:
+                self._client.close()
+            finally:
+                self._cluster.close()
         else:
             self._pool.shutdown(cancel_futures=True)
 
@@ -87,9 +93,14 @@ class Evaluator:
                 runs = []
             futures.append(runs)
         for e, runs in zip(out, futures):
-            results = {(seed, c): f.result() for seed, c, f in runs}
+            results = {}
+            for seed, c, f in runs:
+                try:
+                    results[(seed, c)] = f.result()
+                except Exception as error:   # a run that raised (e.g. a link too slow): the candidate failed
+                    e.failure = e.failure or f"failed: {c} (seed {seed}): {type(error).__name__}: {error}"
             self.flown += len(runs)
-            if runs:
+            if runs and not e.failure:
                 _score(e, results, plan)
         return out
 
@@ -108,7 +119,11 @@ def _score(e, results, plan):
         e.per_seed[col] = ratios
         e.ratios[col] = float(np.exp(np.mean(np.log(ratios)))) if all(0 < x < math.inf for x in ratios) else math.nan
     residuals = [math.log(e.ratios[r] / PAPER[r]) if e.ratios[r] > 0 else math.inf for r in plan.rows]
-    e.objective = float(np.mean(np.square(residuals))) if all(map(math.isfinite, residuals)) else FAILED_OBJECTIVE
+    if all(map(math.isfinite, residuals)):
+        e.objective = float(np.mean(np.square(residuals)))
+    else:   # an index of 0 or a non-finite one: no ratio to fit
+        e.failure = "a fitted row's ratio is not finite: " + ", ".join(
+            r for r, x in zip(plan.rows, residuals) if not math.isfinite(x))
 
 
 def _columns(result):

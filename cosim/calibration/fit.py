@@ -37,7 +37,9 @@ def to_u(factor, value):
 
 
 def from_u(factor, u):
-    return 10.0 ** u if factor.distribution == "loguniform" else u
+    """The value at u, inside the bounds (10 ** log10(high) can be an ulp above high)."""
+    value = 10.0 ** u if factor.distribution == "loguniform" else u
+    return min(max(value, factor.low), factor.high)
 
 
 def bounds(plan):
@@ -126,6 +128,8 @@ def _jacobian(fit, plan, evaluator):
         (minus, u0), (plus, u1) = zip(evaluations[2 * k:2 * k + 2], (points[2 * k][1], points[2 * k + 1][1]))
         columns.append((plus.residuals(plan.rows) - minus.residuals(plan.rows)) / (u1 - u0))
     J = np.column_stack(columns)
+    if not np.isfinite(J).all():
+        return
     fit.jacobian = J.tolist()
     fit.rank = int(np.linalg.matrix_rank(J, tol=1e-6 * max(1.0, np.abs(J).max())))
     singular = np.linalg.svd(J, compute_uv=False)

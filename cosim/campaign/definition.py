@@ -145,11 +145,17 @@ def _set_base(r, base):
     factor names it ("sensor.qd_noise" = 0.01)."""
     changes = r.get("base", "table", {})
     for target, value in changes.items():
+        if target == "stop_time":
+            r.fail("base.stop_time", "the campaign's own stop_time sets it")
         try:
+            _model_copy(base, target)
             container, key = _walk(base, target)
         except KeyError as e:
             r.fail(f"base.{target}", e.args[0])
         current = container[key]
+        if isinstance(current, (str, bool)) and type(value) is type(current):   # a setting of its own kind
+            container[key] = value
+            continue
         number = isinstance(value, (int, float)) and not isinstance(value, bool)
         if isinstance(current, list) and number:   # a vector target takes one value in every element
             value = [value] * len(current)

@@ -31,6 +31,10 @@ def paired_by_level(rows, campaign, baseline=None):
     return {"ratio": list(pair), "factors": out} if out else None
 
 
+def _level(v):
+    return f"{v:g}" if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+
+
 def _cell(entry):
     if "ratio_median" not in entry:
         return "-"
@@ -52,7 +56,7 @@ def markdown(by_level):
                   "| " + " | ".join([factor] + [_index_name(c) for c in INDEX_COLUMNS]) + " |",
                   "|" + "---|" * (len(INDEX_COLUMNS) + 1)]
         for entry in levels:
-            lines.append("| " + " | ".join([f"{entry['level']:g}"] + [_cell(entry["paired"][c])
+            lines.append("| " + " | ".join([_level(entry["level"])] + [_cell(entry["paired"][c])
                                                                        for c in INDEX_COLUMNS]) + " |")
     return "\n".join(lines) + "\n"
 
@@ -69,7 +73,8 @@ def save_figures(by_level, out):
     written = []
     for k, (factor, levels) in enumerate(by_level["factors"].items()):
         fig, ax = plt.subplots(figsize=(7, 4.2))
-        x = np.array([float(e["level"]) for e in levels])
+        numeric = all(isinstance(e["level"], (int, float)) and not isinstance(e["level"], bool) for e in levels)
+        x = np.array([float(e["level"]) if numeric else k for k, e in enumerate(levels)])
         for col in INDEX_COLUMNS:
             entries = [e["paired"][col] for e in levels]
             ok = np.array(["ratio_median" in e for e in entries])
@@ -81,7 +86,10 @@ def save_figures(by_level, out):
                         linewidth=2.5 if col == "IADU" else 1.2)
         ax.axhline(1.0, color="0.5", linewidth=0.8)
         ax.set_yscale("log")
-        ax.set_xscale("symlog", linthresh=min((v for v in x if v > 0), default=1.0))
+        if numeric:
+            ax.set_xscale("symlog", linthresh=min((v for v in x if v > 0), default=1.0))
+        else:   # a choice of settings: one position each
+            ax.set_xticks(x, [_level(e["level"]) for e in levels])
         ax.set_xlabel(factor)
         ax.set_ylabel(f"median {top}/{base} (95 % interval)")
         ax.set_title(f"Table 2's ratio {top}/{base} against {factor}")

@@ -141,10 +141,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     'fmpy' (the loop here, the reference) or 'auto' (native wherever it flies the run)."""
     target = target or FmuTarget(link, profile)
     link = target.link
-    master, why = choose_master(master, plant, controller, target, profile)
     n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
+    master, why = choose_master(master, plant, controller, target, profile, n_ts, h)
     period = n_ts * h                              # Ts on the tick grid
     free_running = link.settings.mode == "free-running"
     result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=link.nominal_delay() if free_running else 0.0,
@@ -205,14 +205,14 @@ class MasterUnavailable(ValueError):
     """--master native asked for a run that only the fmpy master flies (exit 2)."""
 
 
-def choose_master(master, plant, controller, target, profile):
+def choose_master(master, plant, controller, target, profile, n_ts=1, h=1e-3):
     """(the master that flies the run, why it is not the native one: '' when it is)."""
     if master not in MASTERS:
         raise MasterUnavailable(f"master {master!r}: expected one of {', '.join(MASTERS)}")
     if master == "fmpy":
         return "fmpy", "asked for"
     from .native import library, not_covered
-    why = not_covered(plant, controller, target, profile)
+    why = not_covered(plant, controller, target, profile, target.link, n_ts, h)
     if not why:
         try:
             library()

@@ -96,7 +96,22 @@ def known_not_covered(target="host"):
     return ""
 
 
-def not_covered(plant, controller, target, profile):
+def delay_ticks(link, h):
+    """Free-running: a command's delay in ticks for each count of bytes of its two frames, as
+    the fmpy master computes it (the same expression, so the same rounding)."""
+    settings, most = link.settings, sum(2 + 2 * (3 + 4 * ch.n_values) for ch in (link.uplink, link.downlink))
+    byte_time, compute = settings.byte_time(), settings.compute_time
+    return np.array([math.ceil(round((n * byte_time + compute) / h, 9)) for n in range(most + 1)], dtype=np.int64)
+
+
+def most_in_flight(link, n_ts, h):
+    """The most commands a free-running link can have on the wire at once."""
+    if link.settings.mode != "free-running":
+        return 0
+    return int(delay_ticks(link, h).max()) // n_ts + 2
+
+
+def not_covered(plant, controller, target, profile, link=None, n_ts=1, h=1e-3):
     """Why the native loop does not fly this run ('' when it does)."""
     if not all(isinstance(instance, FmuInstance) for instance in (plant, controller)):
         return "an FMU instance wrapped in Python (e.g. a test's spy) is driven from Python"
@@ -104,6 +119,9 @@ def not_covered(plant, controller, target, profile):
         return "a board's exchange (--target) is a conversation with the board in Python"
     if profile:
         return "a profiled run times each FMU call from Python"
+    if link is not None and most_in_flight(link, n_ts, h) > MAX_IN_FLIGHT:
+        return (f"a free-running delay of {link.nominal_delay():.3g} s keeps more than {MAX_IN_FLIGHT} commands on "
+                "the wire, more than the native loop holds")
     return ""
 
 
@@ -173,12 +191,7 @@ class NativeSamples:
         f.breakpoint_ticks, f.breakpoint_values = self._bp_ticks.ctypes.data, self._bp_values.ctypes.data
 
     def _delays(self, link, h):
-        """Free-running: a command's delay in ticks by the bytes of its two frames, as the fmpy
-        master computes it for each (the same expression, so the same rounding)."""
-        settings, most = link.settings, sum(2 + 2 * (3 + 4 * ch.n_values) for ch in (link.uplink, link.downlink))
-        byte_time, compute = settings.byte_time(), settings.compute_time
-        self._delay_ticks = np.array([math.ceil(round((n * byte_time + compute) / h, 9)) for n in range(most + 1)],
-                                     dtype=np.int64)
+        self._delay_ticks = delay_ticks(link, h)
         self.flight.n_delay, self.flight.delay_ticks = len(self._delay_ticks), self._delay_ticks.ctypes.data
 
     def _send_frame(self, direction, source, destination):

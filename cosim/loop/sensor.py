@@ -66,7 +66,7 @@ class Sensor:
         steps = self._steps.standard_normal((n, N_MEASURED)) * self.step
         if first == 0 and n:
             steps[0] = 0.0
-        walk = self._walk + np.cumsum(steps, axis=0)
+        walk = np.cumsum(np.vstack([self._walk, steps]), axis=0)[1:]   # as one sum over every sample
         if n:
             self._walk = walk[-1].copy()
         self.block = np.ascontiguousarray(white + self.bias + walk)
