@@ -63,11 +63,17 @@ def test_symbolic_law_is_the_designed_gain(d):
 
 def test_tuning_vector_is_row_major_and_overridable(d):
     t = lqr.tuning_vector()
+    # the defaults are the design stored in lqr_gains.py; a fresh design differs from it by the
+    # round-off of another LAPACK build (about 1e-12 of the gains; the stored file is held to
+    # 1e-9 of the largest gain by test_the_registry_s_defaults_are_the_design)
+    tol = 1e-9 * np.abs(d["K"]).max()
     assert t.shape == (lqr.N_TUNING,)
-    assert t[1] == d["K"][0, 1] and t[25] == d["K"][1, 0]       # row-major: K[i, j] at 25 i + j
-    assert np.array_equal(t[175:182], d["Gamma0"]) and np.array_equal(t[182:], d["qs0"])
+    assert abs(t[1] - d["K"][0, 1]) <= tol and abs(t[25] - d["K"][1, 0]) <= tol   # row-major: K[i, j] at 25 i + j
+    np.testing.assert_allclose(t[175:182], d["Gamma0"], rtol=0, atol=tol)
+    np.testing.assert_allclose(t[182:], d["qs0"], rtol=0, atol=tol)
     K, g0, qs0 = (np.array(v) for v in lqr.unpack(ca.DM(t)))
-    assert np.array_equal(K, d["K"]) and np.array_equal(g0.ravel(), d["Gamma0"])
+    assert np.array_equal(K.ravel(), t[:175]) and np.array_equal(g0.ravel(), t[175:182])
+    np.testing.assert_allclose(K, d["K"], rtol=0, atol=tol)
     t2 = lqr.tuning_vector(qs0=[0.1, -0.2])
     assert np.array_equal(t2[182:], [0.1, -0.2]) and np.array_equal(t2[:182], t[:182])
     with pytest.raises(ValueError):

@@ -130,4 +130,4 @@ def test_an_emulator_that_exits_before_connecting_is_a_failed_run(tmp_path, caps
     folder = Path(out.strip().splitlines()[-1])
     meta = json.loads((folder / "run.json").read_text())
     assert meta["status"] == "failed" and "exited (1) before connecting" in meta["error"], meta
-    assert sorted(p.name for p in folder.iterdir()) == ["run.json"]
+    assert sorted(p.name for p in folder.iterdir()) == ["report.html", "run.json"]   # the report shows it failed

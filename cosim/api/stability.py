@@ -1,5 +1,6 @@
 """hover_stability() and stability_map(): the linearized hover loops, without flying."""
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 
 from .inputs import load_scenario
@@ -42,7 +43,7 @@ def baud_needed(tolerated, step=MASTER_STEP):
     from ..loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(mode="free-running"))
     up, down = link.nominal_frame_bytes()
-    max_delay = math.floor(tolerated / step + 1e-9) * step     # the longest delay on the step grid
+    max_delay = _whole_steps(tolerated / step) * step     # the longest delay on the step grid
     budget = max_delay - link.settings.compute_time
     if budget <= 0:
         return (f"no baud rate suffices: the {link.settings.compute_time * 1e3:g} ms computation alone "
@@ -84,3 +85,9 @@ def stability_map(scenario, x, y, controllers, out="results", *, progress=False)
                     "linearization reads Ts, the tuning, the plant's parameters, the arm pose and the link's delay"
                     for target in maps.constant_axes(m)]
     return result
+
+
+def _whole_steps(ratio):
+    """The whole steps in a ratio of times, a whole ratio up to the time grid's round-off kept."""
+    from ..time_grid import is_whole
+    return round(ratio) if is_whole(ratio) else math.floor(ratio)

@@ -74,7 +74,7 @@ def markdown(plan, fit, name):
     for k, (target, evaluations) in enumerate(fit.profiles.items()):
         obj = [e.objective for e in evaluations]
         lines.append(f"- {target}: {min(obj):.4g} to {max(obj):.4g}" +
-                     (" (flat: not identifiable from these rows)" if max(obj) - min(obj) < 0.05 * max(min(obj), 1e-9)
+                     (" (flat: not identifiable from these rows)" if max(obj) - min(obj) <= 0.05 * min(obj)
                       else ""))
     lines += ["", "## Rows no candidate reproduces", ""]
     if fit.unreproduced:

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..columns import EE, REF, STATE
 from ..parameters import parameter_vector
+from ..time_grid import is_whole, tolerance
 from .folder_data import events, pick_up_time
 from .kinematics import poses
 from .style import style
@@ -21,15 +22,17 @@ def packed(a):
 
 def frame_times(runs, step=FRAME_STEP):
     end = max(r.data[-1, 0] for r in runs)
-    n = int(np.floor(end / step + 1e-9)) + 1
+    frames = end / step       # "on the grid" as the time grid says it, not a copy of its tolerance
+    n = (round(frames) if is_whole(frames) else int(np.floor(frames))) + 1
     t = np.arange(n) * step
-    return t if t[-1] >= end - 1e-9 else np.append(t, end)
+    return t if t[-1] >= end - tolerance(end, step) else np.append(t, end)
 
 
 def samples_at(t_run, times):
     """Each frame's sample: the last one at or before the frame's time (a run that diverged
     holds its last pose)."""
-    return np.clip(np.searchsorted(t_run, times + 1e-9, side="right") - 1, 0, len(t_run) - 1)
+    return np.clip(np.searchsorted(t_run, times + tolerance(float(times[-1]) if len(times) else 0.0),
+                                   side="right") - 1, 0, len(t_run) - 1)
 
 
 def frames(folder, step=FRAME_STEP):
