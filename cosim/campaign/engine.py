@@ -199,13 +199,7 @@ def _run_dask(flight, fmus, workers, client, scheduler):
                 done.add(f)
         submit(window_size(sum(client.nthreads().values()) or workers or cores()))
         for f in done:
-            runs = in_flight.pop(f.key)
-            try:
-                result = f.result()
-            except Exception as e:
-                flight.finished(runs, error=e)
-            else:
-                flight.finished(runs, result)
+            _hand_back(flight, in_flight.pop(f.key), f)
             f.release()
             submit(1)
     finally:
@@ -213,6 +207,16 @@ def _run_dask(flight, fmus, workers, client, scheduler):
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def _hand_back(flight, runs, future):
+    """A finished task's runs to the flight: their results, or the error the task raised."""
+    try:
+        result = future.result()
+    except Exception as e:     # the runs raised, or killed their workers allowed-failures times
+        flight.finished(runs, error=e)
+    else:
+        flight.finished(runs, result)
 
 
 def local_cluster(workers):
@@ -256,13 +260,7 @@ def _run_local(flight, fmus, workers, client, scheduler):
             while in_flight:
                 finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
                 for f in finished:
-                    runs = in_flight.pop(f)
-                    try:
-                        result = f.result()
-                    except Exception as e:
-                        flight.finished(runs, error=e)
-                    else:
-                        flight.finished(runs, result)
+                    _hand_back(flight, in_flight.pop(f), f)
                 submit(len(finished))
         except BaseException:
             for f in in_flight:
