@@ -167,3 +167,13 @@ def test_a_delay_longer_than_the_native_loop_holds_is_left_to_the_fmpy_master(fm
     assert len(result.data) == 126 and result.delay > 0.3
     with pytest.raises(MasterUnavailable, match="more than 64 commands"):
         run_scenario(s, "winf", fmus, master="native")
+
+
+def test_native_refuses_a_too_long_delay_before_anything_is_written(tmp_path):
+    from cosim.api import fly
+    from cosim.api.errors import UsageError
+    s = make(dict(HOVER, stop_time=0.5), **{"link.mode": "free-running", "link.baud": 921600,
+                                            "link.compute_time": 0.3})
+    with pytest.raises(UsageError, match="--master native: a free-running delay of 0.301 s keeps more than 64"):
+        fly(s, "winf", tmp_path / "out", master="native")
+    assert not (tmp_path / "out").exists()

@@ -51,7 +51,7 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     controllers, baseline = controllers_and_baseline(controllers, baseline)
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
-    check_master(master, target)
+    check_master(master, target, s)
     results.check_room(out, s, len(controllers))
     mission = Mission(s)
     prepare_target(target)

@@ -34,7 +34,7 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     controller = controller_of(controller, s)
-    check_master(master, target)
+    check_master(master, target, s)
     results.check_room(out, s, 1)
     mission = Mission(s)
     prepare_target(target)

@@ -97,16 +97,16 @@ def stderr_log(message):
     print(message, file=sys.stderr)
 
 
-def check_master(master, target="host"):
-    """Bad input unless `master` is auto, native or fmpy, and native can fly a run on this
-    target (auto falls back to fmpy by itself, and run.json says why)."""
+def check_master(master, target="host", scenario=None):
+    """Bad input unless `master` is auto, native or fmpy, and native can fly a run of this
+    scenario on this target (auto falls back to fmpy by itself, and run.json says why)."""
     from ..loop.master import MASTERS
     if master not in MASTERS:
         raise UsageError(f"--master {master}: expected one of {', '.join(MASTERS)}")
     if master != "native":
         return
     from ..loop.native import known_not_covered, library
-    why = known_not_covered(target)
+    why = known_not_covered(target, scenario)
     if why:
         raise UsageError(f"--master native: {why}; --master auto or fmpy flies the run")
     try:

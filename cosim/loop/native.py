@@ -88,11 +88,19 @@ def _check_layout(lib):
                            f" in C, {ours} in Python")
 
 
-def known_not_covered(target="host"):
-    """Why the native loop will not fly a run on this target, as far as can be known before any
-    FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
+def known_not_covered(target="host", scenario=None):
+    """Why the native loop will not fly a run of this scenario on this target, as far as can be
+    known before any FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
     if target not in (None, "host"):
         return "a board's exchange (--target) is a conversation with the board in Python"
+    if scenario is not None:
+        from ..scenario import communication_step
+        from ..time_grid import ticks
+        from .link import SerialLink
+        h = communication_step()
+        link = SerialLink(scenario.link)
+        if most_in_flight(link, ticks(scenario.Ts, h), h) > MAX_IN_FLIGHT:
+            return _too_many_in_flight(link)
     return ""
 
 
@@ -120,9 +128,13 @@ def not_covered(plant, controller, target, profile, link=None, n_ts=1, h=1e-3):
     if profile:
         return "a profiled run times each FMU call from Python"
     if link is not None and most_in_flight(link, n_ts, h) > MAX_IN_FLIGHT:
-        return (f"a free-running delay of {link.nominal_delay():.3g} s keeps more than {MAX_IN_FLIGHT} commands on "
-                "the wire, more than the native loop holds")
+        return _too_many_in_flight(link)
     return ""
+
+
+def _too_many_in_flight(link):
+    return (f"a free-running delay of {link.nominal_delay():.3g} s keeps more than {MAX_IN_FLIGHT} commands on the "
+            "wire, more than the native loop holds")
 
 
 def _lacks_variables(port):

@@ -135,7 +135,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
                 raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
                                      f"stops at {s.stop_time:g} s")
             s.stop_time = end        # fly only as long as the reference
-        check_master(master)
+        check_master(master, scenario=s)
         mission = Mission(s)
         made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
         target_cm = results.results_folder(out, f"{s.name}-{controller}-regress")
