@@ -27,6 +27,7 @@ from ..laws.solves import DEFAULT_SOLVE, solve_folder
 from ..parameters import MODEL_PARAMETERS
 from .c_tables import variables_header
 from .definitions import BuildError, load_definition  # noqa: F401 (BuildError: the callers' name)
+from .documentation import documentation_html
 from .file_lock import exclusive, lock_file_for
 from .function_indexes import function_index_macros, generated_functions
 from .model_description import model_description
@@ -232,7 +233,7 @@ def _archive(tree, fmu_path, digest):
 
 
 def _build_tree(definition, work, obj_dir, platforms):
-    """Sources, generated C, modelDescription.xml and a binary per platform into `work`
+    """Sources, generated C, modelDescription.xml, documentation/ and a binary per platform into `work`
     (resources/ is already there for an FMU that has them)."""
     sources = work / "sources"
     sources.mkdir()
@@ -247,6 +248,8 @@ def _build_tree(definition, work, obj_dir, platforms):
     (sources / "model_variables.h").write_text(header)
     (sources / "time_grid.h").write_text(time_grid.c_header())
     (work / "modelDescription.xml").write_text(xml)
+    (work / "documentation").mkdir()
+    (work / "documentation" / "index.html").write_text(documentation_html(xml, [p.folder for p in platforms]))
     obj_dir.mkdir()
     binaries = {p: work / "binaries" / p.folder / f"{definition.IDENTIFIER}{p.suffix}" for p in platforms}
     _compile(platforms, sources, own, generated, binaries, obj_dir)
