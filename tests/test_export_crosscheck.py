@@ -20,14 +20,20 @@ def exported(tmp_path_factory):
     return out
 
 
-def model_dir(out, model):
-    return out / "fmus" / "2.0" / "cs" / host_platform() / "uam-cosim" / __version__ / model
+CASES = [("cs", m) for m in MODELS] + [("me", "plant")]     # the plant as Model Exchange too
+
+
+def model_dir(out, model, interface="cs"):
+    return out / "fmus" / "2.0" / interface / host_platform() / "uam-cosim" / __version__ / model
 
 
 def test_layout_has_every_model_under_the_host_platform_only(exported):
-    assert [p.name for p in (exported / "fmus" / "2.0" / "cs").iterdir()] == [host_platform()]
-    for model in MODELS:
-        files = sorted(p.name for p in model_dir(exported, model).iterdir())
+    assert sorted(p.name for p in (exported / "fmus" / "2.0").iterdir()) == ["cs", "me"]
+    for interface in ("cs", "me"):
+        assert [p.name for p in (exported / "fmus" / "2.0" / interface).iterdir()] == [host_platform()]
+    assert [p.name for p in model_dir(exported, "", "me").iterdir()] == ["plant"]
+    for interface, model in CASES:
+        files = sorted(p.name for p in model_dir(exported, model, interface).iterdir())
         expected = {f"{model}.fmu", f"{model}_ref.csv", f"{model}_ref.opt", "README.md"}
         if model != "mission":           # the mission FMU has no inputs
             expected.add(f"{model}_in.csv")
@@ -39,7 +45,7 @@ def test_layout_has_every_model_under_the_host_platform_only(exported):
 def test_fmpy_validate_vendor_repo_reports_no_problem(exported):
     from fmpy.cross_check.validate_vendor_repo import validate_repo
     fmu_count, result_count, problems = validate_repo(str(exported))
-    assert (fmu_count, result_count, problems) == (len(MODELS), 0, [])
+    assert (fmu_count, result_count, problems) == (len(CASES), 0, [])
 
 
 def test_fmpy_validator_sees_a_broken_option_file(exported, tmp_path):
@@ -55,26 +61,40 @@ def test_fmpy_validator_sees_a_broken_option_file(exported, tmp_path):
 
 
 @pytest.mark.filterwarnings("ignore:Please import:DeprecationWarning")   # FMPy's scipy.ndimage.filters
-@pytest.mark.parametrize("model", MODELS)
-def test_an_importer_reproduces_the_reference_from_the_inputs(exported, model):
+@pytest.mark.parametrize("interface, model", CASES)
+def test_an_importer_reproduces_the_reference_from_the_inputs(exported, interface, model):
     """What an importing tool does: simulate MODEL.fmu as MODEL_ref.opt says, with MODEL_in.csv,
     and compare with MODEL_ref.csv by FMPy's cross-check criterion; here bit for bit too."""
     import fmpy
     import numpy as np
     from fmpy.cross_check import validate_result
     from fmpy.util import read_csv, read_ref_opt_file
-    folder = model_dir(exported, model)
+    folder = model_dir(exported, model, interface)
     opt = read_ref_opt_file(str(folder / f"{model}_ref.opt"))
     assert opt["StepSize"] == STEP
     ref = read_csv(folder / f"{model}_ref.csv")
     inputs = folder / f"{model}_in.csv"
-    result = fmpy.simulate_fmu(str(folder / f"{model}.fmu"), step_size=opt["StepSize"], stop_time=opt["StopTime"],
+    how = {"fmi_type": "ModelExchange", "solver": "CVode", "relative_tolerance": opt["RelTol"]} \
+        if interface == "me" else {"step_size": opt["StepSize"]}
+    result = fmpy.simulate_fmu(str(folder / f"{model}.fmu"), stop_time=opt["StopTime"], **how,
                                output_interval=opt["OutputIntervalLength"], output=list(ref.dtype.names[1:]),
                                input=read_csv(inputs) if inputs.exists() else None)
     assert validate_result(result, ref, opt["StartTime"], opt["StopTime"]) is None
     for name in ref.dtype.names:
         np.testing.assert_array_equal(result[name], ref[name], err_msg=name)
     assert np.ptp([ref[n] for n in ref.dtype.names[1:]], axis=1).max() > 0     # something moves
+
+
+def test_the_model_exchange_reference_is_the_co_simulation_one_within_cvodes_tolerance(exported):
+    """Two integrators of the same equations: CVODE at rtol 1e-6 against RK4 at 1 ms; measured
+    3e-5 at most (q[9], a joint angle), so 1e-4 of each output's range holds with room."""
+    import numpy as np
+    from fmpy.util import read_csv
+    me = read_csv(model_dir(exported, "plant", "me") / "plant_ref.csv")
+    cs = read_csv(model_dir(exported, "plant") / "plant_ref.csv")
+    for name in cs.dtype.names[1:]:
+        on_cs_times = np.interp(cs["time"], me["time"], me[name])    # ME has a row before and after the step
+        assert np.abs(on_cs_times - cs[name]).max() < 1e-4 * max(np.ptp(cs[name]), 1.0), name
 
 
 def test_an_existing_out_is_never_overwritten(tmp_path, capsys):

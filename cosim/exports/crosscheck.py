@@ -1,10 +1,12 @@
 """`uam-cosim export-crosscheck OUT`: the four FMUs in the FMI Cross-Check layout,
 
-    OUT/fmus/2.0/cs/<platform>/uam-cosim/<version>/<model>/
+    OUT/fmus/2.0/<cs|me>/<platform>/uam-cosim/<version>/<model>/
         <model>.fmu  <model>_ref.csv  <model>_ref.opt  [<model>_in.csv]  README.md
 
 each FMU simulated standalone by FMPy from the short stimulus of its _in.csv (the mission FMU
-has no inputs) with the FMU's own start values, the reference being FMPy's result. The rules
+has no inputs) with the FMU's own start values, the reference being FMPy's result: every FMU
+as co-simulation at the laws' sampling period, and the plant also as Model Exchange,
+integrated by FMPy's CVODE. The rules
 (modelica/fmi-cross-check, FMI-CROSS-CHECK-RULES.md): CSV names quoted and exactly the
 model description's, first column time, at most about 10 variables, files under 1 MB, FMUs
 under 10 MB; the .opt's StartTime, StopTime, StepSize and RelTol (fmpy.util.read_ref_opt_file
@@ -41,6 +43,8 @@ class Case:
     outputs: list           # at most ~10 of the important outputs, as the rules recommend
     description: str
     inputs: np.ndarray = None   # structured: time + every input of the FMU
+    interface: str = "cs"       # the cross-check's folder: cs (co-simulation) or me (Model Exchange)
+    rel_tol: float = 1e-4       # CVODE's relative tolerance for Model Exchange (the rules' default RelTol)
 
 
 def host_platform():
@@ -101,18 +105,30 @@ def mission_case():
     return Case("mission", 12.0, 0.02, outputs, mission_case.__doc__)
 
 
+def plant_model_exchange_case():
+    """The plant's stimulus as in co-simulation, its equations integrated by CVODE at a
+    relative tolerance of 1e-6 (it then stays within 3e-5 of the co-simulation's RK4)."""
+    case = plant_case()
+    case.interface, case.rel_tol, case.description = "me", 1e-6, plant_case.__doc__ + plant_model_exchange_case.__doc__
+    return case
+
+
 def cases():
-    return [plant_case(), *(controller_case(law) for law in NAMES), mission_case()]
+    return [plant_case(), *(controller_case(law) for law in NAMES), mission_case(), plant_model_exchange_case()]
 
 
 def simulate(fmu, case):
     import fmpy
+    if case.interface == "me":
+        return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=case.rel_tol,
+                                 stop_time=case.stop_time, output_interval=case.output_interval,
+                                 input=case.inputs, output=case.outputs, validate=True)
     return fmpy.simulate_fmu(str(fmu), step_size=STEP, stop_time=case.stop_time, output_interval=case.output_interval,
                              input=case.inputs, output=case.outputs, validate=True)
 
 
 def _write_opt(path, case):
-    path.write_text(f"StartTime, 0.0\nStopTime, {case.stop_time!r}\nStepSize, {STEP!r}\nRelTol, 0.0001\n"
+    path.write_text(f"StartTime, 0.0\nStopTime, {case.stop_time!r}\nStepSize, {STEP!r}\nRelTol, {case.rel_tol!r}\n"
                     f"OutputIntervalLength, {case.output_interval!r}\n")
 
 
@@ -131,8 +147,10 @@ def _binaries(fmu):
 def _model_readme(case, fmu, host):
     inputs = f"`{case.model}_in.csv` (linear between rows, a repeated time is a step)" if case.inputs is not None \
         else "none (the FMU has no inputs)"
+    how = f"as Model Exchange by CVODE, relative tolerance {case.rel_tol:g}" if case.interface == "me" \
+        else f"as co-simulation, fixed communication step {STEP:g} s"
     return (f"# {case.model}\n\n{' '.join(case.description.split())}\n\n"
-            f"- Simulated by FMPy standalone, fixed communication step {STEP:g} s, 0 .. {case.stop_time:g} s, "
+            f"- Simulated by FMPy standalone {how}, 0 .. {case.stop_time:g} s, "
             f"outputs every {case.output_interval:g} s, every parameter at its start value.\n"
             f"- Inputs: {inputs}.\n"
             f"- Reference: `{case.model}_ref.csv`, computed by this FMU's {host} binary.\n"
@@ -143,7 +161,7 @@ def _top_readme(host, fmus):
     others = sorted({b for f in fmus.values() for b in _binaries(f)} - {host})
     return (f"# uam-cosim {__version__}: FMI 2.0 co-simulation FMUs for the FMI Cross-Check\n\n"
             f"`fmus/2.0/cs/{host}/{TOOL}/{__version__}/` holds the plant, the control laws ({', '.join(NAMES)}) and the "
-            f"mission, each with the stimulus it was simulated with (`_in.csv`), FMPy's result (`_ref.csv`) and the "
+            f"mission as co-simulation, and `fmus/2.0/me/{host}/{TOOL}/{__version__}/` the plant as Model Exchange, each with the stimulus it was simulated with (`_in.csv`), FMPy's result (`_ref.csv`) and the "
             f"options that reproduce it (`_ref.opt`).\n\n"
             f"Platforms: results for **{host}** only, the platform on which they were produced (FMPy "
             f"loading each FMU's {host} binary). The FMUs also carry {', '.join(others) or 'no other'} "
@@ -167,9 +185,8 @@ def export_crosscheck(out, fmus):
         if not _carries(fmu, host):
             raise CrossCheckError(f"export-crosscheck: {fmu} carries no {host} binary")
     with atomic_folder(out) as tmp:
-        base = tmp / "fmus" / "2.0" / "cs" / host / TOOL / __version__
         for case in cases():
-            folder = base / case.model
+            folder = tmp / "fmus" / "2.0" / case.interface / host / TOOL / __version__ / case.model
             folder.mkdir(parents=True)
             fmu = folder / f"{case.model}.fmu"
             shutil.copyfile(fmus[case.model], fmu)
