@@ -23,29 +23,34 @@ def exported(tmp_path_factory):
 CASES = [("cs", m) for m in MODELS] + [("me", "plant")]     # the plant as Model Exchange too
 
 
-def model_dir(out, model, interface="cs"):
-    return out / "fmus" / "2.0" / interface / host_platform() / "uam-cosim" / __version__ / model
+# win64's references come from replaying FMPy's calls on the win64 DLL under wine (.ci/run
+# installs both); co-simulation only.
+WIN64 = [("cs", m, "win64") for m in MODELS]
 
 
-def test_layout_has_every_model_under_the_host_platform_only(exported):
+def model_dir(out, model, interface="cs", platform=None):
+    return out / "fmus" / "2.0" / interface / (platform or host_platform()) / "uam-cosim" / __version__ / model
+
+
+def test_layout_has_every_model_under_the_host_platform_and_win64(exported):
     assert sorted(p.name for p in (exported / "fmus" / "2.0").iterdir()) == ["cs", "me"]
-    for interface in ("cs", "me"):
-        assert [p.name for p in (exported / "fmus" / "2.0" / interface).iterdir()] == [host_platform()]
+    assert sorted(p.name for p in (exported / "fmus" / "2.0" / "cs").iterdir()) == sorted([host_platform(), "win64"])
+    assert [p.name for p in (exported / "fmus" / "2.0" / "me").iterdir()] == [host_platform()]
     assert [p.name for p in model_dir(exported, "", "me").iterdir()] == ["plant"]
-    for interface, model in CASES:
-        files = sorted(p.name for p in model_dir(exported, model, interface).iterdir())
+    for interface, model, *platform in CASES + WIN64:
+        files = sorted(p.name for p in model_dir(exported, model, interface, *platform).iterdir())
         expected = {f"{model}.fmu", f"{model}_ref.csv", f"{model}_ref.opt", "README.md"}
         if model != "mission":           # the mission FMU has no inputs
             expected.add(f"{model}_in.csv")
         assert files == sorted(expected), model
     readme = (exported / "README.md").read_text()
-    assert f"results for **{host_platform()}** only" in readme and "win64" in readme and "aarch64-linux" in readme
+    assert f"results for **{host_platform()}, win64**" in readme and "aarch64-linux" in readme
 
 
 def test_fmpy_validate_vendor_repo_reports_no_problem(exported):
     from fmpy.cross_check.validate_vendor_repo import validate_repo
     fmu_count, result_count, problems = validate_repo(str(exported))
-    assert (fmu_count, result_count, problems) == (len(CASES), 0, [])
+    assert (fmu_count, result_count, problems) == (len(CASES) + len(WIN64), 0, [])
 
 
 def test_fmpy_validator_sees_a_broken_option_file(exported, tmp_path):
@@ -95,6 +100,36 @@ def test_the_model_exchange_reference_is_the_co_simulation_one_within_cvodes_tol
     for name in cs.dtype.names[1:]:
         on_cs_times = np.interp(cs["time"], me["time"], me[name])    # ME has a row before and after the step
         assert np.abs(on_cs_times - cs[name]).max() < 1e-4 * max(np.ptp(cs[name]), 1.0), name
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_win64_binary_computes_what_the_host_binary_computes(exported, model):
+    """The replay made FMPy's calls on the win64 DLL: the same rows at the same times, and
+    values within the platforms' tolerance (docs/platforms.md#platform-tolerance: win64 stays
+    within 3e-12 of linux64 over 3 s of the closed loop; 1e-10 of each output's range here)."""
+    import numpy as np
+    from fmpy.util import read_csv
+    win = read_csv(model_dir(exported, model, platform="win64") / f"{model}_ref.csv")
+    host = read_csv(model_dir(exported, model) / f"{model}_ref.csv")
+    assert win.dtype.names == host.dtype.names
+    np.testing.assert_array_equal(win["time"], host["time"])
+    for name in host.dtype.names[1:]:
+        assert np.abs(win[name] - host[name]).max() <= 1e-10 * max(np.ptp(host[name]), 1.0), name
+    readme = (model_dir(exported, model, platform="win64") / "README.md").read_text()
+    assert "win64 binary under wine" in readme
+
+
+def test_without_wine_the_folder_says_why_win64_is_missing(tmp_path, monkeypatch):
+    import shutil as shutil_module
+    from cosim.exports import crosscheck_replay
+    real = shutil_module.which
+    monkeypatch.setattr(crosscheck_replay.shutil, "which", lambda name: None if "wine" in name else real(name))
+    monkeypatch.setattr(crosscheck_replay, "WINE_LOADER", tmp_path / "no-wine")
+    out = tmp_path / "xc"
+    assert main(["export-crosscheck", str(out)]) == EXIT_OK
+    assert [p.name for p in (out / "fmus" / "2.0" / "cs").iterdir()] == [host_platform()]
+    assert "No win64 references: replaying FMPy's calls on the win64 binary needs wine64 (apt-get install wine64)" \
+        in (out / "README.md").read_text()
 
 
 def test_an_existing_out_is_never_overwritten(tmp_path, capsys):

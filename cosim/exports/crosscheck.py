@@ -12,10 +12,11 @@ model description's, first column time, at most about 10 variables, files under 
 under 10 MB; the .opt's StartTime, StopTime, StepSize and RelTol (fmpy.util.read_ref_opt_file
 reads it back before the folder is kept).
 
-A reference is placed only under the platform it was produced on: the host's (linux64 on an
-x86_64 Linux). The FMUs also carry win64 and aarch64-linux binaries, but no reference was
-computed by those binaries here, and the cross-check has no folder name for ARM Linux; the
-folder's README says so."""
+A reference is placed only under the platform whose binary produced it: the host's (linux64 on
+an x86_64 Linux), and win64 where mingw-w64 and wine are installed, by replaying FMPy's very
+calls on the win64 DLL (crosscheck_replay.py; only co-simulation: the Model Exchange result is
+CVODE's, inside FMPy). The cross-check has no folder name for ARM Linux; the folder's README
+says which platforms are there and why."""
 from dataclasses import dataclass
 from pathlib import Path
 import platform
@@ -117,8 +118,14 @@ def cases():
     return [plant_case(), *(controller_case(law) for law in NAMES), mission_case(), plant_model_exchange_case()]
 
 
-def simulate(fmu, case):
+def simulate(fmu, case, instance=None):
+    """FMPy's result for the case; instance: an FMU2Slave already instantiated on the FMU
+    unzipped in the folder `fmu` (the cross-check replay's recorder)."""
     import fmpy
+    if instance is not None:
+        return fmpy.simulate_fmu(str(fmu), fmi_type="CoSimulation", fmu_instance=instance, step_size=STEP,
+                                 stop_time=case.stop_time, output_interval=case.output_interval,
+                                 input=case.inputs, output=case.outputs, validate=True)
     if case.interface == "me":
         return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=case.rel_tol,
                                  stop_time=case.stop_time, output_interval=case.output_interval,
@@ -144,36 +151,74 @@ def _binaries(fmu):
         return sorted({n.split("/")[1] for n in z.namelist() if n.startswith("binaries/") and n.count("/") >= 2})
 
 
-def _model_readme(case, fmu, host):
+def _model_readme(case, fmu, platform, recorded_on=None):
+    """recorded_on: the platform whose FMPy run's calls were replayed on `platform`'s binary."""
     inputs = f"`{case.model}_in.csv` (linear between rows, a repeated time is a step)" if case.inputs is not None \
         else "none (the FMU has no inputs)"
     how = f"as Model Exchange by CVODE, relative tolerance {case.rel_tol:g}" if case.interface == "me" \
         else f"as co-simulation, fixed communication step {STEP:g} s"
+    computed = f"computed by this FMU's {platform} binary" + (
+        f" under wine, making the very FMI calls FMPy made with the {recorded_on} binary" if recorded_on else "")
     return (f"# {case.model}\n\n{' '.join(case.description.split())}\n\n"
             f"- Simulated by FMPy standalone {how}, 0 .. {case.stop_time:g} s, "
             f"outputs every {case.output_interval:g} s, every parameter at its start value.\n"
             f"- Inputs: {inputs}.\n"
-            f"- Reference: `{case.model}_ref.csv`, computed by this FMU's {host} binary.\n"
+            f"- Reference: `{case.model}_ref.csv`, {computed}.\n"
             f"- Binaries in the FMU: {', '.join(_binaries(fmu))}; the FMU carries its C sources too.\n")
 
 
-def _top_readme(host, fmus):
-    others = sorted({b for f in fmus.values() for b in _binaries(f)} - {host})
-    return (f"# uam-cosim {__version__}: FMI 2.0 co-simulation FMUs for the FMI Cross-Check\n\n"
-            f"`fmus/2.0/cs/{host}/{TOOL}/{__version__}/` holds the plant, the control laws ({', '.join(NAMES)}) and the "
-            f"mission as co-simulation, and `fmus/2.0/me/{host}/{TOOL}/{__version__}/` the plant as Model Exchange, each with the stimulus it was simulated with (`_in.csv`), FMPy's result (`_ref.csv`) and the "
+def _top_readme(host, fmus, replayed, why_not):
+    """replayed: the platforms whose references came from the replay; why_not: why win64 is not there."""
+    written = [host, *replayed]
+    others = sorted({b for f in fmus.values() for b in _binaries(f)} - set(written))
+    replay = (f" Under {', '.join(replayed)}, each co-simulation reference was computed by that platform's binary, "
+              f"run under wine by a small importer that makes the very FMI calls, with the same arguments, that FMPy "
+              f"made with the {host} binary; the Model Exchange reference is {host}'s only (CVODE runs inside FMPy).") \
+        if replayed else f" No win64 references: {why_not}."
+    return (f"# uam-cosim {__version__}: FMI 2.0 FMUs for the FMI Cross-Check\n\n"
+            f"`fmus/2.0/cs/<platform>/{TOOL}/{__version__}/` holds the plant, the control laws ({', '.join(NAMES)}) and the "
+            f"mission as co-simulation, and `fmus/2.0/me/{host}/{TOOL}/{__version__}/` the plant as Model Exchange, "
+            f"each with the stimulus it was simulated with (`_in.csv`), the result (`_ref.csv`) and the "
             f"options that reproduce it (`_ref.opt`).\n\n"
-            f"Platforms: results for **{host}** only, the platform on which they were produced (FMPy "
-            f"loading each FMU's {host} binary). The FMUs also carry {', '.join(others) or 'no other'} "
-            f"binaries, but no reference was computed by those binaries when this folder was written, and a "
-            f"reference is listed only under a platform whose binary produced it; the cross-check has no "
+            f"Platforms: results for **{', '.join(written)}**, each produced by that platform's binary (FMPy "
+            f"loading the {host} one).{replay} The FMUs also carry {', '.join(others) or 'no other'} binaries; "
+            f"a reference is listed only under a platform whose binary produced it, and the cross-check has no "
             f"platform folder for ARM Linux (aarch64-linux) at all.\n\n"
             f"Check the folder with `python -m fmpy.cross_check.validate_vendor_repo OUT`.\n")
 
 
+def _write_case(base, case, fmu_source, result, platform, recorded_on=None):
+    from fmpy.util import read_ref_opt_file, write_csv
+    folder = base / "fmus" / "2.0" / case.interface / platform / TOOL / __version__ / case.model
+    folder.mkdir(parents=True)
+    fmu = folder / f"{case.model}.fmu"
+    shutil.copyfile(fmu_source, fmu)
+    if case.inputs is not None:
+        write_csv(folder / f"{case.model}_in.csv", case.inputs)
+    write_csv(folder / f"{case.model}_ref.csv", result(fmu))
+    _write_opt(folder / f"{case.model}_ref.opt", case)
+    read_ref_opt_file(folder / f"{case.model}_ref.opt")
+    (folder / "README.md").write_text(_model_readme(case, fmu, platform, recorded_on))
+
+
+def _win64_references(fmus, host):
+    """{model: the win64 binary's result} for the co-simulation cases, and why none if so."""
+    from .crosscheck_replay import ReplayUnavailable, win64_replayer, win64_results
+    if host == "win64":
+        return {}, "the host is win64"
+    try:
+        replayer = win64_replayer()
+    except ReplayUnavailable as e:
+        return {}, str(e)
+    chosen = [c for c in cases() if c.interface == "cs" and _carries(fmus[c.model], "win64")]
+    if not chosen:
+        return {}, "the FMUs carry no win64 binary"
+    runs = [(fmus[c.model], lambda unzipped, instance, c=c: simulate(unzipped, c, instance)) for c in chosen]
+    return {c.model: other for c, (_, other) in zip(chosen, win64_results(replayer, runs))}, ""
+
+
 def export_crosscheck(out, fmus):
     """Write the folder OUT (which must not exist) from fmus {name: path}. Returns OUT."""
-    from fmpy.util import read_ref_opt_file, write_csv
     from ..results.folders import atomic_folder
     out = Path(out)
     if out.exists():
@@ -184,17 +229,11 @@ def export_crosscheck(out, fmus):
     for name, fmu in fmus.items():
         if not _carries(fmu, host):
             raise CrossCheckError(f"export-crosscheck: {fmu} carries no {host} binary")
+    win64, why_not = _win64_references(fmus, host)
     with atomic_folder(out) as tmp:
         for case in cases():
-            folder = tmp / "fmus" / "2.0" / case.interface / host / TOOL / __version__ / case.model
-            folder.mkdir(parents=True)
-            fmu = folder / f"{case.model}.fmu"
-            shutil.copyfile(fmus[case.model], fmu)
-            if case.inputs is not None:
-                write_csv(folder / f"{case.model}_in.csv", case.inputs)
-            write_csv(folder / f"{case.model}_ref.csv", simulate(fmu, case))
-            _write_opt(folder / f"{case.model}_ref.opt", case)
-            read_ref_opt_file(folder / f"{case.model}_ref.opt")
-            (folder / "README.md").write_text(_model_readme(case, fmu, host))
-        (tmp / "README.md").write_text(_top_readme(host, fmus))
+            _write_case(tmp, case, fmus[case.model], lambda fmu, case=case: simulate(fmu, case), host)
+            if case.interface == "cs" and case.model in win64:
+                _write_case(tmp, case, fmus[case.model], lambda _, r=win64[case.model]: r, "win64", host)
+        (tmp / "README.md").write_text(_top_readme(host, fmus, ["win64"] if win64 else [], why_not))
     return out
