@@ -1,36 +1,76 @@
-"""Running FMUs and SSP files in the two other masters: fmpy.ssp and libcosim."""
+"""Running FMUs and SSP files in other masters: fmpy.ssp, libcosim, Ecos and the FMU container
+fmu-manipulation-toolbox builds from an SSP."""
+from pathlib import Path
+
 import numpy as np
+
+from cosim.exports.ssp import SCENARIO_SSV
+
+
+def _columns(ssp_path, record):
+    """The scalar names of the record's port as the SSD declares them, in index order."""
+    from fmpy.ssp.ssd import read_ssd
+    comp, base = record
+    element = next(e for e in read_ssd(str(ssp_path)).system.elements if e.name == comp)
+    names = [c.name for c in element.connectors if c.name.startswith(base + "[")]
+    return sorted(names, key=lambda s: int(s.split("[")[1][:-1]))
 
 
 def fmpy_ssp(ssp_path, stop_time, h, record):
-    """fmpy.ssp.simulate_ssp with the SSP's own parameter bindings (simulate_ssp reads the
-    bindings but applies only the parameter_set it is given, so we hand them over)."""
+    """fmpy.ssp.simulate_ssp with the one argument it needs: the archive's scenario.ssv as its
+    parameter_set (it applies no binding of the SSD itself)."""
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssd
-
-    class Entry:
-        def __init__(self, name, value):
-            self.name, self.value = name, value
-
-    class ParameterSet:
-        parameters = []
-
-    ps = ParameterSet()
-    ps.parameters = []
-    for comp in read_ssd(str(ssp_path)).system.elements:
-        for binding in comp.parameterBindings:
-            for values in binding.parameterValues:
-                for p in values.parameters:
-                    # simulate_ssp turns Boolean values with value != 0.0: give it numbers
-                    value = {"true": 1.0, "false": 0.0}.get(str(p.value).lower(), p.value)
-                    ps.parameters.append(Entry(f"{comp.name}.{p.name}", value))
-    result = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=h, parameter_set=ps)
+    from fmpy.ssp.ssd import read_ssv
+    scenario = read_ssv(str(ssp_path), resource=SCENARIO_SSV)
+    result = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=h, parameter_set=scenario)
     n = int(round(stop_time / h))      # simulate_ssp's accumulated time can add a last step
-    comp, base = record
-    names = [n_ for n_ in result.dtype.names if n_.startswith(f"{comp}.{base}[")]
-    names.sort(key=lambda s: int(s.split("[")[1][:-1]))
+    names = [f"{record[0]}.{name}" for name in _columns(ssp_path, record)]
     # a row holds the values after the step that starts at its time
     return np.column_stack([result["time"][:n] + h] + [result[c][:n] for c in names])
+
+
+def ecos_ssp(ssp_path, stop_time, h, record, parameter_set):
+    """Rows [t, record values] after every step of Ecos's run of the SSP file, initialized with
+    the named parameter set (Ecos applies none unless named)."""
+    from ecospy import EcosLib, EcosSimulation
+    EcosLib.set_log_level("warn")
+    names = [f"{record[0]}::{name}" for name in _columns(ssp_path, record)]
+    n = int(round(stop_time / h))
+    rows = np.zeros((n, 1 + len(names)))
+    with EcosSimulation(ssp_path=str(ssp_path), step_size=h) as sim:
+        sim.init(parameter_set=parameter_set)
+        for k in range(n):
+            sim.step()
+            rows[k] = [(k + 1) * h] + [sim.get_real(name) for name in names]
+        sim.terminate()
+    return rows
+
+
+def fmu_container(ssp_path, h, record, folder):
+    """The FMU container fmu-manipulation-toolbox builds from the SSP file, in `folder`, with
+    the scenario's start values (its SSP reader takes none from the file: they are handed to it
+    from the archive's scenario.ssv) and the record's port exposed as outputs."""
+    import shutil
+    from fmpy.ssp.ssd import read_ssv
+    from fmu_manipulation_toolbox.assembly import Assembly
+    folder = Path(folder)
+    shutil.copy(ssp_path, folder / Path(ssp_path).name)
+    assembly = Assembly(Path(ssp_path).name, fmu_directory=folder, default_step_size=str(h))
+    embedded = f"{Path(ssp_path).stem}.dir"          # where read_ssp puts the archive's FMUs
+    for p in read_ssv(str(ssp_path), resource=SCENARIO_SSV).parameters:
+        comp, name = p.name.split(".", 1)
+        assembly.root.add_start_value(f"{embedded}/{comp}.fmu", name, p.value)
+    for name in _columns(ssp_path, record):
+        assembly.root.add_output(f"{embedded}/{record[0]}.fmu", name, name)
+    assembly.make_fmu()
+    return folder / Path(ssp_path).with_suffix(".fmu").name
+
+
+def container_run(container, stop_time, h, record_names):
+    """Rows [t, values] of the container flown by fmpy at the communication step h."""
+    from fmpy import simulate_fmu
+    result = simulate_fmu(str(container), stop_time=stop_time, output_interval=h, output=record_names)
+    return np.column_stack([result["time"][1:]] + [result[c][1:] for c in record_names])
 
 
 def libcosim_execution(ssp_path=None, h=1e-3):

@@ -1,15 +1,21 @@
-"""The exported SSP loop in two independent masters, against ours in the same configuration.
+"""The exported SSP loop in four other importers, against ours in the same configuration.
 
-fmpy.ssp and libcosim both step the loop Jacobi-style (every FMU on the inputs of the previous
-step's end) with direct float64 connections; fmpy.ssp starts every connection at 0, libcosim
-first passes outputs to inputs in initialization mode. Our master in that configuration is
-cosim/exports/jacobi.py (our lock-step master proper is Gauss-Seidel with the float32 link, which no
-SSP connection can express). Same FMUs, same call sequence: the only difference left is how
-each master forms the time arguments (fmpy adds steps up, libcosim counts nanoseconds), so the
-outputs agree to round-off (measured: 1e-12 against fmpy.ssp, 2e-13 against libcosim); the
+fmpy.ssp, libcosim, Ecos and the FMU container fmu-manipulation-toolbox builds from the SSP all
+step the loop Jacobi-style (every FMU on the inputs of the previous step's end) with direct
+float64 connections; fmpy.ssp starts every connection at 0, the three others first pass outputs
+to inputs in initialization mode. Our master in those configurations is cosim/exports/jacobi.py
+(our lock-step master proper is Gauss-Seidel with the float32 link, which no SSP connection can
+express). Each importer gets the scenario's start values the one way it reads them
+(docs/platforms.md#other-importers): libcosim from the components' bindings with no argument,
+Ecos from the set named after the scenario, fmpy.ssp from resources/scenario.ssv as its
+parameter_set, the container from the same file as start values it keeps. Same FMUs, same
+call sequence: the only difference left is how each forms the time arguments (fmpy.ssp and
+Ecos add steps up, libcosim counts nanoseconds), so the outputs agree to round-off (measured
+over 10 s: 1.0e-12 fmpy.ssp, 1.4e-13 libcosim, 1.8e-13 Ecos, 1.8e-15 the container); the
 tolerance, 1e-9 on positions (m) and angles (rad) over 10 s, leaves room for that and is
-millions of times smaller than the effect of the initialization convention alone (fmpy.ssp's
-zeros against libcosim's propagation: up to 5e-3 over the 10 s)."""
+millions of times smaller than the effect of the initialization convention alone (zeros
+against propagation: 3.8e-3 over the 10 s), let alone of a start value left out (W-infinity
+diverges)."""
 import zipfile
 
 import numpy as np
@@ -18,7 +24,7 @@ import pytest
 from cosim import scenario
 from cosim.exports.jacobi import run_jacobi
 from cosim.exports.ssp import SspExportError, export_ssp
-from other_masters import fmpy_ssp, libcosim_ssp
+from other_masters import container_run, ecos_ssp, fmpy_ssp, fmu_container, libcosim_ssp
 
 H, SECONDS, TOL = 1e-3, 10.0, 1e-9
 
@@ -36,17 +42,23 @@ def exported(fmus, paper, tmp_path_factory):
     return {c: export_ssp(paper, c, folder / f"paper-{c}.ssp", fmus) for c in ("hinf", "winf")}
 
 
-def test_export_holds_the_loop_and_its_fmus(exported):
-    from fmpy.ssp.ssd import read_ssd
+def test_export_holds_the_loop_its_fmus_and_the_scenario_ssv(exported):
+    from fmpy.ssp.ssd import read_ssd, read_ssv
     with zipfile.ZipFile(exported["winf"]) as z:
         assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/mission.fmu", "resources/plant.fmu",
-                                        "resources/winf.fmu"]
-    ssd = read_ssd(str(exported["winf"]))        # validated against the SSP 1.0 schema
+                                        "resources/scenario.ssv", "resources/winf.fmu"]
+    ssd = read_ssd(str(exported["winf"]))        # validated against the SSP 1.0 schemas, the .ssv too
     names = {e.name: e for e in ssd.system.elements}
     assert set(names) == {"mission", "winf", "plant"}
-    bound = {p.name: p.value for b in names["plant"].parameterBindings for v in b.parameterValues
-             for p in v.parameters}
+    sets = [v for b in names["plant"].parameterBindings for v in b.parameterValues]
+    assert [v.name for v in sets] == ["paper"]          # the name Ecos is told
+    bound = {p.name: p.value for p in sets[0].parameters}
     assert float(bound["q0[4]"]) == 0.5 and float(bound["m_l[1]"]) == pytest.approx(0.2 / 3)
+    assert [b.source for b in ssd.system.parameterBindings] == ["resources/scenario.ssv"]
+    scenario_set = {p.name: p.value for p in read_ssv(str(exported["winf"]), resource="resources/scenario.ssv").parameters}
+    winf_set = {p.name: p.value for b in names["winf"].parameterBindings for v in b.parameterValues for p in v.parameters}
+    # the same values, named component.variable: every component's, nothing else
+    assert scenario_set == {**{f"plant.{k}": v for k, v in bound.items()}, **{f"winf.{k}": v for k, v in winf_set.items()}}
     ends = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
     assert ("winf", "Gamma[3]", "plant", "Gamma[3]") in ends and ("plant", "qd[9]", "winf", "qd[9]") in ends
     assert ("mission", "delta[6]", "plant", "delta[6]") in ends
@@ -74,6 +86,33 @@ def test_libcosim_runs_the_exported_loop_as_our_master_does(fmus, paper, exporte
     assert np.max(np.abs(theirs - mine)) < TOL
     zeros = ours(fmus, paper, controller, "zeros")
     assert np.max(np.abs(theirs - zeros)) > 1e4 * TOL     # the configurations are really different
+
+
+def test_ecos_flies_the_exported_loop_with_the_scenario_s_parameter_set(fmus, paper, exported):
+    pytest.importorskip("ecospy", reason="the test extra (pip install -e '.[test]') has ecospy")
+    theirs = ecos_ssp(exported["winf"], SECONDS, H, ("plant", "q"), parameter_set=paper.name)
+    mine = ours(fmus, paper, "winf", "propagated")
+    assert theirs.shape == mine.shape
+    assert np.max(np.abs(theirs - mine)) < TOL
+
+
+def test_ecos_applies_no_binding_unless_told_the_set_s_name(paper, exported):
+    """Why the documented call names the set: without it Ecos flies the FMUs' own defaults."""
+    pytest.importorskip("ecospy", reason="the test extra (pip install -e '.[test]') has ecospy")
+    short = 0.5
+    named = ecos_ssp(exported["winf"], short, H, ("plant", "q"), parameter_set=paper.name)
+    unnamed = ecos_ssp(exported["winf"], short, H, ("plant", "q"), parameter_set=None)
+    assert not np.allclose(unnamed, named, rtol=0, atol=1e-3)
+
+
+def test_fmu_container_built_from_the_export_flies_our_loop(fmus, paper, exported, tmp_path):
+    pytest.importorskip("fmu_manipulation_toolbox", reason="the test extra (pip install -e '.[test]') has it")
+    container = fmu_container(exported["winf"], H, ("plant", "q"), tmp_path)
+    names = [f"q[{i}]" for i in range(1, 10)]
+    theirs = container_run(container, SECONDS, H, names)
+    mine = ours(fmus, paper, "winf", "propagated")
+    assert theirs.shape == mine.shape
+    assert np.max(np.abs(theirs - mine)) < TOL
 
 
 def test_free_running_scenario_is_refused(paper, fmus, tmp_path):

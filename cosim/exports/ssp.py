@@ -1,6 +1,12 @@
 """SSP 1.0 export of the closed loop (mission -> controller -> plant -> controller) for a
-scenario: SystemStructure.ssd with the connections and the parameter values as inline
-parameter bindings, and the FMUs under resources/ (docs/interfaces.md, docs/link.md#ssp)."""
+scenario: SystemStructure.ssd with the connections and the scenario's start values, and the
+FMUs under resources/ (docs/platforms.md#other-importers, docs/link.md#ssp).
+
+The start values are written twice from the same table, because importers read different
+places: each component's inline binding (libcosim applies a component's first set, Ecos the
+set it is told by name: all are named after the scenario), and the system's binding to
+resources/scenario.ssv, the whole scenario with names `component.variable` (what
+fmpy.ssp.simulate_ssp takes as its parameter_set)."""
 import os
 from pathlib import Path
 import tempfile
@@ -12,12 +18,16 @@ from ..loop.connections import element_connections
 from ..run import controller_start_values, plant_start_values
 from ..time_grid import is_whole
 from ..laws.registry import NAMES as CONTROLLERS
+from .ssv import parameter_set, ssv_document
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
       'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
       # libcosim reads the fixed step from this annotation (its namespace must be declared here)
       'xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"')
+
+
+SCENARIO_SSV = "resources/scenario.ssv"
 
 
 class SspExportError(ValueError):
@@ -77,17 +87,20 @@ def _connector(name, kind, vtype="Real"):
     return f'        <ssd:Connector name={quoteattr(name)} kind="{kind}"><ssc:{vtype}/></ssd:Connector>'
 
 
-def _value(v):
-    if isinstance(v, bool):
-        return f'<ssv:Boolean value="{"true" if v else "false"}"/>'
-    return f'<ssv:Real value="{float(v)!r}"/>'
-
-
-def system_structure(scenario, controller, h, fmus):
+def bound_parameters(scenario, controller, fmus):
+    """{component: {scalar name: value}}: the values every binding of the export carries."""
     from fmpy import read_model_description
+    return {comp: scalar_parameters(values, {v.name for v in read_model_description(str(fmus[comp])).modelVariables})
+            for comp, values in loop_parameters(scenario, controller).items()}
+
+
+def scenario_ssv(scenario, params):
+    """resources/scenario.ssv: every component's values, named component.variable."""
+    return ssv_document(scenario.name, {f"{comp}.{k}": v for comp, values in params.items() for k, v in values.items()})
+
+
+def system_structure(scenario, controller, h, params):
     connections = loop_connections(controller)
-    params = {comp: scalar_parameters(values, {v.name for v in read_model_description(str(fmus[comp])).modelVariables})
-              for comp, values in loop_parameters(scenario, controller).items()}
     comps = []
     for comp in ("mission", controller, "plant"):
         conns = [_connector(tv, "input") for fc, fv, tc, tv in connections if tc == comp]
@@ -99,17 +112,11 @@ def system_structure(scenario, controller, h, fmus):
                 unique.append(line)
         bindings = ""
         if params[comp]:
-            values = "\n".join(f'              <ssv:Parameter name={quoteattr(k)}>{_value(v)}</ssv:Parameter>'
-                               for k, v in params[comp].items())
             bindings = f"""
       <ssd:ParameterBindings>
         <ssd:ParameterBinding>
           <ssd:ParameterValues>
-            <ssv:ParameterSet version="1.0" name="{comp}-parameters">
-              <ssv:Parameters>
-{values}
-              </ssv:Parameters>
-            </ssv:ParameterSet>
+{parameter_set(scenario.name, params[comp], indent=" " * 12)}
           </ssd:ParameterValues>
         </ssd:ParameterBinding>
       </ssd:ParameterBindings>"""
@@ -123,6 +130,9 @@ def system_structure(scenario, controller, h, fmus):
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription {NS} version="1.0" name={quoteattr(f"uam-{scenario.name}-{controller}")}>
   <ssd:System name="uam" description={quoteattr(f"scenario {scenario.name}, controller {controller}, lock-step loop")}>
+    <ssd:ParameterBindings>
+      <ssd:ParameterBinding source="{SCENARIO_SSV}"/>
+    </ssd:ParameterBindings>
     <ssd:Elements>
 {chr(10).join(comps)}
     </ssd:Elements>
@@ -160,7 +170,9 @@ def export_ssp(scenario, controller, path, fmus, h=1e-3):
         tmp_ssp = Path(tmp_name)
         try:
             with zipfile.ZipFile(tmp_ssp, "w", zipfile.ZIP_DEFLATED) as z:
-                z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, fmus))
+                params = bound_parameters(scenario, controller, fmus)
+                z.writestr("SystemStructure.ssd", system_structure(scenario, controller, h, params))
+                z.writestr(SCENARIO_SSV, scenario_ssv(scenario, params))
                 z.write(fmus["mission"], "resources/mission.fmu")
                 z.write(fmus["plant"], "resources/plant.fmu")
                 z.write(fmus[controller], f"resources/{controller}.fmu")
