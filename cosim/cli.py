@@ -431,7 +431,8 @@ def parser():
     rp.set_defaults(func=cmd_report)
     e = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 file",
                        description="Write SystemStructure.ssd (mission -> controller -> plant -> controller, "
-                                   "parameters as bindings) and the FMUs into one .ssp archive. Only a lock-step "
+                                   "the scenario's start values as bindings and as resources/scenario.ssv) and the FMUs "
+                                   "into one .ssp archive. Only a lock-step "
                                    "scenario without link faults can be expressed as such a fixed-step loop.")
     e.add_argument("scenario", help="a built-in scenario ('paper') or a scenario TOML file")
     e.add_argument("--controller", choices=list(CONTROLLERS), help=CONTROLLER_HELP)

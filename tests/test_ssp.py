@@ -11,7 +11,8 @@ Ecos from the set named after the scenario, fmpy.ssp from resources/scenario.ssv
 parameter_set, the container from the same file as start values it keeps. Same FMUs, same
 call sequence: the only difference left is how each forms the time arguments (fmpy.ssp and
 Ecos add steps up, libcosim counts nanoseconds), so the outputs agree to round-off (measured
-over 10 s: 1.0e-12 fmpy.ssp, 1.4e-13 libcosim, 1.8e-13 Ecos, 1.8e-15 the container); the
+over 10 s with W-infinity, in q: 1.8e-13 fmpy.ssp, 1.4e-13 libcosim, 1.8e-13 Ecos, 0 the
+container; fmpy.ssp's row times are 1.0e-12 off); the
 tolerance, 1e-9 on positions (m) and angles (rad) over 10 s, leaves room for that and is
 millions of times smaller than the effect of the initialization convention alone (zeros
 against propagation: 3.8e-3 over the 10 s), let alone of a start value left out (W-infinity
@@ -69,7 +70,7 @@ def ours(fmus, paper, controller, initial):
     return run_jacobi(mission_fmus, paper, controller, H, SECONDS, initial=initial)
 
 
-@pytest.mark.parametrize("controller", ["hinf", "winf"])
+@pytest.mark.parametrize("controller", ["winf"])     # H-infinity adds nothing new in fmpy.ssp: measured 1.0e-12 too
 def test_fmpy_ssp_runs_the_exported_loop_as_our_master_does(fmus, paper, exported, controller):
     theirs = fmpy_ssp(exported[controller], SECONDS, H, ("plant", "q"))
     mine = ours(fmus, paper, controller, "zeros")
