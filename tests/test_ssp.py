@@ -17,6 +17,7 @@ tolerance, 1e-9 on positions (m) and angles (rad) over 10 s, leaves room for tha
 millions of times smaller than the effect of the initialization convention alone (zeros
 against propagation: 3.8e-3 over the 10 s), let alone of a start value left out (W-infinity
 diverges)."""
+from pathlib import Path
 import zipfile
 
 import numpy as np
@@ -43,11 +44,13 @@ def exported(fmus, paper, tmp_path_factory):
     return {c: export_ssp(paper, c, folder / f"paper-{c}.ssp", fmus) for c in ("hinf", "winf")}
 
 
-def test_export_holds_the_loop_its_fmus_and_the_scenario_ssv(exported):
+def test_export_holds_the_loop_its_fmus_and_the_scenario_ssv(fmus, exported):
     from fmpy.ssp.ssd import read_ssd, read_ssv
     with zipfile.ZipFile(exported["winf"]) as z:
         assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/mission.fmu", "resources/plant.fmu",
                                         "resources/scenario.ssv", "resources/winf.fmu"]
+        for name in ("plant", "winf"):      # the build's FMUs as they are: the start values are beside them
+            assert z.read(f"resources/{name}.fmu") == Path(fmus[name]).read_bytes(), name
     ssd = read_ssd(str(exported["winf"]))        # validated against the SSP 1.0 schemas, the .ssv too
     names = {e.name: e for e in ssd.system.elements}
     assert set(names) == {"mission", "winf", "plant"}
@@ -134,7 +137,6 @@ def test_cli_export_ssp(tmp_path, capsys):
     assert main(["export-ssp", "paper", "--controller", "hinf", "--out", str(tmp_path / "loop.ssp")]) == 0
     assert zipfile.is_zipfile(tmp_path / "loop.ssp")
     toml = tmp_path / "fr.toml"
-    from pathlib import Path
     paper_toml = Path(scenario.BUILT_IN / "paper.toml").read_text()
     toml.write_text(paper_toml.replace('mode = "lock-step"', 'mode = "free-running"'))
     assert main(["export-ssp", str(toml), "--out", str(tmp_path / "no.ssp")]) == 2
