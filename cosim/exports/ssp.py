@@ -18,15 +18,13 @@ from ..loop.connections import element_connections
 from ..run import controller_start_values, plant_start_values
 from ..time_grid import is_whole
 from ..laws.registry import NAMES as CONTROLLERS
-from .ssv import parameter_set, ssv_document
+from .ssv import SSV_NAMESPACE, parameter_set, ssv_document
 
 NS = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
       'xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" '
-      'xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" '
+      f'xmlns:ssv="{SSV_NAMESPACE}" '
       # libcosim reads the fixed step from this annotation (its namespace must be declared here)
       'xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"')
-
-
 SCENARIO_SSV = "resources/scenario.ssv"
 
 
