@@ -119,6 +119,26 @@ def test_fmu_container_built_from_the_export_flies_our_loop(fmus, paper, exporte
     assert np.max(np.abs(theirs - mine)) < TOL
 
 
+def test_fmpy_ssp_turns_every_boolean_text_true():
+    """Why docs/platforms.md#other-importers warns that ground_contact = false cannot reach the
+    plant through fmpy.ssp: it compares the parameter's text with 0.0."""
+    from fmpy.ssp.simulation import set_value
+
+    class Fmu:
+        def setBoolean(self, references, values):
+            self.values = values
+
+    class Variable:
+        type, valueReference = "Boolean", 0
+
+    class Component:
+        variables, fmu = {"ground_contact": Variable()}, Fmu()
+
+    for text in ("false", "0", "true"):
+        set_value(Component, "ground_contact", text)
+        assert Component.fmu.values == [True], text
+
+
 def test_free_running_scenario_is_refused(paper, fmus, tmp_path):
     import copy
     s = copy.deepcopy(paper)
