@@ -76,10 +76,9 @@ DRAWN = ("time", "q.", "q_r.", "Gamma_applied.", "p_ee.")
 
 def read_series(path):
     """A timeseries.csv as an array (n x len(COLUMNS)) holding the DRAWN columns (the others
-    NaN), read by pyarrow's multithreaded CSV reader: the paper mission's series is 30 MB, which
-    numpy's reader takes seconds over. The '# diverged' or '# failed' first line is skipped."""
-    import pyarrow as pa
-    import pyarrow.csv as pacsv
+    NaN), read by pyarrow's multithreaded CSV reader where the [campaign] extra brought it (the
+    paper mission's series is 30 MB, which numpy's reader takes seconds over), else by numpy's.
+    The '# diverged' or '# failed' first line is skipped."""
     with open(path) as f:
         first = f.readline()
         header = f.readline() if first.startswith("#") else first
@@ -87,16 +86,30 @@ def read_series(path):
         raise ReportError(f"report: {path}: its columns are not this tool's (expected the {len(COLUMNS)} of "
                           "cosim/columns.py)")
     drawn = [c for c in COLUMNS if c == "time" or c.startswith(DRAWN[1:])]
+    skip = 1 if first.startswith("#") else 0
     try:
-        table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=1 if first.startswith("#") else 0),
-                               convert_options=pacsv.ConvertOptions(include_columns=drawn,
-                                                                    column_types={c: pa.float64() for c in drawn}))
+        columns = _read_columns(path, skip, drawn)
     except Exception as e:
         raise ReportError(f"report: {path}: not a time series of this tool ({' '.join(str(e).split())})") from None
-    data = np.full((table.num_rows, len(COLUMNS)), np.nan)
-    for name in drawn:
-        data[:, COLUMNS.index(name)] = table.column(name).to_numpy()
+    data = np.full((len(columns[0]), len(COLUMNS)), np.nan)
+    for name, values in zip(drawn, columns):
+        data[:, COLUMNS.index(name)] = values
     return data
+
+
+def _read_columns(path, skip, names):
+    """The named columns of a CSV whose header follows `skip` lines, as float arrays."""
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+    except ImportError:
+        table = np.loadtxt(path, delimiter=",", skiprows=skip + 1, ndmin=2,
+                           usecols=[COLUMNS.index(n) for n in names])
+        return list(table.T)
+    table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(skip_rows=skip),
+                           convert_options=pacsv.ConvertOptions(include_columns=names,
+                                                                column_types={c: pa.float64() for c in names}))
+    return [table.column(n).to_numpy() for n in names]
 
 
 def read_run(folder):

@@ -1,13 +1,13 @@
 """The replay's poses from the time series, through the plant's own kinematics (cosim/model.py):
 the body's position and rotation, the arm's frames from its DH chain, the rotors' hubs and
 thrust axes. One CasADi Function built from model.py's expressions, mapped over the samples,
-so the replay cannot drift from the plant it shows."""
+so the replay cannot drift from the plant it shows. Without CasADi (a wheel's install), the
+same Function is evaluated as the C CasADi generated from it, prebuilt (replay_library.py)."""
 import functools
 
-import casadi as ca
 import numpy as np
 
-from .. import model
+from ..columns import Q_NAMES
 from ..parameters import N_MODEL_PARAMETERS
 
 N_ROTORS = 4
@@ -19,6 +19,8 @@ def rotor_geometry(p):
     is the thrust axis a, the torque column is r x a plus the drag about body z, so the hub is
     r = a x (tau - drag e3) / |a|^2 moved along a into the body's plane (z = 0), where the
     rotors sit at the distance l."""
+    import casadi as ca
+    from .. import model
     N = model.rotor_matrix(p)
     e3 = ca.DM([0, 0, 1])
     hubs, axes = [], []
@@ -35,7 +37,9 @@ def rotor_geometry(p):
 def pose_function():
     """replay_pose(q, p) -> (body origin 3x1, body rotation 3x3, arm points 3x4: mount, joint 2,
     joint 3, end effector; rotor hubs 3x4, rotor axes 3x4), all in the inertial frame."""
-    q = ca.SX.sym("q", model.N_DOF)
+    import casadi as ca
+    from .. import model
+    q = ca.SX.sym("q", len(Q_NAMES))
     p = ca.SX.sym("p", N_MODEL_PARAMETERS)
     R = model.body_rotation(q)
     origin = q[3:6]
@@ -48,12 +52,28 @@ def pose_function():
 
 def poses(q, p):
     """The poses of n samples q (n x 9, Q_NAMES' order) for the parameters p: a dict of arrays
-    origin (n x 3), R (n x 3 x 3), arm (n x 4 x 3), hubs (n x 4 x 3), axes (n x 4 x 3)."""
+    origin (n x 3), R (n x 3 x 3), arm (n x 4 x 3), hubs (n x 4 x 3), axes (n x 4 x 3).
+    Through CasADi where it is installed, else through the prebuilt generated C."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        from .replay_library import prebuilt_poses
+        return as_poses(q.shape[0], *prebuilt_poses(q, p))
+    return casadi_poses(q, p)
+
+
+def casadi_poses(q, p):
+    """poses() evaluated by CasADi."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     n = q.shape[0]
     f = pose_function().map(n, "serial")     # p, one column, is repeated for every sample
-    out = f(q.T, np.asarray(p, dtype=float))
-    origin, R, arm, hubs, axes = (np.asarray(x) for x in out)
+    return as_poses(n, *(np.asarray(x) for x in f(q.T, np.asarray(p, dtype=float))))
+
+
+def as_poses(n, origin, R, arm, hubs, axes):
+    """The mapped function's outputs (3 x n, 9 x n, 3 x 4n three times, CasADi's column-major
+    layout) as poses()'s dict."""
     return {"origin": origin.T,
             "R": R.T.reshape(n, 3, 3).transpose(0, 2, 1),   # column-major 9 -> the 3 x 3 matrices
             "arm": arm.reshape(3, n, 4).transpose(1, 2, 0),

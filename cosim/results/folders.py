@@ -19,11 +19,16 @@ from ..laws.solves import DEFAULT_SOLVE
 
 
 def versions():
-    import casadi
+    """The versions a run was flown with; CasADi's is None where it is not installed (a wheel's
+    prebuilt FMUs fly without it: the FMUs name the CasADi that generated them)."""
     import fmpy
     import scipy
+    try:
+        import casadi
+    except ImportError:
+        casadi = None
     return {"uam-cosim": __version__, "python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "casadi": casadi.__version__, "fmpy": fmpy.__version__}
+            "scipy": scipy.__version__, "casadi": casadi and casadi.__version__, "fmpy": fmpy.__version__}
 
 
 class OutputError(Exception):
