@@ -8,24 +8,65 @@ FMU_NAMES = ("plant", *CONTROLLERS, "mission")
 DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays
 
 
-def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print, solve=DEFAULT_SOLVE):
+def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print, solve=DEFAULT_SOLVE, prebuilt=False):
     """Build (or find up to date) each named FMU; [BuildResult]. Default folder: the build home.
     solve: the controllers' computed-torque solve (cosim/laws/solves.py; another than the
-    default builds the variants of the laws that have one, into the build home's subfolder)."""
+    default builds the variants of the laws that have one, into the build home's subfolder).
+    prebuilt: an FMU the build home lacks is taken from the wheel's prebuilt ones (cosim/prebuilt.py)
+    when it has it, and without the tools to build, the build home's own FMU is used unchecked."""
     from .fmubuild.builder import build_fmu
+    from .fmubuild.tools import missing_build_tools
     results = []
     for name in names:
-        result = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None,
-                           **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
-        log(f"{name}: {'built' if result.rebuilt else 'up to date'} {result.path}{_missing_note(result.missing)}")
-        results.append(result)
+        found = _without_a_build(name, out_dir, force, solve) if prebuilt else None
+        if found is None:
+            why = missing_build_tools()
+            if why:
+                raise _build_error(why)
+            found = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None,
+                              **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
+        log(f"{name}: {_state(found)} {found.path}{_missing_note(found.missing)}")
+        results.append(found)
     return results
 
 
-def fmu_paths(out_dir=None, force=False, names=None, log=None, solve=DEFAULT_SOLVE):
-    """{name: path} of the named FMUs (default: all), built if needed; log: a line per FMU."""
+def _without_a_build(name, out_dir, force, solve):
+    """The FMU to fly without building: the build home's own when the tools to check it are
+    missing and this version made it, else the prebuilt one where the build home has none or
+    cannot be checked; None: build (or check) it. The build home is never written here."""
+    from .build_paths import build_home
+    from .fmubuild.builder import BuildResult
+    from .fmubuild.tools import missing_build_tools
+    from .prebuilt import generated_by_version, prebuilt_fmu
+    if force or out_dir is not None or solve != DEFAULT_SOLVE:
+        return None
+    home = build_home() / f"{name}.fmu"
+    if home.exists():
+        if not missing_build_tools():
+            return None
+        if generated_by_version(home):
+            return BuildResult(name, home, False)
+    ready = prebuilt_fmu(name)
+    return BuildResult(name, ready, False) if ready else None
+
+
+def _state(result):
+    if result.rebuilt:
+        return "built"
+    from .prebuilt import PREBUILT_DIR
+    return "prebuilt" if PREBUILT_DIR in result.path.parents else "up to date"
+
+
+def _build_error(why):
+    from .fmubuild.definitions import BuildError
+    return BuildError(why)
+
+
+def fmu_paths(out_dir=None, force=False, names=None, log=None, solve=DEFAULT_SOLVE, prebuilt=True):
+    """{name: path} of the named FMUs (default: all), built if needed (prebuilt: the wheel's
+    FMUs are used where the build home has none); log: a line per FMU."""
     return {r.name: r.path for r in build_all(out_dir, force=force, names=names or FMU_NAMES,
-                                               log=log or (lambda _: None), solve=solve)}
+                                               log=log or (lambda _: None), solve=solve, prebuilt=prebuilt)}
 
 
 def solve_variant_fmus(solve, log=None):
@@ -47,7 +88,7 @@ def _missing_note(missing):
 
 def fmus(force=False):
     """{name: path} of the project's FMUs in the build home, built if needed."""
-    return {r.name: r.path for r in build_all(force=force, log=lambda *_: None)}
+    return {r.name: r.path for r in build_all(force=force, log=lambda *_: None, prebuilt=True)}
 
 
 def firmware(force=False, solve=DEFAULT_SOLVE):

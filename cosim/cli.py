@@ -1,5 +1,5 @@
 """Command line: uam-cosim {run, compare, campaign, regress, report, build, plot, export-ssp,
-export-mission, export-crosscheck, stability, stability-map, calibrate} (a thin layer over the library).
+export-mission, export-crosscheck, export-fmus, stability, stability-map, calibrate} (a thin layer over the library).
 
 Each command maps its arguments onto the library (cosim/api/, docs/api.md), prints what it
 returns and chooses the exit code: cosim/exit_codes.py, printed by --help.
@@ -218,6 +218,18 @@ def cmd_export_crosscheck(args):
     except OSError as e:
         print(f"error: {_write_problem(str(args.out), e)}; nothing was kept", file=sys.stderr)
         return EXIT_WRITE_FAILED
+    return EXIT_OK
+
+
+def cmd_export_fmus(args):
+    from .api.export import export_fmus
+    try:
+        written = export_fmus(args.dir)
+    except OSError as e:
+        print(f"error: {_write_problem(str(args.dir), e)}; the FMUs this call copied were removed", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    for path in written:
+        print(path)
     return EXIT_OK
 
 
@@ -452,6 +464,17 @@ def parser():
                                     "checks the folder.")
     xc.add_argument("out", metavar="OUT", help="the folder to write, not there yet")
     xc.set_defaults(func=cmd_export_crosscheck)
+    xf = sub.add_parser("export-fmus", help="copy the FMUs into a folder, for Dymola, Simulink, OpenModelica, ...",
+                        description="Write DIR/plant.fmu, the controllers' FMUs and DIR/mission.fmu (the paper's "
+                                    "mission): FMI 2.0 co-simulation archives with binaries for linux64, win64 "
+                                    "and aarch64-linux (where their compilers were there when built) and their C "
+                                    "sources, copied byte for byte from the build home, or from the wheel's "
+                                    "prebuilt FMUs where the build home has none (built first if neither has "
+                                    "them). DIR is created; a DIR that holds any of these files is refused (exit "
+                                    "2) and nothing is written. Import them in the other tool as FMUs for "
+                                    "co-simulation.")
+    xf.add_argument("dir", metavar="DIR", help="the folder to copy the FMUs into (created if missing)")
+    xf.set_defaults(func=cmd_export_fmus)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "
                                     "spectral radius at Ts and how many samples of command delay each law tolerates.")
@@ -465,7 +488,8 @@ def parser():
 
 
 def main(argv=None):
-    from .fmubuild.builder import BuildError
+    from .extras import EXTRA_OF, MissingExtra, install_line
+    from .fmubuild.definitions import BuildError
     args = parser().parse_args(argv)
     # SIGTERM takes the path of Ctrl-C, so the cleanup in every finally runs (main thread only).
     handle_term = threading.current_thread() is threading.main_thread()
@@ -478,20 +502,32 @@ def main(argv=None):
     except BuildError as e:
         print(f"build failed: {e}", file=sys.stderr)
         return EXIT_INTERNAL
+    except MissingExtra as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INTERNAL
+    except ImportError as e:     # a module of an extra that is not installed: what to install
+        module = (e.name or "").split(".")[0]
+        if module not in EXTRA_OF:
+            return _internal_error(e, args.debug)
+        print(f"error: {install_line(module)}", file=sys.stderr)
+        return EXIT_INTERNAL
     except KeyboardInterrupt as e:
         terminated = isinstance(e, Terminated)
         print(f"{'terminated' if terminated else 'interrupted'}; runs already written are kept, "
               "the one in progress is not", file=sys.stderr)
         return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
     except Exception as e:
-        if args.debug:
-            traceback.print_exc()
-        print(f"internal error: {_one_line(e)}" + ("" if args.debug else " (--debug shows the traceback)"),
-              file=sys.stderr)
-        return EXIT_INTERNAL
+        return _internal_error(e, args.debug)
     finally:
         if handle_term:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _internal_error(e, debug):
+    if debug:
+        traceback.print_exc()
+    print(f"internal error: {_one_line(e)}" + ("" if debug else " (--debug shows the traceback)"), file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

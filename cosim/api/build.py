@@ -38,7 +38,7 @@ def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, 
     out = Path(out) if out else None
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"build: --out {out} is a file, not a folder")
-    built = Built(fmu_paths(out, force=force, names=names, log=log, solve=solve))
+    built = Built(fmu_paths(out, force=force, names=names, log=log, solve=solve, prebuilt=False))
     if firmware:
         built.firmware, built.size = build_firmware(force, solve)
         if log:

@@ -28,6 +28,8 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     keeps every run's time series. A divergence is a result; a failed run is in outcome.failed.
     log(line) gets the notes (default: stderr). Bad input raises before anything is written."""
     from contextlib import nullcontext
+    from ..extras import require
+    require("campaign", "a campaign")    # runs.parquet and the engine: before anything is read or written
     from ..results import folders as results
     from ..campaign import definition, engine as engines, sampling, stability_map
     from ..campaign.outputs import campaign_outputs, forget_unflown

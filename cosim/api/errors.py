@@ -9,6 +9,7 @@ class UsageError(ValueError):
 def bad_input_errors():
     """The classes of bad input, from every module that raises one."""
     from ..exports.crosscheck import CrossCheckError
+    from ..exports.fmu_files import ExportClash
     from ..loop.link import LinkTooSlow
     from ..pil.session import TargetError
     from ..regression.reference import ReferenceError
@@ -22,4 +23,4 @@ def bad_input_errors():
     from ..report.folder_data import ReportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
             ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError,
-            ReportError)
+            ReportError, ExportClash)

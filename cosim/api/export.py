@@ -1,5 +1,6 @@
-"""export_ssp(), export_mission(), export_crosscheck(): a scenario's loop, its mission or the
-FMUs with reference results written as files other tools read (docs/platforms.md)."""
+"""export_ssp(), export_mission(), export_crosscheck(), export_fmus(): a scenario's loop, its
+mission, the FMUs with reference results or the FMUs alone written as files other tools read
+(docs/platforms.md)."""
 from pathlib import Path
 
 from .errors import UsageError
@@ -50,3 +51,13 @@ def export_crosscheck(out):
         raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
     host_platform()          # an unsupported host is bad input, before the FMUs are built
     return write_crosscheck(out, fmu_paths())
+
+
+def export_fmus(out):
+    """The project's FMUs (the build home's, else the wheel's prebuilt ones, built if neither is
+    there) as <out>/<name>.fmu, out created; the paths written. ExportClash (bad input, before
+    anything is built or written) if out holds one of those files."""
+    from ..artifacts import FMU_NAMES, fmu_paths
+    from ..exports.fmu_files import refuse_clashes, write_fmu_files
+    refuse_clashes(out, FMU_NAMES)
+    return write_fmu_files(out, fmu_paths())

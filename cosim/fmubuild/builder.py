@@ -16,7 +16,6 @@ import subprocess
 import tempfile
 import zipfile
 
-import casadi as ca
 import fmpy
 
 from .. import __version__, time_grid
@@ -32,6 +31,7 @@ from .function_indexes import function_index_macros, generated_functions
 from .model_description import model_description
 from .platforms import HOST, PLATFORMS, available, compiler_version, unusable
 from .source_closure import python_sources
+from .tools import missing_compiler
 from .variables import expand, first_vr
 
 COMMON_SOURCES = ["fmi2_functions.c", "instance.c", "fmu_state.c"]
@@ -108,6 +108,7 @@ def inputs_digest(definition, resources, platforms):
     mission table), the tools (fmpy's for the FMI headers) and the platforms built, each with
     its compiler's version and flags: an FMU built without a cross compiler is out of date once
     that compiler is installed. Parameters' defaults live in those modules."""
+    import casadi as ca     # here, not at the top: flying imports this module without CasADi
     h = hashlib.sha256(f"{__version__} CasADi {ca.__version__} fmpy {fmpy.__version__}".encode())
     h.update(" ".join(OWN_CFLAGS + GENERATED_CFLAGS).encode())
     if getattr(definition, "VARIANT", ""):
@@ -146,6 +147,7 @@ def made_by_uam_cosim(path):
 def _generate_c(definition, out_dir):
     """Generate the model's functions into out_dir; the #define lines the hand-written C
     needs for them (buffer sizes, argument indexes), or [] for a model without any."""
+    import casadi as ca
     functions = generated_functions(definition)
     if not functions:
         return []
@@ -234,6 +236,7 @@ def _archive(tree, fmu_path, digest):
 def _build_tree(definition, work, obj_dir, platforms):
     """Sources, generated C, modelDescription.xml and a binary per platform into `work`
     (resources/ is already there for an FMU that has them)."""
+    import casadi as ca
     sources = work / "sources"
     sources.mkdir()
     for f in _c_files(definition):
@@ -301,20 +304,27 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, sol
     return BuildResult(name, fmu_path, True, missing)
 
 
+# The master's own C libraries: (sources, headers) of each; the wheel carries them prebuilt.
+HOST_LIBRARIES = {"link_codec": ([CODEC_SOURCE], [CODEC_HEADER]),
+                  "native_loop": ([NATIVE_LOOP_SOURCE, CODEC_SOURCE], [NATIVE_LOOP_HEADER, CODEC_HEADER])}
+
+
 def build_link_codec(out_dir=None):
     """The master's frame codec (cosim/link_codec.c) as a shared library."""
-    return _host_library("link_codec", [CODEC_SOURCE], [CODEC_HEADER], out_dir)
+    return _host_library("link_codec", *HOST_LIBRARIES["link_codec"], out_dir)
 
 
 def build_native_loop(out_dir=None):
     """The master's loop in C (cosim/loop/native_loop.c) with the codec it sends frames through."""
-    return _host_library("native_loop", [NATIVE_LOOP_SOURCE, CODEC_SOURCE], [NATIVE_LOOP_HEADER, CODEC_HEADER],
-                         out_dir)
+    return _host_library("native_loop", *HOST_LIBRARIES["native_loop"], out_dir)
 
 
 def _host_library(stem, sources, headers, out_dir=None):
     """A shared library of the master's own C, named by the hash of its sources, flags and
-    compiler: an existing file of that name is the right one."""
+    compiler: an existing file of that name is the right one. Without a compiler, the wheel's
+    prebuilt library compiled from the same sources (cosim/prebuilt.py), or a one-line BuildError."""
+    if missing_compiler():
+        return _prebuilt_host_library(stem, [*sources, *headers])
     out_dir = Path(out_dir) if out_dir else build_home()
     h = hashlib.sha256(b"".join(path.read_bytes() for path in [*sources, *headers]))
     h.update(" ".join(CODEC_CFLAGS + [_compiler_version(HOST.compiler)]).encode())
@@ -331,4 +341,12 @@ def _host_library(stem, sources, headers, out_dir=None):
                 os.replace(tmp, lib)
             finally:
                 tmp.unlink(missing_ok=True)
+    return lib
+
+
+def _prebuilt_host_library(stem, files):
+    from ..prebuilt import prebuilt_library
+    lib = prebuilt_library(stem, files)
+    if lib is None:
+        raise BuildError(missing_compiler(f"compiling the master's {stem} library"))
     return lib

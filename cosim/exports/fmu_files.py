@@ -1,0 +1,43 @@
+"""The FMUs as plain files in a folder, for tools that import FMUs (Dymola, Simulink,
+OpenModelica): copies of the build home's (or the wheel's prebuilt) archives, byte for byte.
+Each file is created exclusively, so nothing that was there is ever replaced, and a copy that
+fails takes back every file this call made."""
+from pathlib import Path
+import shutil
+
+
+class ExportClash(ValueError):
+    """The folder holds a file the export would overwrite; nothing was written."""
+
+
+def fmu_targets(out, names):
+    """{name: the file <out>/<name>.fmu} the export writes."""
+    return {name: Path(out) / f"{name}.fmu" for name in names}
+
+
+def refuse_clashes(out, names):
+    """ExportClash when `out` is not a folder or holds one of the files the export writes."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ExportClash(f"export-fmus: {out} is a file, not a folder")
+    taken = [str(t) for t in fmu_targets(out, names).values() if t.exists() or t.is_symlink()]
+    if taken:
+        raise ExportClash(f"export-fmus: {', '.join(taken)} exist already; nothing was written (remove them "
+                          "or choose another folder)")
+
+
+def write_fmu_files(out, fmus):
+    """Copy each FMU {name: path} to <out>/<name>.fmu (out created); the paths written."""
+    refuse_clashes(out, fmus)
+    Path(out).mkdir(parents=True, exist_ok=True)
+    written = []
+    try:
+        for name, target in fmu_targets(out, fmus).items():
+            with open(fmus[name], "rb") as src, open(target, "xb") as dst:
+                written.append(target)
+                shutil.copyfileobj(src, dst)
+    except BaseException:
+        for path in written:
+            path.unlink(missing_ok=True)
+        raise
+    return written
