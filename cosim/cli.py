@@ -509,6 +509,8 @@ def main(argv=None):
         module = (e.name or "").split(".")[0]
         if module not in EXTRA_OF:
             return _internal_error(e, args.debug)
+        if args.debug:
+            traceback.print_exc()
         print(f"error: {install_line(module)}", file=sys.stderr)
         return EXIT_INTERNAL
     except KeyboardInterrupt as e:

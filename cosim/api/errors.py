@@ -18,9 +18,17 @@ def bad_input_errors():
     from ..results.saved_runs import DamagedResults
     from ..scenario import ScenarioError
     from ..exports.ssp import SspExportError
-    from ..campaign.engine import SchedulerError
     from ..laws.external import ControllerInterfaceError
     from ..report.folder_data import ReportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
-            ReferenceError, CrossCheckError, TargetError, SchedulerError, ControllerInterfaceError,
-            ReportError, ExportClash)
+            ReferenceError, CrossCheckError, TargetError, ControllerInterfaceError, ReportError,
+            ExportClash) + _campaign_errors()
+
+
+def _campaign_errors():
+    """The campaign's bad input; none without the [campaign] extra, where no campaign starts."""
+    try:
+        from ..campaign.engine import SchedulerError
+    except ImportError:
+        return ()
+    return (SchedulerError,)

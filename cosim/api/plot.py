@@ -16,7 +16,7 @@ def plot(folder, out=None, *, log=stderr_log):
     """Figures 2-4 of a run folder (overlaid for a compare folder), or a campaign folder's
     figures/ from its runs.parquet, into `out` (default FOLDER/figures). log(line): notes such
     as a run that cannot be drawn, or nothing to plot."""
-    from ..campaign.store import MANIFEST
+    from ..campaign.file_names import MANIFEST
     from ..results.figures import save_figures
     from ..results.saved_runs import load_runs
     root = Path(folder)

@@ -14,8 +14,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from ..results.folders import OutputError
+from .file_names import PARTS, RUN_FILE  # noqa: F401 (their names, for the callers)
 
-RUN_FILE, PARTS = "runs.parquet", "runs.parts"
 PART_SUFFIX = ".parquet"
 KEY = ["sample", "controller"]
 

@@ -21,10 +21,9 @@ from .. import __version__
 from ..columns import COLUMNS, QC_NAMES
 from ..results.folders import OutputError, series_rows, versions, write_json
 from . import parts
-from .parts import RUN_FILE
+from .file_names import MANIFEST, RUN_FILE, SERIES
 
 INDEX_COLUMNS = [f"ISE_{n}" for n in QC_NAMES] + ["IADU"]
-MANIFEST, SERIES = "campaign.json", "series"
 
 
 def fingerprint(campaign, fmu_digests):

@@ -7,7 +7,7 @@ law's sample function, the one the definition names SAMPLE_FUNCTION, gets the na
 controller core uses whatever the law: SAMPLE_FUNCTION (the C function), SAMPLE_IN_*, SAMPLE_OUT_*;
 its forward derivative, which the build generates beside it (generated_functions), gets
 SAMPLE_FWD_FUNCTION, SAMPLE_FWD_IN_*, SAMPLE_FWD_OUT_* (fmi2GetDirectionalDerivative's)."""
-from ..laws.structure import SAMPLE_INPUTS, SAMPLE_OUTPUTS, sample_forward
+from ..laws.signature import SAMPLE_INPUTS, SAMPLE_OUTPUTS
 from .c_tables import c_name
 from .definitions import BuildError
 from .variables import continuous_states
@@ -48,6 +48,7 @@ def generated_functions(definition):
     from that very Function (so the derivative and the law cannot disagree)."""
     functions = list(definition.functions())
     if provides_directional_derivative(definition, "CoSimulation"):
+        from ..laws.structure import sample_forward    # CasADi, only when generating
         functions += [sample_forward(f) for f in functions if f.name() == definition.SAMPLE_FUNCTION]
     return functions
 

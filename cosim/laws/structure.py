@@ -1,28 +1,17 @@
 """What both control laws share (docs/controllers.md#common-structure and
 docs/controllers.md#sampled-realization): the tracking error with yaw wrap, the trapezoidal integral, and the
 computed-torque map Gamma = pinv(B) (M a + C q' + G)."""
-import math
-
 import casadi as ca
-import numpy as np
 
 from .. import model
 from ..columns import QC_NAMES, Q_NAMES
 from ..parameters import N_MODEL_PARAMETERS
+from .angles import wrap_angle  # noqa: F401 (the laws' and the indexes' one wrap)
+from .signature import SAMPLE_INPUTS, SAMPLE_OUTPUTS  # noqa: F401 (the sampled law's arguments)
 from .solves import DEFAULT_SOLVE, SOLVES
 
 S = list(model.STABILIZED)
 C = list(model.CONTROLLED)
-# The sampled law's signature: the shared C core (fmu/common/sampled_controller.c) passes each
-# argument by these names (SAMPLE_IN_<name>, SAMPLE_OUT_<name>, written by the build).
-SAMPLE_INPUTS = ("q", "qd", "q_r", "qd_r", "qdd_r", "int_prev", "e_prev", "first", "Ts", "p", "tuning")
-SAMPLE_OUTPUTS = ("Gamma", "e", "int")
-
-
-def wrap_angle(a):
-    """a wrapped to (-pi, pi]; symbolic (the FMUs) or numeric (the indexes)."""
-    ceil = np.ceil if isinstance(a, (np.ndarray, float, int)) else ca.ceil
-    return a - 2 * math.pi * ceil((a - math.pi) / (2 * math.pi))
 
 
 def tracking_error(q, qd, q_r, qd_r):

@@ -7,7 +7,7 @@ exactly one frame, so the two stay in lock-step. Integers (indexes, counts) trav
 float32, exact below 2**24."""
 from ..columns import N_GAMMA as _N_GAMMA, Q_NAMES, QC_NAMES
 from ..laws.registry import LAWS as REGISTERED
-from ..laws.structure import SAMPLE_INPUTS
+from ..laws.signature import SAMPLE_INPUTS
 from ..parameters import N_MODEL_PARAMETERS
 
 # host -> board

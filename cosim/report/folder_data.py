@@ -127,7 +127,7 @@ def read_run(folder):
 
 
 def kind_of(root):
-    from ..campaign.store import MANIFEST
+    from ..campaign.file_names import MANIFEST
     if not root.is_dir():
         raise ReportError(f"report: {root} is not a folder (give a run, compare, regress or campaign folder)")
     if (root / MANIFEST).exists():
@@ -143,7 +143,7 @@ def kind_of(root):
 
 
 def read_folder(root, scenario=None):
-    from ..campaign.store import MANIFEST
+    from ..campaign.file_names import MANIFEST
     """A results folder as the report shows it. scenario: the Scenario that was flown (when the
     report is made right after the flight); else it is loaded from run.json's source."""
     root = Path(root)
@@ -172,7 +172,7 @@ def read_folder(root, scenario=None):
 def read_campaign_runs(root):
     """A campaign's runs.parquet as rows (dicts); [] before any run has finished."""
     import pyarrow.parquet as pq
-    from ..campaign.store import RUN_FILE
+    from ..campaign.file_names import RUN_FILE
     path = root / RUN_FILE
     if not path.exists():
         return []

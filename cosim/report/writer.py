@@ -66,6 +66,8 @@ def report_problem(root, e):
     """One line for a report that could not be made after a flight (the run itself is kept)."""
     from ..results.folders import write_problem
     if isinstance(e, ImportError):
-        return (f"{Path(root) / REPORT}: not written ({(e.name or 'plotly').split('.')[0]} is not installed: "
-                "pip install plotly); the rest of the folder is written")
+        from ..extras import EXTRA_OF, install_line
+        module = (e.name or "plotly").split(".")[0]
+        need = install_line(module, "it") if module in EXTRA_OF else f"it needs {module}: pip install {module}"
+        return f"{Path(root) / REPORT}: not written ({need}); the rest of the folder is written"
     return write_problem(str(Path(root) / REPORT), e)

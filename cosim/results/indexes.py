@@ -1,7 +1,7 @@
 """Performance indexes of Table 2 (docs/controllers.md#performance-indexes)."""
 import numpy as np
 
-from ..laws.structure import wrap_angle
+from ..laws.angles import wrap_angle
 from ..columns import APPLIED, QC_NAMES, REF, STATE
 
 
