@@ -471,8 +471,8 @@ def parser():
                                     "sources, copied byte for byte from the build home, or from the wheel's "
                                     "prebuilt FMUs where the build home has none (built first if neither has "
                                     "them). DIR is created; a DIR that holds any of these files is refused (exit "
-                                    "2) and nothing is written. Import them in the other tool as FMUs for "
-                                    "co-simulation.")
+                                    "2) and nothing is written. Import them in the other tool (Dymola, Simulink, "
+                                    "OpenModelica, ...) as FMUs for co-simulation.")
     xf.add_argument("dir", metavar="DIR", help="the folder to copy the FMUs into (created if missing)")
     xf.set_defaults(func=cmd_export_fmus)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",

@@ -1,0 +1,41 @@
+"""uam-cosim export-fmus DIR: the build home's FMUs as files for other tools, byte for byte;
+a DIR holding one of those files is refused and left as it was."""
+import subprocess
+import sys
+from pathlib import Path
+
+from cosim.artifacts import FMU_NAMES
+from cosim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_exported_fmus_are_the_build_home_s_byte_for_byte(fmus, tmp_path, capsys):
+    out = tmp_path / "new" / "fmus"
+    assert main(["export-fmus", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(f"{n}.fmu" for n in FMU_NAMES)
+    for name, path in fmus.items():
+        assert (out / f"{name}.fmu").read_bytes() == Path(path).read_bytes()
+    assert capsys.readouterr().out.split() == [str(out / f"{n}.fmu") for n in FMU_NAMES]
+
+
+def test_a_folder_holding_one_of_the_files_is_refused_and_left_alone(tmp_path, capsys):
+    (tmp_path / "mission.fmu").write_bytes(b"the user's own mission")
+    (tmp_path / "notes.txt").write_text("kept")
+    assert main(["export-fmus", str(tmp_path)]) == 2
+    assert "mission.fmu exist already; nothing was written" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mission.fmu", "notes.txt"]
+    assert (tmp_path / "mission.fmu").read_bytes() == b"the user's own mission"
+
+
+def test_a_file_given_as_the_folder_is_refused(tmp_path, capsys):
+    (tmp_path / "f").write_text("x")
+    assert main(["export-fmus", str(tmp_path / "f")]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_its_help_says_what_is_written_and_what_is_refused():
+    out = subprocess.run([sys.executable, "-m", "cosim.cli", "export-fmus", "--help"], cwd=ROOT, capture_output=True,
+                         text=True, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}).stdout
+    for words in ("DIR/plant.fmu", "byte for byte", "prebuilt", "refused (exit 2)", "nothing is written", "Simulink"):
+        assert words in " ".join(out.split())

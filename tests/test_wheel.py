@@ -1,0 +1,113 @@
+"""The wheel with prebuilt FMUs (tools/build_wheel.py), installed into a venv and flown where
+there is no gcc and CasADi, Dask and pyarrow do not import; and the one line a machine
+without a compiler and without prebuilt FMUs gets. The wheel is made once, from the session's
+FMUs (no second compile)."""
+import importlib.util
+import json
+from pathlib import Path
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HIDDEN = ("casadi", "dask", "distributed", "pyarrow")
+SHORT = ["--stop-time", "2", "--quiet"]
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location("build_wheel", ROOT / "tools" / "build_wheel.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory, fmus):
+    return _tool().build_wheel(tmp_path_factory.mktemp("wheel"), fmus=fmus, log=lambda *_: None)
+
+
+@pytest.fixture(scope="session")
+def shadow(tmp_path_factory):
+    """A PYTHONPATH folder whose casadi, dask, distributed and pyarrow fail to import, as if
+    they were not installed."""
+    folder = tmp_path_factory.mktemp("shadow")
+    for name in HIDDEN:
+        (folder / name).mkdir()
+        (folder / name / "__init__.py").write_text(
+            f"raise ModuleNotFoundError(\"No module named '{name}' (hidden by the test)\", name={name!r})\n")
+    return folder
+
+
+@pytest.fixture(scope="session")
+def venv(tmp_path_factory, wheel):
+    """A venv on the system's packages with the wheel installed (no dependencies fetched)."""
+    folder = tmp_path_factory.mktemp("venv")
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(folder)], check=True)
+    subprocess.run([str(folder / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps", str(wheel)],
+                   check=True, capture_output=True)
+    return folder
+
+
+def no_gcc_env(home, **extra):
+    """An environment with no compiler on PATH (only an empty folder) and its own HOME."""
+    empty = home / "empty-bin"
+    empty.mkdir(exist_ok=True)
+    return {"PATH": str(empty), "HOME": str(home), "UAM_COSIM_BUILD_DIR": str(home / "build-home"), **extra}
+
+
+def test_the_wheel_carries_the_build_home_s_fmus_and_every_platform_s_libraries(wheel, fmus):
+    with zipfile.ZipFile(wheel) as z:
+        manifest = json.loads(z.read("cosim/_prebuilt/manifest.json"))
+        for name, path in fmus.items():
+            assert z.read(f"cosim/_prebuilt/{manifest['fmus'][name]}") == Path(path).read_bytes()
+        names = set(z.namelist())
+    assert wheel.name.endswith("-py3-none-any.whl")
+    assert set(manifest["libraries"]) == {"link_codec", "native_loop", "replay_pose"}
+    for library in manifest["libraries"].values():
+        assert "linux64" in library["files"]
+        assert {f"cosim/_prebuilt/{f}" for f in library["files"].values()} <= names
+
+
+def test_the_installed_wheel_flies_compare_without_gcc_or_casadi(venv, shadow, tmp_path):
+    """Table 2, the figures and the report, from the prebuilt FMUs and libraries; the build home
+    (holding a user's file) is neither written nor read for a build."""
+    home = tmp_path / "home"
+    home.mkdir()
+    env = no_gcc_env(home, PYTHONPATH=str(shadow))
+    (home / "build-home").mkdir()
+    users = home / "build-home" / "plant.fmu"
+    users.write_bytes(b"a user's file, not an FMU")
+    proc = subprocess.run([str(venv / "bin" / "uam-cosim"), "compare", "paper", *SHORT, "--out", str(tmp_path / "out")],
+                          cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    (folder,) = (tmp_path / "out").iterdir()
+    assert "| IADU |" in (folder / "table2.md").read_text()
+    assert (folder / "report.html").stat().st_size > 0 and list((folder / "figures").glob("*.png"))
+    run = json.loads((folder / "hinf" / "run.json").read_text())
+    assert run["versions"]["casadi"] is None                       # it really flew without CasADi
+    assert users.read_bytes() == b"a user's file, not an FMU"
+    assert sorted(p.name for p in (home / "build-home").iterdir()) == ["plant.fmu"]
+
+
+def test_a_campaign_without_its_extra_says_what_to_install(venv, shadow, tmp_path):
+    proc = subprocess.run([str(venv / "bin" / "uam-cosim"), "campaign", "robustness", "--out", str(tmp_path / "out")],
+                          cwd=tmp_path, env=no_gcc_env(tmp_path, PYTHONPATH=str(shadow)), capture_output=True, text=True)
+    assert proc.returncode == 3
+    assert proc.stderr.strip().splitlines() == ["error: a campaign needs dask: pip install 'uam-cosim[campaign]'"]
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("argv", [["compare", "paper", *SHORT], ["build", "plant"]])
+def test_without_gcc_and_without_prebuilt_fmus_one_line_says_what_to_install(argv, tmp_path):
+    """A checkout (no prebuilt FMUs) on a machine without gcc: exit 3, one line, nothing written."""
+    env = no_gcc_env(tmp_path, PYTHONPATH=str(ROOT))
+    before = set(tmp_path.iterdir())
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", *argv, *(["--out", "out"] if argv[0] == "compare" else [])],
+                          cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 3, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert "needs a C compiler: apt-get install gcc (or install a wheel with prebuilt FMUs)" in line
+    assert not (tmp_path / "out").exists() and not (tmp_path / "build-home").exists()
+    assert {p for p in tmp_path.iterdir() if p.name not in (".cache", ".config", "empty-bin")} <= before
