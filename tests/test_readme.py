@@ -16,7 +16,7 @@ PAGES = [README, *sorted((ROOT / "docs").glob("*.md")), ROOT / "benchmarks" / "R
 LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
 FENCE = re.compile(r"^```.*?^```", re.MULTILINE | re.DOTALL)
 MAX_LINES = 150
-QUICK_START = "python3 -m pip install -e . && uam-cosim compare paper"
+QUICK_START = "python3 -m pip install -e '.[build]' && uam-cosim compare paper"
 TEST_COMMAND = "python3 -m pip install -e '.[test]' && python3 -m pytest -q"
 
 
@@ -79,7 +79,7 @@ def test_every_command_has_its_line():
     lines = [line for line in section.splitlines() if line.startswith("- `")]
     named = [re.match(r"- `([\w-]+)", line).group(1) for line in lines]
     assert sorted(named) == subcommands()   # one line each, no command missing or twice
-    assert len(subcommands()) == 13
+    assert len(subcommands()) == 14
 
 
 def test_the_quick_start_is_the_installed_command():

@@ -2,7 +2,6 @@
 there is no gcc and CasADi, Dask and pyarrow do not import; and the one line a machine
 without a compiler and without prebuilt FMUs gets. The wheel is made once, from the session's
 FMUs (no second compile)."""
-import importlib.util
 import json
 from pathlib import Path
 import subprocess
@@ -16,16 +15,11 @@ HIDDEN = ("casadi", "dask", "distributed", "pyarrow")
 SHORT = ["--stop-time", "2", "--quiet"]
 
 
-def _tool():
-    spec = importlib.util.spec_from_file_location("build_wheel", ROOT / "tools" / "build_wheel.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="session")
 def wheel(tmp_path_factory, fmus):
-    return _tool().build_wheel(tmp_path_factory.mktemp("wheel"), fmus=fmus, log=lambda *_: None)
+    sys.path.insert(0, str(ROOT / "tools"))
+    from build_wheel import build_wheel
+    return build_wheel(tmp_path_factory.mktemp("wheel"), fmus=fmus, log=lambda *_: None)
 
 
 @pytest.fixture(scope="session")
