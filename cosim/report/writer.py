@@ -66,8 +66,9 @@ def report_problem(root, e):
     """One line for a report that could not be made after a flight (the run itself is kept)."""
     from ..results.folders import write_problem
     if isinstance(e, ImportError):
-        from ..extras import EXTRA_OF, install_line
+        from ..extras import EXTRA_OF
         module = (e.name or "plotly").split(".")[0]
-        need = install_line(module, "it") if module in EXTRA_OF else f"it needs {module}: pip install {module}"
-        return f"{Path(root) / REPORT}: not written ({need}); the rest of the folder is written"
+        package = f"'uam-cosim[{EXTRA_OF[module]}]'" if module in EXTRA_OF else module
+        return f"{Path(root) / REPORT}: not written ({module} is not installed: pip install {package}); the rest " \
+            "of the folder is written"
     return write_problem(str(Path(root) / REPORT), e)
