@@ -42,7 +42,7 @@ def stage_sources(staging):
 def prebuild(prebuilt, fmus, log=print):
     """The FMUs {name: path} and the libraries compiled per platform into `prebuilt`, with its
     manifest; the manifest."""
-    from cosim.fmubuild.builder import HOST_LIBRARIES
+    from cosim.fmubuild.builder import host_libraries
     from cosim.fmubuild.host_libraries import compile_library
     from cosim.report import replay_library
     from cosim.report.kinematics import pose_function
@@ -50,7 +50,7 @@ def prebuild(prebuilt, fmus, log=print):
     for name, path in fmus.items():
         shutil.copyfile(path, prebuilt / f"{name}.fmu")
         manifest["fmus"][name] = f"{name}.fmu"
-    libraries = {stem: (sources, headers, sources + headers, False) for stem, (sources, headers) in HOST_LIBRARIES.items()}
+    libraries = {stem: (sources, headers, sources + headers, False) for stem, (sources, headers) in host_libraries().items()}
     generated = Path(tempfile.mkdtemp(prefix="replay-"))
     try:
         replay_c = replay_library.generate_c(pose_function(), generated)

@@ -304,19 +304,20 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, sol
     return BuildResult(name, fmu_path, True, missing)
 
 
-# The master's own C libraries: (sources, headers) of each; the wheel carries them prebuilt.
-HOST_LIBRARIES = {"link_codec": ([CODEC_SOURCE], [CODEC_HEADER]),
-                  "native_loop": ([NATIVE_LOOP_SOURCE, CODEC_SOURCE], [NATIVE_LOOP_HEADER, CODEC_HEADER])}
+def host_libraries():
+    """The master's own C libraries: {stem: (sources, headers)}; the wheel carries them prebuilt."""
+    return {"link_codec": ([CODEC_SOURCE], [CODEC_HEADER]),
+            "native_loop": ([NATIVE_LOOP_SOURCE, CODEC_SOURCE], [NATIVE_LOOP_HEADER, CODEC_HEADER])}
 
 
 def build_link_codec(out_dir=None):
     """The master's frame codec (cosim/link_codec.c) as a shared library."""
-    return _host_library("link_codec", *HOST_LIBRARIES["link_codec"], out_dir)
+    return _host_library("link_codec", *host_libraries()["link_codec"], out_dir)
 
 
 def build_native_loop(out_dir=None):
     """The master's loop in C (cosim/loop/native_loop.c) with the codec it sends frames through."""
-    return _host_library("native_loop", *HOST_LIBRARIES["native_loop"], out_dir)
+    return _host_library("native_loop", *host_libraries()["native_loop"], out_dir)
 
 
 def _host_library(stem, sources, headers, out_dir=None):
