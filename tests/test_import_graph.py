@@ -10,7 +10,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "cosim"
-RUNTIME = ("cosim.scenario", "cosim.loop.link", "cosim.loop.master", "cosim.exports.jacobi")
+# what flies and reports from a wheel's prebuilt FMUs, without CasADi, is among them
+RUNTIME = ("cosim.scenario", "cosim.loop.link", "cosim.loop.master", "cosim.exports.jacobi", "cosim.results.indexes",
+           "cosim.report.kinematics", "cosim.pil.protocol", "cosim.artifacts", "cosim.prebuilt")
 
 
 def _module_name(path):
