@@ -105,3 +105,35 @@ def test_without_gcc_and_without_prebuilt_fmus_one_line_says_what_to_install(arg
     assert "needs a C compiler: apt-get install gcc (or install a wheel with prebuilt FMUs)" in line
     assert not (tmp_path / "out").exists() and not (tmp_path / "build-home").exists()
     assert {p for p in tmp_path.iterdir() if p.name not in (".cache", ".config", "empty-bin")} <= before
+
+
+def _restamped(fmu, target, version=None):
+    """A copy of `fmu` with other bytes (its archive comment), and with version another
+    generationTool version in its modelDescription."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if version and item.filename == "modelDescription.xml":
+                data = data.replace(b'generationTool="uam-cosim ', f'generationTool="uam-cosim {version} was '.encode())
+            dst.writestr(item, data)
+        dst.comment = b"the user's copy"
+    return target
+
+
+def test_without_the_tools_the_build_home_s_fmu_of_this_version_wins_over_the_prebuilt(venv, shadow, fmus, tmp_path):
+    """export-fmus in the venv without gcc or CasADi: the build home's plant (this version's)
+    is exported as it is, its hinf of another version is passed over for the wheel's, the
+    FMUs it lacks come from the wheel; the build home is left as it was."""
+    home = tmp_path / "home"
+    (home / "build-home").mkdir(parents=True)
+    plant = _restamped(fmus["plant"], home / "build-home" / "plant.fmu")
+    old_hinf = _restamped(fmus["hinf"], home / "build-home" / "hinf.fmu", version="0.0.1")
+    before = {p.name: p.read_bytes() for p in (home / "build-home").iterdir()}
+    proc = subprocess.run([str(venv / "bin" / "uam-cosim"), "export-fmus", str(tmp_path / "out")], cwd=tmp_path,
+                          env=no_gcc_env(home, PYTHONPATH=str(shadow)), capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "out"
+    assert (out / "plant.fmu").read_bytes() == plant.read_bytes() != Path(fmus["plant"]).read_bytes()
+    assert (out / "hinf.fmu").read_bytes() == Path(fmus["hinf"]).read_bytes() != old_hinf.read_bytes()
+    assert (out / "winf.fmu").read_bytes() == Path(fmus["winf"]).read_bytes()
+    assert {p.name: p.read_bytes() for p in (home / "build-home").iterdir()} == before
