@@ -224,7 +224,7 @@ def cmd_export_crosscheck(args):
 def cmd_export_fmus(args):
     from .api.export import export_fmus
     try:
-        written = export_fmus(args.dir)
+        written = export_fmus(args.dir, arm=args.arm)
     except OSError as e:
         print(f"error: {_write_problem(str(args.dir), e)}; the FMUs this call copied were removed", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -475,6 +475,9 @@ def parser():
                                     "2) and nothing is written. Import them in the other tool (Dymola, Simulink, "
                                     "OpenModelica, ...) as FMUs for co-simulation.")
     xf.add_argument("dir", metavar="DIR", help="the folder to copy the FMUs into (created if missing)")
+    xf.add_argument("--arm", action="store_true",
+                    help="ARM-only copies for FMI 2.0 importers on aarch64 Linux that look in binaries/linux64 "
+                         "(FMPy, the FMI Library): the aarch64 binary moved there, the others left out")
     xf.set_defaults(func=cmd_export_fmus)
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "

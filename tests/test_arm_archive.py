@@ -1,5 +1,6 @@
-"""The ARM-only FMU (cosim/exports/arm_archive.py) is what FMPy on aarch64 Linux loads: FMPy's
-own loader, run by an aarch64 Python under qemu-user, flies each of the four and gives the
+"""The ARM-only FMU (cosim/exports/arm_archive.py, `uam-cosim export-fmus DIR --arm`) is what FMPy
+on aarch64 Linux loads: FMPy's own loader, run by an aarch64 Python under qemu-user, flies each
+of the five and gives the
 x86_64 binaries' outputs to the bit (aarch64 glibc's libm agrees with x86_64's:
 docs/platforms.md#platform-tolerance), while the standard archive sends it to binaries/linux64,
 where the x86_64 binary is. The aarch64 Python is Debian's, unpacked by
@@ -47,10 +48,14 @@ def _run(python, cases, env=None):
 
 @pytest.fixture(scope="module")
 def unzipped(fmus, tmp_path_factory):
-    """Each FMU as built and its ARM-only copy, unzipped side by side."""
+    """Each FMU as built and its ARM-only copy (`uam-cosim export-fmus DIR --arm`), unzipped side
+    by side."""
+    from cosim.cli import main
     folder = tmp_path_factory.mktemp("arm")
+    assert main(["export-fmus", str(folder / "exported"), "--arm"]) == 0
     for name in NAMES:
-        arm = arm_only_archive(fmus[name], folder / f"{name}-arm.fmu")
+        arm = folder / f"{name}-arm.fmu"
+        (folder / "exported" / f"{name}.fmu").rename(arm)
         for path, suffix in ((fmus[name], ""), (arm, "-arm")):
             with zipfile.ZipFile(path) as z:
                 z.extractall(folder / f"{name}{suffix}")

@@ -53,11 +53,12 @@ def export_crosscheck(out):
     return write_crosscheck(out, fmu_paths())
 
 
-def export_fmus(out):
+def export_fmus(out, arm=False):
     """The project's FMUs (the build home's, else the wheel's prebuilt ones, built if neither is
     there) as <out>/<name>.fmu, out created; the paths written. ExportClash (bad input, before
-    anything is built or written) if out holds one of those files."""
+    anything is built or written) if out holds one of those files. arm: ARM-only copies, for
+    FMI 2.0 importers on aarch64 Linux that look in binaries/linux64 (docs/platforms.md#aarch64-folder)."""
     from ..artifacts import FMU_NAMES, fmu_paths
     from ..exports.fmu_files import refuse_clashes, write_fmu_files
     refuse_clashes(out, FMU_NAMES)
-    return write_fmu_files(out, fmu_paths())
+    return write_fmu_files(out, fmu_paths(), arm=arm)

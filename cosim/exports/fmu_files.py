@@ -26,13 +26,18 @@ def refuse_clashes(out, names):
                           "or choose another folder)")
 
 
-def write_fmu_files(out, fmus):
-    """Copy each FMU {name: path} to <out>/<name>.fmu (out created); the paths written."""
+def write_fmu_files(out, fmus, arm=False):
+    """Copy each FMU {name: path} to <out>/<name>.fmu (out created); the paths written.
+    arm: the ARM-only copies instead (arm_archive.py: the aarch64 binary in binaries/linux64)."""
+    from .arm_archive import arm_only_archive
     refuse_clashes(out, fmus)
     Path(out).mkdir(parents=True, exist_ok=True)
     written = []
     try:
         for name, target in fmu_targets(out, fmus).items():
+            if arm:
+                written.append(arm_only_archive(fmus[name], target))
+                continue
             with open(fmus[name], "rb") as src, open(target, "xb") as dst:
                 written.append(target)
                 shutil.copyfileobj(src, dst)
