@@ -175,9 +175,10 @@ def _keep_generated_internal(generated_c):
     generated_c.write_text(INTERNAL_GENERATED + generated_c.read_text())
 
 
-def _compile(platforms, sources_dir, own_sources, generated_sources, binaries, obj_dir):
+def _compile(platforms, sources_dir, own_sources, generated_sources, binaries, obj_dir, defines=()):
     """Every platform's objects, compiled side by side on the machine's cores (the generated
-    C, which takes longest, first), then each platform's binary linked. binaries: {platform: path}."""
+    C, which takes longest, first), then each platform's binary linked. binaries: {platform: path};
+    defines: -D flags for every file (the FMI 3.0 build's, builder3.py)."""
     jobs, objects = [], {}
     for platform in platforms:
         folder = obj_dir / platform.folder
@@ -186,7 +187,7 @@ def _compile(platforms, sources_dir, own_sources, generated_sources, binaries, o
         for src, flags in [(s, GENERATED_CFLAGS) for s in generated_sources] + [(s, OWN_CFLAGS) for s in own_sources]:
             obj = folder / (Path(src).stem + ".o")
             jobs.append((src in generated_sources, [platform.compiler, "-c", "-O2", "-std=c99", *platform.compile_flags,
-                                                    *flags, f"-I{sources_dir}", f"-I{FMI_HEADERS}",
+                                                    *flags, *defines, f"-I{sources_dir}", f"-I{FMI_HEADERS}",
                                                     str(sources_dir / src), "-o", str(obj)]))
             objects[platform].append(str(obj))
     jobs.sort(key=lambda job: not job[0])

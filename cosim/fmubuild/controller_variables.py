@@ -4,6 +4,9 @@ from .model_parameters import (GAMMA_UNITS, QC_ACC_UNITS, QC_RATE_UNITS, QC_UNIT
                                model_parameter_variables)
 from .variables import Variable
 
+# The variables the link carries as float32 (docs/link.md#frame-format: the state frame q, q', the
+# command frame Gamma): Float32 in the FMI 3.0 controller FMUs, Float64 everywhere else.
+WIRE_FLOAT32 = ("q", "qd", "Gamma")
 MEASURED = ["q", "qd", "q_r", "qd_r", "qdd_r"]
 # q_c, the controlled coordinates psi, x, y, z, b1, b2, b3 (cosim.model.CONTROLLED, which needs
 # CasADi to import): e[i] = q_c[i] - q_r[i] depends on these two inputs alone.

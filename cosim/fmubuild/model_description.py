@@ -51,17 +51,10 @@ def model_description(definition, source_files, generation_tool):
     state_of = {d.name: x.index for x, d in zip(states, derivatives)}
     # Dependencies on the knowns: inputs, and for Model Exchange the states. A definition with
     # states computes them from its model (definition.dependencies()); else each Variable says.
-    declared = definition.dependencies() if hasattr(definition, "dependencies") else None
+    declared = declared_dependencies(definition)
 
     def unknown(s):
-        if declared is not None:
-            deps = [index_of[n] for n in declared[s.name]]
-        else:
-            deps = []
-            if s.var.element_depends_on is not None:
-                deps = [index_of[n] for n in s.var.element_depends_on[s.element]]
-            for d in s.var.depends_on:
-                deps += [index_of[n] for n in _element_names_of(definition, d)]
+        deps = [index_of[n] for n in dependency_names(definition, s, declared)]
         return f'      <Unknown index="{s.index}" dependencies="{" ".join(map(str, sorted(deps)))}"/>'
     outputs = [unknown(s) for s in scalars if s.var.causality == "output"]
     # The states and their derivatives are computed at initialization (FMI 2.0, 2.2.8): q and qd
@@ -114,6 +107,25 @@ def model_description(definition, source_files, generation_tool):
 <fmiModelDescription fmiVersion="2.0" modelName="{definition.IDENTIFIER}" guid="{guid}" description={quoteattr(definition.DESCRIPTION)} generationTool="{generation_tool}" variableNamingConvention="structured" numberOfEventIndicators="{getattr(definition, 'EVENT_INDICATORS', 0)}">
 """
     return head + body, guid
+
+
+def declared_dependencies(definition):
+    """A definition with states computes its dependencies from its model; else None (each
+    Variable says)."""
+    return definition.dependencies() if hasattr(definition, "dependencies") else None
+
+
+def dependency_names(definition, s, declared):
+    """The scalars (by name) the unknown scalar s depends on directly; declared: as
+    declared_dependencies gives it."""
+    if declared is not None:
+        return list(declared[s.name])
+    names = []
+    if s.var.element_depends_on is not None:
+        names += s.var.element_depends_on[s.element]
+    for d in s.var.depends_on:
+        names += _element_names_of(definition, d)
+    return names
 
 
 def _element_names_of(definition, name):

@@ -9,7 +9,11 @@
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
+#ifdef FMU_FMI2_INSIDE
+#include "fmi2_inside.h"    /* an FMI 3.0 binary: the FMI 2.0 functions are its inner layer */
+#else
 #include "fmi2Functions.h"
+#endif
 #include "time_grid.h"   /* TIME_TOLERANCE, STEP_FRACTION, ROUND_OFF_ULPS: written by the build
                             from cosim/time_grid.py */
 
