@@ -45,6 +45,23 @@ def _missing_note(missing):
     return "; without " + ", ".join(f"{p.folder} ({why})" for p, why in missing)
 
 
+def fmi3_twins(fmi2_paths, force=False, log=None):
+    """{name: path} of the FMI 3.0 twins of the given FMI 2.0 FMUs ({name: path}), each built
+    beside its FMU, in fmi3/, if needed (docs/platforms.md#fmi-3); log: a line per FMU."""
+    from .fmubuild.builder3 import build_fmu3
+    out = {}
+    for name, fmi2 in fmi2_paths.items():
+        out[name], rebuilt = build_fmu3(fmi2, force=force)
+        if log:
+            log(f"{name} (FMI 3.0): {'built' if rebuilt else 'up to date'} {out[name]}")
+    return out
+
+
+def fmi3_fmus(names=None, force=False, log=None):
+    """{name: path} of the FMI 3.0 twins of the build home's FMUs (default: all)."""
+    return fmi3_twins(fmu_paths(names=names, force=force), force, log)
+
+
 def fmus(force=False):
     """{name: path} of the project's FMUs in the build home, built if needed."""
     return {r.name: r.path for r in build_all(force=force, log=lambda *_: None)}

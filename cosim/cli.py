@@ -181,7 +181,7 @@ def cmd_report(args):
 def cmd_build(args):
     from .api.build import build
     built = build(args.names, force=args.force, out=args.out, firmware=args.firmware, solve=args.solve,
-                  log=None if args.quiet else lambda m: print(m, file=sys.stderr))
+                  fmi_version=args.fmi_version, log=None if args.quiet else lambda m: print(m, file=sys.stderr))
     for path in built.fmus.values():
         print(path)
     if built.firmware:
@@ -413,6 +413,9 @@ def parser():
                    help="the laws' computed-torque solve (default: the paper's normal equations); qr builds "
                         "the variants into <build home>/solve-qr/, which a scenario's [controller] solve "
                         "= \"qr\" flies")
+    b.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="3: also build each FMU's FMI 3.0 twin, from the same generated C, into fmi3/ beside "
+                        "it, and print the twins' paths (default 2: the FMI 2.0 FMUs only)")
     b.set_defaults(func=cmd_build)
     pl = sub.add_parser("plot", help="figures from a results folder",
                         description="Figures 2-4 from a run folder, or overlaid from a compare folder; a "

@@ -14,13 +14,18 @@ class Built:
     size: dict = None                          # its size report (flash, RAM, stack used)
 
 
-def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, solve=DEFAULT_SOLVE):
+FMI_VERSIONS = (2, 3)
+
+
+def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, solve=DEFAULT_SOLVE,
+          fmi_version=2):
     """Build the named FMUs (default all; up-to-date ones are skipped unless force) into `out`
     (default the build home), and with firmware the PIL firmware. solve: the laws' computed-torque
     solve (cosim/laws/solves.py); another than the default builds the variants of the laws that
     have the map (default: all of those) into the build home's subfolder. log(line): one per FMU,
-    and the firmware's size (None: nothing)."""
-    from ..artifacts import FMU_NAMES, fmu_paths
+    and the firmware's size (None: nothing). fmi_version 3: also each FMU's FMI 3.0 twin, into
+    the fmi3/ folder beside it (docs/platforms.md#fmi-3); Built.fmus then holds the twins."""
+    from ..artifacts import FMU_NAMES, fmi3_twins, fmu_paths
     from ..laws.registry import LAWS
     names = list(names or [])
     unknown = [n for n in names if n not in FMU_NAMES]
@@ -28,6 +33,10 @@ def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, 
         raise UsageError(f"build: no FMU named {unknown[0]!r} (known: {', '.join(FMU_NAMES)})")
     if solve not in SOLVES:
         raise UsageError(f"build: --solve {solve!r}: expected one of {', '.join(SOLVES)}")
+    if fmi_version not in FMI_VERSIONS:
+        raise UsageError(f"build: --fmi-version {fmi_version!r}: expected 2 or 3")
+    if fmi_version == 3 and solve != DEFAULT_SOLVE:
+        raise UsageError(f"build: --fmi-version 3 builds the default solve's FMUs only, not --solve {solve}")
     if solve != DEFAULT_SOLVE:
         variants = [law.name for law in LAWS if law.computed_torque]
         others = [n for n in names if n not in variants]
@@ -39,6 +48,8 @@ def build(names=None, *, force=False, out=None, firmware=False, log=stderr_log, 
     if out is not None and out.exists() and not out.is_dir():
         raise UsageError(f"build: --out {out} is a file, not a folder")
     built = Built(fmu_paths(out, force=force, names=names, log=log, solve=solve))
+    if fmi_version == 3:
+        built.fmus = fmi3_twins(built.fmus, force=force, log=log)
     if firmware:
         built.firmware, built.size = build_firmware(force, solve)
         if log:
