@@ -23,3 +23,11 @@ def pd_fmu(tmp_path_factory):
     from pythonfmu.builder import FmuBuilder
     return FmuBuilder.build_FMU(Path(__file__).resolve().parent / "fixtures" / "pd_controller.py",
                                 dest=tmp_path_factory.mktemp("pd"))
+
+
+@pytest.fixture(scope="session")
+def fmi3_fmus(fmus):
+    """The FMI 3.0 twins of the project's FMUs (docs/platforms.md#fmi-3), built from them once
+    per session, only for the tests that ask (an up-to-date build is reused)."""
+    from cosim.artifacts import fmi3_twins
+    return fmi3_twins(fmus)
