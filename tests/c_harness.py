@@ -49,3 +49,25 @@ def link_harness(main, objects, work, flags=()):
     _run(["gcc", *BASE_FLAGS, *OWN_CFLAGS, *flags, f"-I{HARNESS_DIR}", f"-I{FMI_HEADERS}",
           *map(str, sources), *map(str, objects), "-lm", "-o", str(exe)])
     return exe
+
+
+def compile_fmi3_sources(fmu, work, flags=()):
+    """The objects of one FMI 3.0 twin's sources/, compiled as its buildDescription.xml says (its
+    preprocessor definitions), without a prefix: a harness links one twin alone."""
+    md = read_model_description(str(fmu))
+    ident = md.coSimulation.modelIdentifier
+    src = work / ident / "sources"
+    with zipfile.ZipFile(fmu) as z:
+        for name in z.namelist():
+            if name.startswith("sources/"):
+                z.extract(name, work / ident)
+    file_set = md.buildConfigurations[0].sourceFileSets[0]
+    defines = [f"-D{d.name}" for d in file_set.preprocessorDefinitions]
+    objects = []
+    for name in file_set.sourceFiles:
+        own = OWN_CFLAGS if name != "model_generated.c" else GENERATED_CFLAGS
+        obj = work / ident / (Path(name).stem + ".o")
+        _run(["gcc", "-c", *BASE_FLAGS, *own, *flags, *defines, f"-I{src}", f"-I{FMI_HEADERS}", str(src / name),
+              "-o", str(obj)])
+        objects.append(obj)
+    return objects

@@ -2,7 +2,8 @@
 Sanitizer (float-cast overflow included, every report fatal) and LeakSanitizer, driven by
 tests/c/hostile_calls.c: the targeted calls of known defects, then seeded random call
 sequences, the plant's Model Exchange calls among them. Any report fails the test. The same harness without sanitizers runs under
-valgrind --leak-check=full."""
+valgrind --leak-check=full. The FMI 3.0 twins likewise, one twin per program, driven by
+tests/c/fmi3_hostile_calls.c."""
 import os
 from pathlib import Path
 import re
@@ -12,7 +13,7 @@ import subprocess
 import pytest
 from fmpy import extract, read_model_description
 
-from c_harness import compile_fmu_sources, link_harness
+from c_harness import compile_fmi3_sources, compile_fmu_sources, link_harness
 
 from cosim.laws.registry import NAMES  # noqa: E402
 
@@ -77,3 +78,40 @@ def test_no_leak_under_valgrind(fmus, tmp_path):
     assert "ERROR SUMMARY: 0 errors" in proc.stderr, summary
     assert "definitely lost" not in summary or "definitely lost: 0 bytes" in summary, summary
     print(summary)
+
+
+# The FMI 3.0 twins: the plant (both interfaces) and a law (Float32, the clock) under the sanitizers.
+FMI3_ORDER = ["plant", "hinf"]
+
+
+def _fmi3_arguments(fmu, work):
+    md = read_model_description(str(fmu))
+    resources = Path(extract(str(fmu), str(work / f"{md.modelName}_unzipped"))) / "resources"
+    return [md.guid, f"{resources}{os.sep}", str(len(md.modelVariables)), str(md.numberOfContinuousStates)]
+
+
+def _build3(fmu, work, flags):
+    return link_harness("fmi3_hostile_calls.c", compile_fmi3_sources(fmu, work, flags), work, flags)
+
+
+@pytest.mark.parametrize("name", FMI3_ORDER)
+def test_fmi3_hostile_and_random_calls_raise_no_sanitizer_report(fmi3_fmus, name, tmp_path):
+    exe = _build3(fmi3_fmus[name], tmp_path, SANITIZE)
+    proc = subprocess.run([str(exe), "1", "20000", *_fmi3_arguments(fmi3_fmus[name], tmp_path)], capture_output=True,
+                          text=True, timeout=300, env={**os.environ, **SANITIZER_ENV})
+    assert not REPORT.search(proc.stderr), proc.stderr[-4000:]
+    assert proc.returncode == 0, (proc.returncode, proc.stdout[-500:], proc.stderr[-2000:])
+    calls, ok, refused = map(int, re.search(r"calls (\d+) ok (\d+) refused (\d+)", proc.stdout).groups())
+    assert calls > 20000
+    assert ok > calls // 20 and refused > calls // 20     # legal calls and refusals were both exercised
+    print(f"{name} (FMI 3.0): {calls} calls ({ok} fmi3OK, {refused} fmi3Error), 0 sanitizer reports")
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_fmi3_no_leak_under_valgrind(fmi3_fmus, tmp_path):
+    exe = _build3(fmi3_fmus["plant"], tmp_path, ["-O0", "-g"])
+    proc = subprocess.run(["valgrind", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
+                           "--error-exitcode=99", str(exe), "7", "3000", *_fmi3_arguments(fmi3_fmus["plant"], tmp_path)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "ERROR SUMMARY: 0 errors" in proc.stderr, proc.stderr[-3000:]
