@@ -71,3 +71,39 @@ def test_getters_status_state_and_reset_allowed_after_terminate(fmus, name):
         inst.slave.reset()
         inst.initialize()          # a new run after reset
         inst.do_step(0.0, 4e-3)
+
+
+@pytest.mark.parametrize("name", ["plant", "hinf"])
+def test_fmi3_twin_after_terminate_refuses_changes_and_answers_getters(fmi3_fmus, name):
+    """The same rule through the FMI 3.0 layer: each refusal is fmi3Error with the FMI 2.0
+    layer's line, prefixed with the FMI 3.0 function called; getters and FMU state still work."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi3 import FMU3Slave
+    md = read_model_description(str(fmi3_fmus[name]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(str(fmi3_fmus[name]))
+    output, n_out, inp, n_in = ("q", 9, "delta", 9) if name == "plant" else ("e", 7, "q_r", 7)
+    refused = [("fmi3DoStep", "fmi2DoStep", lambda fmu: fmu.doStep(4e-3, 4e-3)),
+               ("fmi3SetFloat64", "fmi2SetReal", lambda fmu: fmu.setFloat64([vr[inp]], [0.0] * n_in)),
+               ("fmi3EnterInitializationMode", "fmi2SetupExperiment", lambda fmu: fmu.enterInitializationMode()),
+               ("fmi3Terminate", "fmi2Terminate", lambda fmu: fmu.terminate())]
+    for fmi3_name, fmi2_name, call in refused:
+        messages = []
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName="t")
+        fmu.instantiate(logMessage=lambda env, status, category, message: messages.append(message.decode()))
+        try:
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmu.doStep(0.0, 4e-3)
+            outputs = fmu.getFloat64([vr[output]], n_out)
+            fmu.terminate()
+            assert fmu.getFloat64([vr[output]], n_out) == outputs
+            fmu.freeFMUState(fmu.getFMUState())
+            assert messages == []
+            with pytest.raises(FMICallException):
+                call(fmu)
+            assert messages == [f"{fmi3_name}: {fmi2_name}: illegal call sequence in state 'terminated'"]
+        finally:
+            fmu.freeInstance()

@@ -18,3 +18,16 @@ def test_random_call_sequences_never_crash(fmus, name, seed):
     assert proc.returncode == 0, (proc.returncode, proc.stdout[-500:], proc.stderr[-2000:])
     statuses = set(proc.stdout.split()[-4:])
     assert "0" in statuses and "3" in statuses      # both legal calls and refusals were exercised
+
+
+FMI3_SCRIPT = Path(__file__).resolve().parent / "fmi3_call_sequences.py"
+
+
+@pytest.mark.parametrize("name", ["plant", "hinf", "mission"])
+def test_random_fmi3_call_sequences_never_crash(fmi3_fmus, name):
+    """The same against the FMI 3.0 twins' built binaries (tests/fmi3_call_sequences.py)."""
+    proc = subprocess.run([sys.executable, str(FMI3_SCRIPT), str(fmi3_fmus[name]), "1", "3000"], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, (proc.returncode, proc.stdout[-500:], proc.stderr[-2000:])
+    statuses = set(proc.stdout.split()[-4:])
+    assert "0" in statuses and "3" in statuses
