@@ -45,13 +45,14 @@ def _missing_note(missing):
     return "; without " + ", ".join(f"{p.folder} ({why})" for p, why in missing)
 
 
-def fmi3_twins(fmi2_paths, force=False, log=None):
+def fmi3_twins(fmi2_paths, force=False, log=None, host_only=False):
     """{name: path} of the FMI 3.0 twins of the given FMI 2.0 FMUs ({name: path}), each built
-    beside its FMU, in fmi3/, if needed (docs/platforms.md#fmi-3); log: a line per FMU."""
+    beside its FMU, in fmi3/, if needed (docs/platforms.md#fmi-3); log: a line per FMU.
+    host_only: with the host's binary alone, in fmi3-host/ (the tests')."""
     from .fmubuild.builder3 import build_fmu3
     out = {}
     for name, fmi2 in fmi2_paths.items():
-        out[name], rebuilt = build_fmu3(fmi2, force=force)
+        out[name], rebuilt = build_fmu3(fmi2, force=force, host_only=host_only)
         if log:
             log(f"{name} (FMI 3.0): {'built' if rebuilt else 'up to date'} {out[name]}")
     return out

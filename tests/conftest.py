@@ -28,6 +28,7 @@ def pd_fmu(tmp_path_factory):
 @pytest.fixture(scope="session")
 def fmi3_fmus(fmus):
     """The FMI 3.0 twins of the project's FMUs (docs/platforms.md#fmi-3), built from them once
-    per session, only for the tests that ask (an up-to-date build is reused)."""
+    per session, only for the tests that ask (an up-to-date build is reused). With the host's
+    binary only: the tests fly that one, and the cross compiles would triple the build."""
     from cosim.artifacts import fmi3_twins
-    return fmi3_twins(fmus)
+    return fmi3_twins(fmus, host_only=True)

@@ -294,9 +294,19 @@ def test_sample_clock_interval_is_ts(fmi3_fmus):
 
 
 
-def test_build_command_builds_the_twins_on_request_only(fmi3_fmus, capsys):
+def test_build_command_builds_the_twins_on_request_only(fmus, monkeypatch, capsys):
+    """`build` stays FMI 2.0 only; `--fmi-version 3` builds the twins of the FMUs it built and
+    prints their paths (the twins' build itself: the fixture's, above)."""
+    import cosim.artifacts
     from cosim.cli import main
+    asked = []
+
+    def twins(fmi2_paths, force=False, log=None):
+        asked.append(dict(fmi2_paths))
+        return {name: Path(path).parent / "fmi3" / Path(path).name for name, path in fmi2_paths.items()}
+    monkeypatch.setattr(cosim.artifacts, "fmi3_twins", twins)
     assert main(["build", "plant", "--quiet"]) == 0
-    assert capsys.readouterr().out.split() == [str(fmi3_fmus["plant"].parent.parent / "plant.fmu")]
+    assert capsys.readouterr().out.split() == [str(fmus["plant"])] and asked == []
     assert main(["build", "plant", "--quiet", "--fmi-version", "3"]) == 0
-    assert capsys.readouterr().out.split() == [str(fmi3_fmus["plant"])]
+    assert capsys.readouterr().out.split() == [str(fmus["plant"].parent / "fmi3" / "plant.fmu")]
+    assert asked == [{"plant": fmus["plant"]}]

@@ -80,8 +80,9 @@ def test_no_leak_under_valgrind(fmus, tmp_path):
     print(summary)
 
 
-# The FMI 3.0 twins: the plant (both interfaces) and a law (Float32, the clock) under the sanitizers.
-FMI3_ORDER = ["plant", "hinf"]
+# The FMI 3.0 twins: the plant (both interfaces) and a law (Float32, the clock) under the sanitizers;
+# lqr, whose generated C compiles in a tenth of H-infinity's time, for the law.
+FMI3_ORDER = ["plant", "lqr"]
 
 
 def _fmi3_arguments(fmu, work):

@@ -16,6 +16,7 @@ from .. import __version__
 from ..build_paths import build_home, c_sources_dir
 from .builder import (BuildError, _archive, _compile, _compiler_version, buildable_platforms,
                       made_by_uam_cosim, recorded_digest)
+from .platforms import HOST
 from .c_tables3 import variables3_header
 from .definitions import load_definition
 from .file_lock import exclusive, lock_file_for
@@ -30,10 +31,14 @@ FMI3_MODULES = ("builder3.py", "model_description3.py", "variables3.py", "c_tabl
                 "controller_variables.py")
 
 
-def fmi3_path(fmi2_path):
-    """Where an FMU's FMI 3.0 twin goes: the fmi3/ folder beside it, under the same name."""
+HOST_ONLY_FOLDER = "fmi3-host"
+
+
+def fmi3_path(fmi2_path, host_only=False):
+    """Where an FMU's FMI 3.0 twin goes: the fmi3/ folder beside it, under the same name (a twin
+    with the host's binary only, for the tests: fmi3-host/)."""
     fmi2_path = Path(fmi2_path)
-    return fmi2_path.parent / "fmi3" / fmi2_path.name
+    return fmi2_path.parent / (HOST_ONLY_FOLDER if host_only else "fmi3") / fmi2_path.name
 
 
 def _inputs_digest3(fmi2_digest, platforms):
@@ -72,18 +77,19 @@ def _build_description(identifier, c_files):
 """
 
 
-def build_fmu3(fmi2_path, out_path=None, force=False):
+def build_fmu3(fmi2_path, out_path=None, force=False, host_only=False):
     """The FMI 3.0 twin of an FMI 2.0 FMU this project built (default location: fmi3_path),
-    unless the one there was built from the same inputs; (path, rebuilt). Replaces only an FMU
-    this project made."""
+    unless the one there was built from the same inputs; (path, rebuilt). host_only: the host's
+    binary alone (a third of the compile time: what the tests fly). Replaces only an FMU this
+    project made."""
     fmi2_path = Path(fmi2_path)
     if not made_by_uam_cosim(fmi2_path) or recorded_digest(fmi2_path) is None:
         raise BuildError(f"{fmi2_path}: not an FMU built by uam-cosim, so it has no sources to build an FMI 3.0 twin from")
-    out_path = Path(out_path) if out_path else fmi3_path(fmi2_path)
+    out_path = Path(out_path) if out_path else fmi3_path(fmi2_path, host_only)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     home = build_home()
     (home / "work").mkdir(parents=True, exist_ok=True)
-    platforms, missing = buildable_platforms()
+    platforms = [HOST] if host_only else buildable_platforms()[0]
     digest = _inputs_digest3(recorded_digest(fmi2_path), platforms)
     with exclusive(lock_file_for(out_path, home)):
         if not force and recorded_digest(out_path) == digest:
