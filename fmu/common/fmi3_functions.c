@@ -135,15 +135,13 @@ static const Fmi3Variable *variable_of(ModelInstance *inst, const char *fn, fmi3
     return v;
 }
 
-/* The scalars of the listed variables, in order, into a new array (*n of them); 0 with the
-   reason logged if a value reference is not one of the kinds, the list is NULL, the element
-   count is not n_expected, or memory runs out. */
-static int scalars_of(ModelInstance *inst, const char *fn, const char *argument,
-                      const fmi3ValueReference vr[], size_t nvr, unsigned kinds, const char *type,
-                      size_t n_expected, const char *count_argument, fmi2ValueReference **out)
+/* 1 if every listed value reference is a variable of one of the kinds and their elements
+   number n_expected; else 0 with the reason logged. */
+static int elements_match(ModelInstance *inst, const char *fn, const char *argument,
+                          const fmi3ValueReference vr[], size_t nvr, unsigned kinds,
+                          const char *type, size_t n_expected, const char *count_argument)
 {
     size_t total = 0;
-    *out = NULL;
     if (nvr > 0 && !vr) {
         refuse(inst, "%s: argument %s is NULL", fn, argument);
         return 0;
@@ -159,7 +157,19 @@ static int scalars_of(ModelInstance *inst, const char *fn, const char *argument,
                (unsigned long long)total);
         return 0;
     }
-    *out = calloc(total + 1, sizeof **out);
+    return 1;
+}
+
+/* As elements_match, and the scalars of the listed variables, in order, into a new array
+   (freed by the caller); 0 also when memory runs out. */
+static int scalars_of(ModelInstance *inst, const char *fn, const char *argument,
+                      const fmi3ValueReference vr[], size_t nvr, unsigned kinds, const char *type,
+                      size_t n_expected, const char *count_argument, fmi2ValueReference **out)
+{
+    *out = NULL;
+    if (!elements_match(inst, fn, argument, vr, nvr, kinds, type, n_expected, count_argument))
+        return 0;
+    *out = calloc(n_expected + 1, sizeof **out);
     if (!*out) {
         refuse(inst, "%s: out of memory", fn);
         return 0;
@@ -354,13 +364,11 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
     ENTER("fmi3GetFloat64");
-    fmi2ValueReference *scalars;
     unsigned kinds = (1u << KIND_TIME) | (1u << KIND_FLOAT64) | (1u << KIND_EVENT_INDICATORS);
     if (!inst) return fmi3Error;
-    if (!scalars_of(inst, fn, "valueReferences", valueReferences, nValueReferences, kinds,
-                    "Float64", nValues, "nValues", &scalars))
+    if (!elements_match(inst, fn, "valueReferences", valueReferences, nValueReferences, kinds,
+                        "Float64", nValues, "nValues"))
         return fmi3Error;
-    free(scalars);
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
     fmi2Status status = fmi2OK;
     for (size_t i = 0, k = 0; i < nValueReferences && status <= fmi2Warning; i++) {
@@ -383,12 +391,10 @@ fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueR
                           size_t nValueReferences, fmi3Float32 values[], size_t nValues)
 {
     ENTER("fmi3GetFloat32");
-    fmi2ValueReference *scalars;
     if (!inst) return fmi3Error;
-    if (!scalars_of(inst, fn, "valueReferences", valueReferences, nValueReferences,
-                    1u << KIND_FLOAT32, "Float32", nValues, "nValues", &scalars))
+    if (!elements_match(inst, fn, "valueReferences", valueReferences, nValueReferences,
+                        1u << KIND_FLOAT32, "Float32", nValues, "nValues"))
         return fmi3Error;
-    free(scalars);
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
     double *buffer = environment_of(inst)->buffer;
     fmi2Status status = fmi2OK;
