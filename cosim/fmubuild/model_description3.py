@@ -32,7 +32,7 @@ def _unit_and_description(var):
 def _variable_xml(v, derivative_of, clock_period):
     tag = TAG[v.kind]
     if v.kind == "time":
-        return f'    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s" description="simulation time"/>'
+        return '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s" description="simulation time"/>'
     if v.kind == "event_indicators":
         return (f'    <Float64 name="{v.name}" valueReference="{v.vr}" causality="local" variability="continuous" '
                 f'initial="calculated" description="Model Exchange: where the floor&apos;s force switches '

@@ -42,7 +42,3 @@ def fmi3_variables(definition):
     if hasattr(definition, "LAW"):
         out.append(Variable3(SAMPLE_CLOCK, len(out), "clock", first_vr(scalars, "Ts"), 1))
     return out
-
-
-def by_name(variables3):
-    return {v.name: v for v in variables3}
