@@ -310,3 +310,10 @@ def test_build_command_builds_the_twins_on_request_only(fmus, monkeypatch, capsy
     assert main(["build", "plant", "--quiet", "--fmi-version", "3"]) == 0
     assert capsys.readouterr().out.split() == [str(fmus["plant"].parent / "fmi3" / "plant.fmu")]
     assert asked == [{"plant": fmus["plant"]}]
+
+
+def test_build_refuses_fmi3_twins_of_a_solve_variant(capsys):
+    from cosim.cli import main
+    from cosim.exit_codes import EXIT_BAD_INPUT
+    assert main(["build", "hinf", "--fmi-version", "3", "--solve", "qr"]) == EXIT_BAD_INPUT
+    assert "--fmi-version 3 builds the default solve's FMUs only" in capsys.readouterr().err
