@@ -84,3 +84,19 @@ def test_the_page_names_the_paper_the_interfaces_the_guid_and_the_binaries(fmus,
     assert f"FMI 2.0: {', '.join(interfaces)}" in text
     listed = re.search(r"Binaries: (.*?); sources/", text).group(1).split(", ")
     assert sorted(listed) == binaries                    # as the archive holds them
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_an_fmi3_twin_s_page_lists_its_variables_with_their_types_and_dimensions(fmi3_fmus, name):
+    md, page, binaries = _page(fmi3_fmus[name])
+    declared = list(md.find("ModelVariables"))
+    assert len(page.rows) - 1 == len(declared)
+    for row, v in zip(page.rows[1:], declared):
+        dims = "".join(f"[{d.get('start')}]" for d in v.findall("Dimension"))
+        assert row[0] == v.get("name") + dims
+        assert (row[1], row[3], row[4], row[6]) == (v.get("causality", "local"), v.tag, v.get("unit", ""),
+                                                    v.get("valueReference"))
+        assert row[5].split(", ") == (v.get("start", "").split() or [""])
+    text = " ".join("".join(page.text).split())
+    assert f"Instantiation token {md.get('instantiationToken')}" in text and "FMI 3.0: " in text
+    assert re.search(r"Binaries: (.*?); sources/", text).group(1).split(", ") == binaries

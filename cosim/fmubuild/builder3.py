@@ -19,6 +19,7 @@ from .builder import (BuildError, _archive, _compile, _compiler_version, buildab
 from .platforms import HOST
 from .c_tables3 import variables3_header
 from .definitions import load_definition
+from .documentation import documentation_html
 from .file_lock import exclusive, lock_file_for
 from .model_description3 import model_description3
 
@@ -28,7 +29,7 @@ DEFINES = ("-DFMU_FMI2_INSIDE",)
 FMI3_FILES = ("fmi3_functions.c", "fmi2_inside.h")
 # The Python that writes what only the FMI 3.0 FMU has: its description, its C table, this build.
 FMI3_MODULES = ("builder3.py", "model_description3.py", "variables3.py", "c_tables3.py",
-                "controller_variables.py")
+                "controller_variables.py", "documentation.py")
 
 
 HOST_ONLY_FOLDER = "fmi3-host"
@@ -111,9 +112,12 @@ def build_fmu3(fmi2_path, out_path=None, force=False, host_only=False):
             own = [f for f in c_files if f not in generated]
             (sources / "buildDescription.xml").write_text(_build_description(identifier, c_files))
             from casadi import __version__ as casadi_version
-            (work / "modelDescription.xml").write_text(
-                model_description3(definition, guid, f"uam-cosim {__version__} (CasADi {casadi_version})"))
+            description = model_description3(definition, guid, f"uam-cosim {__version__} (CasADi {casadi_version})")
+            (work / "modelDescription.xml").write_text(description)
             binaries = {p: work / "binaries" / FMI3_FOLDERS[p.folder] / f"{identifier}{p.suffix}" for p in platforms}
+            (work / "documentation").mkdir()
+            (work / "documentation" / "index.html").write_text(
+                documentation_html(description, [FMI3_FOLDERS[p.folder] for p in platforms]))
             (scratch / "obj").mkdir()
             _compile(platforms, sources, own, generated, binaries, scratch / "obj", DEFINES)
             _archive(work, out_path, digest)

@@ -1,4 +1,4 @@
-"""documentation/index.html inside each FMU (FMI 2.0, 2.2.6: the documentation's entry point):
+"""documentation/index.html inside each FMU (FMI 2.0 2.2.6, FMI 3.0 2.5: the documentation's entry point):
 what the FMU is, what it implements, its interfaces and platforms, and a table of its
 variables with units, start values and descriptions. Made from the FMU's own
 modelDescription.xml, so the page and the description cannot disagree."""
@@ -56,14 +56,32 @@ def _variable_row(base, elements):
     return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
 
 
+def _fmi3_row(v):
+    """An FMI 3.0 variable: its type is its tag, its attributes on itself, an array its <Dimension>s."""
+    dims = [d.get("start") or f"[{d.get('valueReference')}]" for d in v.findall("Dimension")]
+    name = v.get("name") + (f"[{','.join(dims)}]" if dims else "")
+    start = ", ".join(v.get("start", "").split())
+    cells = [f"<code>{escape(name)}</code>", escape(v.get("causality", "local")),
+             escape(v.get("variability", "continuous")), escape(v.tag), escape(v.get("unit", "")),
+             escape(start), escape(v.get("valueReference")), escape(v.get("description", ""))]
+    return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+
+
 def documentation_html(model_description_xml, platforms):
-    """The page's text; platforms: the binaries/ folders the archive holds."""
+    """The page's text, from an FMI 2.0 or 3.0 description; platforms: the binaries/ folders
+    the archive holds."""
     md = ET.fromstring(model_description_xml)
     name = md.get("modelName")
     interfaces = [e.tag for e in md if e.tag in ("ModelExchange", "CoSimulation")]
     experiment = md.find("DefaultExperiment")
     variables = list(md.find("ModelVariables"))
-    rows = "\n".join(_variable_row(base, els) for base, els in _groups(variables))
+    fmi3 = md.get("fmiVersion").startswith("3")
+    token = md.get("instantiationToken") if fmi3 else md.get("guid")
+    rows = "\n".join(_fmi3_row(v) for v in variables) if fmi3 else \
+        "\n".join(_variable_row(base, els) for base, els in _groups(variables))
+    arrays = ("An array's size is in brackets, <code>q[9]</code>; its start values are listed element by element."
+              if fmi3 else "An array <code>x[1..n]</code> is n scalar variables <code>x[1]</code> to "
+              "<code>x[n]</code> with consecutive value references; a start value listed once holds for every element.")
     step = "" if experiment is None else \
         f"<li>Default experiment: stop time {escape(experiment.get('stopTime'))} s, step {escape(experiment.get('stepSize'))} s</li>"
     return f"""<!DOCTYPE html>
@@ -78,13 +96,12 @@ controller's output <code>Gamma</code> to the plant's input, and the plant's <co
 <code>qd</code> and the mission's references to the controller.</p>
 <ul>
 <li>FMI {escape(md.get("fmiVersion"))}: {escape(", ".join(interfaces))}</li>
-<li>GUID <code>{escape(md.get("guid"))}</code>, made by {escape(md.get("generationTool", ""))}</li>
+<li>{"Instantiation token" if fmi3 else "GUID"} <code>{escape(token)}</code>, made by {escape(md.get("generationTool", ""))}</li>
 <li>Binaries: {escape(", ".join(platforms) or "none")}; <code>sources/</code> holds the C to build it for any other platform</li>
 {step}
 </ul>
 <h2>Variables</h2>
-<p>Units are SI. An array <code>x[1..n]</code> is n scalar variables <code>x[1]</code> to
-<code>x[n]</code> with consecutive value references; a start value listed once holds for every element.</p>
+<p>Units are SI. {arrays}</p>
 <table>
 <tr><th>Name</th><th>Causality</th><th>Variability</th><th>Type</th><th>Unit</th><th>Start</th><th>Value reference</th><th>Description</th></tr>
 {rows}
