@@ -19,9 +19,10 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from cosim.artifacts import fmi3_twins, fmu_paths  # noqa: E402
+from cosim.laws.registry import NAMES  # noqa: E402
 from fmi3_twins import Twin, closed_loop  # noqa: E402
 
-LOOP = ("mission", "hinf", "plant")
+LOOP = ("mission", NAMES[0], "plant")       # the first registered law: H-infinity
 
 
 def per_call(fmu, repeats):

@@ -36,9 +36,15 @@ def shadow(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def venv(tmp_path_factory, wheel):
-    """A venv on the system's packages with the wheel installed (no dependencies fetched)."""
+    """A venv that sees the packages of the environment running the tests (not the machine's
+    system packages, which a fresh machine lacks: a .pth line per site-packages folder, whose
+    own .pth files, the checkout's editable install among them, are not run) with the wheel
+    installed (no dependencies fetched)."""
+    import site
     folder = tmp_path_factory.mktemp("venv")
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(folder)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(folder)], check=True)
+    (site_packages,) = (folder / "lib").glob("python3*/site-packages")
+    (site_packages / "running_environment.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     subprocess.run([str(folder / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps", str(wheel)],
                    check=True, capture_output=True)
     return folder

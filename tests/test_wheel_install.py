@@ -59,6 +59,13 @@ def test_installed_wheel_builds_and_flies_from_anywhere(tmp_path):
     _run([venv / "bin" / "python", "-m", "pip", "install", "--quiet", "--no-deps", wheel], cwd=tmp_path, env=env)
     _see_these_packages(venv)
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    # The host's compiler only: building from an installed package is the point here, the cross
+    # compilers' binaries are proved elsewhere (tests/test_platforms.py), at twice the compile time.
+    host_bin = tmp_path / "host-bin"
+    host_bin.mkdir()
+    for tool in ("gcc", "as", "ld"):            # the compiler and what it runs by name
+        (host_bin / tool).symlink_to(shutil.which(tool))
+    env["PATH"] = str(host_bin)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     where, version = _run([venv / "bin" / "python", "-c", "import cosim; print(cosim.__file__, cosim.__version__)"],
