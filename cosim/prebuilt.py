@@ -35,31 +35,51 @@ def sources_hash(files):
 
 
 def manifest(folder=PREBUILT_DIR):
-    """The manifest, or None where there is none or it is another version's."""
+    """The manifest, or None where there is none, it is another version's or not of the shape
+    build_wheel writes (a corrupt one is never read as if it were whole)."""
     try:
         m = json.loads((folder / MANIFEST_NAME).read_text())
     except (OSError, ValueError):
         return None
-    return m if m.get("version") == __version__ else None
+    if not isinstance(m, dict) or m.get("version") != __version__:
+        return None
+    if not isinstance(m.get("fmus", {}), dict) or not isinstance(m.get("libraries", {}), dict):
+        return None
+    return m
+
+
+def _file_inside(folder, relative):
+    """folder/relative when it names a file inside `folder` (a manifest's entry cannot point a
+    loader elsewhere), else None."""
+    if not isinstance(relative, str):
+        return None
+    path = folder / relative
+    try:
+        inside = path.resolve().is_relative_to(folder.resolve())
+    except OSError:
+        return None
+    return path if inside and path.is_file() else None
 
 
 def prebuilt_fmu(name, folder=PREBUILT_DIR):
-    """The prebuilt <name>.fmu of this version, or None."""
+    """The prebuilt <name>.fmu of this version (its manifest's and its own description's), or None."""
     m = manifest(folder)
     if m is None or name not in m.get("fmus", {}):
         return None
-    path = folder / m["fmus"][name]
-    return path if path.is_file() else None
+    path = _file_inside(folder, m["fmus"][name])
+    return path if path is not None and generated_by_version(path) else None
 
 
 def prebuilt_library(stem, sources, folder=PREBUILT_DIR):
     """The prebuilt host library `stem` for this machine, compiled from exactly `sources`, or None."""
     m = manifest(folder)
     entry = (m or {}).get("libraries", {}).get(stem)
-    if not entry or entry.get("sources") != sources_hash(sources) or host_folder() not in entry.get("files", {}):
+    if not isinstance(entry, dict) or entry.get("sources") != sources_hash(sources):
         return None
-    path = folder / entry["files"][host_folder()]
-    return path if path.is_file() else None
+    files = entry.get("files")
+    if not isinstance(files, dict) or host_folder() not in files:
+        return None
+    return _file_inside(folder, files[host_folder()])
 
 
 def generated_by_version(fmu_path):
