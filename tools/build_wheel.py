@@ -23,6 +23,7 @@ sys.path.insert(0, str(ROOT))
 
 from cosim import __version__  # noqa: E402
 from cosim.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL  # noqa: E402
+from cosim.new_file import copy_to_new_file  # noqa: E402
 from cosim.prebuilt import MANIFEST_NAME, sources_hash  # noqa: E402
 
 COPIED = ("pyproject.toml", "README.md", "cosim", "fmu", "firmware")
@@ -94,8 +95,7 @@ def build_wheel(out_dir, fmus=None, log=print):
         (wheel,) = wheels.glob("*.whl")
         out_dir.mkdir(parents=True, exist_ok=True)
         target = out_dir / wheel.name
-        with open(wheel, "rb") as src, open(target, "xb") as dst:   # never over a file already there
-            shutil.copyfileobj(src, dst)
+        copy_to_new_file(wheel, target)   # never over a file already there, never half a wheel
     log(f"{target}: FMUs {', '.join(manifest['fmus'])}; libraries for "
         f"{', '.join(sorted({f for lib in manifest['libraries'].values() for f in lib['files']}))}")
     return target

@@ -3,7 +3,8 @@ OpenModelica): copies of the build home's (or the wheel's prebuilt) archives, by
 Each file is created exclusively, so nothing that was there is ever replaced, and a copy that
 fails takes back every file this call made."""
 from pathlib import Path
-import shutil
+
+from ..new_file import copy_to_new_file
 
 
 class ExportClash(ValueError):
@@ -38,9 +39,7 @@ def write_fmu_files(out, fmus, arm=False):
             if arm:
                 written.append(arm_only_archive(fmus[name], target))
                 continue
-            with open(fmus[name], "rb") as src, open(target, "xb") as dst:
-                written.append(target)
-                shutil.copyfileobj(src, dst)
+            written.append(copy_to_new_file(fmus[name], target))
     except BaseException:
         for path in written:
             path.unlink(missing_ok=True)
