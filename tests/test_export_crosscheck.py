@@ -139,3 +139,36 @@ def test_an_existing_out_is_never_overwritten(tmp_path, capsys):
     assert main(["export-crosscheck", str(out)]) == EXIT_BAD_INPUT
     assert "exists already" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["mine.txt"]
+
+
+@pytest.mark.parametrize("theirs", ["folder", "symlink"])
+def test_a_wine_prefix_the_cross_check_did_not_make_is_refused_and_left_alone(tmp_path, monkeypatch, theirs):
+    """UAM_COSIM_BUILD_DIR pointing at a folder whose wine-prefix is the user's own (or links to
+    it): refused as bad input before anything is simulated; wine never runs on it."""
+    from cosim.exports import crosscheck_replay
+    from cosim.exports.crosscheck import CrossCheckError
+    home, users = tmp_path / "home", tmp_path / "users-prefix"
+    home.mkdir()
+    users.mkdir()
+    (users / "system.reg").write_text("the user's registry")
+    if theirs == "folder":
+        (home / "wine-prefix").mkdir()
+        (home / "wine-prefix" / "system.reg").write_text("the user's registry")
+    else:
+        (home / "wine-prefix").symlink_to(users)
+    monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(home))
+    monkeypatch.setattr(crosscheck_replay, "record", lambda *a: pytest.fail("simulated before the refusal"))
+    with pytest.raises(CrossCheckError, match="is not the wine prefix a cross-check made"):
+        crosscheck_replay.win64_results(None, [("plant.fmu", None)])
+    assert sorted(p.name for p in (home / "wine-prefix").iterdir()) == ["system.reg"]
+    assert sorted(p.name for p in users.iterdir()) == ["system.reg"]
+
+
+def test_the_cross_check_s_own_wine_prefix_is_made_marked_and_reused(tmp_path, monkeypatch):
+    from cosim.exports import crosscheck_replay
+    monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(tmp_path / "home"))
+    prefix = crosscheck_replay.our_wine_prefix()
+    assert prefix == tmp_path / "home" / "wine-prefix"
+    assert [p.name for p in prefix.iterdir()] == [crosscheck_replay.WINE_PREFIX_MARK]
+    (prefix / "system.reg").write_text("wine's, made by the first replay")
+    assert crosscheck_replay.our_wine_prefix() == prefix

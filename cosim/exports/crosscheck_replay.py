@@ -125,8 +125,29 @@ def _script(fmu, slave, md, work):
     return path
 
 
-def _run_replay(replayer, scripts, work):
-    """Every script in one process under wine; the rows of each script's fmi2GetReal calls."""
+WINE_PREFIX_MARK = ".made-by-uam-cosim"
+
+
+def our_wine_prefix():
+    """The build home's wine-prefix/, made (empty, marked as ours) by the first replay and kept
+    for the next. A wine-prefix there that we did not make (a user's prefix, or a symlink to
+    one, under UAM_COSIM_BUILD_DIR) is refused: wine would update or rewrite it."""
+    prefix = build_home() / "wine-prefix"
+    mark = prefix / WINE_PREFIX_MARK
+    if prefix.is_symlink() or (prefix.exists() and not mark.is_file()):
+        from .crosscheck import CrossCheckError
+        raise CrossCheckError(f"export-crosscheck: {prefix} exists and is not the wine prefix a cross-check made; it is left as it "
+                           "was: remove or rename it, or set UAM_COSIM_BUILD_DIR to another folder")
+    if not prefix.exists():
+        prefix.parent.mkdir(parents=True, exist_ok=True)
+        prefix.mkdir()
+        mark.write_text("made by uam-cosim export-crosscheck for its win64 replay; safe to delete\n")
+    return prefix
+
+
+def _run_replay(replayer, scripts, work, prefix):
+    """Every script in one process under wine (WINEPREFIX `prefix`); the rows of each script's
+    fmi2GetReal calls."""
     import fmpy
     exe = work / "call_replay.exe"
     built = subprocess.run([replayer.compiler, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-static-libgcc",
@@ -134,8 +155,6 @@ def _run_replay(replayer, scripts, work):
                            capture_output=True, text=True)
     if built.returncode != 0:
         raise RuntimeError(f"the win64 replay did not compile: {built.stderr.strip()[-500:]}")
-    prefix = build_home() / "wine-prefix"       # ours: made by the first replay, kept for the next
-    prefix.parent.mkdir(parents=True, exist_ok=True)
     env = {**os.environ, "WINEPREFIX": str(prefix), "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml="}
     proc = subprocess.run([replayer.wine, str(exe), *map(_windows_path, scripts)], capture_output=True,
                           text=True, env=env, timeout=REPLAY_TIMEOUT)
@@ -171,6 +190,7 @@ def _replaced(host, slave, rows, name):
 
 def win64_results(replayer, cases):
     """cases: [(fmu, simulate_with)]; [(FMPy's host result, the same table from the win64 binary)]."""
+    prefix = our_wine_prefix()     # refused before anything is simulated
     with tempfile.TemporaryDirectory(prefix="uam-crosscheck-") as work:
         work = Path(work)
         recorded, scripts = [], []
@@ -180,5 +200,5 @@ def win64_results(replayer, cases):
             host, slave, md = record(fmu, simulate_with, folder)
             recorded.append((host, slave, Path(fmu).name))
             scripts.append(_script(fmu, slave, md, folder))
-        replayed = _run_replay(replayer, scripts, work)
+        replayed = _run_replay(replayer, scripts, work, prefix)
     return [(host, _replaced(host, slave, rows, name)) for (host, slave, name), rows in zip(recorded, replayed)]
