@@ -317,3 +317,63 @@ def test_build_refuses_fmi3_twins_of_a_solve_variant(capsys):
     from cosim.exit_codes import EXIT_BAD_INPUT
     assert main(["build", "hinf", "--fmi-version", "3", "--solve", "qr"]) == EXIT_BAD_INPUT
     assert "--fmi-version 3 builds the default solve's FMUs only" in capsys.readouterr().err
+
+
+def _raw_status(fmu, function, *args):
+    """The status of one fmi3 function called on the instance, without FMPy's checks."""
+    return getattr(fmu.dll, function)(ctypes.c_void_p(fmu.component), *args)
+
+
+def _vrs(*vrs):
+    return (ctypes.c_uint32 * len(vrs))(*vrs), ctypes.c_size_t(len(vrs))
+
+
+def test_a_law_command_beyond_float32_s_range_is_refused_not_returned_as_inf_and_ok(fmi3_fmus):
+    """q, qd at 3e38 (Float32's largest): the law's double command exceeds FLT_MAX, which C's
+    (float) conversion leaves undefined (x86: inf, with fmi3OK)."""
+    messages = []
+    fmu, vr = _raw_slave(fmi3_fmus["hinf"], messages)
+    try:
+        fmu.enterInitializationMode()
+        fmu.setFloat32([vr["q"]], [3e38] * 9)
+        fmu.setFloat32([vr["qd"]], [3e38] * 9)
+        fmu.exitInitializationMode()
+        fmu.doStep(0.0, 0.004)
+        assert np.max(np.abs(fmu.getFloat64([vr["e"]], 7))) > 1e38     # the double side: finite
+        gamma = (ctypes.c_float * 7)(*[7.0] * 7)
+        assert _raw_status(fmu, "fmi3GetFloat32", *_vrs(vr["Gamma"]), gamma, ctypes.c_size_t(7)) == 3
+        assert any("fmi3GetFloat32: Gamma[" in m and "beyond Float32's range" in m for m in messages), messages
+        assert list(gamma) == [7.0] * 7
+    finally:
+        fmu.freeInstance()
+
+
+def test_an_adjoint_asked_for_no_sensitivity_is_refused_where_none_is_provided(fmi3_fmus):
+    """The plant's co-simulation provides no adjoint: refused for an empty list of knowns too,
+    as for a full one (it returned fmi3OK)."""
+    messages = []
+    fmu, vr = _raw_slave(fmi3_fmus["plant"], messages)
+    try:
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        seed = (ctypes.c_double * 18)(*[1.0] * 18)
+        status = _raw_status(fmu, "fmi3GetAdjointDerivative", *_vrs(vr["q"], vr["qd"]), None, ctypes.c_size_t(0),
+                             seed, ctypes.c_size_t(18), None, ctypes.c_size_t(0))
+        assert status == 3
+        assert any("not provided in co-simulation" in m for m in messages), messages
+    finally:
+        fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name, getter", [("plant", "fmi3GetFloat64"), ("hinf", "fmi3GetFloat32"),
+                                          ("hinf", "fmi3GetBoolean")])
+def test_an_empty_get_before_initialization_is_refused_as_a_list_is(fmi3_fmus, name, getter):
+    """Before initialization mode nothing may be read (FMI 3.0 and the FMI 2.0 layer): an empty
+    list is no exception (fmi3GetFloat64 and fmi3GetFloat32 returned fmi3OK there)."""
+    messages = []
+    fmu, _ = _raw_slave(fmi3_fmus[name], messages)
+    try:
+        assert _raw_status(fmu, getter, None, ctypes.c_size_t(0), None, ctypes.c_size_t(0)) == 3
+        assert any("illegal call sequence" in m for m in messages), messages
+    finally:
+        fmu.freeInstance()

@@ -14,6 +14,8 @@
  * The FMU has no event mode in co-simulation (hasEventMode="false"): a law's sample clock is
  * ticked inside fmi3DoStep at each sample instant, as in FMI 2.0, and an importer that asks
  * for event mode is refused at instantiation (docs/platforms.md#fmi-3-clock). */
+#include <float.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -370,6 +372,8 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                         "Float64", nValues, "nValues"))
         return fmi3Error;
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
+    if (nValueReferences == 0)   /* the state check, as for a list: fmi2GetReal of none */
+        return status3(fmi2GetReal(inst, NULL, 0, NULL));
     fmi2Status status = fmi2OK;
     for (size_t i = 0, k = 0; i < nValueReferences && status <= fmi2Warning; i++) {
         const Fmi3Variable *v = &fmi3_variables[valueReferences[i]];
@@ -396,11 +400,18 @@ fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueR
                         1u << KIND_FLOAT32, "Float32", nValues, "nValues"))
         return fmi3Error;
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
+    if (nValueReferences == 0) return status3(fmi2GetReal(inst, NULL, 0, NULL));   /* the state check */
     double *buffer = environment_of(inst)->buffer;
     fmi2Status status = fmi2OK;
     for (size_t i = 0, k = 0; i < nValueReferences && status <= fmi2Warning; i++) {
         const Fmi3Variable *v = &fmi3_variables[valueReferences[i]];
         fmi2Status s = fmi2GetReal(inst, &scalar_vrs[v->first], v->count, buffer);
+        /* Beyond FLT_MAX, C leaves (float)x undefined (x86 gives inf, as OK): such a value
+           (a law's command gone astray) is refused, the element named, none of it written. */
+        for (unsigned e = 0; s <= fmi2Warning && e < v->count; e++)
+            if (isfinite(buffer[e]) && fabs(buffer[e]) > FLT_MAX)
+                return refuse(inst, "%s: %s[%u] = %g is beyond Float32's range (+-%g)", fn, v->name,
+                              e + 1, buffer[e], (double)FLT_MAX);
         if (s <= fmi2Warning)
             for (unsigned e = 0; e < v->count; e++) values[k + e] = (float)buffer[e];
         if (s > status) status = s;
@@ -752,7 +763,14 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
         free(u);
         return fmi3Error;
     }
-    fmi3Status status = fmi3OK;
+    /* The state and whether this interface provides the derivative, checked by the FMI 2.0
+       layer once, before any column: an empty call is refused where a full one would be. */
+    fmi3Status status = status3(fmi2GetDirectionalDerivative(inst, NULL, 0, NULL, 0, NULL, NULL));
+    if (status > fmi3Warning) {
+        free(u);
+        free(k);
+        return status;
+    }
     double *column = calloc(nSeed + 1, sizeof *column);
     if ((nSeed > 0 && !seed) || (nSensitivity > 0 && !sensitivity))
         status = refuse(inst, "%s: argument seed or sensitivity is NULL", fn);
