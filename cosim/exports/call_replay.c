@@ -9,8 +9,8 @@
  *   setup TOLERANCE_DEFINED TOLERANCE START STOP_DEFINED STOP
  *   set N VR VALUE ... | get N VR ... | step T H
  * Usage: call_replay SCRIPT... (each script on its own instance, one process: one wine start).
- * Output: one line of N values (%.17g) per get, and a line "#" after each script. Any refused
- * call: its status on stderr, exit 1. */
+ * Output: one line of N values (%.17g) per get, and a line "#" after each script. A malformed line
+ * (a missing or extra argument, a second instantiate) or any refused call: why on stderr, exit 1. */
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -127,6 +127,13 @@ static int read_values(char **rest, size_t n, fmi2ValueReference *vr, fmi2Real *
     return 1;
 }
 
+/* 1 if nothing but blanks follows: a call with more arguments than it takes is malformed,
+   not cut short silently. */
+static int at_end(const char *rest)
+{
+    return rest[strspn(rest, " \t")] == '\0';
+}
+
 static int run_script(const char *file)
 {
     static char line[1 << 16];
@@ -164,7 +171,10 @@ static int run_script(const char *file)
                 strcpy(to, rest);
             }
         } else if (strcmp(word, "instantiate") == 0) {
-            if ((library = open_library(path)) == NULL || !load(library, &api)) {
+            if (c != NULL) {
+                fprintf(stderr, "instantiate: an instance exists already (one per script)\n");
+                failed = 1;
+            } else if ((library = open_library(path)) == NULL || !load(library, &api)) {
                 fprintf(stderr, "cannot load %s\n", path);
                 failed = 1;
             } else if ((c = api.instantiate(name, fmi2CoSimulation, guid, resources, &callbacks, fmi2False,
@@ -178,13 +188,19 @@ static int run_script(const char *file)
         } else if (strcmp(word, "setup") == 0) {
             int tol_defined, stop_defined;
             double tol, start, stop;
-            if (sscanf(rest, "%d %lf %lf %d %lf", &tol_defined, &tol, &start, &stop_defined, &stop) != 5) {
+            int end = 0;
+            if (sscanf(rest, "%d %lf %lf %d %lf%n", &tol_defined, &tol, &start, &stop_defined, &stop, &end) != 5 ||
+                !at_end(rest + end)) {
                 fprintf(stderr, "setup: five numbers expected\n");
                 failed = 1;
             } else {
                 failed = refused("fmi2SetupExperiment", api.setup(c, tol_defined ? fmi2True : fmi2False, tol, start,
                                                                    stop_defined ? fmi2True : fmi2False, stop));
             }
+        } else if (!at_end(rest) && (strcmp(word, "enter") == 0 || strcmp(word, "exit") == 0 ||
+                                     strcmp(word, "terminate") == 0)) {
+            fprintf(stderr, "%s: takes no argument\n", word);
+            failed = 1;
         } else if (strcmp(word, "enter") == 0) {
             failed = refused("fmi2EnterInitializationMode", api.enter(c));
         } else if (strcmp(word, "exit") == 0) {
@@ -193,7 +209,8 @@ static int run_script(const char *file)
             failed = refused("fmi2Terminate", api.terminate(c));
         } else if (strcmp(word, "step") == 0) {
             double t, h;
-            if (sscanf(rest, "%lf %lf", &t, &h) != 2) {
+            int end = 0;
+            if (sscanf(rest, "%lf %lf%n", &t, &h, &end) != 2 || !at_end(rest + end)) {
                 fprintf(stderr, "step: two numbers expected\n");
                 failed = 1;
             } else {
@@ -203,9 +220,9 @@ static int run_script(const char *file)
             char *end;
             int set = word[0] == 's';
             n = strtoul(rest, &end, 10);
-            rest = end;
-            if (!read_values(&rest, n, vr, set ? value : NULL)) {
-                fprintf(stderr, "%s: %s\n", word, n > MAX_VALUES ? "too many values" : "a number expected");
+            if (end == rest || !read_values(&end, n, vr, set ? value : NULL) || !at_end(end)) {
+                fprintf(stderr, "%s: %s\n", word, n > MAX_VALUES ? "too many values"
+                                                 : "a count, then exactly that many value references (and values)");
                 failed = 1;
             } else if (set) {
                 failed = refused("fmi2SetReal", api.set_real(c, vr, n, value));
