@@ -223,8 +223,12 @@ def cmd_export_crosscheck(args):
 
 def cmd_export_fmus(args):
     from .api.export import export_fmus
+    from .exports.arm_archive import ArmArchiveError
     try:
         written = export_fmus(args.dir, arm=args.arm)
+    except ArmArchiveError as e:     # no aarch64 binary: a missing cross compiler, not an internal error
+        print(f"error: {e}; the FMUs this call copied were removed", file=sys.stderr)
+        return EXIT_INTERNAL
     except OSError as e:
         print(f"error: {_write_problem(str(args.dir), e)}; the FMUs this call copied were removed", file=sys.stderr)
         return EXIT_WRITE_FAILED

@@ -39,3 +39,38 @@ def test_its_help_says_what_is_written_and_what_is_refused():
                          text=True, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"}).stdout
     for words in ("DIR/plant.fmu", "byte for byte", "prebuilt", "refused (exit 2)", "nothing is written", "Simulink"):
         assert words in " ".join(out.split())
+
+
+def test_a_failed_arm_export_takes_back_its_files_and_the_folders_it_made(fmus, tmp_path):
+    """The second FMU has no aarch64 binary: the first copy and the new folders go, the
+    existing parent stays as it was."""
+    import zipfile
+    import pytest
+    from cosim.exports.arm_archive import ArmArchiveError
+    from cosim.exports.fmu_files import write_fmu_files
+    no_arm = tmp_path / "no-arm.fmu"
+    with zipfile.ZipFile(fmus["plant"]) as z, zipfile.ZipFile(no_arm, "w") as w:
+        for item in z.infolist():
+            if "aarch64" not in item.filename:
+                w.writestr(item, z.read(item))
+    (tmp_path / "mine.txt").write_text("kept")
+    out = tmp_path / "new" / "arm"
+    with pytest.raises(ArmArchiveError):
+        write_fmu_files(out, {"plant": fmus["plant"], "hinf": no_arm}, arm=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.txt", "no-arm.fmu"]
+
+
+def test_export_fmus_arm_without_arm_binaries_says_what_to_install_not_internal_error(fmus, tmp_path, monkeypatch, capsys):
+    import zipfile
+    from cosim.exit_codes import EXIT_INTERNAL
+    no_arm = tmp_path / "no-arm.fmu"
+    with zipfile.ZipFile(fmus["plant"]) as z, zipfile.ZipFile(no_arm, "w") as w:
+        for item in z.infolist():
+            if "aarch64" not in item.filename:
+                w.writestr(item, z.read(item))
+    monkeypatch.setattr("cosim.artifacts.fmu_paths", lambda: {"plant": fmus["plant"], "hinf": no_arm})
+    out = tmp_path / "arm"
+    assert main(["export-fmus", str(out), "--arm"]) == EXIT_INTERNAL
+    err = capsys.readouterr().err
+    assert err.startswith("error: no-arm.fmu has no binaries/aarch64-linux/ binary") and "gcc-aarch64-linux-gnu" in err
+    assert not out.exists()

@@ -32,6 +32,7 @@ def write_fmu_files(out, fmus, arm=False):
     arm: the ARM-only copies instead (arm_archive.py: the aarch64 binary in binaries/linux64)."""
     from .arm_archive import arm_only_archive
     refuse_clashes(out, fmus)
+    made = _missing_folders(Path(out))
     Path(out).mkdir(parents=True, exist_ok=True)
     written = []
     try:
@@ -43,5 +44,19 @@ def write_fmu_files(out, fmus, arm=False):
     except BaseException:
         for path in written:
             path.unlink(missing_ok=True)
+        for folder in made:         # innermost first; only the folders this call created
+            try:
+                folder.rmdir()
+            except OSError:
+                break
         raise
     return written
+
+
+def _missing_folders(out):
+    """The folders mkdir(parents=True) will create for `out`, innermost first."""
+    missing = []
+    while not out.exists() and not out.is_symlink() and out != out.parent:
+        missing.append(out)
+        out = out.parent
+    return missing
