@@ -377,3 +377,22 @@ def test_an_empty_get_before_initialization_is_refused_as_a_list_is(fmi3_fmus, n
         assert any("illegal call sequence" in m for m in messages), messages
     finally:
         fmu.freeInstance()
+
+
+@pytest.mark.parametrize("function", ["fmi3GetInt32", "fmi3GetUInt64", "fmi3GetString", "fmi3GetBinary",
+                                      "fmi3SetInt32", "fmi3SetString", "fmi3SetBinary"])
+def test_an_empty_call_of_a_type_without_variables_is_refused_in_a_state_that_forbids_it(fmi3_fmus, function):
+    """A getter before initialization, a setter after fmi3Terminate: refused as a list would be
+    (they returned fmi3OK in any state)."""
+    messages = []
+    fmu, _ = _raw_slave(fmi3_fmus["hinf"], messages)
+    try:
+        if "Set" in function:
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmu.terminate()
+        sizes = (None,) if function.endswith("Binary") else ()     # the Binary functions' valueSizes
+        assert _raw_status(fmu, function, None, ctypes.c_size_t(0), *sizes, None, ctypes.c_size_t(0)) == 3
+        assert any("illegal call sequence" in m for m in messages), messages
+    finally:
+        fmu.freeInstance()

@@ -184,6 +184,11 @@ static int scalars_of(ModelInstance *inst, const char *fn, const char *argument,
 
 #define REAL_KINDS ((1u << KIND_FLOAT64) | (1u << KIND_FLOAT32))
 
+/* The state check of an empty get or set, as the FMI 2.0 layer makes it for any list: an empty
+   call is legal where a full one of that direction would be, and only there. */
+#define EMPTY_GET(inst) status3(fmi2GetReal(inst, NULL, 0, NULL))
+#define EMPTY_SET(inst) status3(fmi2SetReal(inst, NULL, 0, NULL))
+
 /* ---- inquiry and logging ------------------------------------------------------------ */
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -372,8 +377,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
                         "Float64", nValues, "nValues"))
         return fmi3Error;
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
-    if (nValueReferences == 0)   /* the state check, as for a list: fmi2GetReal of none */
-        return status3(fmi2GetReal(inst, NULL, 0, NULL));
+    if (nValueReferences == 0) return EMPTY_GET(inst);
     fmi2Status status = fmi2OK;
     for (size_t i = 0, k = 0; i < nValueReferences && status <= fmi2Warning; i++) {
         const Fmi3Variable *v = &fmi3_variables[valueReferences[i]];
@@ -400,7 +404,7 @@ fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference valueR
                         1u << KIND_FLOAT32, "Float32", nValues, "nValues"))
         return fmi3Error;
     if (nValues > 0 && !values) return refuse(inst, "%s: argument values is NULL", fn);
-    if (nValueReferences == 0) return status3(fmi2GetReal(inst, NULL, 0, NULL));   /* the state check */
+    if (nValueReferences == 0) return EMPTY_GET(inst);
     double *buffer = environment_of(inst)->buffer;
     fmi2Status status = fmi2OK;
     for (size_t i = 0, k = 0; i < nValueReferences && status <= fmi2Warning; i++) {
@@ -505,38 +509,39 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
     return b ? status3(s) : refuse(inst, "%s: out of memory", fn);
 }
 
-/* The types this FMU has no variable of: an empty list is answered, any value reference refused. */
-#define NO_VARIABLE_OF(function, type, value_type, qualifier)                                  \
+/* The types this FMU has no variable of: an empty list is answered (in a state that allows
+   it), any value reference refused. */
+#define NO_VARIABLE_OF(function, type, value_type, qualifier, empty)                           \
     fmi3Status function(fmi3Instance instance, const fmi3ValueReference valueReferences[],     \
                         size_t nValueReferences, qualifier value_type values[], size_t nValues) \
     {                                                                                         \
         ENTER(#function);                                                                     \
         (void)values; (void)nValues;                                                          \
         if (!inst) return fmi3Error;                                                          \
-        if (nValueReferences == 0) return fmi3OK;                                             \
+        if (nValueReferences == 0) return empty(inst);                                        \
         if (!valueReferences) return refuse(inst, "%s: argument valueReferences is NULL", fn); \
         return refuse(inst, "%s: value reference %u: this FMU has no %s variable", fn,        \
                       valueReferences[0], type);                                              \
     }
 
-NO_VARIABLE_OF(fmi3GetInt8, "Int8", fmi3Int8, )
-NO_VARIABLE_OF(fmi3GetUInt8, "UInt8", fmi3UInt8, )
-NO_VARIABLE_OF(fmi3GetInt16, "Int16", fmi3Int16, )
-NO_VARIABLE_OF(fmi3GetUInt16, "UInt16", fmi3UInt16, )
-NO_VARIABLE_OF(fmi3GetInt32, "Int32", fmi3Int32, )
-NO_VARIABLE_OF(fmi3GetUInt32, "UInt32", fmi3UInt32, )
-NO_VARIABLE_OF(fmi3GetInt64, "Int64", fmi3Int64, )
-NO_VARIABLE_OF(fmi3GetUInt64, "UInt64", fmi3UInt64, )
-NO_VARIABLE_OF(fmi3GetString, "String", fmi3String, )
-NO_VARIABLE_OF(fmi3SetInt8, "Int8", fmi3Int8, const)
-NO_VARIABLE_OF(fmi3SetUInt8, "UInt8", fmi3UInt8, const)
-NO_VARIABLE_OF(fmi3SetInt16, "Int16", fmi3Int16, const)
-NO_VARIABLE_OF(fmi3SetUInt16, "UInt16", fmi3UInt16, const)
-NO_VARIABLE_OF(fmi3SetInt32, "Int32", fmi3Int32, const)
-NO_VARIABLE_OF(fmi3SetUInt32, "UInt32", fmi3UInt32, const)
-NO_VARIABLE_OF(fmi3SetInt64, "Int64", fmi3Int64, const)
-NO_VARIABLE_OF(fmi3SetUInt64, "UInt64", fmi3UInt64, const)
-NO_VARIABLE_OF(fmi3SetString, "String", fmi3String, const)
+NO_VARIABLE_OF(fmi3GetInt8, "Int8", fmi3Int8, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetUInt8, "UInt8", fmi3UInt8, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetInt16, "Int16", fmi3Int16, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetUInt16, "UInt16", fmi3UInt16, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetInt32, "Int32", fmi3Int32, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetUInt32, "UInt32", fmi3UInt32, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetInt64, "Int64", fmi3Int64, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetUInt64, "UInt64", fmi3UInt64, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3GetString, "String", fmi3String, , EMPTY_GET)
+NO_VARIABLE_OF(fmi3SetInt8, "Int8", fmi3Int8, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetUInt8, "UInt8", fmi3UInt8, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetInt16, "Int16", fmi3Int16, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetUInt16, "UInt16", fmi3UInt16, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetInt32, "Int32", fmi3Int32, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetUInt32, "UInt32", fmi3UInt32, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetInt64, "Int64", fmi3Int64, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetUInt64, "UInt64", fmi3UInt64, const, EMPTY_SET)
+NO_VARIABLE_OF(fmi3SetString, "String", fmi3String, const, EMPTY_SET)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
@@ -545,7 +550,7 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     ENTER("fmi3GetBinary");
     (void)valueSizes; (void)values; (void)nValues;
     if (!inst) return fmi3Error;
-    if (nValueReferences == 0) return fmi3OK;
+    if (nValueReferences == 0) return EMPTY_GET(inst);
     if (!valueReferences) return refuse(inst, "%s: argument valueReferences is NULL", fn);
     return refuse(inst, "%s: value reference %u: this FMU has no Binary variable", fn,
                   valueReferences[0]);
@@ -558,7 +563,7 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     ENTER("fmi3SetBinary");
     (void)valueSizes; (void)values; (void)nValues;
     if (!inst) return fmi3Error;
-    if (nValueReferences == 0) return fmi3OK;
+    if (nValueReferences == 0) return EMPTY_SET(inst);
     if (!valueReferences) return refuse(inst, "%s: argument valueReferences is NULL", fn);
     return refuse(inst, "%s: value reference %u: this FMU has no Binary variable", fn,
                   valueReferences[0]);
