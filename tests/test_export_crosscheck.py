@@ -146,7 +146,7 @@ def test_a_wine_prefix_the_cross_check_did_not_make_is_refused_and_left_alone(tm
     """UAM_COSIM_BUILD_DIR pointing at a folder whose wine-prefix is the user's own (or links to
     it): refused as bad input before anything is simulated; wine never runs on it."""
     from cosim.exports import crosscheck_replay
-    from cosim.exports.crosscheck import CrossCheckError
+    from cosim.api.errors import bad_input_errors
     home, users = tmp_path / "home", tmp_path / "users-prefix"
     home.mkdir()
     users.mkdir()
@@ -158,7 +158,7 @@ def test_a_wine_prefix_the_cross_check_did_not_make_is_refused_and_left_alone(tm
         (home / "wine-prefix").symlink_to(users)
     monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(home))
     monkeypatch.setattr(crosscheck_replay, "record", lambda *a: pytest.fail("simulated before the refusal"))
-    with pytest.raises(CrossCheckError, match="is not the wine prefix a cross-check made"):
+    with pytest.raises(bad_input_errors(), match="is not the wine prefix a cross-check made"):
         crosscheck_replay.win64_results(None, [("plant.fmu", None)])
     assert sorted(p.name for p in (home / "wine-prefix").iterdir()) == ["system.reg"]
     assert sorted(p.name for p in users.iterdir()) == ["system.reg"]

@@ -9,6 +9,7 @@ class UsageError(ValueError):
 def bad_input_errors():
     """The classes of bad input, from every module that raises one."""
     from ..exports.crosscheck import CrossCheckError
+    from ..exports.crosscheck_replay import WinePrefixNotOurs
     from ..exports.fmu_files import ExportClash
     from ..loop.link import LinkTooSlow
     from ..pil.session import TargetError
@@ -22,7 +23,7 @@ def bad_input_errors():
     from ..report.folder_data import ReportError
     return (ScenarioError, PlanningError, LinkTooSlow, SspExportError, UsageError, OutputError, DamagedResults,
             ReferenceError, CrossCheckError, TargetError, ControllerInterfaceError, ReportError,
-            ExportClash) + _campaign_errors()
+            ExportClash, WinePrefixNotOurs) + _campaign_errors()
 
 
 def _campaign_errors():

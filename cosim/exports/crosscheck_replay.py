@@ -21,6 +21,10 @@ WINE_LOADER = Path("/usr/lib/wine/wine64")      # Debian's wine64 package instal
 REPLAY_TIMEOUT = 600                           # s: a first run also makes the wine prefix
 
 
+class WinePrefixNotOurs(ValueError):
+    """Bad input: the build home's wine-prefix is not one a cross-check made; nothing was written."""
+
+
 class ReplayUnavailable(RuntimeError):
     """What this machine lacks to replay on win64 (the message names the package)."""
 
@@ -135,8 +139,7 @@ def our_wine_prefix():
     prefix = build_home() / "wine-prefix"
     mark = prefix / WINE_PREFIX_MARK
     if prefix.is_symlink() or (prefix.exists() and not mark.is_file()):
-        from .crosscheck import CrossCheckError
-        raise CrossCheckError(f"export-crosscheck: {prefix} exists and is not the wine prefix a cross-check made; it is left as it "
+        raise WinePrefixNotOurs(f"export-crosscheck: {prefix} exists and is not the wine prefix a cross-check made; it is left as it "
                            "was: remove or rename it, or set UAM_COSIM_BUILD_DIR to another folder")
     if not prefix.exists():
         prefix.parent.mkdir(parents=True, exist_ok=True)
