@@ -396,3 +396,13 @@ def test_an_empty_call_of_a_type_without_variables_is_refused_in_a_state_that_fo
         assert any("illegal call sequence" in m for m in messages), messages
     finally:
         fmu.freeInstance()
+
+
+def test_the_clock_interval_is_refused_before_initialization_for_an_empty_list_too(fmi3_fmus):
+    messages = []
+    fmu, _ = _raw_slave(fmi3_fmus["lqr"], messages)
+    try:
+        assert _raw_status(fmu, "fmi3GetIntervalDecimal", None, ctypes.c_size_t(0), None, None) == 3
+        assert any("known from initialization mode on" in m for m in messages), messages
+    finally:
+        fmu.freeInstance()

@@ -603,12 +603,12 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
 {
     ENTER("fmi3GetIntervalDecimal");
     if (!inst) return fmi3Error;
+    if (inst->state & (STATE_START | STATE_INSTANTIATED))   /* for an empty list too */
+        return refuse(inst, "%s: the interval is known from initialization mode on (Ts may "
+                            "still be set before)", fn);
     if (nValueReferences == 0) return fmi3OK;
     if (!valueReferences || !intervals || !qualifiers)
         return refuse(inst, "%s: argument valueReferences, intervals or qualifiers is NULL", fn);
-    if (inst->state & (STATE_START | STATE_INSTANTIATED))
-        return refuse(inst, "%s: the interval is known from initialization mode on (Ts may "
-                            "still be set before)", fn);
     for (size_t i = 0; i < nValueReferences; i++)
         if (!variable_of(inst, fn, valueReferences[i], 1u << KIND_CLOCK, "Clock"))
             return fmi3Error;
