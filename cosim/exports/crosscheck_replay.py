@@ -14,9 +14,10 @@ import zipfile
 import numpy as np
 
 from ..build_paths import PACKAGE_DIR, build_home
+from ..fmubuild.platforms import by_folder
 
 REPLAY_SOURCE = PACKAGE_DIR / "exports" / "call_replay.c"
-CROSS_COMPILER = "x86_64-w64-mingw32-gcc"
+WIN64 = by_folder("win64")          # the FMUs' own win64 compiler, and the package that brings it
 WINE_LOADER = Path("/usr/lib/wine/wine64")      # Debian's wine64 package installs it off PATH
 REPLAY_TIMEOUT = 600                           # s: a first run also makes the wine prefix
 
@@ -37,9 +38,9 @@ class Replayer:
 
 def win64_replayer():
     """The cross compiler and wine, or ReplayUnavailable naming what to install."""
-    compiler = shutil.which(CROSS_COMPILER)
+    compiler = shutil.which(WIN64.compiler)
     wine = shutil.which("wine64") or shutil.which("wine") or (str(WINE_LOADER) if WINE_LOADER.exists() else None)
-    missing = [p for p, found in (("gcc-mingw-w64-x86-64", compiler), ("wine64", wine)) if not found]
+    missing = [p for p, found in ((WIN64.package, compiler), ("wine64", wine)) if not found]
     if missing:
         raise ReplayUnavailable(f"replaying FMPy's calls on the win64 binary needs {' and '.join(missing)} "
                                 f"(apt-get install {' '.join(missing)})")
@@ -151,10 +152,10 @@ def our_wine_prefix():
 def _run_replay(replayer, scripts, work, prefix):
     """Every script in one process under wine (WINEPREFIX `prefix`); the rows of each script's
     fmi2GetReal calls."""
-    import fmpy
+    from ..fmubuild.builder import FMI_HEADERS
     exe = work / "call_replay.exe"
     built = subprocess.run([replayer.compiler, "-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-static-libgcc",
-                            f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(REPLAY_SOURCE), "-o", str(exe)],
+                            f"-I{FMI_HEADERS}", str(REPLAY_SOURCE), "-o", str(exe)],
                            capture_output=True, text=True)
     if built.returncode != 0:
         raise RuntimeError(f"the win64 replay did not compile: {built.stderr.strip()[-500:]}")
