@@ -157,16 +157,41 @@ def read_folder(root, scenario=None):
     else:
         if kind == "compare":
             f.table2 = read_json(root / "table2.json")
-            names = [str(c) for c in f.table2.get("controllers", [])]
-            f.runs = [read_run(root / n) for n in names if (root / n / "run.json").exists()]
+            f.runs = [read_run(r) for r in compare_runs(root, f.table2, lost_ok=scenario is not None)]
         else:
             # a regress of a results folder holds only regress.json and its figures, no run
-            f.runs = [read_run(root)] if (root / "run.json").exists() else []
+            f.runs = [read_run(whole(root))] if (root / "run.json").exists() else []
             if kind == "regress":
                 f.regress = read_json(root / "regress.json")
         f.scenario = scenario if scenario is not None else scenario_of(f.runs)
     f.files = raw_files(root)
     return f
+
+
+def compare_runs(root, table2, lost_ok):
+    """The run folders of a compare, as its table2.json lists them. Read from disk, each must
+    be whole (the first missing piece is named, as plot names it); right after the flight
+    (lost_ok) a run that could not be written is left out, the flight has said so."""
+    from ..results.saved_runs import DamagedResults, compare_run_folders
+    if lost_ok:
+        names = [str(c) for c in table2.get("controllers", [])]
+        return [root / n for n in names if (root / n / "run.json").exists()]
+    try:
+        return compare_run_folders(root, "report")
+    except DamagedResults as e:
+        raise ReportError(str(e)) from None
+
+
+def whole(folder):
+    """A run folder, ReportError naming its time series when only a failed run could lack it."""
+    from ..results.saved_runs import DamagedResults, missing_piece
+    try:
+        missing = missing_piece(folder, "report")
+    except DamagedResults as e:
+        raise ReportError(str(e)) from None
+    if missing is not None:
+        raise ReportError(f"report: {missing} is missing")
+    return folder
 
 
 def read_campaign_runs(root):

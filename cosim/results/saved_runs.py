@@ -16,6 +16,50 @@ def _reason(e):
     return " ".join(str(e).split()) or type(e).__name__
 
 
+def compare_run_folders(root, command):
+    """The run folders a compare folder's table2.json lists, in its order. DamagedResults
+    (`command: ...`) naming the first piece missing: a run's folder, its run.json, or its
+    timeseries.csv (which only a failed run lacks); a lost run's absence was said by the
+    flight, a folder read later is whole or damaged."""
+    table = root / "table2.json"
+    try:
+        listed = json.loads(table.read_text()).get("controllers")
+    except (ValueError, OSError, AttributeError) as e:
+        raise DamagedResults(f"{command}: {table}: not readable JSON of this tool ({_reason(e)})") from None
+    if not isinstance(listed, list):
+        raise DamagedResults(f"{command}: {table}: expected its list of controllers")
+    folders = [root / str(c) for c in listed]
+    for f in folders:
+        missing = missing_piece(f, command)
+        if missing is not None:
+            raise DamagedResults(f"{command}: {missing} is missing ({table.name} lists the run {f.name})")
+    return folders
+
+
+def missing_piece(folder, command):
+    """The first missing piece of a run folder (the folder, its run.json, its timeseries.csv
+    unless run.json says the run failed), or None when it is whole."""
+    if not folder.is_dir():
+        return folder
+    if not (folder / "run.json").is_file():
+        return folder / "run.json"
+    if not (folder / "timeseries.csv").exists() and read_meta(folder, command).get("status") != "failed":
+        return folder / "timeseries.csv"
+    return None
+
+
+def read_meta(folder, command):
+    """A run folder's run.json as a dict; DamagedResults naming it when it is not one."""
+    path = folder / "run.json"
+    try:
+        meta = json.loads(path.read_text())
+    except (ValueError, OSError) as e:
+        raise DamagedResults(f"{command}: {path}: not readable JSON ({_reason(e)})") from None
+    if not isinstance(meta, dict):
+        raise DamagedResults(f"{command}: {path}: expected a JSON object")
+    return meta
+
+
 def load_runs(root):
     """(label, data) of every run below a run or compare folder, and notes on the runs that
     have nothing to plot. Raises DamagedResults naming the damaged file."""
@@ -23,20 +67,13 @@ def load_runs(root):
     if not root.is_dir():
         raise DamagedResults(f"plot: {root} is not a folder (give a run or compare folder)")
     is_run = (root / "timeseries.csv").exists() or (root / "run.json").exists()
-    folders = [root] if is_run else sorted(p for p in root.iterdir() if p.is_dir() and
+    folders = [root] if is_run else compare_run_folders(root, "plot") if (root / "table2.json").exists() else sorted(p for p in root.iterdir() if p.is_dir() and
                                            ((p / "timeseries.csv").exists() or (p / "run.json").exists()))
     if not folders:
         raise DamagedResults(f"plot: {root} holds no run (no timeseries.csv or run.json; give a run or compare folder)")
     runs, notes = [], []
     for f in folders:
-        meta = {}
-        if (f / "run.json").exists():
-            try:
-                meta = json.loads((f / "run.json").read_text())
-            except (ValueError, OSError) as e:
-                raise DamagedResults(f"plot: {f / 'run.json'}: not readable JSON ({_reason(e)})") from None
-            if not isinstance(meta, dict):
-                raise DamagedResults(f"plot: {f / 'run.json'}: expected a JSON object")
+        meta = read_meta(f, "plot") if (f / "run.json").exists() else {}
         label = meta.get("controller", f.name)
         if meta.get("status") == "failed":
             notes.append(f"{f}: the run failed ({meta.get('error', 'no reason recorded')}); nothing to plot")
