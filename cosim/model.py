@@ -339,6 +339,23 @@ def ground_event_indicators(x, env):
 N_EVENT_INDICATORS = 2
 
 
+def ground_contact_branch(x, free_zdd, env):
+    """The floor's branch Model Exchange takes at an event from state x (1: the spring-damper
+    acts, 0: no force), in the domains FMI 2.0 gives event indicators (an event is a change
+    between > 0 and <= 0): in the floor, z <= 0, while the spring-damper pushes, -k z - c z' > 0
+    (ground_event_indicators: the first <= 0, the second > 0). On the boundary where its force
+    is zero, both branches give the same force now, and the one the motion enters is taken: on
+    where the push starts to grow, -k z' - c z'' > 0, with free_zdd the z'' of no floor force
+    (both branches' there). The vehicle at rest on the floor, the plant's default start, is such
+    a point: both indicators are 0, and an importer that takes only a sign change from a nonzero
+    value for an event (FMPy's Euler) would never see it sink into the floor."""
+    z, zd = x[5], x[N_DOF + 5]
+    push = -env[1] * z - env[2] * zd
+    growing = -env[1] * zd - env[2] * free_zdd
+    on = ca.logic_and(z <= 0, ca.logic_or(push > 0, ca.logic_and(push == 0, growing > 0)))
+    return ca.if_else(env[0] != 0, on, 0)
+
+
 # The plant-only terms, which no controller's model carries: the floor and the joints' viscous
 # friction (docs/model.md#ground, docs/model.md#joint-friction).
 ENVIRONMENT = ("ground_contact", "k_ground", "c_ground", "joint_friction[1]", "joint_friction[2]",

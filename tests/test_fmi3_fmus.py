@@ -161,10 +161,13 @@ def test_closed_loop_in_fmi3_equals_fmi2(fmus, fmi3_fmus):
 
 def test_plant_model_exchange_under_fmpy_equals_fmi2(fmus, fmi3_fmus):
     kwargs = dict(fmi_type="ModelExchange", stop_time=0.5, output_interval=0.01, relative_tolerance=1e-8)
-    fmi2 = simulate_fmu(str(fmus["plant"]), output=[f"q[{i}]" for i in range(1, 10)], **kwargs)
-    fmi3 = simulate_fmu(str(fmi3_fmus["plant"]), output=["q"], **kwargs)
+    # A fall from 0.3 m onto the floor (tests/test_plant_model_exchange_floor.py holds the others)
+    fmi2 = simulate_fmu(str(fmus["plant"]), output=[f"q[{i}]" for i in range(1, 10)],
+                        start_values={"q0[6]": 0.3}, **kwargs)
+    fmi3 = simulate_fmu(str(fmi3_fmus["plant"]), output=["q"], start_values={"q0": [0.0] * 5 + [0.3] + [0.0] * 3},
+                        **kwargs)
     q2 = np.column_stack([fmi2[f"q[{i}]"] for i in range(1, 10)])
-    assert q2.shape == fmi3["q"].shape and abs(q2[-1, 5]) > 0.1     # it fell
+    assert q2.shape == fmi3["q"].shape and q2[0, 5] == 0.3 and -0.05 < q2[-1, 5] < 0     # fell, landed
     assert np.array_equal(q2, fmi3["q"])
 
 

@@ -126,7 +126,9 @@ def test_cosimulation_qdd_is_the_model_exchange_derivative(fmus):
     rng = np.random.default_rng(9)
     _, gamma, delta = _point(rng, contact=False)
     q_eq, _ = hover_equilibrium()
-    with FmuInstance(fmus["plant"]) as cs, _me(fmus, joint_friction=FRICTION) as me:
+    # Both start at the hover above the floor: a Model Exchange instance started on it holds the
+    # floor's branch until an event, whatever state is set later (FMI 2.0, 3.1).
+    with FmuInstance(fmus["plant"]) as cs, _me(fmus, q0=q_eq, joint_friction=FRICTION) as me:
         cs.initialize(q0=q_eq, joint_friction=FRICTION)
         cs.set(Gamma=gamma, delta=delta)
         for k in range(5):

@@ -62,7 +62,8 @@ def functions():
     """plant_rk4_step(x, Gamma, delta, p, env, h) -> x_next; plant_end_effector(q, p) -> p_ee;
     for Model Exchange plant_derivatives(x, Gamma, delta, p, env, contact) -> xdot (the function
     the RK4 step evaluates, with the floor's branch held: equal to it on the branch's side of the
-    floor), its forward derivative and the end effector's, and plant_event_indicators(x, env) -> z."""
+    floor), its forward derivative and the end effector's, plant_event_indicators(x, env) -> z and
+    plant_contact_branch(x, Gamma, delta, p, env) -> contact, the branch an event takes."""
     import casadi as ca       # here, not at the top: reading the variables needs no CasADi
 
     from cosim import model
@@ -79,6 +80,7 @@ def functions():
                               ["x", "Gamma", "delta", "p", "env", "contact"], ["xdot"], {"cse": True})
     end_effector = ca.Function("plant_end_effector", [q, p], [model.end_effector_position(q, p)],
                                ["q", "p"], ["p_ee"], {"cse": True})
+    free_zdd = derivatives(x, gamma, delta, p, env, 0)[model.N_DOF + 5]    # z'' with no floor force
     return [
         ca.Function("plant_rk4_step", [x, gamma, delta, p, env, h],
                     [model.rk4_state_step(x, gamma, delta, p, env, h)],
@@ -89,6 +91,9 @@ def functions():
         model.forward_function(end_effector),
         ca.Function("plant_event_indicators", [x, env], [model.ground_event_indicators(x, env)],
                     ["x", "env"], ["z"], {"cse": True}),
+        ca.Function("plant_contact_branch", [x, gamma, delta, p, env],
+                    [model.ground_contact_branch(x, free_zdd, env)],
+                    ["x", "Gamma", "delta", "p", "env"], ["contact"], {"cse": True}),
     ]
 
 

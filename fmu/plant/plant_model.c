@@ -25,6 +25,8 @@ STATIC_CHECK(end_effector_forward_inputs_all_set, PLANT_END_EFFECTOR_FWD_N_IN ==
 STATIC_CHECK(end_effector_forward_outputs_all_set, PLANT_END_EFFECTOR_FWD_N_OUT == 1);
 STATIC_CHECK(event_indicators_inputs_all_set, PLANT_EVENT_INDICATORS_N_IN == 2);
 STATIC_CHECK(event_indicators_outputs_all_set, PLANT_EVENT_INDICATORS_N_OUT == 1);
+STATIC_CHECK(contact_branch_inputs_all_set, PLANT_CONTACT_BRANCH_N_IN == 5);
+STATIC_CHECK(contact_branch_outputs_all_set, PLANT_CONTACT_BRANCH_N_OUT == 1);
 /* The states are q then qd, and der(q) is qd itself: only der(qd) = qdd is computed. */
 STATIC_CHECK(states_are_q_and_qd, VR_STATES == VR_q && VR_qd == VR_q + N_q && N_STATES == 2 * N_q);
 /* The forward derivatives take their functions' inputs first, at the same indexes. */
@@ -71,15 +73,21 @@ static fmi2Status compute_end_effector(ModelInstance *inst)
     return fmi2OK;
 }
 
-static fmi2Status event_indicators(ModelInstance *inst, double z[]);
-
-/* The floor's branch at the current state: in the floor (z < 0) while the spring-damper
-   pushes, read from the event indicators, the one statement of where it switches. */
+/* The floor's branch at the current state (cosim.model.ground_contact_branch): in the floor's
+   domains of the event indicators, and on their boundary the branch the motion enters. */
 static double contact_now(ModelInstance *inst)
 {
-    double z[N_EVENT_INDICATORS];
-    event_indicators(inst, z);
-    return z[0] < 0 && z[1] > 0 ? 1.0 : 0.0;
+    Scratch *s = &((PlantScratch *)inst->scratch)->call;
+    double env[N_ENV], contact;
+    environment(inst, env);
+    s->arg[PLANT_CONTACT_BRANCH_IN_x] = &inst->r[VR_q];
+    s->arg[PLANT_CONTACT_BRANCH_IN_Gamma] = &inst->r[VR_Gamma];
+    s->arg[PLANT_CONTACT_BRANCH_IN_delta] = &inst->r[VR_delta];
+    s->arg[PLANT_CONTACT_BRANCH_IN_p] = &inst->r[VR_m_q];
+    s->arg[PLANT_CONTACT_BRANCH_IN_env] = env;
+    s->res[PLANT_CONTACT_BRANCH_OUT_contact] = &contact;
+    plant_contact_branch(s->arg, s->res, s->iw, s->w, 0);
+    return contact;
 }
 
 /* The branch the derivatives take: held in Model Exchange once initialized, else the state's. */
