@@ -2,6 +2,7 @@
 reference: the same record, bit for bit, on every kind of run the suite flies (the shipped
 scenarios, the tests' own, both link modes, a faulty link, every way a run ends), and a clear
 word where it does not fly a run."""
+import ctypes
 import tomllib
 
 import numpy as np
@@ -126,14 +127,36 @@ def test_a_profiled_run_is_left_to_the_fmpy_master_and_auto_flies_natively(fmus)
         run_scenario(make(HOVER), "winf", fmus, master="c")
 
 
-def test_the_python_mirror_of_the_flight_struct_is_checked_against_the_c(monkeypatch):
+def _swapped(fields, a, b):
+    i, j = [n for n, _ in fields].index(a), [n for n, _ in fields].index(b)
+    fields[i], fields[j] = fields[j], fields[i]
+    return fields
+
+
+def _retyped(fields, name, ctype):
+    return [(n, ctype if n == name else t) for n, t in fields]
+
+
+_I64, _DBL = ctypes.c_int64, ctypes.c_double
+MIRROR_SLIPS = {
+    "a field on one side only": lambda f: f[:8] + [("extra", _I64)] + f[8:],
+    "two fields of one type and size swapped": lambda f: _swapped(f, "n_delta", "n_ctrl_in"),
+    "a double read as an int64": lambda f: _retyped(f, "Ts", _I64),
+    "an int64 read as a double": lambda f: _retyped(f, "n_samples", _DBL),
+    "a pointer read as an int64": lambda f: _retyped(f, "noise", _I64),
+    "a field renamed": lambda f: [("max_roll" if n == "max_tilt" else n, t) for n, t in f],
+}
+
+
+@pytest.mark.parametrize("slip", list(MIRROR_SLIPS))
+def test_the_python_mirror_of_the_flight_struct_is_checked_against_the_c(monkeypatch, slip):
+    """Each slip keeps the field count (but the first) and, but for the rename, every offset and
+    size: only names and kinds read from the C catch them."""
     from cosim.loop import native
     lib = native.library()
     native._check_layout(lib)           # as loaded
-    fields = list(native._Flight._fields_)
-    fields.insert(8, ("extra", native.ctypes.c_int64))   # a field on one side only
-    grown = type("Grown", (native.ctypes.Structure,), {"_fields_": fields})
-    monkeypatch.setattr(native, "_Flight", grown)
+    changed = type("Changed", (native.ctypes.Structure,), {"_fields_": MIRROR_SLIPS[slip](list(native._Flight._fields_))})
+    monkeypatch.setattr(native, "_Flight", changed)
     with pytest.raises(RuntimeError, match="does not match native_loop.h"):
         native._check_layout(lib)
 

@@ -76,16 +76,43 @@ def library(path=None):
     return _LIB
 
 
+class _Field(ctypes.Structure):
+    """struct native_field (cosim/loop/native_loop.h)."""
+    _fields_ = [("name", ctypes.c_char_p), ("offset", ctypes.c_size_t), ("size", ctypes.c_size_t), ("kind", _i64)]
+
+
+INTEGER, FLOATING, POINTER, BLOCK = range(4)     # enum native_field_kind
+
+
+def _kind(ctype):
+    if ctype is _i64:
+        return INTEGER
+    if ctype is _dbl:
+        return FLOATING
+    return POINTER if ctype is _vp or issubclass(ctype, ctypes._CFuncPtr) else BLOCK
+
+
+def mirror_layout(flight=None):
+    """(name, offset, size, kind) of each field of the Python mirror, and ("sizeof", size, size, BLOCK)."""
+    flight = _Flight if flight is None else flight
+    return [(name, getattr(flight, name).offset, ctypes.sizeof(ctype), _kind(ctype)) for name, ctype in flight._fields_] \
+        + [("sizeof", ctypes.sizeof(flight), ctypes.sizeof(flight), BLOCK)]
+
+
 def _check_layout(lib):
-    """The C struct's offsets and size equal the mirror's: a field added on one side only fails here."""
-    n = len(_Flight._fields_) + 1
-    offsets = (ctypes.c_size_t * n)()
-    lib.native_flight_offsets.restype = ctypes.c_size_t
-    count = lib.native_flight_offsets(offsets, ctypes.c_size_t(n))
-    ours = [getattr(_Flight, name).offset for name, _ in _Flight._fields_] + [ctypes.sizeof(_Flight)]
-    if count != n or list(offsets) != ours:
-        raise RuntimeError(f"cosim/loop/native.py's _Flight does not match native_loop.h: offsets {list(offsets)[:count]}"
-                           f" in C, {ours} in Python")
+    """The C struct's fields (names in order, offsets, sizes, kinds) and size equal the mirror's:
+    a field added, moved, renamed or of another type on one side only fails here."""
+    ours = mirror_layout()
+    n = len(ours) + 1
+    fields = (_Field * n)()
+    lib.native_flight_layout.restype = ctypes.c_size_t
+    count = lib.native_flight_layout(fields, ctypes.c_size_t(n))
+    theirs = [(f.name.decode(), f.offset, f.size, f.kind) for f in fields[:count]]
+    if theirs != ours:
+        differ = next((f"C {c}, Python {p}" for c, p in zip(theirs, ours) if c != p),
+                      f"{len(theirs)} fields in C, {len(ours)} in Python")
+        raise RuntimeError(f"cosim/loop/native.py's _Flight does not match native_loop.h (name, offset, size, "
+                           f"kind): first difference {differ}")
 
 
 def known_not_covered(target="host", scenario=None):

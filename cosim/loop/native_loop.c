@@ -209,27 +209,37 @@ EXPORT int native_fly(struct native_flight *f, double *record, int64_t first, in
     return NATIVE_BLOCK_DONE;
 }
 
-#define FIELD(name) offsetof(struct native_flight, name)
-/* The offset of every field, in declaration order, and the struct's size last: the Python
- * mirror checks its own against them. Returns how many it wrote (at most n). */
-EXPORT size_t native_flight_offsets(size_t *out, size_t n)
+/* Each field's kind, as the Python mirror says it: an integer or floating-point scalar told
+ * apart by what it keeps of 0.5 (computed, so a changed type shows), a pointer (NULL assigned:
+ * anything else does not compile), a struct or an array. */
+#define AT(name) {#name, offsetof(struct native_flight, name), sizeof probe.name
+#define SCALAR(name) AT(name), (probe.name = 0.5) != 0 ? NATIVE_FLOATING : NATIVE_INTEGER}
+#define POINTER(name) AT(name), ((void)(probe.name = NULL), NATIVE_POINTER)}
+#define BLOCK(name) AT(name), NATIVE_BLOCK}
+/* Every field's name, offset, size and kind, in declaration order, and the struct's size last
+ * (named "sizeof"): the Python mirror checks its own against them. Returns how many it wrote
+ * (at most n). */
+EXPORT size_t native_flight_layout(struct native_field *out, size_t n)
 {
-    const size_t offsets[] = {
-        FIELD(plant), FIELD(controller), FIELD(plant_out_vr), FIELD(plant_gamma_vr), FIELD(plant_delta_vr),
-        FIELD(ctrl_in_vr), FIELD(ctrl_out_vr), FIELD(n_plant_out), FIELD(n_delta), FIELD(n_ctrl_in),
-        FIELD(n_ctrl_out), FIELD(n_up), FIELD(n_down), FIELD(row_width), FIELD(off_measured), FIELD(off_refs),
-        FIELD(off_ctrl_in), FIELD(off_ctrl_out), FIELD(off_received), FIELD(off_applied), FIELD(h), FIELD(Ts),
-        FIELD(max_tilt), FIELD(max_position_error), FIELD(n_ts), FIELD(n_stop), FIELD(n_samples),
-        FIELD(check_every), FIELD(free_running), FIELD(faulty), FIELD(n_breakpoints), FIELD(breakpoint_ticks),
-        FIELD(breakpoint_values), FIELD(n_delay), FIELD(delay_ticks), FIELD(up_counters), FIELD(down_counters),
-        FIELD(up_frame), FIELD(down_frame), FIELD(send), FIELD(lost), FIELD(exchange), FIELD(sensed),
-        FIELD(off_sensed), FIELD(noise_first), FIELD(noise), FIELD(resolution), FIELD(sample), FIELD(tick),
-        FIELD(plant_tick), FIELD(completed), FIELD(bp), FIELD(next_bp), FIELD(max_delay), FIELD(up_first_good),
-        FIELD(down_first_good), FIELD(in_flight_head), FIELD(in_flight_count), FIELD(in_flight_arrival),
-        FIELD(in_flight_gamma), FIELD(applied), FIELD(error_fmu), FIELD(error_call), FIELD(error_status),
-        sizeof(struct native_flight)};
-    size_t count = sizeof offsets / sizeof offsets[0];
+    struct native_flight probe;
+    memset(&probe, 0, sizeof probe);
+    const struct native_field fields[] = {
+        BLOCK(plant), BLOCK(controller), POINTER(plant_out_vr), POINTER(plant_gamma_vr), POINTER(plant_delta_vr),
+        POINTER(ctrl_in_vr), POINTER(ctrl_out_vr), SCALAR(n_plant_out), SCALAR(n_delta), SCALAR(n_ctrl_in),
+        SCALAR(n_ctrl_out), SCALAR(n_up), SCALAR(n_down), SCALAR(row_width), SCALAR(off_measured),
+        SCALAR(off_refs), SCALAR(off_ctrl_in), SCALAR(off_ctrl_out), SCALAR(off_received), SCALAR(off_applied),
+        SCALAR(h), SCALAR(Ts), SCALAR(max_tilt), SCALAR(max_position_error), SCALAR(n_ts), SCALAR(n_stop),
+        SCALAR(n_samples), SCALAR(check_every), SCALAR(free_running), SCALAR(faulty), SCALAR(n_breakpoints),
+        POINTER(breakpoint_ticks), POINTER(breakpoint_values), SCALAR(n_delay), POINTER(delay_ticks),
+        POINTER(up_counters), POINTER(down_counters), POINTER(up_frame), POINTER(down_frame), POINTER(send),
+        POINTER(lost), POINTER(exchange), SCALAR(sensed), SCALAR(off_sensed), SCALAR(noise_first),
+        POINTER(noise), POINTER(resolution), SCALAR(sample), SCALAR(tick), SCALAR(plant_tick),
+        SCALAR(completed), SCALAR(bp), SCALAR(next_bp), SCALAR(max_delay), SCALAR(up_first_good),
+        SCALAR(down_first_good), SCALAR(in_flight_head), SCALAR(in_flight_count), BLOCK(in_flight_arrival),
+        BLOCK(in_flight_gamma), BLOCK(applied), SCALAR(error_fmu), SCALAR(error_call), SCALAR(error_status),
+        {"sizeof", sizeof(struct native_flight), sizeof(struct native_flight), NATIVE_BLOCK}};
+    size_t count = sizeof fields / sizeof fields[0];
     if (count > n) count = n;
-    memcpy(out, offsets, count * sizeof offsets[0]);
+    memcpy(out, fields, count * sizeof fields[0]);
     return count;
 }

@@ -1,6 +1,6 @@
 /* The master's loop in C (cosim/loop/native_loop.c): the flight's layout and state, shared
  * with its Python side (cosim/loop/native.py mirrors struct native_flight field by field and
- * checks every offset against native_flight_offsets at load). */
+ * checks every name, offset, size and kind against native_flight_layout at load). */
 #ifndef NATIVE_LOOP_H
 #define NATIVE_LOOP_H
 
@@ -76,6 +76,14 @@ struct native_flight {
     double applied[NATIVE_N_GAMMA];
     /* -- why it stopped -- */
     int64_t error_fmu, error_call, error_status;
+};
+
+/* One field of struct native_flight as native_flight_layout describes it. */
+enum native_field_kind { NATIVE_INTEGER, NATIVE_FLOATING, NATIVE_POINTER, NATIVE_BLOCK };
+struct native_field {
+    const char *name;
+    size_t offset, size;
+    int64_t kind;
 };
 
 #endif
