@@ -526,8 +526,8 @@ def main(argv=None):
         return EXIT_INTERNAL
     except KeyboardInterrupt as e:
         terminated = isinstance(e, Terminated)
-        print(f"{'terminated' if terminated else 'interrupted'}; runs already written are kept, "
-              "the one in progress is not", file=sys.stderr)
+        kept = getattr(e, "kept", "runs already written are kept, the one in progress is not")
+        print(f"{'terminated' if terminated else 'interrupted'}; {kept}", file=sys.stderr)
         return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
     except Exception as e:
         return _internal_error(e, args.debug)

@@ -50,7 +50,7 @@ def _mkdir_unique(parent, name):
             return path
         except FileExistsError:
             continue
-    raise OutputError(f"{parent / name}: 999 folders of that name exist already")
+    raise OutputError(f"{parent / name}: 999 folders of that name already exist")
 
 
 def _os_message(e, path):
@@ -143,7 +143,7 @@ def atomic_folder(target):
     completes; `target` must not exist, or be an empty folder (which it then replaces)."""
     target = Path(target)
     if target.exists() and (not target.is_dir() or any(target.iterdir())):
-        raise FileExistsError(f"results folder {target} exists already")
+        raise FileExistsError(f"results folder {target} already exists")
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = _mkdir_unique(target.parent, f".{target.name}.tmp-{os.getpid()}")
     try:
@@ -167,7 +167,7 @@ class TimeseriesWriter:
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         if self.path.exists():
-            raise FileExistsError(f"time series {self.path} exists already")
+            raise FileExistsError(f"time series {self.path} already exists")
         self._rows = open(self.part, "x")
 
     def write(self, block):
