@@ -90,7 +90,7 @@ def test_an_fmu_without_an_arm_binary_or_an_existing_output_is_refused(fmus, tmp
     assert not (tmp_path / "out.fmu").exists()
     mine = tmp_path / "mine.fmu"
     mine.write_bytes(b"the user's")
-    with pytest.raises(ArmArchiveError, match="exists already"):
+    with pytest.raises(ArmArchiveError, match="already exists"):
         arm_only_archive(fmus["plant"], mine)
     assert mine.read_bytes() == b"the user's"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.fmu", "no-arm.fmu"]

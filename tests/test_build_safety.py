@@ -58,7 +58,7 @@ def test_export_refuses_to_replace_a_file_it_did_not_make(tmp_path, capsys):
     mine = tmp_path / "mine.fmu"
     mine.write_bytes(b"a user's own file")
     assert main(["export-mission", "paper", "--out", str(mine)]) == 2
-    assert "exists already" in capsys.readouterr().err
+    assert "already exists" in capsys.readouterr().err
     # the builder itself refuses too, for callers that skip the command line's check
     with pytest.raises(FileExistsError, match="was not made by this build"):
         mission_fmu(load("paper"), tmp_path, fmu_name="mine")

@@ -58,7 +58,7 @@ def test_a_well_formed_script_prints_each_get_then_the_end_mark(replay, tmp_path
     ("step 0.0 0.001 0.002", "two numbers expected"),           # was stepped, the third ignored
     ("setup 0 0.0 0.0 0 1.0 7", "five numbers expected"),
     ("terminate now", "takes no argument"),
-    ("instantiate", "an instance exists already"),              # was a second instance, the first leaked
+    ("instantiate", "an instance already exists"),              # was a second instance, the first leaked
 ])
 def test_a_malformed_line_is_refused_with_exit_1(replay, tmp_path, bad, why):
     lines = flight(replay[2])

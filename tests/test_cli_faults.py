@@ -473,7 +473,7 @@ def test_export_does_not_overwrite_a_users_file(tmp_path, capsys):
     target = tmp_path / "mine.ssp"
     target.write_text("the user's file\n")
     code, _, err = run_cli(["export-ssp", "paper", "--out", str(target)], capsys)
-    assert code == 2 and "exists already" in err
+    assert code == 2 and "already exists" in err
     assert target.read_text() == "the user's file\n"
 
 

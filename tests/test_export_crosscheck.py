@@ -137,7 +137,7 @@ def test_an_existing_out_is_never_overwritten(tmp_path, capsys):
     out.mkdir()
     (out / "mine.txt").write_text("keep")
     assert main(["export-crosscheck", str(out)]) == EXIT_BAD_INPUT
-    assert "exists already" in capsys.readouterr().err
+    assert "already exists" in capsys.readouterr().err
     assert [p.name for p in out.iterdir()] == ["mine.txt"]
 
 

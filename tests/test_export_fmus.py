@@ -23,7 +23,7 @@ def test_a_folder_holding_one_of_the_files_is_refused_and_left_alone(tmp_path, c
     (tmp_path / "mission.fmu").write_bytes(b"the user's own mission")
     (tmp_path / "notes.txt").write_text("kept")
     assert main(["export-fmus", str(tmp_path)]) == 2
-    assert "mission.fmu exist already; nothing was written" in capsys.readouterr().err
+    assert "mission.fmu already exist; nothing was written" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mission.fmu", "notes.txt"]
     assert (tmp_path / "mission.fmu").read_bytes() == b"the user's own mission"
 

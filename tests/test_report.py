@@ -138,7 +138,7 @@ def test_a_video_is_a_gif_anywhere_and_an_mp4_only_with_ffmpeg(flown, monkeypatc
     assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
     assert 'href="replay.gif"' in (flown.folder / "report.html").read_text()
     assert main(["report", str(flown.folder), "--video", "replay.gif"]) == 2       # never over a file
-    assert "exists already" in capsys.readouterr().err
+    assert "already exists" in capsys.readouterr().err
     if shutil.which("ffmpeg"):
         assert main(["report", str(flown.folder), "--video", "replay.mp4"]) == 0
         assert (flown.folder / "replay.mp4").read_bytes()[4:8] == b"ftyp"          # an MP4 container

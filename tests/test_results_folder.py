@@ -11,7 +11,7 @@ def test_a_target_that_holds_files_is_refused_before_anything_is_written(tmp_pat
     target.mkdir()
     (target / "notes.txt").write_text("mine")
     entered = []
-    with pytest.raises(FileExistsError, match="exists already"):
+    with pytest.raises(FileExistsError, match="already exists"):
         with results.atomic_folder(target):
             entered.append(True)          # the run would fly here
     assert not entered

@@ -109,7 +109,7 @@ def main(argv=None):
     try:
         print(build_wheel(args.out))
     except FileExistsError as e:
-        print(f"error: {e.filename} exists already; remove it or choose another --out", file=sys.stderr)
+        print(f"error: {e.filename} already exists; remove it or choose another --out", file=sys.stderr)
         return EXIT_BAD_INPUT
     except (RuntimeError, OSError) as e:
         print(f"wheel failed: {e}", file=sys.stderr)

@@ -2,7 +2,7 @@
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import UsageError
+from .errors import UsageError, keeping
 from .flight import built_fmus
 from .inputs import stderr_log
 
@@ -32,15 +32,20 @@ def calibrate(name_or_path, out="results", *, engine="dask", workers=None, figur
         raise UsageError(f"calibrate: engine {engine!r}: expected dask or local")
     plan = fit_file.load(find_file(str(name_or_path), BUILT_IN, "calibration", CampaignError))
     name = plan.campaign.name
-    with results.results_folder(out, f"{name}-calibrate") as folder:
-        fmus = built_fmus(progress, log)
-        with Evaluator(plan, fmus, engine=engine, workers=workers) as evaluator:
-            fit = run_fit(plan, evaluator, progress=log if progress else (lambda line: None))
-        report.write_report(folder, plan, fit, name)
-        problems = []
-        if figures:
-            try:
-                report.save_figures(folder / "figures", plan, fit)
-            except Exception as e:
-                problems.append(results.write_problem(str(folder / "figures"), e))
+    folder = None
+    try:
+        with results.results_folder(out, f"{name}-calibrate") as folder:
+            fmus = built_fmus(progress, log)
+            with Evaluator(plan, fmus, engine=engine, workers=workers) as evaluator:
+                fit = run_fit(plan, evaluator, progress=log if progress else (lambda line: None))
+            report.write_report(folder, plan, fit, name)
+            problems = []
+            if figures:
+                try:
+                    report.save_figures(folder / "figures", plan, fit)
+                except Exception as e:
+                    problems.append(results.write_problem(str(folder / "figures"), e))
+    except KeyboardInterrupt as e:     # the fit's runs are in memory until it ends: say what is on disk
+        raise keeping(e, f"{folder} holds the files written before it" if folder is not None and folder.exists()
+                      else "nothing was kept (a calibration writes its folder when its fit has ended)")
     return Calibration(folder, report.markdown(plan, fit, name), fit, problems)

@@ -6,6 +6,13 @@ class UsageError(ValueError):
     """A bad argument or input folder; the message names it."""
 
 
+def keeping(interrupt, what):
+    """A KeyboardInterrupt (Ctrl-C, or SIGTERM as the CLI raises it) marked with what the
+    interrupted command leaves on disk, for the CLI's one line (its default speaks of runs)."""
+    interrupt.kept = what
+    return interrupt
+
+
 def bad_input_errors():
     """The classes of bad input, from every module that raises one."""
     from ..exports.crosscheck import CrossCheckError

@@ -15,7 +15,7 @@ def export_path(command, out, default, suffix):
     if out.is_dir():
         raise UsageError(f"{command}: --out {out} is a folder; give a file name ending in {suffix}")
     if out.exists():
-        raise UsageError(f"{command}: --out {out} exists already; remove it or choose another name")
+        raise UsageError(f"{command}: --out {out} already exists; remove it or choose another name")
     if not out.parent.is_dir():
         raise UsageError(f"{command}: --out {out}: the folder {out.parent} does not exist")
     return out
@@ -46,7 +46,7 @@ def export_crosscheck(out):
     from ..exports.crosscheck import CrossCheckError, export_crosscheck as write_crosscheck, host_platform
     out = Path(out)
     if out.exists():
-        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
+        raise CrossCheckError(f"export-crosscheck: {out} already exists; remove it or choose another name")
     if not out.parent.is_dir():
         raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
     host_platform()          # an unsupported host is bad input, before the FMUs are built

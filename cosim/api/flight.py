@@ -88,8 +88,6 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
         result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
                                      series_path=tmp / "timeseries.csv", target=target or "host",
                                      board_timeout=board_timeout, master=master)
-        for line in report(controller, result):
-            log(line)
         # a failed run (its board lost) keeps its series but has no control result: no indexes
         indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
         results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))
@@ -99,6 +97,8 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
                                  obstacles=s.planner.obstacles)
             except Exception as e:
                 problems.append(results.write_problem(str(Path(folder) / "figures"), e))
+    for line in report(controller, result):     # once the run's folder is whole: an interrupt before removes it
+        log(line)
     return Flight(Path(folder), result, indexes, results.run_status(result), problems, result.failure or "")
 
 

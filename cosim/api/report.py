@@ -2,6 +2,7 @@
 from dataclasses import dataclass
 from pathlib import Path
 
+from .errors import keeping
 from .inputs import stderr_log
 
 
@@ -17,7 +18,7 @@ def report(folder, *, video=None, log=stderr_log):
     ours). video: a file name ending in .mp4 or .gif (relative names go into the folder), not
     there yet; ReportError where the tool it needs (ffmpeg, for MP4) is missing, checked before
     anything is written."""
-    from ..report.folder_data import kind_of
+    from ..report.folder_data import REPORT, kind_of
     from ..report.writer import check_target as check_report, write_report
     from ..report import video as videos
     root = Path(folder)
@@ -25,7 +26,11 @@ def report(folder, *, video=None, log=stderr_log):
     check_report(root)    # refused before a video is made
     target = videos.check_target(root, video) if video else None
     out = Reported()
-    if target is not None:     # first, so the report lists it among the raw files
-        out.video = videos.write_video(root, target, log=log)
-    out.path = write_report(root)
+    try:
+        if target is not None:     # first, so the report lists it among the raw files
+            out.video = videos.write_video(root, target, log=log)
+        out.path = write_report(root)
+    except KeyboardInterrupt as e:     # each file is whole or absent: say which is there
+        raise keeping(e, f"{out.video} is written, {root / REPORT} is not" if out.video else
+                      "nothing was written (no video, no report.html)")
     return out

@@ -31,7 +31,7 @@ def arm_only_archive(fmu, out):
     """Write the ARM-only copy of `fmu` to `out` (a new file: refused if it exists); its path."""
     fmu, out = Path(fmu), Path(out)
     if out.exists():
-        raise ArmArchiveError(f"{out} exists already; remove it or choose another folder")
+        raise ArmArchiveError(f"{out} already exists; remove it or choose another folder")
     with zipfile.ZipFile(fmu) as z:
         arm = [i for i in z.infolist() if i.filename.startswith(f"binaries/{ARM_FOLDER}/") and not i.is_dir()]
         if not arm:
@@ -55,7 +55,7 @@ def arm_only_archive(fmu, out):
             try:
                 os.link(tmp, out)       # fails if a file appeared there meanwhile: not ours to replace
             except FileExistsError:
-                raise ArmArchiveError(f"{out} exists already; remove it or choose another folder") from None
+                raise ArmArchiveError(f"{out} already exists; remove it or choose another folder") from None
         finally:
             tmp.unlink(missing_ok=True)
     return out

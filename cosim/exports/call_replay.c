@@ -172,7 +172,7 @@ static int run_script(const char *file)
             }
         } else if (strcmp(word, "instantiate") == 0) {
             if (c != NULL) {
-                fprintf(stderr, "instantiate: an instance exists already (one per script)\n");
+                fprintf(stderr, "instantiate: an instance already exists (one per script)\n");
                 failed = 1;
             } else if ((library = open_library(path)) == NULL || !load(library, &api)) {
                 fprintf(stderr, "cannot load %s\n", path);

@@ -222,7 +222,7 @@ def export_crosscheck(out, fmus):
     from ..results.folders import atomic_folder
     out = Path(out)
     if out.exists():
-        raise CrossCheckError(f"export-crosscheck: {out} exists already; remove it or choose another name")
+        raise CrossCheckError(f"export-crosscheck: {out} already exists; remove it or choose another name")
     if not out.parent.is_dir():
         raise CrossCheckError(f"export-crosscheck: the folder {out.parent} does not exist")
     host = host_platform()

@@ -23,7 +23,7 @@ def refuse_clashes(out, names):
         raise ExportClash(f"export-fmus: {out} is a file, not a folder")
     taken = [str(t) for t in fmu_targets(out, names).values() if t.exists() or t.is_symlink()]
     if taken:
-        raise ExportClash(f"export-fmus: {', '.join(taken)} exist already; nothing was written (remove them "
+        raise ExportClash(f"export-fmus: {', '.join(taken)} already exist; nothing was written (remove them "
                           "or choose another folder)")
 
 

@@ -21,7 +21,7 @@ def check_target(root, name):
     if path.suffix.lower() not in (".mp4", ".gif"):
         raise ReportError(f"report --video {name}: give a file name ending in .mp4 or .gif")
     if path.exists():
-        raise ReportError(f"report --video {path}: exists already; it is left as it is")
+        raise ReportError(f"report --video {path}: already exists; it is left as it is")
     if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
         raise ReportError(f"report --video {name}: an MP4 needs ffmpeg, which is not installed "
                           f"(apt-get install {FFMPEG_PACKAGE}); a .gif needs nothing more")
@@ -79,7 +79,13 @@ def write_video(root, path, log=None):
     writer = animation.FFMpegWriter(fps=FPS) if path.suffix.lower() == ".mp4" else animation.PillowWriter(fps=FPS)
     tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     try:
-        animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
+        try:
+            animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
+        except Exception as e:
+            interrupt = interruption(e)
+            if interrupt is not None:    # a terminal's Ctrl-C stopped ffmpeg too: its exit status is not the fault
+                raise interrupt from None
+            raise
         if path.exists():
             raise ReportError(f"report --video {path}: made meanwhile by someone else; it is left as it is")
         tmp.replace(path)
@@ -89,3 +95,16 @@ def write_video(root, path, log=None):
     if log:
         log(f"video: {len(times)} frames at {FPS} fps, {SPEED:g}x real time")
     return path
+
+
+def interruption(e):
+    """The KeyboardInterrupt (Ctrl-C, SIGTERM) being handled when e was raised, or None
+    (matplotlib's writer, closing on the way out, raises CalledProcessError for the ffmpeg the
+    same signal to the process group stopped)."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return e
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return None
