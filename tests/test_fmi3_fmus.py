@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy import fmi3 as fmpy_fmi3
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
@@ -409,3 +410,68 @@ def test_the_clock_interval_is_refused_before_initialization_for_an_empty_list_t
         assert any("known from initialization mode on" in m for m in messages), messages
     finally:
         fmu.freeInstance()
+
+
+def _element_units(md2, base):
+    """The FMI 2.0 description's units of base[1], base[2], ... (or of the scalar base)."""
+    variables = {v.name: v for v in md2.modelVariables}
+    names = [base] if base in variables else [f"{base}[{i}]" for i in range(1, 1000) if f"{base}[{i}]" in variables]
+    return [variables[n].unit or (variables[n].declaredType.unit if variables[n].declaredType else None) for n in names]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_every_twin_variable_has_the_units_of_its_fmi2_elements(fmus, fmi3_fmus, name):
+    """FMI 3.0 gives an array one unit: the twin declares it where its FMI 2.0 elements share
+    one, and none where they differ (q: rad and m), the elements' units in the description in
+    order. Read against the FMI 2.0 description, which another generator writes element by
+    element; neither the schema nor FMPy would refuse a wrong unit."""
+    md2, md3 = read_model_description(str(fmus[name])), read_model_description(str(fmi3_fmus[name]))
+    mixed = 0
+    for v in md3.modelVariables:
+        if v.type not in ("Float64", "Float32") or v.causality == "independent" or v.name == "event_indicators":
+            continue        # FMI 2.0 has no variable for the event indicators (fmi2GetEventIndicators)
+        units = _element_units(md2, v.name)
+        assert units, v.name
+        if len(set(units)) == 1:
+            assert v.unit == units[0], (v.name, v.unit, units)
+        else:
+            mixed += 1
+            assert v.unit is None, (v.name, v.unit, units)
+            assert v.description.endswith(f"(units by element: {', '.join(u or '1' for u in units)})"), v.name
+    assert mixed >= {"plant": 6}.get(name, 0)       # Gamma, delta, q, qd, q0, qd0 (and qdd) in the plant
+
+
+@pytest.mark.parametrize("name, h", [("plant", 1e-3), ("plant", 0.0105), ("hinf", 0.004), ("mission", 0.002)])
+def test_do_step_reports_its_end_as_the_last_successful_time(fmi3_fmus, name, h):
+    """fmi3DoStep's lastSuccessfulTime is where the step ended, step after step, with no event,
+    no termination and no early return (the twins sample inside the step)."""
+    twin = Twin(fmi3_fmus[name], start={"Gamma": HOVER_GAMMA} if name == "plant" else None)
+    try:
+        for k in range(5):
+            t = k * h
+            event, terminate, early, last = twin.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            assert (event, terminate, early) == (False, False, False)
+            assert last == t + h, (k, last, t + h)
+    finally:
+        twin.free()
+
+
+def test_a_discarded_step_reports_the_time_of_the_state_it_kept(fmi3_fmus):
+    """A command so large that the state overflows within a 10-ms step (ten RK4 steps of 1 ms;
+    1e20 N on one rotor: at the second): fmi3Discard, and lastSuccessfulTime is the last RK4
+    step's end whose state was finite, inside the step and on the 1-ms grid, and the state there
+    is finite."""
+    twin = Twin(fmi3_fmus["plant"], start={"Gamma": [1e20] + [0.0] * 6})
+    try:
+        fmu = twin.fmu
+        flags = [fmpy_fmi3.fmi3Boolean() for _ in range(3)]
+        last = fmpy_fmi3.fmi3Float64()
+        status = fmu.dll.fmi3DoStep(fmu.component, ctypes.c_double(0.0), ctypes.c_double(0.01),
+                                    fmpy_fmi3.fmi3Boolean(True), *map(ctypes.byref, flags), ctypes.byref(last))
+        assert status == 2, status                                   # fmi3Discard
+        assert 0 < last.value < 0.01
+        assert abs(last.value * 1000 - round(last.value * 1000)) < 1e-9
+        q = np.array(fmu.getFloat64([twin.variables["q"].valueReference], 9))
+        assert np.all(np.isfinite(q)) and np.abs(q).max() > 1e6      # it did move, up to the last finite state
+    finally:
+        twin.free()
