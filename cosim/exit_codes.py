@@ -18,8 +18,8 @@ EXIT_CODES = (
           "where no Dask scheduler answers, an `--out` that cannot be written or has no room for the output",
      "nothing: refused before anything flies, the message names the file and field, the argument or the path"),
     ("3", "failed: an internal error, a failed build, a missing tool (no C compiler to build with, an extra "
-          "not installed), or a failed board (`--target`: QEMU gone, a board that stops or never answers, a "
-          "serial port error)",
+          "not installed), a controller FMU that fails (fmi2Fatal: docs/faults.md#divergence), or a failed board "
+          "(`--target`: QEMU gone, a board that stops or never answers, a serial port error)",
      "a one-line message (`uam-cosim --debug COMMAND ...` shows the traceback); the failed run is `run.json` "
      "with `\"status\": \"failed\"` and the error (a lost board's time series kept up to the loss, first "
      "line `# failed: ...`; never a divergence); in `compare` the other controller still flies and is "

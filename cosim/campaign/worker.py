@@ -29,6 +29,10 @@ _TMP = None
 TMP_PREFIX = "uam-cosim-worker-"
 
 
+class RunFailed(RuntimeError):
+    """The run failed, as run_loop ended it (an FMU that failed): no result, flown again by --resume."""
+
+
 def scratch():
     """This process's folder for the FMUs it receives and unpacks: TMP_PREFIX<pid>-..., removed
     when the process ends (by multiprocessing's exit hooks: a worker process runs no atexit),
@@ -89,6 +93,9 @@ def instance(digest, payload, role, external=False):
     FMU (role is its ExternalController), flown through its adapter."""
     key = (digest, role)
     inst = _INSTANCES.get(key)
+    if inst is not None and inst.fatal:   # no call after fmi2Fatal, not even fmi2Reset: a new instance
+        inst.free()
+        inst = None
     if inst is not None:
         try:
             inst._call("reset")
@@ -127,7 +134,8 @@ def mission(scenario):
 def fly(scenario, controller, fmus, keep_series=False):
     """Fly one run. fmus: {name: (digest, path or bytes)}. Returns a dict: indexes, diverged,
     divergence, simulated_until, wall_time, worker, link counters, and the time series when
-    asked. A divergence is a result; any other failure raises."""
+    asked. A divergence is a result; any other failure raises (RunFailed where the loop ended the
+    run as failed: an FMU that failed, docs/faults.md#divergence)."""
     plant = instance(*fmus["plant"], "plant")
     ctrl = instance(*fmus[controller], controller, external=isinstance(controller, ExternalController))
     initialize(plant, ctrl, scenario, controller)
@@ -135,6 +143,8 @@ def fly(scenario, controller, fmus, keep_series=False):
     # so a worker's memory does not grow with the stop time (a whole 1e5-s series is 18 GB).
     result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
                       link=SerialLink(scenario.link), keep_rows=keep_series, sensor=scenario.sensor)
+    if result.failure:
+        raise RunFailed(result.failure)
     return {"indexes": result.indexes, "diverged": result.diverged, "divergence": result.divergence,
             "simulated_until": result.stop_time, "wall_time": result.wall_time,
             "worker": f"{socket.gethostname()}:{os.getpid()}",

@@ -4,6 +4,7 @@ on an FMU that lacks the optional ones, these ports pass only what it has, and r
 the rest what the loop would have had: an input as last set, e from q and q_r as our laws
 compute it. Our own FMUs never come here, so their hot path is untouched.
 """
+from collections import deque
 import ctypes
 
 import numpy as np
@@ -17,13 +18,21 @@ INPUT_AT = {name: k for k, name in enumerate(LOOP_INPUTS)}
 Q, Q_R = (slice(INPUT_AT[f"{b}[1]"], INPUT_AT[f"{b}[1]"] + SIZES[b]) for b in ("q", "q_r"))   # in LOOP_INPUTS
 
 
+MESSAGES_KEPT = 100   # a user's FMU may log every step: its last messages are what a failure needs
+
+
 class ExternalControllerInstance(FmuInstance):
-    """FmuInstance of a checked ExternalController."""
+    """FmuInstance of a checked ExternalController. Instantiated with logging on: an FMU may log
+    nothing at all without it (pythonfmu drops even the message of a fatal exception), and a
+    failure must carry the FMU's own reason."""
+
+    refuses_values = False   # its fmi2Error may be a crash: master._crashed looks at its inputs
 
     def __init__(self, controller, instance_name=None):
         self.controller = controller
         self.last_inputs = np.full(len(LOOP_INPUTS), np.nan)   # as the loop last set them, all 39
-        super().__init__(controller.path, instance_name or controller.name)
+        super().__init__(controller.path, instance_name or controller.name, logging_on=True)
+        self.messages = deque(self.messages, maxlen=MESSAGES_KEPT)
 
     def names(self, base):
         """The loop's element names of base, also where the FMU lacks the variable."""

@@ -22,13 +22,19 @@ _LIBC.free.argtypes = [ctypes.c_void_p]
 STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 
 
-class FmuError(RuntimeError):
-    """An FMI call failed; carries the status and the FMU's log lines of that call."""
+FATAL = STATUS.index("FATAL")
 
-    def __init__(self, function, status, messages, instance=""):
+
+class FmuError(RuntimeError):
+    """An FMI call failed; carries the status and the FMU's log lines of that call.
+    refuses_values: the FMU is one of ours, whose fmi2Error and fmi2Discard each refuse a value
+    the flight made (and name it); a user's FMU may return them for any reason."""
+
+    def __init__(self, function, status, messages, instance="", refuses_values=True):
         self.function, self.status, self.messages = function, status, list(messages)
-        self.instance = instance
-        detail = "; ".join(messages) if messages else "no log message"
+        self.instance, self.refuses_values = instance, refuses_values
+        # one line: the reason goes into one-line messages and a CSV's first line
+        detail = "; ".join(" ".join(m.split()) for m in messages) if messages else "no log message"
         who = f"{instance}: " if instance else ""
         super().__init__(f"{who}{function} returned {STATUS[status] if 0 <= status < 6 else status}: {detail}")
 
@@ -109,6 +115,8 @@ class FmuInstance:
     """Instantiate an FMU (co-simulation, or Model Exchange with interface="ModelExchange"),
     collect its log, set and get by name."""
 
+    refuses_values = True   # see FmuError
+
     def __init__(self, fmu_path, instance_name=None, unzip_dir=None, logging_on=False, echo_log=False,
                  interface="CoSimulation"):
         self.path = Path(fmu_path)
@@ -144,7 +152,7 @@ class FmuInstance:
         except Exception:  # pragma: no cover - fmpy without its logging helper
             pass
         self._raw_do_step = raw_function(self.slave.dll, "fmi2DoStep")
-        self.component = None
+        self.component, self.fatal = None, False
         self.instantiate(logging_on)
 
     # -- log ---------------------------------------------------------------------------
@@ -154,8 +162,13 @@ class FmuInstance:
         if self.echo_log:
             print(f"[{STATUS[status]}] {name.decode()}: {text}")
 
+    def _last_messages(self):
+        return list(self.messages)[-3:]
+
     def _raise(self, function, status):
-        raise FmuError(function, status, self.messages[-3:], self.name)
+        if status >= FATAL:
+            self.fatal = True
+        raise FmuError(function, status, self._last_messages(), self.name, self.refuses_values)
 
     def _call(self, function, *args):
         try:
@@ -170,7 +183,7 @@ class FmuInstance:
         except Exception:
             if self._own_unzip:
                 shutil.rmtree(self.unzip_dir, ignore_errors=True)
-            raise FmuError("fmi2Instantiate", 3, self.messages[-3:], self.name) from None
+            raise FmuError("fmi2Instantiate", 3, self._last_messages(), self.name, self.refuses_values) from None
         self.component = self.slave.component
 
     def setup(self, start_time=0.0, **values):
@@ -230,9 +243,12 @@ class FmuInstance:
         return self._vector("fmi2GetEventIndicators", self._z, self.model_description.numberOfEventIndicators)
 
     def free(self):
-        if self.component is not None:
+        """fmi2FreeInstance, except after fmi2Fatal: then no function of the FMU may be called
+        (FMI 2.0, 2.1.3), so the instance and its library are left as they are (pythonfmu frees
+        its Python objects twice if freed after a fatal exception)."""
+        if self.component is not None and not self.fatal:
             self.slave.freeInstance()
-            self.component = None
+        self.component = None
         if self._own_unzip:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
 

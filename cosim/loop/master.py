@@ -12,7 +12,8 @@ A run ends as diverged, with the time and the cause, when the vehicle is lost (t
 error), the link is lost (cosim/loop/link.py), or an FMU refuses what the flight made of its inputs
 or state (e.g. a state beyond float32 reaching the controller as inf); the time series is kept
 up to the last complete sample. A run whose board or its connection fails (TargetFailure: the
-emulator gone, a board that stops answering, a serial port error) ends as failed, not
+emulator gone, a board that stops answering, a serial port error), or whose FMU fails
+(fmi2Fatal, or a user's controller's error on finite inputs: _crashed), ends as failed, not
 diverged: that is no result of the law; its time series is kept all the same. The loop's
 record holds CHUNK samples and is handed on, full, to the indexes and to the time series'
 destination, so memory does not grow with the stop time.
@@ -28,7 +29,7 @@ import time
 import numpy as np
 
 from ..columns import COLUMNS, MEASURED
-from .fmu_instance import FmuError
+from .fmu_instance import FATAL, FmuError
 from ..time_grid import ticks
 from . import record
 from .observers import IndexesObserver, Progress, SeriesObserver
@@ -191,8 +192,12 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
                 break
     except Diverged as e:
         result.diverged, result.divergence = True, str(e)
-    except FmuError as e:   # an FMU refused what the flight made of its inputs or state
-        result.diverged, result.divergence = True, f"t = {p.tick * h:.3f} s: {_refusal(rec[cursor.sample - first], e)}"
+    except FmuError as e:   # an FMU refused what the flight made of its inputs or state, or it failed
+        row = rec[cursor.sample - first]
+        if _crashed(e, row):
+            result.failure = f"t = {p.tick * h:.3f} s: {e}"
+        else:
+            result.diverged, result.divergence = True, f"t = {p.tick * h:.3f} s: {_refusal(row, e)}"
     except TargetFailure as e:   # the board, not the law: no control result
         result.failure = str(e)
     result.delay = cursor.max_delay * h
@@ -366,6 +371,16 @@ def _check(x, position_ref, t):
     if position_error > MAX_POSITION_ERROR:
         raise Diverged(f"t = {t:.3f} s: position error {position_error:.1f} m exceeds {MAX_POSITION_ERROR} m "
                        f"({_where(x)})")
+
+
+def _crashed(error, row):
+    """Is the FMU's error a failure of the FMU rather than a result of the law
+    (docs/faults.md#divergence)? fmi2Fatal always is. An fmi2Error or fmi2Discard of one of our
+    FMUs never is: each refuses a value the flight made. A user's FMU's is, unless what the
+    controller had received was not finite (a state beyond float32's range reaches it as inf)."""
+    if error.status >= FATAL:
+        return True
+    return not error.refuses_values and bool(np.all(np.isfinite(row[REC_MEASURED])))
 
 
 def _refusal(row, error):
