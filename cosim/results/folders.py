@@ -84,8 +84,10 @@ def results_folder(parent, stem):
 def check_writable(folder):
     """Write and remove a probe file in folder (OSError if it cannot be), before anything long runs."""
     probe = Path(folder) / f".write-probe-{os.getpid()}"
-    probe.write_bytes(b"0" * 4096)
-    probe.unlink()
+    try:
+        probe.write_bytes(b"0" * 4096)
+    finally:        # a full disk makes the file, then refuses its bytes
+        probe.unlink(missing_ok=True)
 
 
 def series_rows(scenario):
@@ -93,16 +95,17 @@ def series_rows(scenario):
     return round(scenario.stop_time / scenario.Ts) + 1
 
 
-def check_free_space(path, need, what):
+def check_free_space(path, need, what, refused="nothing was flown"):
     """OutputError unless the file system that holds `path` (or would: its nearest existing
-    parent) has `need` bytes free: results that cannot fit are refused before anything flies."""
+    parent) has `need` bytes free: results that cannot fit are refused before anything flies
+    (refused: what the message says was not done)."""
     probe = Path(path).resolve()
     while not _exists(probe) and probe != probe.parent:
         probe = probe.parent
     free = shutil.disk_usage(probe).free
     if need > free:
         raise OutputError(f"{what}: needs about {_gigabytes(need)} GB, the file system of {probe} has "
-                          f"{_gigabytes(free)} GB free; nothing was flown")
+                          f"{_gigabytes(free)} GB free; {refused}")
 
 
 def _exists(path):
