@@ -4,8 +4,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from cosim.artifacts import FMU_NAMES
 from cosim.cli import main
+from disks import run_on
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -23,7 +26,7 @@ def test_a_folder_holding_one_of_the_files_is_refused_and_left_alone(tmp_path, c
     (tmp_path / "mission.fmu").write_bytes(b"the user's own mission")
     (tmp_path / "notes.txt").write_text("kept")
     assert main(["export-fmus", str(tmp_path)]) == 2
-    assert "mission.fmu already exist; nothing was written" in capsys.readouterr().err
+    assert "mission.fmu already exists; nothing was written" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mission.fmu", "notes.txt"]
     assert (tmp_path / "mission.fmu").read_bytes() == b"the user's own mission"
 
@@ -74,3 +77,24 @@ def test_export_fmus_arm_without_arm_binaries_says_what_to_install_not_internal_
     err = capsys.readouterr().err
     assert err.startswith("error: no-arm.fmu has no binaries/aarch64-linux/ binary") and "gcc-aarch64-linux-gnu" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("disk", ["read-only", "full", "small", "under a file"])
+def test_a_folder_that_cannot_take_the_fmus_is_bad_input_and_left_as_it_was(fmus, tmp_path, disk):
+    """Refused before anything is copied (exit 2, the path named), not 'not written after the
+    flight' (4): a read-only disk, a full one, one without room for the copies, a path under a
+    regular file. Nothing is left there, not even the folders the probe made."""
+    disk_folder = tmp_path / "disk"
+    disk_folder.mkdir()
+    if disk == "under a file":
+        (disk_folder / "a-file").write_text("the user's file\n")
+        out = disk_folder / "a-file" / "fmus"
+        p = subprocess.run([sys.executable, "-m", "cosim.cli", "export-fmus", str(out)], capture_output=True, text=True)
+        code, err, left = p.returncode, p.stderr, sorted(x.name for x in disk_folder.iterdir())
+        assert (disk_folder / "a-file").read_text() == "the user's file\n"
+    else:
+        out = disk_folder / "new" / "fmus"
+        code, _, err, left = run_on(disk, disk_folder, ["export-fmus", str(out)])
+    assert code == 2, err
+    assert f"export-fmus: {out}" in err and "nothing was written" in err and "Traceback" not in err
+    assert left == {"read-only": [], "full": ["fill"], "small": [], "under a file": ["a-file"]}[disk]

@@ -1,11 +1,12 @@
-"""report (and plot, its sibling) of a damaged results folder, and report under Ctrl-C: what
-the user sees (exit code, message) and what is left on disk."""
-import shutil
+"""report (and plot, its sibling) of a damaged results folder: what the user sees (exit code,
+message) and what is left on disk."""
 from pathlib import Path
+import shutil
 
 import pytest
 
 from cosim.cli import main
+from disks import run_on
 
 FAST = ["--stop-time", "0.2", "--quiet", "--no-figures", "--no-report"]
 
@@ -46,3 +47,26 @@ def test_report_of_a_whole_compare_is_made(compared, tmp_path, capsys):
     assert main(["report", str(folder)]) == 0
     page = (folder / "report.html").read_text()
     assert page.count('class="status-completed">completed') == 2
+
+
+
+@pytest.mark.parametrize("video", [None, "replay.gif", "elsewhere"])
+def test_report_onto_a_read_only_disk_is_bad_input_naming_the_folder_it_cannot_write(compared, tmp_path, video):
+    """Refused before anything is made (exit 2), the folder that cannot be written named with
+    the file meant for it; not 'FOLDER: not written' after the fact (4)."""
+    folder = shutil.copytree(compared / "hinf", tmp_path / "run")
+    before = sorted(p.name for p in folder.iterdir())
+    if video == "elsewhere":        # the run's folder can be written, the video's cannot
+        disk = tmp_path / "slides"
+        disk.mkdir()
+        code, _, err, left = run_on("read-only", disk, ["report", str(folder), "--video", str(disk / "replay.gif")])
+        assert code == 2, err
+        assert f"report --video {disk / 'replay.gif'}: cannot write in {disk} (Read-only file system)" in err
+        assert left == []
+    else:
+        code, _, err, left = run_on("read-only", folder, ["report", str(folder), *(["--video", video] if video else [])])
+        assert code == 2, err
+        assert f"report: {folder / 'report.html'}: cannot write in {folder} (Read-only file system)" in err
+        assert left == before
+    assert "nothing was written" in err and "Traceback" not in err
+    assert sorted(p.name for p in folder.iterdir()) == before

@@ -56,9 +56,13 @@ def export_crosscheck(out):
 def export_fmus(out, arm=False):
     """The project's FMUs (the build home's, else the wheel's prebuilt ones, built if neither is
     there) as <out>/<name>.fmu, out created; the paths written. ExportClash (bad input, before
-    anything is built or written) if out holds one of those files. arm: ARM-only copies, for
+    anything is built or written) if out holds one of those files; OutputError (bad input,
+    nothing left written) if out cannot be written or has no room for them. arm: ARM-only copies, for
     FMI 2.0 importers on aarch64 Linux that look in binaries/linux64 (docs/platforms.md#aarch64-folder)."""
     from ..artifacts import FMU_NAMES, fmu_paths
-    from ..exports.fmu_files import refuse_clashes, write_fmu_files
+    from ..exports.fmu_files import check_folder, check_room, refuse_clashes, write_fmu_files
     refuse_clashes(out, FMU_NAMES)
-    return write_fmu_files(out, fmu_paths(), arm=arm)
+    check_folder(out)          # before the FMUs are built, if they must be
+    fmus = fmu_paths()
+    check_room(out, fmus)
+    return write_fmu_files(out, fmus, arm=arm)

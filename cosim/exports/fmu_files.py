@@ -23,8 +23,30 @@ def refuse_clashes(out, names):
         raise ExportClash(f"export-fmus: {out} is a file, not a folder")
     taken = [str(t) for t in fmu_targets(out, names).values() if t.exists() or t.is_symlink()]
     if taken:
-        raise ExportClash(f"export-fmus: {', '.join(taken)} already exist; nothing was written (remove them "
-                          "or choose another folder)")
+        raise ExportClash(f"export-fmus: {', '.join(taken)} already exist{'s' if len(taken) == 1 else ''}; nothing "
+                          "was written (remove them or choose another folder)")
+
+
+def check_folder(out):
+    """OutputError (bad input) when `out` cannot be made or written in (under a file, on a
+    read-only or full disk): probed with the folders it needs and a file, all removed again."""
+    from ..results.folders import OutputError, check_writable
+    out = Path(out)
+    made = _missing_folders(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        check_writable(out)
+    except OSError as e:
+        raise OutputError(f"export-fmus: {out}: cannot write there ({e.strerror or e}); nothing was written") from None
+    finally:
+        _remove(made)
+
+
+def check_room(out, fmus):
+    """OutputError (bad input) when the file system of `out` has no room for the FMUs' copies."""
+    from ..results.folders import check_free_space
+    need = sum(Path(p).stat().st_size for p in fmus.values())
+    check_free_space(out, need, f"export-fmus: {out}: {len(fmus)} FMUs of {need / 1e6:.1f} MB", "nothing was written")
 
 
 def write_fmu_files(out, fmus, arm=False):
@@ -44,13 +66,18 @@ def write_fmu_files(out, fmus, arm=False):
     except BaseException:
         for path in written:
             path.unlink(missing_ok=True)
-        for folder in made:         # innermost first; only the folders this call created
-            try:
-                folder.rmdir()
-            except OSError:
-                break
+        _remove(made)
         raise
     return written
+
+
+def _remove(made):
+    """Remove the folders this call created (innermost first), as long as they are empty."""
+    for folder in made:
+        try:
+            folder.rmdir()
+        except OSError:
+            break
 
 
 def _missing_folders(out):
