@@ -5,7 +5,6 @@ Each command maps its arguments onto the library (cosim/api/, docs/api.md), prin
 returns and chooses the exit code: cosim/exit_codes.py, printed by --help.
 """
 import argparse
-import json
 import math
 import signal
 import sys
@@ -17,6 +16,7 @@ from .exit_codes import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERNAL, EXIT_OK, 
                          EXIT_WRITE_FAILED, SEVERITY, help_text)
 from .laws.registry import DEFAULT as DEFAULT_LAW, NAMES as CONTROLLERS
 from .laws.solves import DEFAULT_SOLVE, SOLVES
+from .results import strict_json
 from .results.folders import one_line as _one_line, write_problem as _write_problem
 
 
@@ -70,7 +70,7 @@ def cmd_run(args):
     for p in flight.problems:
         print(f"error: {p}", file=sys.stderr)
     if flight.indexes:
-        print(json.dumps(flight.indexes, indent=2))
+        print(strict_json.dumps(flight.indexes, indent=2))
     print(flight.folder)
     return _flight_code(flight.status, problems=flight.problems)
 

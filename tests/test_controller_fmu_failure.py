@@ -3,8 +3,7 @@
 message, on both masters; in a campaign the run is no row and --resume flies it again. Only
 a refusal of what the flight made of its inputs (not finite) stays a divergence.
 
-The FMUs are tests/fixtures/pd_controller.py's law with a do_step that breaks at t = 0.1 s,
-built with pythonfmu as a user would."""
+The FMUs are tests/broken_controllers.py's, built with pythonfmu as a user would."""
 import json
 from pathlib import Path
 
@@ -16,62 +15,19 @@ from cosim.campaign.store import RUN_FILE
 from cosim.cli import main
 from cosim.loop.fmu_instance import STATUS, FmuError
 from cosim.loop.record import REC_MEASURED, REC_WIDTH
+import broken_controllers
 
 pytest.importorskip("pythonfmu", reason="the test extra (pip install -e '.[test]') has pythonfmu")
-FIXTURES = Path(__file__).resolve().parent / "fixtures"
-BREAKS = "the user's law broke at t = 0.1"
-SOURCES = {
-    "RaisingController": f"""
-from pd_controller import PdController
-
-class RaisingController(PdController):
-    def do_step(self, current_time, step_size):
-        if current_time >= 0.1:
-            raise RuntimeError("{BREAKS}")
-        return super().do_step(current_time, step_size)
-""",
-    "RefusingController": """
-from pd_controller import PdController
-
-class RefusingController(PdController):
-    def do_step(self, current_time, step_size):
-        return current_time < 0.1 and super().do_step(current_time, step_size)
-""",
-}
-SCENARIO = """\
-name = "hold"
-stop_time = 0.3
-[start]
-q = [0.0, 0.0, 0.0, 0.5, 2.7, 1.0, 0.0, 0.0, 0.0]
-[planner]
-kind = "straight"
-[[segment]]
-kind = "hold"
-start = 0.0
-end = 0.3
-target = [0.5, 2.7, 1.0]
-"""
-
-
+BREAKS = broken_controllers.BREAKS
 @pytest.fixture(scope="module")
 def broken(tmp_path_factory):
-    """{class name: its FMU}."""
-    import shutil
-    from pythonfmu.builder import FmuBuilder
-    folder = tmp_path_factory.mktemp("broken")
-    law = shutil.copy(FIXTURES / "pd_controller.py", folder)   # the builder imports the script beside it
-    out = {}
-    for name, source in SOURCES.items():
-        script = folder / f"{name.lower()}.py"
-        script.write_text(source)
-        out[name] = Path(FmuBuilder.build_FMU(script, dest=folder, project_files=[law]))
-    return out
+    return broken_controllers.build(tmp_path_factory.mktemp("broken"), ("RaisingController", "RefusingController"))
 
 
 @pytest.fixture(scope="module")
 def hold(tmp_path_factory):
     path = tmp_path_factory.mktemp("scenario") / "hold.toml"
-    path.write_text(SCENARIO)
+    path.write_text(broken_controllers.HOLD)
     return path
 
 

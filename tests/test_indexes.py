@@ -1,4 +1,6 @@
 """ISE and IADU on signals with known integrals."""
+import math
+
 import numpy as np
 import pytest
 
@@ -58,7 +60,7 @@ def test_table2_for_three_controllers_has_a_ratio_column_per_controller_against_
     other = table2({"hinf": a, "winf": b, "mine": c}, baseline="hinf")
     assert other.paper_column() is None and "paper_ratio" not in other.rows()[0]
     assert other.rows()[-1]["ratios"] == {"winf": pytest.approx(10 / 13), "mine": 0.0}
-    # A baseline index of 0 gives an infinite ratio, not a division error.
-    assert table2({"mine": c, "hinf": a}, baseline="mine").rows()[-1]["ratios"] == {"hinf": float("inf")}
+    # A baseline index of 0 gives no ratio (NaN, null in table2.json), not a division error nor inf.
+    assert math.isnan(table2({"mine": c, "hinf": a}, baseline="mine").rows()[-1]["ratios"]["hinf"])
     with pytest.raises(ValueError, match="baseline 'lqr'"):
         table2({"hinf": a}, baseline="lqr")

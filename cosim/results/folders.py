@@ -5,7 +5,6 @@ fails at once. Each run is written into a hidden temporary folder beside its tar
 when complete, so a run folder is whole or absent; an interrupt removes the temporary folder."""
 from contextlib import contextmanager
 import datetime
-import json
 import os
 from pathlib import Path
 import platform
@@ -15,6 +14,7 @@ import numpy as np
 
 from .. import __version__
 from ..columns import COLUMNS
+from . import strict_json
 from ..laws.solves import DEFAULT_SOLVE
 
 
@@ -251,16 +251,11 @@ def failed_run_metadata(scenario, controller, error):
 
 
 def write_json(path, obj):
-    Path(path).write_text(json.dumps(obj, indent=2, default=_jsonable) + "\n")
+    """Strict JSON (a value that is not finite is null: strict_json.py)."""
+    Path(path).write_text(strict_json.dumps(obj, indent=2, default=_jsonable) + "\n")
 
 
 def _jsonable(x):
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, float) and not np.isfinite(x):
-        return str(x)
     raise TypeError(f"not serializable: {type(x)}")
 
 

@@ -37,7 +37,18 @@ def baseline_of(controllers, baseline=None):
 
 
 def ratio(value, base):
-    return value / base if base > 0 else math.inf
+    """value / base; NaN (null in table2.json) where there is none: a baseline's index that is 0
+    or not finite (inf here would read as infinitely worse)."""
+    return value / base if math.isfinite(base) and base > 0 else math.nan
+
+
+def ratio_text(value, base):
+    """A ratio as Table 2 prints it, or n/a with the reason."""
+    if not (math.isfinite(base) and base > 0):
+        return f"n/a (baseline's index is {base:g})"
+    if not math.isfinite(value):
+        return f"n/a (index is {value:g})"
+    return f"{value / base:.3g}"
 
 
 @dataclass
@@ -83,7 +94,7 @@ class Table2:
         for index in INDEXES:
             row = self.values[index.label]
             cells = [index.label, *(f"{row[c]:.4g}" for c in self.controllers),
-                     *(f"{self.ratio(index.label, c):.3g}" for c in self.compared())]
+                     *(ratio_text(row[c], row[self.baseline]) for c in self.compared())]
             if paper:
                 cells.append(f"{index.paper_ratio:g}")
             lines.append("| " + " | ".join(cells) + " |")
