@@ -6,6 +6,7 @@ returns and chooses the exit code: cosim/exit_codes.py, printed by --help.
 """
 import argparse
 import math
+from pathlib import Path
 import signal
 import sys
 import threading
@@ -33,18 +34,17 @@ def _worst(codes):
 
 
 def _controller_list(text):
-    """--controllers a,b,c: distinct registered laws or users' controller FMUs (checked now)."""
-    from .laws.external import ControllerInterfaceError, resolve
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    try:
-        controllers = [resolve(n) for n in names]
-    except ControllerInterfaceError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
-    if not controllers or len({str(c) for c in controllers}) != len(controllers):
-        raise argparse.ArgumentTypeError(f"expected distinct controllers ({', '.join(CONTROLLERS)} or .fmu files), "
-                                         f"separated by commas; got {text!r}")
-    return controllers
-
+    """--controllers a,b,c (the option may be repeated; one whose whole text is an existing
+    .fmu file is that file, a comma in its path included): laws' names or .fmu paths. Only the
+    spelling is checked here; the library checks each FMU, so a bad one is one error line."""
+    from .laws.external import is_fmu_path
+    if is_fmu_path(text) and Path(text).is_file():
+        return [text]
+    names = [n.strip() for n in text.split(",")]
+    if "" in names:
+        raise argparse.ArgumentTypeError(f"an empty controller in {text!r}: expected names ({', '.join(CONTROLLERS)}) "
+                                         "or .fmu files separated by commas")
+    return [_controller(n) for n in names]
 
 
 STATUS_CODES = {"failed": EXIT_INTERNAL, "diverged": EXIT_DIVERGED, "completed": EXIT_OK}
@@ -253,12 +253,13 @@ def _target(text):
 
 
 def _controller(text):
-    """argparse type: a built-in law's name, or a controller FMU of the user's, checked now."""
-    from .laws.external import ControllerInterfaceError, resolve
-    try:
-        return resolve(text)
-    except ControllerInterfaceError as e:
-        raise argparse.ArgumentTypeError(str(e)) from None
+    """argparse type: a built-in law's name, or the path of a controller FMU of the user's (the
+    library checks it: a bad one is an error line, not argparse's usage block)."""
+    from .laws.external import is_fmu_path
+    if text in CONTROLLERS or is_fmu_path(text):
+        return text
+    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (a built-in controller: {', '.join(CONTROLLERS)}, "
+                                     "or a .fmu file)")
 
 
 def _seconds(text):
@@ -328,8 +329,9 @@ def parser():
                                    "each run, table2.md/json (each index, and its ratio to the baseline's; beside "
                                    "H-infinity over W-infinity, the paper's ratio) and overlaid figures.")
     scenario_args(c)
-    c.add_argument("--controllers", type=_controller_list, metavar="A,B,...",
-                   help=f"the controllers to fly, in Table 2's column order (default: {','.join(CONTROLLERS)})")
+    c.add_argument("--controllers", type=_controller_list, action="extend", metavar="A,B,...",
+                   help=f"the controllers to fly, in Table 2's column order (default: {','.join(CONTROLLERS)}); "
+                        "may be repeated, e.g. for a .fmu path with a comma in it")
     c.add_argument("--baseline", metavar="NAME",
                    help="the controller the ratio columns divide by (default: winf when flown, else the last)")
     c.set_defaults(func=cmd_compare)

@@ -24,7 +24,7 @@ def test_compare_flies_four_controllers_with_a_ratio_each_against_the_baseline(p
                               "--out", str(tmp_path), "--quiet", "--no-figures"], capsys)
     assert code == 0, err
     folder = Path(out.strip().splitlines()[-1])
-    name = Path(pd_fmu).stem
+    name = Path(pd_fmu).name
     table = json.loads((folder / "table2.json").read_text())
     assert table["controllers"] == ["hinf", "winf", "lqr", name] and table["baseline"] == "winf"
     assert table["runs"] == {c: "completed" for c in table["controllers"]}
@@ -56,7 +56,7 @@ def test_a_baseline_that_is_not_flown_is_bad_input_and_writes_nothing(tmp_path, 
 
 
 def test_a_campaign_flies_the_baseline_and_a_users_fmu_and_pairs_them_with_winf(pd_fmu, tmp_path, capsys, fmus):
-    name = Path(pd_fmu).stem
+    name = Path(pd_fmu).name
     (tmp_path / "c.toml").write_text(f"""
 name = "mixed"
 scenario = "paper"
@@ -90,7 +90,7 @@ def test_regress_makes_and_checks_a_reference_with_a_users_fmu(pd_fmu, tmp_path,
     code, _, err = run_cli(["regress", "paper", "--controller", str(pd_fmu), "--stop-time", STOP, "--update",
                             "--reference", str(ref), "--out", str(tmp_path / "out"), "--quiet"], capsys)
     assert code == 0, err
-    assert f"# controller: {Path(pd_fmu).stem}" in ref.read_text()
+    assert f"# controller: {Path(pd_fmu).name}" in ref.read_text()
     code, out, err = run_cli(["regress", "paper", "--controller", str(pd_fmu), "--reference", str(ref),
                               "--out", str(tmp_path / "out"), "--quiet", "--no-figures"], capsys)
     assert code == 0 and "PASSED" in out, out + err

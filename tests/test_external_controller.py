@@ -79,7 +79,7 @@ def test_the_hover_constants_of_the_fixture_are_the_model_hover():
 
 def test_the_check_accepts_it_and_records_its_optional_variables(pd_fmu):
     c = check(pd_fmu)
-    assert c == c.name == Path(pd_fmu).stem == "PdController"
+    assert c == c.name == Path(pd_fmu).name == "PdController.fmu"   # never a law's name
     assert c.path == Path(pd_fmu) and "PdController.fmu" in c.label
     assert c.optional == {"qd_r"}            # no qdd_r, no e
     assert c.declares_Ts
@@ -252,12 +252,11 @@ def test_what_is_not_an_fmu_is_refused(tmp_path):
 
 @pytest.mark.parametrize("key", BAD)
 def test_the_cli_refuses_a_bad_fmu_with_exit_2_and_writes_nothing(bad_fmus, step_file, tmp_path, capsys, key):
+    """One error, not argparse's usage block before it."""
     out = tmp_path / "results"
-    with pytest.raises(SystemExit) as e:
-        main(["run", str(step_file), "--controller", str(bad_fmus[key]), "--out", str(out), "--quiet"])
-    assert e.value.code == 2
+    assert main(["run", str(step_file), "--controller", str(bad_fmus[key]), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert BAD[key][2] in err and "--controller" in err
+    assert BAD[key][2] in err and err.startswith(f"error: --controller {bad_fmus[key]}: ") and "usage:" not in err
     assert not out.exists()
 
 
@@ -292,12 +291,13 @@ def test_a_scenario_names_its_own_fmu_beside_it(pd_fmu, bad_fmus, tmp_path, caps
     assert not out.exists() or not any(out.iterdir())
     assert main(["run", str(tmp_path / "mine.toml"), "--out", str(out), "--quiet", "--no-figures"]) == 0
     (folder,) = out.iterdir()
-    assert folder.name.startswith("hover-mine-")
+    assert folder.name.startswith("hover-mine.fmu-")
     run = json.loads((folder / "run.json").read_text())
-    assert (run["controller"], run["controller_fmu"], run["status"]) == ("mine", str(tmp_path / "mine.fmu"), "completed")
+    assert (run["controller"], run["controller_fmu"], run["status"]) == ("mine.fmu", str(tmp_path / "mine.fmu"),
+                                                                         "completed")
     data, diverged = read_timeseries(folder / "timeseries.csv")
     assert not diverged and len(data) == round(0.5 / 0.004) + 1
-    assert scenario.parse(scenario.to_table(scenario.load(str(tmp_path / "mine.toml")))).controller == "mine"
+    assert scenario.parse(scenario.to_table(scenario.load(str(tmp_path / "mine.toml")))).controller == "mine.fmu"
 
 
 def test_the_cli_flies_it_from_the_command_line(pd_fmu, step_file, tmp_path, capsys):
@@ -306,7 +306,7 @@ def test_the_cli_flies_it_from_the_command_line(pd_fmu, step_file, tmp_path, cap
                  "--no-figures", "--stop-time", "0.2"])
     assert code == 0, capsys.readouterr().err
     (folder,) = out.iterdir()
-    assert folder.name.startswith("step-PdController-")
+    assert folder.name.startswith("step-PdController.fmu-")
 
 
 def test_an_external_fmu_is_refused_on_a_board(pd_fmu, step_file, fmus):

@@ -22,14 +22,20 @@ class Comparison:
 
 
 def controllers_and_baseline(controllers=None, baseline=None):
-    """The controllers (default every registered law; each checked, distinct) and the baseline
-    (default W-infinity when flown, else the last); UsageError when it is not flown."""
-    from ..laws.external import resolve
+    """The controllers (default every registered law; each checked, each under a name of its
+    own: laws.external.distinct) and the baseline (default W-infinity when flown, else the
+    last); UsageError when it is not flown."""
+    from ..laws.external import ControllerInterfaceError, distinct, resolve
     from ..laws.registry import NAMES
     from ..results.table2 import baseline_of
-    controllers = [resolve(c) for c in controllers] if controllers else list(NAMES)
-    if len({str(c) for c in controllers}) != len(controllers):
-        raise UsageError(f"--controllers: the same controller twice ({', '.join(map(str, controllers))})")
+    try:
+        controllers = [resolve(c) for c in controllers] if controllers else list(NAMES)
+    except ControllerInterfaceError as e:
+        raise ControllerInterfaceError(f"--controllers {e}") from None
+    try:
+        controllers = distinct(controllers)
+    except ControllerInterfaceError as e:
+        raise UsageError(f"--controllers: {e}") from None
     baseline = baseline_of(controllers, baseline or None)
     if baseline not in controllers:
         raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")

@@ -87,8 +87,11 @@ def check_serial_port(port):
 def controller_of(controller, scenario):
     """A registered law's name or a user's controller FMU (checked: bad input otherwise);
     without one, the scenario's."""
-    from ..laws.external import resolve
-    return resolve(controller) if controller is not None else scenario.controller
+    from ..laws.external import ControllerInterfaceError, resolve
+    try:
+        return resolve(controller) if controller is not None else scenario.controller
+    except ControllerInterfaceError as e:
+        raise ControllerInterfaceError(f"--controller {e}") from None
 
 
 def stderr_log(message):

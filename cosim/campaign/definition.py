@@ -110,6 +110,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     for i, t in enumerate(r.get("factor", "tables", [], maximum=MAX_FACTORS)):
         factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source), base, design))
     paths = [(i, p) for i, f in enumerate(factors) for p in f.paths]
+    _refuse_unreached(r, controllers, paths)
     for k, (i, p) in enumerate(paths):
         earlier = [j for j, q in paths[:k] if q == p]
         if earlier:
@@ -138,6 +139,17 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     return Campaign(name=name, scenario=scenario_name, base=base, controllers=controllers, factors=factors,
                     design=design, runs=runs, seed=seed, stop_time=stop_time, source=source,
                     table=copy.deepcopy(table), maps=maps, baseline=baseline)
+
+
+def _refuse_unreached(r, controllers, paths):
+    """A factor or [base] value a user's controller FMU among the controllers would not see."""
+    from .external_factors import unreached
+    targets = [(f"factor[{i}].target", p) for i, p in paths]
+    targets += [(f"base.{t}", t) for t in (r.table.get("base") or {})]
+    for where, target in targets:
+        why = unreached(controllers, target)
+        if why:
+            r.fail(where, why)
 
 
 def _set_base(r, base):
@@ -184,7 +196,7 @@ def _add_sensor_if_named(r, base):
 def _controllers(r, base_dir):
     """Registered laws by name and users' controller FMUs by path (from the campaign file's
     folder), each checked now."""
-    from ..laws.external import ControllerInterfaceError, check, is_fmu_path
+    from ..laws.external import ControllerInterfaceError, check, distinct, is_fmu_path
     v = r.table["controllers"]
     if (not isinstance(v, list) or not v or any(not is_fmu_path(c) and c not in CONTROLLERS for c in v)
             or len(set(v)) != len(v)):
@@ -196,9 +208,10 @@ def _controllers(r, base_dir):
             out.append(check(Path(base_dir) / c) if is_fmu_path(c) else c)
         except ControllerInterfaceError as e:
             r.fail("controllers", str(e))
-    if len({str(c) for c in out}) != len(out):
-        r.fail("controllers", f"two controllers share the name {next(str(c) for c in out if [str(x) for x in out].count(str(c)) > 1)!r}")
-    return out
+    try:
+        return distinct(out)
+    except ControllerInterfaceError as e:
+        r.fail("controllers", str(e))
 
 
 def _base_table(r, name, base_dir):

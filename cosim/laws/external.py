@@ -26,24 +26,62 @@ class ControllerInterfaceError(ValueError):
 
 
 class ExternalController(str):
-    """A checked controller FMU. The str is its name (the file's stem), so it names the run
-    (results folder, run.json, figure legends) where a built-in law's name would."""
+    """A checked controller FMU. The str is its name, the file's name with its suffix
+    ('mine.fmu'): it names the run (results folder, run.json, Table 2, a reference) where a
+    built-in law's name would, and, ending in .fmu as no registered law's name does, it never
+    equals one ('hinf.fmu' is not hinf). digest: the file's sha256, what makes it this FMU."""
 
-    def __new__(cls, path, optional, declares_Ts, model_identifier):
-        self = super().__new__(cls, Path(path).stem)
-        self.path = Path(path)
+    def __new__(cls, path, optional, declares_Ts, model_identifier, name=None, digest=None):
+        path = Path(path)
+        self = super().__new__(cls, name or path.name)
+        self.path = path
         self.name = str(self)
         self.label = f"{self.path.name} (external controller FMU)"
         self.optional = frozenset(optional)     # the optional variables it has, e.g. {"qd_r", "e"}
         self.declares_Ts = declares_Ts
         self.model_identifier = model_identifier
+        self.digest = digest
         return self
 
     def has(self, base):
         return base in REQUIRED or base in self.optional
 
+    def renamed(self, name):
+        return type(self)(self.path, self.optional, self.declares_Ts, self.model_identifier, name, self.digest)
+
     def __reduce__(self):   # a campaign or a worker process gets the same checked FMU
-        return (type(self), (self.path, self.optional, self.declares_Ts, self.model_identifier))
+        return (type(self), (self.path, self.optional, self.declares_Ts, self.model_identifier, self.name,
+                             self.digest))
+
+
+assert not any(n.lower().endswith(".fmu") for n in CONTROLLERS), "a law's name must not look like an FMU's"
+
+
+def file_digest(path):
+    import hashlib
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def distinct(controllers):
+    """The controllers, each under a name of its own: a law or an FMU (by its content) given
+    twice is refused; FMUs of one file name but different contents are all flown, each named
+    <stem>-<first 8 digits of its sha256><suffix> (a/pd.fmu, b/pd.fmu: pd-1a2b3c4d.fmu, ...)."""
+    seen = {}
+    for c in controllers:
+        key = getattr(c, "digest", None) or ("law", str(c))
+        if key in seen:
+            first = seen[key]
+            same = f"{first.path} and {c.path} are the same FMU (identical files)" \
+                if isinstance(c, ExternalController) and first.path != c.path else f"{getattr(c, 'path', c)} is given twice"
+            raise ControllerInterfaceError(f"the same controller twice: {same}")
+        seen[key] = c
+    names = [str(c) for c in controllers]
+    out = [c.renamed(f"{c.path.stem}-{c.digest[:8]}{c.path.suffix}")
+           if isinstance(c, ExternalController) and names.count(str(c)) > 1 else c for c in controllers]
+    if len({str(c) for c in out}) != len(out):
+        raise ControllerInterfaceError(f"two controllers share a name: {', '.join(map(str, out))}")
+    return out
 
 
 def is_fmu_path(text):
@@ -98,7 +136,7 @@ def check(path):
         problems = _validation_problems(path)
     if problems:
         raise ControllerInterfaceError(f"{path}: not a controller FMU the loop can fly:\n" + "\n".join(problems))
-    return ExternalController(path, optional, declares_Ts, md.coSimulation.modelIdentifier)
+    return ExternalController(path, optional, declares_Ts, md.coSimulation.modelIdentifier, digest=file_digest(path))
 
 
 def _validation_problems(path):

@@ -4,6 +4,8 @@ time, one column per signal, named as in timeseries.csv) after a header of '#' l
     # uam-cosim regression reference
     # made-from: paper winf, 0 .. 15 s, every 10th sample
     # controller: winf
+    # controller-fmu: "../fmus/mine.fmu"   (a user's FMU: its path from this file's folder, JSON)
+    # controller-sha256: 3f5e...            (and its digest)
     # versions: {"uam-cosim": ..., "casadi": ..., "compiler": ..., "libc": ..., ...}
     # rationale: why the tube is as wide as it is (one or more lines)
     # tube q.phi: absolute=1e-06 of_range=0.002 of_value=0
@@ -85,8 +87,10 @@ def read(path):
                 header["versions"] = _versions(value, path, n)
             elif key == "made-from":
                 header["made-from"] = value.strip()
-            elif key == "controller":
-                header["controller"] = value.strip()
+            elif key in ("controller", "controller-sha256"):
+                header[key] = value.strip()
+            elif key == "controller-fmu":
+                header[key] = _fmu_path(value, path, n)
     if not names or names[0] != "time" or len(names) < 2:
         raise ReferenceError(f"--reference {path}: the column header must be time followed by the signals")
     try:
@@ -128,6 +132,17 @@ def _versions(text, path, line):
     return versions
 
 
+def _fmu_path(text, path, line):
+    """The controller FMU's path as written (JSON), from the reference's folder."""
+    try:
+        written = json.loads(text)
+    except ValueError:
+        written = None
+    if not isinstance(written, str) or not written:
+        raise ReferenceError(f"--reference {path}, line {line}: controller-fmu is not a JSON string naming a file")
+    return Path(path).parent / written
+
+
 def _tube(text, path, line):
     try:
         fields = dict(item.split("=", 1) for item in text.split())
@@ -137,11 +152,16 @@ def _tube(text, path, line):
                              f"({e})") from None
 
 
-def write(path, names, times, values, tubes, rationale, made_from, controller=None):
+def write(path, names, times, values, tubes, rationale, made_from, controller=None, controller_fmu=None,
+          controller_sha256=None):
     """Write the reference atomically (a temporary file renamed over it); controller is the
-    law that flew it, checked by every later comparison (None: not known)."""
+    law or FMU that flew it, checked by every later comparison (None: not known); a user's
+    FMU's file (controller_fmu) is written relative to the reference's folder, so the check
+    finds it from any working folder, and with its sha256, so a changed FMU is noticed."""
     path = Path(path)
     lines = [MARK, f"# made-from: {made_from}", *([f"# controller: {controller}"] if controller else []),
+             *([f"# controller-fmu: {json.dumps(_relative(controller_fmu, path.parent))}"] if controller_fmu else []),
+             *([f"# controller-sha256: {controller_sha256}"] if controller_sha256 else []),
              f"# versions: {json.dumps(versions(), sort_keys=True)}"]
     lines += [f"# rationale: {r}" for r in rationale]
     lines += [f"# tube {n}: absolute={t.absolute:g} of_range={t.of_range:g} of_value={t.of_value:g}"
@@ -156,3 +176,12 @@ def write(path, names, times, values, tubes, rationale, made_from, controller=No
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def _relative(target, folder):
+    """target's path from folder (the pair may move together), or its absolute path where
+    there is none (another drive)."""
+    try:
+        return Path(os.path.relpath(os.path.abspath(target), os.path.abspath(folder))).as_posix()
+    except ValueError:
+        return os.path.abspath(target)

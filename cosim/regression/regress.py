@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import reference as refs
+from . import made_by, reference as refs
 from ..columns import COLUMNS
 from .tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
 from .reference import ReferenceError
@@ -112,20 +112,24 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
             raise ReferenceError("regress: --controller, --stop-time, --link and --master apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
-        controller = _same_controller(ref, folder_controller(source), f"the run in {source}")
+        recorded = _same_controller(ref, made_by.of_run(source), f"the run in {source}")
         if update and outcome.diverged:
             raise ReferenceError(f"regress --update: the run in {source} diverged ({outcome.diverged}); a "
                                  "reference is made from a complete run")
         made_from = f"results folder {source.name}"
         target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
-        from ..laws.external import resolve
+        from ..api.inputs import controller_of
         from ..mission import Mission
         s = flight_scenario(scenario_or_folder, stop_time, link)
-        asked = resolve(controller) if controller is not None else None
-        controller = _same_controller(ref, asked, "--controller") or s.controller
+        asked = controller_of(controller, s) if controller is not None else None
+        made = _same_controller(ref, made_by.of(asked) if asked is not None else None, "--controller")
+        # without --controller, the reference's own: a law by name, a user's FMU from its file
+        controller = asked if asked is not None else made_by.flyable(made, ref_path) if made else s.controller
         if controller != (asked or s.controller):
             outcome.lines.append(f"flying {controller}, the controller that made the reference")
+        changed = made_by.changed(made_by.of_reference(ref[4]) if ref is not None else None, controller)
+        outcome.lines += [changed] if changed else []
         if ref is not None:
             end = float(ref[1][-1])
             if end < s.Ts - tolerance(s.Ts):
@@ -140,8 +144,9 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
         target_cm = results.results_folder(out, f"{s.name}-{controller}-regress")
         data = None
+        recorded = made_by.of(controller)
     if target_cm is None:
-        return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)
+        return _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded)
     with target_cm as target:
         outcome.folder = target
         if data is None:
@@ -150,7 +155,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
                      master=master, log=log)
             data, outcome.diverged = read_series(target)
         if update:
-            return _update(outcome, ref_path, data, every, tube, rationale, made_from, controller)
+            return _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded)
         _check(outcome, target, data, ref, ref_path, not figures)
         if report:
             from ..api.flight import write_report
@@ -158,26 +163,17 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     return outcome
 
 
-def folder_controller(folder):
-    """The controller a results folder's run.json names, or None where it names none."""
-    import json
-    try:
-        controller = json.loads((folder / "run.json").read_text()).get("controller")
-    except (OSError, ValueError, AttributeError):
-        return None
-    return controller if isinstance(controller, str) else None
-
-
 def _same_controller(reference, controller, what):
-    """The reference's controller unless `controller` (from what) names another: a flight of
-    one law checked against another's reference is bad input, not a regression."""
-    made_by = reference[4].get("controller") if reference is not None else None
-    if made_by and controller and controller != made_by:
-        raise ReferenceError(f"regress: the reference was made by {made_by}, {what} is {controller}")
-    return controller or made_by
+    """The record (made_by.Controller) of the reference's controller unless `controller` (from
+    what) is another: a flight of one controller checked against another's reference is bad
+    input, not a regression."""
+    made = made_by.of_reference(reference[4]) if reference is not None else None
+    if made and controller and not made_by.same(made, controller):
+        raise ReferenceError(f"regress: the reference was made by {made}, {what} is {controller}")
+    return controller or made
 
 
-def _update(outcome, ref_path, data, every, tube, rationale, made_from, controller):
+def _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded):
     if outcome.diverged:
         outcome.passed = False
         outcome.lines.append(f"no reference written: the run diverged ({outcome.diverged})")
@@ -187,7 +183,8 @@ def _update(outcome, ref_path, data, every, tube, rationale, made_from, controll
         kept = np.vstack([kept, data[-1]])     # the reference ends where the run does
     names = COLUMNS[1:]
     outcome.reference = refs.write(ref_path, names, kept[:, 0], kept[:, 1:], [tube] * len(names), rationale,
-                                   f"{made_from}, every {every} sample(s)", controller)
+                                   f"{made_from}, every {every} sample(s)", *(
+                                       (recorded.name, recorded.fmu, recorded.sha256) if recorded else ()))
     outcome.lines.append(f"wrote {ref_path} ({len(kept)} samples of {len(names)} signals)")
     return outcome
 

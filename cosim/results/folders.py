@@ -228,8 +228,7 @@ def scenario_metadata(scenario):
 def run_metadata(scenario, controller, result, indexes):
     return {
         "scenario": scenario_metadata(scenario),
-        "controller": controller, "Ts": scenario.Ts,
-        **({"controller_fmu": str(controller.path)} if hasattr(controller, "path") else {}),   # a user's FMU
+        **controller_metadata(controller), "Ts": scenario.Ts,
         **({"solve": scenario.solve} if getattr(scenario, "solve", DEFAULT_SOLVE) != DEFAULT_SOLVE else {}),  # a variant
         "status": run_status(result),
         "divergence": result.divergence, **({"error": result.failure} if result.failure else {}), "simulated_until": result.stop_time,
@@ -241,11 +240,20 @@ def run_metadata(scenario, controller, result, indexes):
     }
 
 
+def controller_metadata(controller):
+    """run.json's controller: a law's name, or a user's FMU's name ('mine.fmu', never a law's),
+    its absolute path (read from any working folder) and its sha256."""
+    if not hasattr(controller, "path"):
+        return {"controller": str(controller)}
+    return {"controller": str(controller), "controller_fmu": os.path.abspath(controller.path),
+            **({"controller_sha256": controller.digest} if getattr(controller, "digest", None) else {})}
+
+
 def failed_run_metadata(scenario, controller, error):
     """run.json of a run that stopped on an error before it produced a result."""
     return {
         "scenario": scenario_metadata(scenario),
-        "controller": controller, "Ts": scenario.Ts, "status": "failed", "error": error,
+        **controller_metadata(controller), "Ts": scenario.Ts, "status": "failed", "error": error,
         "versions": versions(),
     }
 
