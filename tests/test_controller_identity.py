@@ -74,6 +74,9 @@ def test_run_of_an_fmu_named_hinf_is_recorded_as_that_fmu_and_its_folder_regress
     h = header(ref)
     assert (h["controller"], json.loads(h["controller-fmu"]), h["controller-sha256"]) == \
         ("hinf.fmu", "../mine/hinf.fmu", sha256(fmu))
+    code, out, err = run_cli(["regress", str(folder), "--reference", str(ref), "--out", "checks", "--quiet",
+                              "--no-figures", "--no-report"], capsys)
+    assert code == 0 and "PASSED" in out, out + err
 
 
 def test_compare_an_fmu_named_winf_beside_hinf_is_no_w_infinity_in_table_2(pd_fmu, tmp_path, capsys, monkeypatch,
@@ -130,6 +133,16 @@ def test_a_reference_of_mypd_is_checked_without_controller_and_a_missing_fmu_is_
                             "--stop-time", "0.4", "--out", "out", "--quiet"], capsys)
     assert code == 0, err
     monkeypatch.chdir(other)
+    # a reference written before the FMU's file was recorded names its stem alone
+    legacy = work / "legacy.csv"
+    legacy.write_text("".join(line for line in ref.read_text().splitlines(keepends=True)
+                              if not line.startswith("# controller")).replace("# versions:", "# controller: mypd\n"
+                                                                                "# versions:", 1))
+    code, _, err = run_cli(["regress", "paper", "--reference", str(legacy), "--out", "legacy", "--quiet"], capsys)
+    assert code == 2 and "made by mypd, which is no registered law" in err and "--controller PATH.fmu" in err, err
+    code, out, err = run_cli(["regress", "paper", "--reference", str(legacy), "--controller", str(fmu), "--out", "out",
+                              "--quiet", "--no-figures", "--no-report"], capsys)
+    assert code == 0 and "PASSED" in out, out + err
     rebuilt(pd_fmu, fmu)       # the user rebuilt it: it flies, and the check says it changed
     code, out, err = run_cli(["regress", "paper", "--reference", str(ref), "--out", "out", "--quiet", "--no-figures",
                               "--no-report"], capsys)
