@@ -14,7 +14,8 @@ from .columns import Q_NAMES
 from .laws.registry import DEFAULT as DEFAULT_LAW, LAWS, NAMES as CONTROLLERS
 from .laws.solves import DEFAULT_SOLVE, SOLVES
 from .loop.link import MODES, LinkSettings
-from .loop.sensor import FIELDS as SENSOR_FIELDS, SensorSettings
+from .loop.sensor import (FIELDS as SENSOR_FIELDS, MAX_MAGNITUDE as SENSOR_MAX, MIN_RESOLUTION as SENSOR_MIN_RESOLUTION,
+                          SensorSettings)
 from .parameters import MODEL_PARAMETERS, PARAMETER_SETS
 from .time_grid import ticks
 
@@ -378,6 +379,12 @@ def _sensor(reader):
                 [reader.get(key, "number", 0.0)] * len(Q_NAMES)
             if name != "bias" and any(e < 0 for e in x):
                 reader.fail(reader.path(key), f"must not be negative, got {raw!r}")
+            if any(abs(e) > SENSOR_MAX for e in x):
+                reader.fail(reader.path(key), f"must be at most {SENSOR_MAX:g} in magnitude (a reading beyond "
+                                              f"float32's range would reach the controller as inf), got {raw!r}")
+            if name == "resolution" and any(0 < e < SENSOR_MIN_RESOLUTION for e in x):
+                reader.fail(reader.path(key), f"must be 0 or at least {SENSOR_MIN_RESOLUTION:.7g} (float32's smallest "
+                                              f"normal number: the link carries float32), got {raw!r}")
             values[name] += x
     return SensorSettings(**values, seed=reader.get("seed", "int", 0, minimum=0))
 

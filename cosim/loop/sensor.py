@@ -23,6 +23,16 @@ FIELDS = {   # scenario key: (what, unit of q's channels, unit of qd's)
     "resolution": ("the quantum the value is rounded to (0: not rounded)", "rad or m", "rad/s or m/s"),
 }
 
+# Bounds of every field's magnitude (scenario.py refuses what is beyond them, naming the field).
+# A reading travels as float32: a value beyond its range arrives as inf, so a sensor whose noise,
+# bias or walk reached it would be blamed on the law. A million metres or radians (per second,
+# per sqrt(s)) is no sensor any flight has (a run diverges at 50 m of position error), and
+# keeps every reading 32 orders inside float32's range.
+MAX_MAGNITUDE = 1e6
+# A resolution is 0 (none) or a quantum float32 can carry: at least its smallest normal number
+# (a finer one, or a subnormal, is lost on the wire and overflows v / resolution in double).
+MIN_RESOLUTION = float(np.finfo(np.float32).tiny)
+
 
 def _zeros():
     return [0.0] * N_MEASURED
