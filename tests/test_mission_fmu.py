@@ -1,5 +1,6 @@
 """The mission FMU plays the same reference polynomial and disturbances as the Python side."""
 from pathlib import Path
+import sys
 
 import numpy as np
 import pytest
@@ -104,14 +105,16 @@ def test_percent_escapes_in_the_resource_uri_are_decoded(fmus, tmp_path):
         assert m.get("q_r")[3] == pytest.approx(Mission(scenario.load("paper")).sample([0.0])[0][0][3])
 
 
-@pytest.mark.parametrize("form", ["file://localhost{}", "file:{}", "file://{}"])
+@pytest.mark.parametrize("form", ["file://localhost{}", "file:{}", "file://{}", "FILE:{}", "File://{}",
+                                  "FILE://LocalHost{}"])
 def test_every_file_uri_form_of_the_resources_loads_the_table(fmus, tmp_path, form):
-    """file://localhost/a/b, file:/a/b and file:///a/b name the same folder (RFC 8089): an
-    importer may pass any of them, and the table must be found from any working folder."""
+    """file://localhost/a/b, file:/a/b and file:///a/b name the same folder (RFC 8089), the scheme
+    and host in any case (RFC 3986): an importer may pass any of them, and the table must be
+    found from any working folder (the path keeps its own case: Unpacked is not unpacked)."""
     import ctypes
     import os
     from fmu_errors import raw
-    folder = tmp_path / "unpacked"
+    folder = tmp_path / "Unpacked"
     extract(str(fmus["mission"]), str(folder))
     uri = form.format((folder / "resources").as_posix())
     elsewhere = tmp_path / "elsewhere"
@@ -130,3 +133,27 @@ def test_every_file_uri_form_of_the_resources_loads_the_table(fmus, tmp_path, fo
             free(component)
     finally:
         os.chdir(cwd)
+
+
+@pytest.mark.parametrize("h", [1e300, 1e11, sys.float_info.max])
+def test_a_step_beyond_the_time_the_fmu_steps_to_is_refused_with_its_reason(fmus, h):
+    """A step to 1e300 s would leave an instance no later step can move (as DBL_MAX would)."""
+    from fmu_errors import expect_refusal
+    with FmuInstance(fmus["mission"]) as m:
+        m.initialize()
+        expect_refusal(m, lambda: m.do_step(0.0, h), "fmi2DoStep", f"communicationStepSize = {h:g}")
+
+
+def test_a_step_whose_end_would_pass_the_bound_from_a_late_start_is_refused(fmus):
+    from fmu_errors import expect_refusal
+    with FmuInstance(fmus["mission"]) as m:
+        m.initialize(start_time=9e9)
+        expect_refusal(m, lambda: m.do_step(9e9, 2e9), "fmi2DoStep", "ends at t = 1.1e+10", "beyond the 1e+10 s")
+
+
+def test_a_step_to_the_bound_is_taken_and_the_mission_holds_its_end(fmus):
+    with FmuInstance(fmus["mission"]) as m:
+        m.initialize()
+        assert m.do_step(0.0, 1e10) == 0
+        end = Mission(scenario.load("paper")).sample([scenario.load("paper").stop_time])[0][0]
+        assert np.allclose(m.get("q_r"), end, atol=1e-9)

@@ -29,15 +29,28 @@ static int hex_digit(char c)
     return -1;
 }
 
-/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded; on Windows
-   file:///C:/a/b -> C:/a/b (RFC 8089, E.2: the drive letter follows the root's slash). 0 for
-   anything else: another scheme, a '%' without two hex digits, an encoded NUL, a path too long. */
+/* 1 if s begins with prefix, ASCII letters in either case: a URI's scheme and host are
+   case-insensitive (RFC 3986, 3.1 and 3.2.2), so FILE:/a and file://LocalHost/a are file URIs. */
+static int starts_with_any_case(const char *s, const char *prefix)
+{
+    for (; *prefix; s++, prefix++) {
+        char a = *s, b = *prefix;
+        if (a >= 'A' && a <= 'Z') a = (char)(a - 'A' + 'a');
+        if (a != b) return 0;   /* the prefix is lower case; the end of s differs from it too */
+    }
+    return 1;
+}
+
+/* file:///a/b, file:/a/b or file://localhost/a/b -> /a/b, with %XX decoded, the scheme and host
+   in any case; on Windows file:///C:/a/b -> C:/a/b (RFC 8089, E.2: the drive letter follows the
+   root's slash). 0 for anything else: another scheme, a '%' without two hex digits, an encoded
+   NUL, a path too long. */
 static int uri_to_path(const char *uri, char *path, size_t size)
 {
     const char *p = uri;
-    if (strncmp(p, "file://localhost/", 17) == 0) p += 16;
-    else if (strncmp(p, "file:///", 8) == 0) p += 7;
-    else if (strncmp(p, "file:/", 6) == 0) p += 5;
+    if (starts_with_any_case(p, "file://localhost/")) p += 16;
+    else if (starts_with_any_case(p, "file:///")) p += 7;
+    else if (starts_with_any_case(p, "file:/")) p += 5;
     else return 0;
     size_t k = 0;
     while (*p && k + 1 < size) {
@@ -177,9 +190,21 @@ static fmi2Status initialize(ModelInstance *inst)
     return update_outputs(inst);
 }
 
+/* The latest time a step may reach (s). At 1e10 s doubles are 2e-6 s apart, about where the
+   1-ms communication step can no longer be told apart (fmu_model.h, too_short_at), so no
+   master flies a mission there; a step to 1e300 s (or one whose end overflows) would leave an
+   instance that no later step can move, and is refused as DBL_MAX is. */
+#define MAX_TIME 1e10
+
 static fmi2Status do_step(ModelInstance *inst, double h)
 {
-    inst->time += h;
+    double end = inst->time + h;
+    if (!(fabs(end) <= MAX_TIME)) {
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g from t = %.17g ends at t = %g, "
+                        "beyond the %g s this FMU steps to", h, inst->time, end, MAX_TIME);
+        return fmi2Error;
+    }
+    inst->time = end;
     return fmi2OK;
 }
 
