@@ -75,3 +75,20 @@ def test_a_campaigns_thresholds_rank_the_factor_that_explains_divergence_first()
     assert [t.factor for t in found["winf"]] == ["link.bit_error_rate", "m"]
     table = "\n".join(markdown(as_json(found)))
     assert "| winf | link.bit_error_rate |" in table and "| yes |" in table
+
+
+def test_separated_outcomes_that_diverge_below_a_value_and_complete_above_it_are_recognised():
+    """The other direction (a gain too low diverges, e.g.): separated, the 50 % point in the gap,
+    and every figure the mirror image of the rising fit's (x -> 12 - x), an independent check."""
+    x = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 5.2, 6.8, 7.0, 8.0, 9.0, 10.0, 11.0])
+    falling = logistic_threshold(x, x < 6.0, "controller.hinf.gamma")
+    rising = logistic_threshold(12.0 - x, 12.0 - x > 6.0)
+    assert falling.separated and rising.separated
+    assert 5.2 < falling.estimate < 6.8 and falling.estimate == pytest.approx(12.0 - rising.estimate, abs=1e-9)
+    assert falling.low == pytest.approx(12.0 - rising.high, abs=1e-6)
+    assert falling.high == pytest.approx(12.0 - rising.low, abs=1e-6)
+    assert 1.0 < falling.low < 5.2 and 6.8 < falling.high < 11.0
+    assert falling.lr_statistic == pytest.approx(rising.lr_statistic) and falling.p_value < 1e-3
+    # one run against the direction: no longer separated, the estimate still between the outcomes
+    mixed = logistic_threshold(x, (x < 6.0) | (x == 9.0))
+    assert not mixed.separated and 5.0 < mixed.estimate < 9.0
