@@ -11,6 +11,7 @@ means the slip survives, which points at a missing test.
     python3 tools/mutation/run.py --list
     python3 tools/mutation/run.py --check             # every slip still applies (no build, no tests)
     python3 tools/mutation/run.py [--only NAME ...] [--jobs N] [--report out.json]
+    python3 tools/mutation/run.py --mechanical c FILE.c ...   # operator mutants of our C (mechanical.py)
 
 The working tree is copied as it is (tracked and new files, not ignored ones), together with
 its build/ folder so that up-to-date FMUs are reused. The repository itself is never changed.
@@ -199,7 +200,13 @@ def main(argv=None):
     parser.add_argument("--no-baseline", action="store_true", help="skip the unmutated suite's run")
     parser.add_argument("--keep", action="store_true", help="keep the mutated copies (their paths are printed)")
     parser.add_argument("--report", type=Path, help="also write the outcomes as JSON to this new file")
+    parser.add_argument("--mechanical", nargs="+", metavar="c FILE",
+                        help="instead of the slips: every operator mutant of these C files (mechanical.py)")
+    parser.add_argument("--rev", default="HEAD", help="--mechanical: the commit to mutate (default: %(default)s)")
+    parser.add_argument("--max-minutes", type=float, help="--mechanical: start no mutant after this many minutes")
     args = parser.parse_args(argv)
+    if args.mechanical:
+        return _mechanical(args)
     try:
         slips = select(load_slips(args.slips), args.only)
         if args.jobs < 1:
@@ -250,6 +257,20 @@ def main(argv=None):
     if args.report:
         args.report.write_text(json.dumps([asdict(o) for o in outcomes], indent=1) + "\n")
     return 0
+
+
+def _mechanical(args):
+    import mechanical
+    language, *files = args.mechanical
+    try:
+        if language != "c" or not files:
+            raise SlipError("--mechanical takes c and the C files (Python: mutmut, README.md)")
+        if args.jobs < 1:
+            raise SlipError(f"--jobs must be at least 1, got {args.jobs}")
+        return mechanical.main(files, args)
+    except (SlipError, mechanical.MechanicalError, OSError, tomllib.TOMLDecodeError) as e:
+        print(f"mutation: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -1,0 +1,85 @@
+"""The mechanical C mutator (tools/mutation/c_operators.py): the operators give the expected
+mutants on a snippet, never inside comments, strings or preprocessor lines, and each mutant
+applies to exactly the text it names."""
+from pathlib import Path
+import sys
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools" / "mutation"))
+
+import c_operators  # noqa: E402
+import mechanical  # noqa: E402
+
+SNIPPET = r'''#include <stdio.h>
+#define LIMIT (3 < 4)
+/* a comment: a < b && !c, return 1; */
+static int f(int a, const double *p, int n)
+{
+    const char *s = "x < y || 2"; // b >= 7
+    if (a <= 0) return -1;
+    for (int i = 0; i < n; i++) {
+        if (!p[i]) { return 2; }
+    }
+    double buf[8];
+    (void)buf;
+    return a * 2 + n;
+}
+'''
+
+
+def by_text(ms):
+    return {(m.line, m.original, m.replacement) for m in ms}
+
+
+def test_each_operator_gives_its_mutants_at_the_right_place():
+    ms = c_operators.mutants(SNIPPET, "snippet.c")
+    found = by_text(ms)
+    assert {(7, "<=", "<"), (7, "<=", ">"), (8, "<", "<="), (8, "<", ">=")} <= found      # ror
+    assert {(13, "*", "/"), (13, "+", "-")} <= found                                      # aor, binary
+    assert (9, "!", "") in found                                                          # not removed
+    assert {(7, "0", "1"), (13, "2", "1"), (13, "2", "3")} <= found                       # constants
+    assert (7, "return -1;", "(void)0;") in found and (9, "return 2;", "(void)0;") in found  # early returns
+    assert not any(m.line == 13 and m.operator == "ret" for m in ms), "the last return is not early"
+    le = next(m for m in ms if m.line == 7 and m.original == "<=")
+    assert (le.column, le.code) == (11, "if (a <= 0) return -1;")
+
+
+def test_comments_strings_preprocessor_declarations_and_unary_operators_are_not_mutated():
+    ms = c_operators.mutants(SNIPPET, "snippet.c")
+    assert not [m for m in ms if m.line in (1, 2, 3)], "#include, #define and a comment are left alone"
+    assert not [m for m in ms if m.line == 6], "a string and a // comment are left alone"
+    assert not [m for m in ms if m.line == 11], "an array's size in its declaration is left alone"
+    assert not [m for m in ms if m.line == 4 and m.original == "*"], "a pointer declarator is not a product"
+    assert (7, "-", "+") not in by_text(ms), "a unary minus is not a subtraction"
+
+
+def test_a_mutant_changes_exactly_its_text_and_refuses_a_changed_file():
+    ms = c_operators.mutants(SNIPPET, "snippet.c")
+    m = next(m for m in ms if m.line == 8 and m.original == "<" and m.replacement == "<=")
+    mutated = m.apply(SNIPPET)
+    assert mutated.splitlines()[7] == "    for (int i = 0; i <= n; i++) {"
+    assert mutated.splitlines()[:7] == SNIPPET.splitlines()[:7]
+    with pytest.raises(ValueError):
+        m.apply(SNIPPET.replace("i < n", "i != n"))
+    assert m.ident == "snippet.c:8:23 '<' -> '<='"
+
+
+def test_every_equivalent_entry_still_names_a_mutant_of_the_source():
+    """An entry whose line was edited away would silently stop excluding anything."""
+    root = Path(__file__).resolve().parents[1]
+    equivalent = mechanical.load_equivalent()
+    files = {key[0] for key in equivalent}
+    current = {mechanical.equivalent_key(m) for f in files for m in c_operators.mutants((root / f).read_text(), f)}
+    assert set(equivalent) <= current, sorted(set(equivalent) - current)
+    assert all(reason.strip() for reason in equivalent.values())
+
+
+def test_every_target_file_is_our_own_c_and_exists():
+    root = Path(__file__).resolve().parents[1]
+    for target in mechanical.load_targets():
+        for f in target.files:
+            assert (root / f).is_file(), f
+            assert "generated" not in f
+        for t in target.tests:
+            assert (root / t).is_file(), t
