@@ -113,6 +113,22 @@ def test_without_gcc_and_without_prebuilt_fmus_one_line_says_what_to_install(arg
     assert {p for p in tmp_path.iterdir() if p.name not in (".cache", ".config", "empty-bin")} <= before
 
 
+def test_the_wheel_s_build_without_the_tools_does_not_advise_installing_a_wheel(venv, shadow, tmp_path):
+    """`build` from the installed wheel, without gcc or CasADi: exit 3 and one line naming what
+    to install, which points at the prebuilt FMUs this install already has, not at installing
+    the wheel it came from."""
+    for hidden in (str(shadow), None):       # without CasADi, then without gcc
+        env = no_gcc_env(tmp_path, **({"PYTHONPATH": hidden} if hidden else {}))
+        proc = subprocess.run([str(venv / "bin" / "uam-cosim"), "build", "plant"], cwd=tmp_path, env=env,
+                              capture_output=True, text=True)
+        assert proc.returncode == 3, proc.stderr
+        (line,) = proc.stderr.strip().splitlines()
+        assert "install a wheel" not in line, line
+        assert "the other commands fly this install's prebuilt FMUs without building" in line
+        assert ("pip install 'uam-cosim[build]'" if hidden else "apt-get install gcc") in line
+    assert not (tmp_path / "build-home").exists()
+
+
 def _restamped(fmu, target, version=None):
     """A copy of `fmu` with other bytes (its archive comment), and with version another
     generationTool version in its modelDescription."""
