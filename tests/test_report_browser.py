@@ -201,3 +201,25 @@ def test_the_time_series_are_drawn_when_scrolled_to_and_their_time_axes_zoom_tog
     page.wait_for_function("JSON.stringify(document.getElementById('fig2').layout.xaxis.range) === '[0.5,1.5]'",
                            timeout=LOAD_MS)
     assert page.errors == []
+
+
+def test_no_title_or_legend_is_under_plotly_s_tool_bar(page):
+    """Each view's and figure's title, and each legend, is clear of the tool bar plotly draws in
+    the top right corner (shown on hover; its place is laid out all the same), so no control
+    covers a run's name or its divergence note. Every figure drawn first (they draw when near)."""
+    page.locator("#fig3").scroll_into_view_if_needed()
+    page.wait_for_function("document.getElementById('fig2').dataset.plotted && "
+                           "document.getElementById('fig3').dataset.plotted", timeout=LOAD_MS)
+    boxes = page.evaluate("""() => Array.from(document.querySelectorAll('.js-plotly-plot')).map(d => {
+        const box = e => { const r = e.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+        const bar = d.querySelector('.modebar');
+        return {id: d.id, bar: bar ? box(bar) : null,
+                words: Array.from(d.querySelectorAll('.gtitle, .legend')).filter(e => e.getBBox().width > 0).map(box)};
+    })""")
+    assert {b["id"] for b in boxes} >= {"replay-0", "replay-1", "fig2", "fig3"}
+    for b in boxes:
+        assert b["bar"] is not None and b["words"], b
+        l, t, r, bottom = b["bar"]
+        for (wl, wt, wr, wb) in b["words"]:
+            overlap = min(r, wr) - max(l, wl) > 0 and min(bottom, wb) - max(t, wt) > 0
+            assert not overlap, f"{b['id']}: {[wl, wt, wr, wb]} is under the tool bar {b['bar']}"

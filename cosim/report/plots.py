@@ -35,6 +35,16 @@ def trace(t, y, name, group, legend, axis, line, step=False):
             "showlegend": legend, "xaxis": f"x{axis}", "yaxis": f"y{axis}", "line": {**line, **({"shape": "hv"} if step else {})}}
 
 
+# plotly draws its tool bar in the top right corner, about 30 px high: the title and the legend
+# go below that strip, the panels' titles below them (TOP px of margin in all).
+TOOL_BAR, TOP = 36, 120
+
+
+def below_tool_bar():
+    """A title's placement below the tool bar's strip, at the left."""
+    return {"yref": "container", "y": 1, "yanchor": "top", "pad": {"t": TOOL_BAR}, "x": 0.01, "xanchor": "left"}
+
+
 def grid_layout(panels, columns, title, event_times, gap=(0.06, 0.08)):
     """plotly.js's layout of a grid of panels (what plotly's make_subplots computes, written out:
     its validation took a second a figure): every time axis matches the first, each panel's
@@ -42,9 +52,12 @@ def grid_layout(panels, columns, title, event_times, gap=(0.06, 0.08)):
     rows = int(np.ceil(len(panels) / columns))
     width, height = (1 - gap[0] * (columns - 1)) / columns, (1 - gap[1] * (rows - 1)) / rows
     axis = lambda k: "" if k == 0 else str(k + 1)    # noqa: E731 (plotly's names: x, x2, x3, ...)
-    layout = {"title": {"text": title}, "height": 260 * rows + 20, "margin": {"l": 50, "r": 20, "t": 90, "b": 40},
+    tall = 260 * rows + TOP - 70         # the panels as tall as they were with 90 px of margin
+    layout = {"title": {"text": title, **below_tool_bar()}, "height": tall,
+              "margin": {"l": 50, "r": 20, "t": TOP, "b": 40},
               "hovermode": "x unified", "plot_bgcolor": "white", "showlegend": True,
-              "legend": {"orientation": "h", "y": 1.08, "yanchor": "bottom", "x": 1, "xanchor": "right"},
+              "legend": {"orientation": "h", "yref": "container", "y": 1 - TOOL_BAR / tall, "yanchor": "top",
+                         "x": 1, "xanchor": "right"},
               "annotations": [], "shapes": []}
     for k, (label, _, _) in enumerate(panels):
         r, c = divmod(k, columns)
