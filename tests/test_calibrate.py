@@ -120,3 +120,25 @@ def test_a_candidate_that_raises_or_has_no_finite_ratio_fails_alone(tmp_path, fm
     assert e.failure == "a fitted row's ratio is not finite: ISE_b1" and e.objective == 100.0
     f = plan.factors[0]
     assert from_u(f, math.log10(f.high)) == f.high and from_u(f, math.log10(f.low)) == f.low
+
+
+@pytest.mark.parametrize("sensor", ['[base]\n"sensor.q_noise" = 0.002\n', '[base.sensor]\nq_noise = 0.002\n'])
+def test_a_calibration_with_sensor_noise_flies_each_seed_with_its_own_noise(tmp_path, fmus, sensor):
+    """Each seed of the fit draws the sensors' noise anew (as the link's faults), the same seed
+    the same noise: what the evaluator flies, read from the measurement the controller received."""
+    from cosim.calibration.evaluator import scenario_at
+    from cosim.columns import MEASURED, STATE
+    from cosim.run import run_scenario
+    plan = plan_of(tmp_path, L0_B1 + sensor + '[fit]\nseeds = [0, 1]\n')
+    noise = {}
+    for seed in (0, 1, 1):
+        s = scenario_at(plan.campaign, [10.0], seed)
+        s.stop_time = 0.1
+        assert s.sensor.noise[:9] == [0.002] * 9 and s.sensor.seed == s.link.seed == seed
+        result, _ = run_scenario(s, "winf", fmus)
+        e = result.data[:, MEASURED][:, :9] - result.data[:, STATE][:, :9]
+        assert 0.5 < np.std(e) / 0.002 < 1.5
+        if seed in noise:
+            assert np.array_equal(noise[seed], e)          # the same seed, the same noise
+        noise[seed] = e
+    assert not np.allclose(noise[0], noise[1])

@@ -40,7 +40,7 @@ def load(path):
 def parse(table, source="<calibration>", base_dir="."):
     table = copy.deepcopy(table)
     fit = table.pop("fit", {})
-    r = definition._CampaignReader(fit, "fit", source)
+    r = definition._CampaignReader(fit, "fit", source, "calibration")
     r.unknown({"rows", "seeds", "generations", "population", "seed", "profile_points"})
     if "design" in table or "runs" in table:
         raise CampaignError(f"calibration {source}: design, runs: a calibration chooses its own samples; give neither")
@@ -48,7 +48,7 @@ def parse(table, source="<calibration>", base_dir="."):
         raise CampaignError(f"calibration {source}: controllers, baseline: a calibration fits the paper's ratio "
                             f"{PAPER_RATIO[0]}/{PAPER_RATIO[1]}; give neither")
     campaign = definition.parse({**table, "design": "random", "runs": 1, "controllers": list(PAPER_RATIO)}, source,
-                                base_dir=base_dir)
+                                base_dir=base_dir, kind="calibration")
     if not campaign.factors:
         raise CampaignError(f"calibration {source}: factor: give at least one quantity to fit")
     for i, f in enumerate(campaign.factors):

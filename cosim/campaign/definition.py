@@ -80,14 +80,21 @@ def load(name_or_path):
 
 
 class _CampaignReader(_Reader):
+    """kind: the file's kind its errors name (a calibration file is parsed as a campaign)."""
+
+    def __init__(self, table, where, source, kind="campaign"):
+        self.kind = kind
+        super().__init__(table, where, source)
+
     def fail(self, name, why):
-        raise CampaignError(f"campaign {self.source}: {name}: {why}")
+        raise CampaignError(f"{self.kind} {self.source}: {name}: {why}")
 
 
-def parse(table, source="<campaign>", base_dir=Path("."), base=None):
+def parse(table, source="<campaign>", base_dir=Path("."), base=None, kind="campaign"):
     """A Campaign from a campaign file's table. base: the base scenario's complete table, when
-    it is known already (a campaign folder's), instead of loading the scenario the file names."""
-    r = _CampaignReader(table, "", source)
+    it is known already (a campaign folder's), instead of loading the scenario the file names.
+    kind: the file's kind that errors name ('calibration' for a calibration file)."""
+    r = _CampaignReader(table, "", source, kind)
     r.unknown({"name", "scenario", "controllers", "baseline", "stop_time", "seed", "design", "runs", "factor", "map",
                "base"})
     name = r.get("name", "str", Path(source).stem)
@@ -108,9 +115,10 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
     _set_base(r, base)
     factors = []
     for i, t in enumerate(r.get("factor", "tables", [], maximum=MAX_FACTORS)):
-        factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source), base, design))
+        factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source, kind), base, design))
     paths = [(i, p) for i, f in enumerate(factors) for p in f.paths]
     _refuse_unreached(r, controllers, paths)
+    _refuse_replaced_base(r, factors)
     for k, (i, p) in enumerate(paths):
         earlier = [j for j, q in paths[:k] if q == p]
         if earlier:
@@ -133,7 +141,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None):
                        "runs a campaign may have")
     maps = []
     for i, t in enumerate(r.get("map", "tables", [], maximum=16)):
-        m = _CampaignReader(t, f"map[{i}]", source)
+        m = _CampaignReader(t, f"map[{i}]", source, kind)
         m.unknown({"x", "y"})
         maps.append({"x": m.get("x", "str"), "y": m.get("y", "str")})
     return Campaign(name=name, scenario=scenario_name, base=base, controllers=controllers, factors=factors,
@@ -145,17 +153,47 @@ def _refuse_unreached(r, controllers, paths):
     """A factor or [base] value a user's controller FMU among the controllers would not see."""
     from .external_factors import unreached
     targets = [(f"factor[{i}].target", p) for i, p in paths]
-    targets += [(f"base.{t}", t) for t in (r.table.get("base") or {})]
+    targets += [(f"base.{t}", t) for t in _base_changes(r)]
     for where, target in targets:
         why = unreached(controllers, target)
         if why:
             r.fail(where, why)
 
 
+def _base_changes(r):
+    """[base] as {target: value}: a target as a factor names it ("sensor.qd_noise" = 0.01), or
+    a table of them (sensor = {qd_noise = 0.01}, or [base.sensor]), which names each of its own."""
+    out = {}
+
+    def add(prefix, table):
+        for key, value in table.items():
+            target = f"{prefix}.{key}" if prefix else key
+            if isinstance(value, dict):
+                add(target, value)
+            elif target in out:
+                r.fail(f"base.{target}", "is set twice (as a target and inside a table)")
+            else:
+                out[target] = value
+    add("", r.get("base", "table", {}))
+    return out
+
+
+def _refuse_replaced_base(r, factors):
+    """A factor that sets (not scales) what [base] sets would replace that value in every run."""
+    for i, f in enumerate(factors):
+        for path in f.paths:
+            for target in _base_changes(r):
+                if f.scale or not any(a == b or a.startswith(b + ".") or a.startswith(b + "[")
+                                      for a, b in ((path, target), (target, path))):
+                    continue
+                r.fail(f"factor[{i}].target", f"{path!r} would replace base.{target}'s value in every run: set "
+                                              "it in one place, or give the factor scale = true to vary it around "
+                                              "the base's value")
+
+
 def _set_base(r, base):
-    """[base]: values set in the base scenario before the factors vary it, each a target as a
-    factor names it ("sensor.qd_noise" = 0.01)."""
-    changes = r.get("base", "table", {})
+    """[base]: values set in the base scenario before the factors vary it (_base_changes)."""
+    changes = _base_changes(r)
     for target, value in changes.items():
         if target == "stop_time":
             r.fail("base.stop_time", "the campaign's own stop_time sets it")
@@ -175,7 +213,7 @@ def _set_base(r, base):
                                                             for v in value))
         if isinstance(current, (dict, str, bool)) or not numbers or isinstance(value, list) != isinstance(current, list) \
                 or (isinstance(value, list) and len(value) != len(current)):
-            r.fail(f"base.{target}", f"expected a value like {current!r}, got {r.table['base'][target]!r}")
+            r.fail(f"base.{target}", f"expected a value like {current!r}, got {changes[target]!r}")
         container[key] = value
     if changes:
         _check_scenario(r, "base", base)
@@ -188,7 +226,7 @@ def _add_sensor_if_named(r, base):
     from ..loop.sensor import SensorSettings
     targets = [t for f in r.table.get("factor", []) if isinstance(f, dict)
                for t in (f.get("target") if isinstance(f.get("target"), list) else [f.get("target")])]
-    targets += list(r.table.get("base", {})) if isinstance(r.table.get("base"), dict) else []
+    targets += list(_base_changes(r))
     if "sensor" not in base and any(isinstance(t, str) and t.startswith("sensor.") for t in targets):
         base["sensor"] = scenario_module.sensor_table(SensorSettings())
 
