@@ -95,3 +95,13 @@ def test_ci_runs_the_readme_s_test_command():
     pip, editable = install.split(" -e ")
     assert any(line.startswith(pip) and line.endswith(f"-e {editable}") for line in ci)
     assert run in ci
+
+
+@pytest.mark.parametrize("path", [".venv/bin/python", "venv/lib/site.py"])
+def test_a_virtual_environment_in_the_checkout_is_ignored_by_git(path):
+    """`python3 -m venv .venv` in the checkout, as most users do, leaves git's status clean."""
+    import shutil
+    import subprocess
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    assert subprocess.run(["git", "check-ignore", "-q", path], cwd=ROOT).returncode == 0, f"{path} is not ignored"

@@ -165,3 +165,18 @@ def test_a_campaign_folder_gets_a_report_of_its_summary(tmp_path, capsys):
     rows = pq.read_table(folder / "runs.parquet").to_pylist()
     assert {b["legendgroup"]: b["y"] for b in boxes} == {c: [r["IADU"] for r in rows if r["controller"] == c]
                                                         for c in ("hinf", "winf")}
+
+
+def test_the_page_shows_no_folder_of_this_machine_and_whole_numbers_as_integers(flown):
+    """The report travels with its folder: it names the folder and the scenario, never where
+    they are on this machine (run.json keeps that); the link's baud reads 115200, not 115200.0."""
+    from cosim.scenario import BUILT_IN
+    page = (flown.folder / "report.html").read_text()
+    text = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
+    meta = json.loads((flown.folder / "run.json").read_text())
+    assert str(BUILT_IN) in meta["scenario"]["source"] and meta["link"]["baud"] == 115200.0
+    for folder in (flown.folder.parent, BUILT_IN):
+        assert str(folder) not in text
+    assert flown.folder.name in text and "(built-in paper)" in text
+    (link,) = re.findall(r"<td>(lock-step [^<]*)</td>", text)
+    assert link == "lock-step 115200"

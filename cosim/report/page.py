@@ -6,6 +6,7 @@ from html import escape
 import json
 import re
 from importlib import resources
+from pathlib import Path
 
 GENERATOR = "uam-cosim report"     # the mark of a report this tool wrote (writer.py's rule)
 
@@ -48,6 +49,22 @@ def _plain(x):
 
 def number(v, digits=4):
     return f"{v:.{digits}g}" if isinstance(v, (int, float)) else escape(str(v))
+
+
+def plain(v):
+    """A setting as text: a whole float as an integer (run.json's baud 115200.0 reads 115200)."""
+    return str(int(v)) if isinstance(v, float) and v.is_integer() else str(v)
+
+
+def source_name(source):
+    """Where a scenario came from, without this machine's folders: a built-in's name, or the
+    file's name (run.json keeps its whole path)."""
+    from ..scenario import BUILT_IN
+    text = str(source)
+    path = Path(text)
+    if not path.is_absolute() and len(path.parts) < 2:
+        return text
+    return f"built-in {path.stem}" if path.parent == BUILT_IN else path.name
 
 
 def cell(v, digits=4, **attributes):
@@ -104,13 +121,13 @@ def status_html(runs, labels):
         out.append(f'<tr data-run="{escape(r.name)}"><td>{escape(labels(r.name))}</td>'
                    f'<td class="status-{escape(r.status)}">{escape(r.status)}</td>{cell(until, 6)}'
                    f'<td style="text-align:left">{escape(r.reason)}</td>{cell(m.get("Ts", ""))}'
-                   f'<td>{escape(str(link.get("mode", "")))} {escape(str(link.get("baud", "")))}</td>'
+                   f'<td>{escape(str(link.get("mode", "")))} {escape(plain(link.get("baud", "")))}</td>'
                    f'<td>{escape(str(target))}</td>{cell(m.get("wall_time_s", ""), 3)}</tr>')
     out.append("</table>")
     if runs:
         s = runs[0].meta.get("scenario", {})
         v = runs[0].meta.get("versions", {})
-        out.append(f'<p class="note">scenario {escape(str(s.get("name", "")))} ({escape(str(s.get("source", "")))}), '
+        out.append(f'<p class="note">scenario {escape(str(s.get("name", "")))} ({escape(source_name(s.get("source", "")))}), '
                    f'stop time {number(s.get("stop_time", ""))} s; '
                    + ", ".join(f"{escape(k)} {escape(str(x))}" for k, x in v.items()) + "</p>")
     return "\n".join(out)
@@ -121,7 +138,7 @@ def regress_html(regress):
     signals = regress.get("signals", [])
     out = [f'<p id="regress-verdict" class="status-{"completed" if passed else "failed"}">'
            f'{"PASSED" if passed else "FAILED"}: {sum(1 for s in signals if s.get("passed"))} of {len(signals)} '
-           f'signals inside their tube (reference {escape(str(regress.get("reference", "")))})</p>',
+           f'signals inside their tube (reference {escape(source_name(regress.get("reference", "")))})</p>',
            "<table><tr><th>signal</th><th>worst / tube</th><th>at t (s)</th><th>run</th><th>reference</th></tr>"]
     for s in signals[:12]:
         out.append(f'<tr><td>{escape(str(s.get("name")))}</td>{cell(s.get("worst", ""), 3)}{cell(s.get("time", ""), 6)}'
@@ -194,8 +211,8 @@ def page(folder, scene, figures, markdown_summary=""):
         return style(name)["label"]
     title = f"uam-cosim report: {folder.title} ({folder.root.name})"
     body = [f"<h1>{escape(title)}</h1>",
-            f'<p class="note">made {datetime.datetime.now().isoformat(timespec="seconds")} from {escape(str(folder.root))}'
-            f" (`uam-cosim report FOLDER` makes it again)</p>"]
+            f'<p class="note">made {datetime.datetime.now().isoformat(timespec="seconds")} from the files of this '
+            f"folder, {escape(folder.root.name)} (`uam-cosim report FOLDER` makes it again)</p>"]
     if folder.kind == "campaign":
         body += ["<h2>Summary</h2>", summary_html(folder.summary, markdown_summary)]
         if figures:
