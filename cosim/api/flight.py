@@ -117,8 +117,17 @@ def report(controller, result):
         lines = [f"{controller}: DIVERGED, {result.divergence}"]
     else:
         lines = [f"{controller}: completed {result.stop_time:g} s in {result.wall_time:.2f} s wall "
-                 f"(real-time factor {result.stop_time / max(result.wall_time, 1e-9):.0f})"]
+                 f"(real-time factor {result.stop_time / max(result.wall_time, 1e-9):.0f})" + _last_sample(result)]
     if result.delay_exact:
         lines.append(f"  link: free-running delay {result.delay_exact * 1e3:.3f} ms applied as "
                      f"{result.delay * 1e3:g} ms (rounded up by {(result.delay - result.delay_exact) * 1e3:.3f} ms)")
     return lines
+
+
+def _last_sample(result):
+    """A stop time that is no multiple of Ts ends the record at the sample before it: said so."""
+    asked = getattr(result, "asked_stop_time", 0.0)
+    if asked - result.stop_time <= 1e-9 * max(1.0, asked):
+        return ""
+    return (f"; its last sample is at {result.stop_time:g} s, the last multiple of Ts before the stop time "
+            f"{asked:g} s")

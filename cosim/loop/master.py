@@ -50,7 +50,8 @@ class LoopResult:
     data: np.ndarray               # one row per sample, COLUMNS (streamed: every keep_every-th)
     diverged: bool = False
     divergence: str = ""
-    stop_time: float = 0.0
+    stop_time: float = 0.0         # the last sample's time
+    asked_stop_time: float = 0.0   # the stop time asked for: later when it is no multiple of Ts
     delay: float = 0.0             # applied command delay (s), on the tick grid
     delay_exact: float = 0.0       # before rounding to ticks
     link: dict = field(default_factory=dict)
@@ -149,7 +150,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     period = n_ts * h                              # Ts on the tick grid
     free_running = link.settings.mode == "free-running"
     result = LoopResult(np.empty((0, len(COLUMNS))), delay_exact=link.nominal_delay() if free_running else 0.0,
-                        master=master, master_reason=why)
+                        master=master, master_reason=why, asked_stop_time=stop_time)
     p = _Plant(plant, h)
     # Until a first good frame each receiver holds its own input's value at initialization.
     link.begin(Ts, controller.port("q", "qd").get(), p.gamma.get())
