@@ -157,3 +157,60 @@ def test_ctrl_c_during_a_calibration_says_nothing_was_kept(tmp_path, fmus):
     assert err.strip().splitlines()[-1] == \
         "interrupted; nothing was kept (a calibration writes its folder when its fit has ended)"
     assert list(out.iterdir()) == []
+
+
+STARTING = """
+import sys
+from cosim.campaign import engine
+for name in ("_run_dask", "_run_local"):
+    def announced(*a, _run=getattr(engine, name), **k):
+        print("starting", flush=True)
+        return _run(*a, **k)
+    setattr(engine, name, announced)
+from cosim.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("engine, offsets", [("dask", (0.0, 0.5, 1.2)), ("local", (0.0, 0.2))])
+def test_ctrl_c_while_the_workers_start_is_one_line_and_leaves_no_process(tmp_path, fmus, engine, offsets):
+    """SIGINT to the process group at a few moments while the LocalCluster (or the process pool)
+    starts its workers: each worker would die with a traceback before it could ignore it, its
+    nanny with more. One line, exit 130, no process of the group left, no temporary file."""
+    from campaign_files import TINY, tiny
+    campaign = tiny(tmp_path, TINY.replace("runs = 2", "runs = 12").replace("stop_time = 0.2", "stop_time = 1.0"))
+    for k, offset in enumerate(offsets):
+        out = tmp_path / f"out-{k}"
+        p = subprocess.Popen([sys.executable, "-c", STARTING, "campaign", str(campaign), "--out", str(out),
+                              "--engine", engine, "--workers", "2", "--quiet", "--no-figures", "--no-report"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                             start_new_session=True, preexec_fn=_terminal_like)
+        try:
+            assert p.stdout.readline().strip() == "starting"
+            time.sleep(offset)
+            os.killpg(p.pid, signal.SIGINT)
+            _, err = p.communicate(timeout=60)
+        finally:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        assert p.returncode == 130, (offset, err)
+        assert err.strip().splitlines() == ["interrupted; runs already written are kept, the one in progress is not"], \
+            (offset, err)
+        assert not _group_alive(p.pid, within=10), f"a worker outlived the driver (SIGINT {offset} s into the start)"
+        assert [f for f in out.rglob(".*")] == []
+        for folder in out.iterdir():      # a run finished before the interrupt: kept, readable
+            assert (folder / "runs.parquet").exists()
+
+
+def _group_alive(pgid, within):
+    """Is a process of the group still there after `within` seconds? (An exited worker is a
+    zombie until init, its new parent, reaps it.)"""
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return False
+        time.sleep(0.1)
+    return True

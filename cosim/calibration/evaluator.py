@@ -11,6 +11,7 @@ import multiprocessing
 import numpy as np
 
 from ..campaign import definition, engine as engines, worker
+from ..campaign.interrupts import interrupts_held
 from ..machine import cores
 from ..scenario import ScenarioError, parse
 from .fit_file import PAPER
@@ -82,16 +83,19 @@ class Evaluator:
     def evaluate(self, points):
         """An Evaluation of each point (a list of factor values), flown all at once."""
         plan, out, futures = self.plan, [], []
-        for values in points:
-            e = Evaluation([float(v) for v in values])
-            out.append(e)
-            try:
-                runs = [(seed, c, self._submit(scenario_at(plan.campaign, values, seed), c))
-                        for seed in plan.seeds for c in plan.pair]
-            except ScenarioError as error:
-                e.failure = f"not a valid scenario: {str(error).split(': ', 1)[-1]}"
-                runs = []
-            futures.append(runs)
+        with interrupts_held() as held:      # a pool starts its processes as the first work comes
+            for values in points:
+                e = Evaluation([float(v) for v in values])
+                out.append(e)
+                try:
+                    runs = [(seed, c, self._submit(scenario_at(plan.campaign, values, seed), c))
+                            for seed in plan.seeds for c in plan.pair]
+                except ScenarioError as error:
+                    e.failure = f"not a valid scenario: {str(error).split(': ', 1)[-1]}"
+                    runs = []
+                futures.append(runs)
+        if held.interrupted:
+            raise KeyboardInterrupt()
         for e, runs in zip(out, futures):
             results = {}
             for seed, c, f in runs:

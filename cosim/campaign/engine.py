@@ -21,6 +21,7 @@ from ..machine import cores
 from . import worker
 from .batches import DONE, FAILED, Batches, fly_batch, index_of
 from .definition import CampaignError
+from .interrupts import interrupts_held
 
 class SchedulerError(ValueError):
     """--scheduler (or Dask's configuration) names no Dask scheduler that answers (exit 2)."""
@@ -171,16 +172,16 @@ def _run_dask(flight, fmus, workers, client, scheduler):
     from distributed import Client, as_completed
     own = client is None
     cluster = None
-    if own:
-        scheduler, named_by = scheduler_address(scheduler)
-        for name in ("distributed", "tornado", "bokeh"):   # worker restarts are reported here, as failures
-            logging.getLogger(name).setLevel(logging.ERROR)
-        if scheduler:
-            client = connect(scheduler, named_by)
-        else:
-            cluster = local_cluster(workers or cores())
-            client = Client(cluster)
     try:
+        if own:
+            scheduler, named_by = scheduler_address(scheduler)
+            for name in ("distributed", "tornado", "bokeh"):   # worker restarts are reported here, as failures
+                logging.getLogger(name).setLevel(logging.ERROR)
+            if scheduler:
+                client = connect(scheduler, named_by)
+            else:
+                cluster = local_cluster(workers or cores())
+                client = Client(cluster)
         remote = scheduler is not None or (not own and not _same_machine(client))
         payloads = fmu_payloads(fmus, remote)
         if remote:   # the FMUs' bytes once to every worker, not once per run
@@ -204,7 +205,8 @@ def _run_dask(flight, fmus, workers, client, scheduler):
             submit(1)
     finally:
         if own:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
 
@@ -227,10 +229,15 @@ def local_cluster(workers):
     loopback port, not 8787 that a dashboard of the user's may hold."""
     import dask
     from distributed import LocalCluster
-    with dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=logging.ERROR,
-                            preload=[worker.__name__])
+    with interrupts_held() as held, \
+            dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=logging.ERROR,
+                               preload=[worker.__name__])
+    if held.interrupted:       # Ctrl-C while it started: its workers go, then the interrupt
+        cluster.close()
+        raise KeyboardInterrupt()
+    return cluster
 
 
 def _same_machine(client):
@@ -256,7 +263,10 @@ def _run_local(flight, fmus, workers, client, scheduler):
                 in_flight[pool.submit(fly_batch, flight.common[0], flight.common[1], runs, payloads,
                                       flight.common[2])] = runs
         try:
-            submit(window_size(processes))
+            with interrupts_held() as held:      # the pool starts its processes as the first work comes
+                submit(window_size(processes))
+            if held.interrupted:
+                raise KeyboardInterrupt()
             while in_flight:
                 finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
                 for f in finished:
