@@ -180,3 +180,59 @@ def test_the_page_shows_no_folder_of_this_machine_and_whole_numbers_as_integers(
     assert flown.folder.name in text and "(built-in paper)" in text
     (link,) = re.findall(r"<td>(lock-step [^<]*)</td>", text)
     assert link == "lock-step 115200"
+
+
+def test_a_regress_report_shows_regress_json_s_verdict_and_counts(tmp_path):
+    """The verdict line is read from the page, not from stdout: PASSED with every signal for
+    the same flight, FAILED with regress.json's count of signals inside their tube for a 1 %
+    heavier body; the worst signals' table is regress.json's, in its order."""
+    from cosim.scenario import resolve
+    ref = tmp_path / "paper-hinf.csv"
+    flight = ["--controller", "hinf", "--quiet", "--stop-time", "0.3", "--no-figures"]
+    assert main(["regress", "paper", "--reference", str(ref), "--update", "--out", str(tmp_path / "made"), *flight]) == 0
+    heavier = tmp_path / "heavier.toml"
+    heavier.write_text(resolve("paper").read_text().replace("ground_contact = true",
+                                                            f"ground_contact = true\nm_q = {2.24 * 1.01!r}"))
+    for scenario, code, verdict in (("paper", 0, "PASSED"), (str(heavier), 5, "FAILED")):
+        out = tmp_path / verdict
+        assert main(["regress", scenario, "--reference", str(ref), "--out", str(out), *flight[:3]]) == code
+        (folder,) = out.iterdir()
+        result = json.loads((folder / "regress.json").read_text())
+        page = (folder / "report.html").read_text()
+        line = re.search(r'<p id="regress-verdict" class="([^"]+)">([^<]*)</p>', page)
+        inside = sum(s["passed"] for s in result["signals"])
+        assert line.group(2).startswith(f"{verdict}: {inside} of {len(result['signals'])} signals inside their tube")
+        assert line.group(1) == ("status-completed" if verdict == "PASSED" else "status-failed")
+        assert (inside == len(result["signals"])) == (verdict == "PASSED") and inside > 0
+        table = page[line.end():page.index("</table>", line.end())]
+        assert re.findall(r"<tr><td>([^<]+)</td>", table) == [s["name"] for s in result["signals"][:12]]
+
+
+def _rpy(phi, theta, psi):
+    """docs/model.md's body-to-inertial rotation R = Rz(psi) Ry(theta) Rx(phi), built by hand."""
+    c, s = np.cos, np.sin
+    rx = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])
+    ry = np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
+    rz = np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+@pytest.mark.parametrize("attitude", [(0.4, 0, 0), (0, -0.3, 0), (0, 0, 1.1), (0.35, -0.25, 2.2)],
+                         ids=["rolled", "pitched", "yawed", "all"])
+def test_the_replay_turns_the_vehicle_as_the_model_s_euler_convention_does(attitude):
+    """Against a rotation built by hand from docs/model.md (not model.py, which the replay's
+    poses share with the plant): the body's rotation, and every drawn point (rotor hubs, arm,
+    end effector) is the body position plus R times where it sits on the vehicle at rest. A
+    transposed rotation draws a rolled or yawed vehicle turned the other way."""
+    p = parameter_vector()
+    position, arm = np.array([0.7, -1.2, 2.0]), np.array([0.5, -0.6, 0.9])
+    tilted = poses(np.concatenate([attitude, position, arm])[None, :], p)
+    level = poses(np.concatenate([[0, 0, 0], [0, 0, 0], arm])[None, :], p)    # the vehicle's own frame
+    R = _rpy(*attitude)
+    assert np.abs(tilted["R"][0] - R).max() < 1e-12
+    for key in ("hubs", "arm"):
+        assert np.abs(tilted[key][0] - (position + level[key][0] @ R.T)).max() < 1e-12, key
+    assert np.abs(tilted["axes"][0] - level["axes"][0] @ R.T).max() < 1e-12
+    if attitude == (0.4, 0, 0):       # rolled right (positive about x): the +y side of the body rises
+        side = level["hubs"][0][np.argmax(level["hubs"][0][:, 1])]
+        assert side[1] > 0.1 and (R @ side)[2] > 0.1
