@@ -6,6 +6,7 @@ the FMUs' variable definitions (fmu/*/definition.py), not from copies of their n
 from dataclasses import dataclass, field
 import functools
 import math
+import os
 from pathlib import Path
 import re
 import tomllib
@@ -32,6 +33,7 @@ MAX_OBSTACLES = 100
 MAX_DISTURBANCES = 1000
 MAX_RRT_ITERATIONS = 10_000        # per path segment: about 2.4 s when no path exists (benchmarks/)
 MAX_RRT_TOTAL = 100_000            # over all path segments
+DEFAULT_TS = 0.004                 # s, the controllers' period where [controller] sets none
 # The name becomes part of a folder name: letters, digits, '.', '_', '-', not starting with '.'.
 SAFE_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}")
 
@@ -256,7 +258,7 @@ def parse(table, source="<scenario>"):
     ctrl = r.sub("controller", {})
     ctrl.unknown({"Ts", "name", "model", "solve", *CONTROLLERS})
     tuning = {law.name: _tuning(ctrl.sub(law.name, {}), law) for law in LAWS}
-    Ts = ctrl.get("Ts", "number", 0.004)
+    Ts = ctrl.get("Ts", "number", DEFAULT_TS)
     for law in CONTROLLERS:
         _check_limits(ctrl, "Ts", [Ts], law)
     check_on_grid(Ts, "controller.Ts", source)
@@ -450,7 +452,9 @@ def to_table(s):
     for name in PLANT_ONLY:
         var = fmu_variables("plant")[name]
         plant[name] = entry(s.plant_only.get(name, var.start), var.size)
-    controller = {"Ts": s.Ts, "name": str(getattr(s.controller, "path", s.controller)),
+    # a user's FMU by its absolute path (as run.json's controller_fmu): the table reads from any working folder
+    controller_name = os.path.abspath(s.controller.path) if hasattr(s.controller, "path") else str(s.controller)
+    controller = {"Ts": s.Ts, "name": controller_name,
                   **{law.name: law.with_defaults(s.tuning.get(law.name, {})) for law in LAWS},
                   "model": {k: entry(v, MODEL_PARAMETER_SIZES[k]) for k, v in s.controller_model.items()},
                   "solve": s.solve}

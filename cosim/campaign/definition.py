@@ -117,7 +117,7 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None, kind="campa
     for i, t in enumerate(r.get("factor", "tables", [], maximum=MAX_FACTORS)):
         factors.append(_factor(_CampaignReader(t, f"factor[{i}]", source, kind), base, design))
     paths = [(i, p) for i, f in enumerate(factors) for p in f.paths]
-    _refuse_unreached(r, controllers, paths)
+    _refuse_unreached(r, controllers, paths, base)
     _refuse_replaced_base(r, factors)
     for k, (i, p) in enumerate(paths):
         earlier = [j for j, q in paths[:k] if q == p]
@@ -149,15 +149,19 @@ def parse(table, source="<campaign>", base_dir=Path("."), base=None, kind="campa
                     table=copy.deepcopy(table), maps=maps, baseline=baseline)
 
 
-def _refuse_unreached(r, controllers, paths):
-    """A factor or [base] value a user's controller FMU among the controllers would not see."""
-    from .external_factors import unreached
+def _refuse_unreached(r, controllers, paths, base):
+    """A factor, [base] value or base scenario's setting a user's controller FMU among the
+    controllers would not see (laws/external_settings.py: the check of every command that flies)."""
+    from ..laws.external_settings import first_unseen, unseen
     targets = [(f"factor[{i}].target", p) for i, p in paths]
     targets += [(f"base.{t}", t) for t in _base_changes(r)]
     for where, target in targets:
-        why = unreached(controllers, target)
+        why = unseen(controllers, target, in_campaign=True)
         if why:
-            r.fail(where, why)
+            r.fail(where, f"{target}: {why}" if where.startswith("factor") else why)
+    problem = first_unseen(scenario_module.parse(base, "<the base scenario>"), controllers)
+    if problem:
+        r.fail("scenario", f"{r.table['scenario']}: {problem}")
 
 
 def _base_changes(r):

@@ -120,12 +120,14 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
         from ..api.inputs import controller_of
+        from ..laws.external_settings import refuse_unseen
         from ..mission import Mission
         s = flight_scenario(scenario_or_folder, stop_time, link)
         asked = controller_of(controller, s) if controller is not None else None
         made = _same_controller(ref, made_by.of(asked) if asked is not None else None, "--controller")
         # without --controller, the reference's own: a law by name, a user's FMU from its file
         controller = asked if asked is not None else made_by.flyable(made, ref_path) if made else s.controller
+        refuse_unseen(s, [controller])
         if controller != (asked or s.controller):
             outcome.lines.append(f"flying {controller}, the controller that made the reference")
         changed = made_by.changed(made_by.of_reference(ref[4]) if ref is not None else None, controller)
