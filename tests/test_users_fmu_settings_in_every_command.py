@@ -158,3 +158,21 @@ def test_a_users_fmu_is_recorded_by_its_absolute_path_and_found_from_another_wor
     assert base["controller"]["name"] == str(here / "pd.fmu")
     code, err = run_cli(["plot", str(campaign_folder)], capsys)
     assert code == 0, err
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_a_users_fmu_on_a_board_is_refused_before_anything_is_built_or_written(command, pd_fmu, tmp_path, capsys,
+                                                                              monkeypatch):
+    """--target runs our laws' firmware: a user's FMU there is one line and exit 2, before the
+    firmware or an FMU is built and before the results folder is made."""
+    import cosim.artifacts as artifacts
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("built before the refusal")
+    monkeypatch.setattr(artifacts, "firmware", no_build)
+    monkeypatch.setattr(artifacts, "fmu_paths", no_build)
+    controller = ["--controller", str(pd_fmu)] if command == "run" else ["--controllers", f"hinf,{pd_fmu}"]
+    code, err = run_cli([command, "paper", *controller, "--target", "qemu", "--out", str(tmp_path / "out")], capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "flies on the host only" in lines[0] and pd_fmu.name in lines[0], err
+    assert not (tmp_path / "out").exists()

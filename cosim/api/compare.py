@@ -52,13 +52,14 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     arguments as fly()'s; debug: log the traceback of a run's internal error."""
     from ..results import figures as fig
     from ..results import folders as results
-    from ..laws.external_settings import refuse_unseen
+    from ..laws.external_settings import refuse_off_host, refuse_unseen
     from ..mission import Mission
     from ..results.table2 import status_notes, table2
     controllers, baseline = controllers_and_baseline(controllers, baseline)
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     refuse_unseen(s, controllers)
+    refuse_off_host(controllers, target)
     check_master(master, target, s)
     results.check_room(out, s, len(controllers))
     mission = Mission(s)

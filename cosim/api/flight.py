@@ -29,13 +29,14 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
     from ..results import folders as results
-    from ..laws.external_settings import refuse_unseen
+    from ..laws.external_settings import refuse_off_host, refuse_unseen
     from ..loop.master import TargetFailure
     from ..mission import Mission
     check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     controller = controller_of(controller, s)
     refuse_unseen(s, [controller])
+    refuse_off_host([controller], target)
     check_master(master, target, s)
     results.check_room(out, s, 1)
     mission = Mission(s)

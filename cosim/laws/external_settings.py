@@ -72,3 +72,13 @@ def refuse_unseen(scenario, controllers):
     problem = first_unseen(scenario, controllers)
     if problem:
         raise ScenarioError(f"scenario {scenario.source}: {problem}")
+
+
+def refuse_off_host(controllers, target):
+    """Bad input (ControllerInterfaceError, exit 2) before anything is built or written: a board
+    (--target) runs our laws' firmware, so a user's FMU flies on the host only."""
+    from .external import ControllerInterfaceError
+    fmus = [c for c in controllers if isinstance(c, ExternalController)]
+    if fmus and target not in (None, "host"):
+        raise ControllerInterfaceError(f"{fmus[0].label}: flies on the host only (--target {target} runs our "
+                                       "laws' firmware)")
