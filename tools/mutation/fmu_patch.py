@@ -52,6 +52,7 @@ def _compile(platform, sources, name, obj, fmi3, coverage):
     cmd = [platform.compiler, "-c", "-O2", "-std=c99", *platform.compile_flags, *_flags(name, fmi3),
            f"-I{sources}", f"-I{builder.FMI_HEADERS}", str(sources / name), "-o", str(obj)]
     if coverage and name != "model_generated.c":
+        cmd[cmd.index("-O2")] = "-O0"       # at -O2 gcov gives some executed lines no count
         cmd.insert(1, "--coverage")
     builder._run(cmd)
 

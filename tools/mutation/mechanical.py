@@ -18,6 +18,8 @@ for the host alone (the tests fly that binary). Steps:
   4. each mutant: a copy of the baseline, the file mutated, rebuilt (fmu: fmu_patch.py patch),
      the covering test files run with -x, fastest first. No covering test: "not covered" (a
      survivor). A timeout counts as killed, as in run.py.
+With --rerun REPORT (an earlier --report of the same commit's sources plus new tests), only the
+mutants that survived there are run again; the others keep their outcome.
 """
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -156,7 +158,8 @@ def instrument(tree, kind, cache, reuse):
         old = 'CODEC_CFLAGS = ["-O2",'
         if old not in text:
             raise MechanicalError("cosim/fmubuild/builder.py has no CODEC_CFLAGS to instrument")
-        builder.write_text(text.replace(old, 'CODEC_CFLAGS = ["--coverage", "-O2",'))
+        # -O0: at -O2 gcov gives some executed lines (a declaration's initializer) no count
+        builder.write_text(text.replace(old, 'CODEC_CFLAGS = ["--coverage", "-O0",'))
     elif kind == "fmu":
         proc = fmu_patch(tree, "prepare", str(cache), "--coverage", "--reuse", str(reuse), timeout=3600)
         if proc.returncode != 0:
@@ -180,7 +183,7 @@ def _gcov_lines(gcda):
     return out
 
 
-def coverage_map(tree, target, cache, timeout, log):
+def coverage_map(tree, baseline, target, cache, timeout, log):
     """({file: {line: [test files]}}, {test file: seconds}, {test file: why left out})."""
     covered = {f: {} for f in target.files}
     names = {Path(f).name: f for f in target.files}
@@ -201,8 +204,13 @@ def coverage_map(tree, target, cache, timeout, log):
             left_out[test] = "runs nothing here (skipped): " + first_failure(proc.stdout)
             continue
         if proc.returncode != 0:
-            left_out[test] = "fails unmutated: " + first_failure(proc.stdout)
-            continue
+            # A failure of the instrumented build alone (gcov's symbols exported, say) is not the
+            # suite's: the coverage counts, and the mutants run in an uninstrumented tree.
+            plain = run(PYTEST + [test], baseline, timeout)
+            if plain.returncode != 0:
+                left_out[test] = "fails unmutated: " + first_failure(plain.stdout)
+                continue
+            log(f"coverage: {test} fails only instrumented ({first_failure(proc.stdout)[:80]}); its coverage is kept")
         for root in roots:
             for g in root.rglob("*.gcda"):
                 for name, lines in _gcov_lines(g).items():
@@ -306,6 +314,11 @@ def summary(results):
     return "\n".join(lines)
 
 
+def _earlier(path):
+    """{ident: (status, Result)} of an earlier --report, for --rerun."""
+    return {r["ident"]: (r["status"], Result(**r)) for r in json.loads(Path(path).read_text())}
+
+
 def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
     targets = load_targets()
     equivalent = load_equivalent()
@@ -316,6 +329,7 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
     if args.report and args.report.exists():
         raise MechanicalError(f"--report {args.report} exists; it is not overwritten")
     all_mutants = {f: c_operators.mutants((ROOT / f).read_text(), f) for f in files}
+    earlier = _earlier(args.rerun) if args.rerun else None
     if args.list:
         for f, ms in all_mutants.items():
             for m in ms:
@@ -356,7 +370,7 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
                 try:
                     cov_cache = scratch / "coverage-objects"
                     instrument(cov_tree, target.kind, cov_cache, cache)
-                    coverage, seconds, left_out = coverage_map(cov_tree, target, cov_cache, args.timeout, log)
+                    coverage, seconds, left_out = coverage_map(cov_tree, baseline, target, cov_cache, args.timeout, log)
                 finally:
                     shutil.rmtree(cov_tree, ignore_errors=True)
                 for test, why in left_out.items():
@@ -364,6 +378,10 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
             for f in target_files:
                 pending = []
                 for m in all_mutants[f]:
+                    before = earlier.get(m.ident, (None,))[0] if earlier is not None else None
+                    if before not in (None, "survived", "not covered", "not run", "error"):
+                        results.append(earlier[m.ident][1])     # killed (or not counted) before: tests were only added
+                        continue
                     if equivalent_key(m) in equivalent:
                         results.append(result_of(m, "equivalent", equivalent[equivalent_key(m)]))
                         continue

@@ -204,6 +204,7 @@ def main(argv=None):
                         help="instead of the slips: every operator mutant of these C files (mechanical.py)")
     parser.add_argument("--rev", default="HEAD", help="--mechanical: the commit to mutate (default: %(default)s)")
     parser.add_argument("--max-minutes", type=float, help="--mechanical: start no mutant after this many minutes")
+    parser.add_argument("--rerun", type=Path, help="--mechanical: run again only the survivors of this earlier --report")
     args = parser.parse_args(argv)
     if args.mechanical:
         return _mechanical(args)
