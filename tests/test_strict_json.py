@@ -3,6 +3,7 @@ is not finite is null, never the bare NaN or Infinity strict parsers refuse; Tab
 ratio it has not got as n/a with the reason, never inf."""
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -65,3 +66,12 @@ def test_a_flight_whose_index_overflows_writes_strict_json_and_no_inf_ratio(tmp_
     iadu = next(r for r in rows if r["index"] == "IADU")
     assert list(iadu["ratios"].values()) == [None]
     assert _ratio_cell((folder / "table2.md").read_text()) == "n/a (index is inf)"
+    # its report: the page's data, which JSON.parse reads (one NaN would blank every plot), and
+    # the infinite index shown as n/a, not None
+    assert main(["report", str(folder)]) == 0, capsys.readouterr().err
+    page = (folder / "report.html").read_text()
+    data = re.search(r'<script type="application/json" id="report-data">(.*?)</script>', page, re.S).group(1)
+    assert strict(data)["figures"]
+    cells = re.findall(r'<td data-index="IADU" data-controller="[^"]*" data-kind="(?:value|ratio)">([^<]*)</td>', page)
+    assert cells and "None" not in page.split('id="table2"')[1].split("</table>")[0], cells
+    assert "n/a" in cells, cells

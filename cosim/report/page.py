@@ -3,7 +3,6 @@ regression's signals), the time series, the replay and the raw files, with plotl
 two scripts inlined so the page opens from disk with no network."""
 import datetime
 from html import escape
-import json
 import re
 from importlib import resources
 from pathlib import Path
@@ -35,19 +34,16 @@ def script(text):
 
 
 def plain_json(value):
-    return json.dumps(value, separators=(",", ":"), default=_plain)
-
-
-def _plain(x):
-    import numpy as np
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    raise TypeError(f"not serializable: {type(x)}")
+    """The page's data, read by JSON.parse: strict (null where a value is not finite, a gap in a
+    plot), since one NaN or Infinity would leave every plot and the replay blank."""
+    from ..results.strict_json import dumps
+    return dumps(value, separators=(",", ":"))
 
 
 def number(v, digits=4):
+    """A value as the page shows it; n/a where JSON has null (an index or ratio not finite)."""
+    if v is None:
+        return "n/a"
     return f"{v:.{digits}g}" if isinstance(v, (int, float)) else escape(str(v))
 
 
