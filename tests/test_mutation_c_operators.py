@@ -83,3 +83,13 @@ def test_every_target_file_is_our_own_c_and_exists():
             assert "generated" not in f
         for t in target.tests:
             assert (root / t).is_file(), t
+
+
+def test_the_facts_equivalent_mutants_rest_on_still_hold():
+    """equivalent.toml's instance.c entry holds only while no FMU variable has a finite maximum."""
+    import math
+    from cosim.artifacts import FMU_NAMES
+    from cosim.fmubuild.definitions import load_definition
+    finite = [(fmu, v.name) for fmu in FMU_NAMES for v in load_definition(fmu).VARIABLES
+              if math.isfinite(getattr(v, "max", math.inf))]
+    assert not finite, f"{finite} declare a maximum: the '>' -> '>=' entry of instance.c in equivalent.toml must go"
