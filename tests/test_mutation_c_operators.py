@@ -65,13 +65,18 @@ def test_a_mutant_changes_exactly_its_text_and_refuses_a_changed_file():
     assert m.ident == "snippet.c:8:23 '<' -> '<='"
 
 
-def test_every_equivalent_entry_still_names_a_mutant_of_the_source():
-    """An entry whose line was edited away would silently stop excluding anything."""
+def test_every_equivalent_entry_names_exactly_one_mutant_of_the_source():
+    """An entry whose line was edited away would silently stop excluding anything; one that
+    matches two lines would exclude a mutant nobody judged."""
     root = Path(__file__).resolve().parents[1]
     equivalent = mechanical.load_equivalent()
-    files = {key[0] for key in equivalent}
-    current = {mechanical.equivalent_key(m) for f in files for m in c_operators.mutants((root / f).read_text(), f)}
-    assert set(equivalent) <= current, sorted(set(equivalent) - current)
+    matches = {key: 0 for key in equivalent}
+    for f in {key[0] for key in equivalent}:
+        text = (root / f).read_text()
+        for m in c_operators.mutants(text, f):
+            for key in mechanical.equivalent_matches(m, text, equivalent):
+                matches[key] += 1
+    assert all(n == 1 for n in matches.values()), {k: n for k, n in matches.items() if n != 1}
     assert all(reason.strip() for reason in equivalent.values())
 
 

@@ -97,8 +97,9 @@ def target_of(file, targets):
 
 
 def load_equivalent(path=EQUIVALENT):
-    """{(file, code, column, original, replacement): reason}: matched on the line's text, not its
-    number, so an edit elsewhere in the file keeps the entry."""
+    """{(file, code, column, original, replacement, context): reason}: matched on the line's text,
+    not its number, so an edit elsewhere in the file keeps the entry; `context` (the text of the
+    line above, stripped) tells apart two lines that read the same, and is "" when not needed."""
     if not path.exists():
         return {}
     with open(path, "rb") as f:
@@ -108,12 +109,25 @@ def load_equivalent(path=EQUIVALENT):
         missing = [key for key in ("file", "code", "column", "original", "replacement", "reason") if key not in e]
         if missing:
             raise MechanicalError(f"{path}: mutant[{k}] has no {', '.join(missing)}")
-        out[(e["file"], e["code"], e["column"], e["original"], e["replacement"])] = e["reason"]
+        out[(e["file"], e["code"], e["column"], e["original"], e["replacement"], e.get("context", ""))] = e["reason"]
     return out
 
 
-def equivalent_key(m):
-    return (m.file, m.code, m.column, m.original, m.replacement)
+def _line_above(text, line):
+    lines = text.split("\n")
+    return lines[line - 2].strip() if line >= 2 else ""
+
+
+def equivalent_reason(m, text, equivalent):
+    """The reason m is equivalent, or None."""
+    plain = (m.file, m.code, m.column, m.original, m.replacement)
+    return equivalent.get(plain + (_line_above(text, m.line),)) or equivalent.get(plain + ("",))
+
+
+def equivalent_matches(m, text, equivalent):
+    """The keys of `equivalent` that m matches (a test checks each key matches one mutant)."""
+    plain = (m.file, m.code, m.column, m.original, m.replacement)
+    return [key for key in (plain + (_line_above(text, m.line),), plain + ("",)) if key in equivalent]
 
 
 # --- trees -------------------------------------------------------------------------------------
@@ -333,7 +347,7 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
     if args.list:
         for f, ms in all_mutants.items():
             for m in ms:
-                mark = "  (equivalent)" if equivalent_key(m) in equivalent else ""
+                mark = "  (equivalent)" if equivalent_reason(m, (ROOT / f).read_text(), equivalent) else ""
                 print(f"{m.ident}  [{m.operator}]{mark}")
         print(f"{sum(map(len, all_mutants.values()))} mutants")
         return 0
@@ -382,8 +396,9 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
                     if before not in (None, "survived", "not covered", "not run", "error"):
                         results.append(earlier[m.ident][1])     # killed (or not counted) before: tests were only added
                         continue
-                    if equivalent_key(m) in equivalent:
-                        results.append(result_of(m, "equivalent", equivalent[equivalent_key(m)]))
+                    reason = equivalent_reason(m, (baseline / f).read_text(), equivalent)
+                    if reason:
+                        results.append(result_of(m, "equivalent", reason))
                         continue
                     error = compile_check(target.kind, f, m.apply((baseline / f).read_text()), baseline, cache)
                     if error:
