@@ -98,3 +98,12 @@ def test_the_facts_equivalent_mutants_rest_on_still_hold():
     finite = [(fmu, v.name) for fmu in FMU_NAMES for v in load_definition(fmu).VARIABLES
               if math.isfinite(getattr(v, "max", math.inf))]
     assert not finite, f"{finite} declare a maximum: the '>' -> '>=' entry of instance.c in equivalent.toml must go"
+
+
+def test_no_fmu_has_two_booleans():
+    """equivalent.toml's fmu_state.c entries on the Booleans' offsets hold only for one Boolean."""
+    from cosim.artifacts import FMU_NAMES
+    from cosim.fmubuild.definitions import load_definition
+    from cosim.fmubuild.variables import expand
+    counts = {fmu: sum(s.var.type == "Boolean" for s in expand(load_definition(fmu).VARIABLES)) for fmu in FMU_NAMES}
+    assert max(counts.values()) <= 1, f"{counts}: the Boolean offset entries of fmu_state.c in equivalent.toml must go"
