@@ -104,6 +104,9 @@ def cmd_regress(args):
         print(f"the run diverged: {outcome.diverged}", file=sys.stderr)
     for p in outcome.problems:
         print(f"error: {p}", file=sys.stderr)
+    if outcome.failed:
+        print(f"error: the run failed (not a regression, no reference written): {outcome.failed}", file=sys.stderr)
+        return EXIT_INTERNAL
     if not outcome.passed:
         return EXIT_DIVERGED if args.update else EXIT_REGRESSION
     if outcome.problems:

@@ -100,3 +100,29 @@ high = 2.4
     code, out, err = _run(["campaign", str(tmp_path / "c.toml"), "--resume", str(folder), *local], capsys)
     assert code == 3 and "2 run(s) failed (not diverged)" in err and BREAKS in err   # flown again, failed again
     assert len(pq.read_table(folder / RUN_FILE)) == 2
+
+
+def test_regress_of_a_failing_fmu_is_a_failed_run_not_bad_input(broken, hold, pd_fmu, tmp_path, capsys, fmus):
+    """regress flies too: with --update nothing is written as a reference, and the check of a
+    reference whose FMU was since replaced by one that raises (the file the reference records)
+    is exit 3 with the FMU's message, its failed run kept, no regress.json."""
+    import shutil
+    mine = tmp_path / "mine.fmu"
+    shutil.copy(broken["RaisingController"], mine)
+    ref = tmp_path / "ref.csv"
+    code, _, err = _run(["regress", str(hold), "--controller", str(mine), "--update", "--reference", str(ref),
+                         "--out", str(tmp_path / "update"), "--quiet"], capsys)
+    assert code == 3 and not ref.exists(), err
+    assert err.strip().splitlines()[-1].startswith("error: the run failed") and BREAKS in err, err
+    shutil.copy(pd_fmu, mine)
+    code, _, err = _run(["regress", str(hold), "--controller", str(mine), "--update", "--reference", str(ref),
+                         "--out", str(tmp_path / "update"), "--quiet"], capsys)
+    assert code == 0 and ref.exists(), err
+    shutil.copy(broken["RaisingController"], mine)        # rebuilt, and now it raises
+    code, _, err = _run(["regress", str(hold), "--reference", str(ref), "--out", str(tmp_path / "check"), "--quiet"],
+                        capsys)
+    assert code == 3, err
+    assert "error: the run failed" in err and BREAKS in err and "cannot be read" not in err, err
+    (folder,) = (tmp_path / "check").iterdir()
+    assert json.loads((folder / "run.json").read_text())["status"] == "failed"
+    assert not (folder / "regress.json").exists()

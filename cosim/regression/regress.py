@@ -25,6 +25,7 @@ class Outcome:
     folder: Path = None                           # the results folder written, if any
     reference: Path = None                        # the reference written by --update
     problems: list = field(default_factory=list)  # what could not be written (report.html), one line each
+    failed: str = ""                              # why the flight failed (a controller FMU's fatal, a lost board)
 
 
 def check_update_target(path):
@@ -153,8 +154,14 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         outcome.folder = target
         if data is None:
             # regress keeps the run's series and run.json; its figures are the failing signals' tubes
-            fly_into(target, s, controller, built_fmus(progress, log), mission, figures=False, progress=progress,
-                     master=master, log=log)
+            flight = fly_into(target, s, controller, built_fmus(progress, log), mission, figures=False,
+                              progress=progress, master=master, log=log)
+            if flight.status == "failed":      # no result to check or make a reference of; its run is kept
+                outcome.passed, outcome.failed = False, flight.error
+                if report:
+                    from ..api.flight import write_report
+                    outcome.problems += write_report(target, s)
+                return outcome
             data, outcome.diverged = read_series(target)
         if update:
             return _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded)
