@@ -497,3 +497,19 @@ def test_stop_time_longer_than_the_scenarios_is_capped_at_its_end(tmp_path, caps
     assert code == 0
     data, _ = read_timeseries(Path(out.strip().splitlines()[-1]) / "timeseries.csv")
     assert data.shape[0] == SAMPLES_05 and data[-1, 0] == pytest.approx(0.5)
+
+
+def test_a_run_whose_run_json_cannot_be_written_still_says_how_it_flew(tmp_path, capsys, monkeypatch):
+    """The flight ended (completed) and then its run.json met a full disk: the run's line is
+    printed beside the write error, exit 4, and no part of the run is left."""
+    real = results.write_json
+
+    def write_json(path, value):
+        if Path(path).name == "run.json":
+            enospc()
+        real(path, value)
+    monkeypatch.setattr(results, "write_json", write_json)
+    code, _, err = run_cli(["run", "paper", "--out", str(tmp_path), "--stop-time", "0.5", "--quiet"], capsys)
+    assert code == 4, err
+    assert "winf: completed" in err and "No space left on device" in err, err
+    assert hidden_entries(tmp_path) == [] and not list(tmp_path.glob("*/run.json"))

@@ -86,20 +86,26 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
     from .. import run
     from ..loop.observers import Progress
     bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=progress)
-    problems = []
-    with results.atomic_folder(folder) as tmp:
-        result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
-                                     series_path=tmp / "timeseries.csv", target=target or "host",
-                                     board_timeout=board_timeout, master=master)
-        # a failed run (its board lost) keeps its series but has no control result: no indexes
-        indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
-        results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))
-        if figures and indexes:
-            try:
-                fig.save_figures(tmp / "figures", [(controller, result.data)], mission.paths,
-                                 obstacles=s.planner.obstacles)
-            except Exception as e:
-                problems.append(results.write_problem(str(Path(folder) / "figures"), e))
+    problems, result = [], None
+    try:
+        with results.atomic_folder(folder) as tmp:
+            result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
+                                         series_path=tmp / "timeseries.csv", target=target or "host",
+                                         board_timeout=board_timeout, master=master)
+            # a failed run (its board lost) keeps its series but has no control result: no indexes
+            indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
+            results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))
+            if figures and indexes:
+                try:
+                    fig.save_figures(tmp / "figures", [(controller, result.data)], mission.paths,
+                                     obstacles=s.planner.obstacles)
+                except Exception as e:
+                    problems.append(results.write_problem(str(Path(folder) / "figures"), e))
+    except OSError:
+        if result is not None:      # how the flight ended, though its files are lost
+            for line in report(controller, result):
+                log(line)
+        raise
     for line in report(controller, result):     # once the run's folder is whole: an interrupt before removes it
         log(line)
     return Flight(Path(folder), result, indexes, results.run_status(result), problems, result.failure or "")
