@@ -86,7 +86,7 @@ def test_every_target_file_is_our_own_c_and_exists():
         for f in target.files:
             assert (root / f).is_file(), f
             assert "generated" not in f
-        for t in target.tests:
+        for t in target.tests + target.always + target.last:
             assert (root / t).is_file(), t
 
 

@@ -12,7 +12,8 @@ for the host alone (the tests fly that binary). Steps:
      test files (c_targets.toml) run once, alone, its .gcda read by gcov: line -> test files.
      A test file that fails unmutated is left out, and said. A target's `always` files build
      the source themselves (under the sanitizers, say), where gcov cannot see: they run first,
-     for every mutant.
+     for every mutant; its `last` files are the same but slow, and run after the covering
+     ones, so only for a mutant that those do not kill (with -x).
   3. mutants: generated, those in equivalent.toml set aside, each syntax-checked with the
      project's warning flags (-Werror: one that does not compile is "build failed", not counted).
   4. each mutant: a copy of the baseline, the file mutated, rebuilt (fmu: fmu_patch.py patch),
@@ -57,6 +58,8 @@ class Target:
     reason: str
     always: list = field(default_factory=list)    # test files that compile the source themselves:
                                                   # outside the instrumented build, run for every mutant
+    last: list = field(default_factory=list)      # the same, but slow: run after the covering tests
+                                                  # (with -x, only for a mutant those do not kill)
 
 
 @dataclass
@@ -408,6 +411,7 @@ def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
                         tests = target.tests
                     else:
                         tests = target.always + sorted(coverage[f].get(m.line, []), key=lambda t: seconds.get(t, 0))
+                        tests += target.last if tests else []
                     if not tests:
                         results.append(result_of(m, "not covered", "no test file executes this line"))
                         continue
