@@ -70,7 +70,7 @@ def test_compare_keeps_the_other_run_when_one_raises(tmp_path, capsys, monkeypat
     assert json.loads((folder / "winf" / "run.json").read_text())["status"] == "completed"
     assert json.loads((folder / "table2.json").read_text()) == {
         "controllers": ["hinf", "winf"], "baseline": "winf", "rows": [], "completed": False,
-        "runs": {"hinf": "failed", "winf": "completed"}}
+        "runs": {"hinf": "failed", "winf": "completed"}, "not_written": []}
     assert "A run failed (hinf" in (folder / "table2.md").read_text()
     assert hidden_entries(tmp_path) == []
 
@@ -156,6 +156,16 @@ def test_disk_full_writing_one_run_keeps_the_other(tmp_path, capsys, monkeypatch
     assert read_timeseries(folder / "winf" / "timeseries.csv")[0].shape[0] == SAMPLES_05
     assert (folder / "table2.md").exists()
     assert hidden_entries(tmp_path) == []
+    # read back later, the folder is what the flight left: the lost run noted, not damage
+    monkeypatch.setattr(results.TimeseriesWriter, "write", real)
+    assert json.loads((folder / "table2.json").read_text())["not_written"] == ["hinf"]
+    for command in ("plot", "report"):
+        code, _, err = run_cli([command, str(folder)], capsys)
+        assert code == 0, (command, err)
+    assert (folder / "report.html").exists() and "winf" in (folder / "report.html").read_text()
+    shutil.rmtree(folder / "winf")                  # a run it wrote, removed since: damage, named
+    code, _, err = run_cli(["plot", str(folder)], capsys)
+    assert code == 2 and str(folder / "winf") in err, err
 
 
 def test_failing_figures_keep_the_run_and_exit_4(tmp_path, capsys, monkeypatch):

@@ -98,7 +98,7 @@ def test_qemu_killed_in_compare_fails_that_run_flies_the_other_and_table2_says_f
     assert winf["status"] == "completed" and winf["simulated_until"] == pytest.approx(float(STOP))
     table = json.loads((folder / "table2.json").read_text())
     assert table == {"controllers": ["hinf", "winf"], "baseline": "winf", "rows": [], "completed": False,
-                     "runs": {"hinf": "failed", "winf": "completed"}}
+                     "runs": {"hinf": "failed", "winf": "completed"}, "not_written": []}
     markdown = (folder / "table2.md").read_text()
     assert "A run failed (hinf" in markdown and "diverged" not in markdown
 

@@ -79,7 +79,8 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
         c.text = c.table.markdown(c.statuses) if c.table else status_notes(c.statuses)
         content = {"controllers": list(controllers), "baseline": baseline,
                    "rows": c.table.rows() if c.table else [],
-                   "completed": all(v == "completed" for v in c.statuses.values()), "runs": c.statuses}
+                   "completed": all(v == "completed" for v in c.statuses.values()), "runs": c.statuses,
+                   "not_written": c.lost}
         try:
             (folder / "table2.md").write_text(c.text)
             results.write_json(folder / "table2.json", content)

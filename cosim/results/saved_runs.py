@@ -17,18 +17,19 @@ def _reason(e):
 
 
 def compare_run_folders(root, command):
-    """The run folders a compare folder's table2.json lists, in its order. DamagedResults
+    """The run folders a compare folder's table2.json lists, in its order, but those it records
+    as not written (the flight said so; their absence is no damage). DamagedResults
     (`command: ...`) naming the first piece missing: a run's folder, its run.json, or its
-    timeseries.csv (which only a failed run lacks); a lost run's absence was said by the
-    flight, a folder read later is whole or damaged."""
+    timeseries.csv (which only a failed run lacks)."""
     table = root / "table2.json"
     try:
-        listed = json.loads(table.read_text()).get("controllers")
+        content = json.loads(table.read_text())
+        listed, lost = content.get("controllers"), content.get("not_written", [])
     except (ValueError, OSError, AttributeError) as e:
         raise DamagedResults(f"{command}: {table}: not readable JSON of this tool ({_reason(e)})") from None
-    if not isinstance(listed, list):
-        raise DamagedResults(f"{command}: {table}: expected its list of controllers")
-    folders = [root / str(c) for c in listed]
+    if not isinstance(listed, list) or not isinstance(lost, list):
+        raise DamagedResults(f"{command}: {table}: expected its lists of controllers")
+    folders = [root / str(c) for c in listed if not (str(c) in map(str, lost) and not (root / str(c)).exists())]
     for f in folders:
         missing = missing_piece(f, command)
         if missing is not None:
