@@ -145,6 +145,9 @@ MIRROR_SLIPS = {
     "an int64 read as a double": lambda f: _retyped(f, "n_samples", _DBL),
     "a pointer read as an int64": lambda f: _retyped(f, "noise", _I64),
     "a field renamed": lambda f: [("max_roll" if n == "max_tilt" else n, t) for n, t in f],
+    "an array of doubles read as int64s": lambda f: _retyped(f, "applied", _I64 * 7),
+    "an array of int64s read as doubles": lambda f: _retyped(f, "in_flight_arrival", _DBL * 64),
+    "a 2-d array of doubles read as int64s": lambda f: _retyped(f, "in_flight_gamma", (_I64 * 7) * 64),
 }
 
 

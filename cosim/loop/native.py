@@ -81,22 +81,27 @@ class _Field(ctypes.Structure):
     _fields_ = [("name", ctypes.c_char_p), ("offset", ctypes.c_size_t), ("size", ctypes.c_size_t), ("kind", _i64)]
 
 
-INTEGER, FLOATING, POINTER, BLOCK = range(4)     # enum native_field_kind
+INTEGER, FLOATING, POINTER, STRUCT, INTEGER_ARRAY, FLOATING_ARRAY = range(6)     # enum native_field_kind
 
 
 def _kind(ctype):
+    if issubclass(ctype, ctypes.Array):
+        element = ctype._type_
+        while issubclass(element, ctypes.Array):
+            element = element._type_
+        return {_i64: INTEGER_ARRAY, _dbl: FLOATING_ARRAY}.get(element, STRUCT)
     if ctype is _i64:
         return INTEGER
     if ctype is _dbl:
         return FLOATING
-    return POINTER if ctype is _vp or issubclass(ctype, ctypes._CFuncPtr) else BLOCK
+    return POINTER if ctype is _vp or issubclass(ctype, ctypes._CFuncPtr) else STRUCT
 
 
 def mirror_layout(flight=None):
-    """(name, offset, size, kind) of each field of the Python mirror, and ("sizeof", size, size, BLOCK)."""
+    """(name, offset, size, kind) of each field of the Python mirror, and ("sizeof", size, size, STRUCT)."""
     flight = _Flight if flight is None else flight
     return [(name, getattr(flight, name).offset, ctypes.sizeof(ctype), _kind(ctype)) for name, ctype in flight._fields_] \
-        + [("sizeof", ctypes.sizeof(flight), ctypes.sizeof(flight), BLOCK)]
+        + [("sizeof", ctypes.sizeof(flight), ctypes.sizeof(flight), STRUCT)]
 
 
 def _check_layout(lib):

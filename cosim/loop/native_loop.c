@@ -209,13 +209,15 @@ EXPORT int native_fly(struct native_flight *f, double *record, int64_t first, in
     return NATIVE_BLOCK_DONE;
 }
 
-/* Each field's kind, as the Python mirror says it: an integer or floating-point scalar told
- * apart by what it keeps of 0.5 (computed, so a changed type shows), a pointer (NULL assigned:
- * anything else does not compile), a struct or an array. */
+/* Each field's kind, as the Python mirror says it: an integer or floating-point scalar, or an
+ * array of them, told apart by what the field (or its first element) keeps of 0.5 (computed,
+ * so a changed type shows), a pointer (NULL assigned: anything else does not compile), or a
+ * struct. */
 #define AT(name) {#name, offsetof(struct native_flight, name), sizeof probe.name
 #define SCALAR(name) AT(name), (probe.name = 0.5) != 0 ? NATIVE_FLOATING : NATIVE_INTEGER}
+#define ARRAY(name, first) AT(name), (probe.first = 0.5) != 0 ? NATIVE_FLOATING_ARRAY : NATIVE_INTEGER_ARRAY}
 #define POINTER(name) AT(name), ((void)(probe.name = NULL), NATIVE_POINTER)}
-#define BLOCK(name) AT(name), NATIVE_BLOCK}
+#define STRUCT(name) AT(name), NATIVE_STRUCT}
 /* Every field's name, offset, size and kind, in declaration order, and the struct's size last
  * (named "sizeof"): the Python mirror checks its own against them. Returns how many it wrote
  * (at most n). */
@@ -224,7 +226,7 @@ EXPORT size_t native_flight_layout(struct native_field *out, size_t n)
     struct native_flight probe;
     memset(&probe, 0, sizeof probe);
     const struct native_field fields[] = {
-        BLOCK(plant), BLOCK(controller), POINTER(plant_out_vr), POINTER(plant_gamma_vr), POINTER(plant_delta_vr),
+        STRUCT(plant), STRUCT(controller), POINTER(plant_out_vr), POINTER(plant_gamma_vr), POINTER(plant_delta_vr),
         POINTER(ctrl_in_vr), POINTER(ctrl_out_vr), SCALAR(n_plant_out), SCALAR(n_delta), SCALAR(n_ctrl_in),
         SCALAR(n_ctrl_out), SCALAR(n_up), SCALAR(n_down), SCALAR(row_width), SCALAR(off_measured),
         SCALAR(off_refs), SCALAR(off_ctrl_in), SCALAR(off_ctrl_out), SCALAR(off_received), SCALAR(off_applied),
@@ -235,9 +237,9 @@ EXPORT size_t native_flight_layout(struct native_field *out, size_t n)
         POINTER(lost), POINTER(exchange), SCALAR(sensed), SCALAR(off_sensed), SCALAR(noise_first),
         POINTER(noise), POINTER(resolution), SCALAR(sample), SCALAR(tick), SCALAR(plant_tick),
         SCALAR(completed), SCALAR(bp), SCALAR(next_bp), SCALAR(max_delay), SCALAR(up_first_good),
-        SCALAR(down_first_good), SCALAR(in_flight_head), SCALAR(in_flight_count), BLOCK(in_flight_arrival),
-        BLOCK(in_flight_gamma), BLOCK(applied), SCALAR(error_fmu), SCALAR(error_call), SCALAR(error_status),
-        {"sizeof", sizeof(struct native_flight), sizeof(struct native_flight), NATIVE_BLOCK}};
+        SCALAR(down_first_good), SCALAR(in_flight_head), SCALAR(in_flight_count), ARRAY(in_flight_arrival, in_flight_arrival[0]),
+        ARRAY(in_flight_gamma, in_flight_gamma[0][0]), ARRAY(applied, applied[0]), SCALAR(error_fmu), SCALAR(error_call), SCALAR(error_status),
+        {"sizeof", sizeof(struct native_flight), sizeof(struct native_flight), NATIVE_STRUCT}};
     size_t count = sizeof fields / sizeof fields[0];
     if (count > n) count = n;
     memcpy(out, fields, count * sizeof fields[0]);

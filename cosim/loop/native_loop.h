@@ -79,7 +79,9 @@ struct native_flight {
 };
 
 /* One field of struct native_flight as native_flight_layout describes it. */
-enum native_field_kind { NATIVE_INTEGER, NATIVE_FLOATING, NATIVE_POINTER, NATIVE_BLOCK };
+enum native_field_kind {
+    NATIVE_INTEGER, NATIVE_FLOATING, NATIVE_POINTER, NATIVE_STRUCT, NATIVE_INTEGER_ARRAY, NATIVE_FLOATING_ARRAY
+};
 struct native_field {
     const char *name;
     size_t offset, size;
