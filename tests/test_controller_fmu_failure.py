@@ -91,6 +91,7 @@ high = 2.4
     code, out, err = _run(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "out"), *local], capsys)
     assert code == 3, err
     assert "2 run(s) failed (not diverged)" in err and BREAKS in err and "--resume" in err
+    assert "RunFailed" not in err, err                    # the failure's own words, not a class name
     (folder,) = (tmp_path / "out").iterdir()
     rows = pq.read_table(folder / RUN_FILE).to_pylist()
     assert sorted((r["sample"], r["controller"]) for r in rows) == [(0, "winf"), (1, "winf")]

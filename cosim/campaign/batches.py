@@ -73,7 +73,8 @@ def fly_batch(campaign, token, runs, fmus, keep_series):
         try:
             result = worker.fly(sample.scenario, controller, {n: fmus[n] for n in ("plant", controller)}, keep_series)
         except Exception as e:
-            out.append((index, controller, FAILED, f"{type(e).__name__}: {e}"))
+            # the loop's own failure says what failed; anything else is named by its class
+            out.append((index, controller, FAILED, str(e) if isinstance(e, worker.RunFailed) else f"{type(e).__name__}: {e}"))
             continue
         series = result.pop("series", None)
         out.append((index, controller, DONE, (row(sample, controller, result), series)))
