@@ -272,3 +272,16 @@ def test_interfaces_md_says_which_commands_take_a_users_fmu_as_the_program_does(
             parser().parse_args(argv)
     assert re.search(r"\]\(model\.md#input-matrix\)", section)   # the link to it
     assert "A pythonfmu controller must therefore recompute `Gamma` when it is asked for it" in " ".join(section.split())
+
+
+def test_baseline_given_as_the_path_of_an_fmu_flown_names_that_fmu(pd_fmu, tmp_path):
+    """--baseline takes what --controllers took: an FMU's path, whatever name the comparison
+    gives it (two of one file name are named by their digests, which a user cannot know)."""
+    from cosim.api.compare import controllers_and_baseline
+    first = copy_as(pd_fmu, tmp_path / "a" / "pd.fmu")
+    second = rebuilt(pd_fmu, tmp_path / "b" / "pd.fmu")
+    controllers, baseline = controllers_and_baseline(["lqr", str(first), str(second)], baseline=str(first))
+    assert baseline == f"pd-{sha256(first)[:8]}.fmu" and baseline == controllers[1]
+    assert controllers_and_baseline(["winf", str(second)], baseline=str(second))[1] == "pd.fmu"
+    with pytest.raises(Exception, match="not among the controllers flown"):
+        controllers_and_baseline(["winf", str(first)], baseline=str(second))

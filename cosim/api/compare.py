@@ -36,10 +36,22 @@ def controllers_and_baseline(controllers=None, baseline=None):
         controllers = distinct(controllers)
     except ControllerInterfaceError as e:
         raise UsageError(f"--controllers: {e}") from None
-    baseline = baseline_of(controllers, baseline or None)
+    baseline = baseline_of(controllers, _flown_as(baseline, controllers) if baseline else None)
     if baseline not in controllers:
         raise UsageError(f"--baseline {baseline}: not among the controllers flown ({', '.join(controllers)})")
     return controllers, baseline
+
+
+def _flown_as(baseline, controllers):
+    """--baseline as the controllers name it: a law's name, or an FMU's name or path (the file
+    flown, under whatever name distinct gave it)."""
+    from pathlib import Path
+    from ..laws.external import ExternalController, is_fmu_path
+    if is_fmu_path(baseline) and Path(baseline).is_file():
+        for c in controllers:
+            if isinstance(c, ExternalController) and c.path.resolve() == Path(baseline).resolve():
+                return c
+    return baseline
 
 
 def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
