@@ -77,3 +77,16 @@ def test_the_unaltered_state_is_accepted(saved):
     state = inst.slave.deSerializeFMUstate(bytes(data))
     inst.slave.setFMUstate(state)
     inst.slave.freeFMUstate(state)
+
+
+def test_a_state_whose_model_terminated_flag_is_1_is_accepted_and_restored(saved):
+    """The flags' other valid value: 1 is not refused, and the restored instance reports it
+    (fmi2GetBooleanStatus(fmi2Terminated)), where a state as saved here says 0."""
+    from test_fmu_states_owned import OFFSET_FLAGS
+    inst, data = saved
+    assert struct.unpack_from("<i", data, OFFSET_FLAGS["terminated_by_model"])[0] == 0
+    struct.pack_into("<i", data, OFFSET_FLAGS["terminated_by_model"], 1)
+    state = inst.slave.deSerializeFMUstate(bytes(data))
+    inst.slave.setFMUstate(state)
+    inst.slave.freeFMUstate(state)
+    assert inst.slave.getBooleanStatus(3) is True                     # 3: fmi2Terminated
