@@ -336,7 +336,26 @@ def _earlier(path):
     return {r["ident"]: (r["status"], Result(**r)) for r in json.loads(Path(path).read_text())}
 
 
+def rescore(files, report):
+    """The per-file score of an earlier --report with today's equivalent.toml (a mutant judged
+    equivalent since is set aside) and a crash of the tests counted as killed."""
+    equivalent = load_equivalent()
+    results = [Result(**r) for r in json.loads(Path(report).read_text()) if r["file"] in files]
+    by_ident = {m.ident: (m, f) for f in files for m in c_operators.mutants((ROOT / f).read_text(), f)}
+    for r in results:
+        m, f = by_ident.get(r.ident, (None, None))
+        reason = m and equivalent_reason(m, (ROOT / f).read_text(), equivalent)
+        if reason and r.status != "build failed":
+            r.status, r.detail = "equivalent", reason
+        elif r.status == "error" and "exit code -" in r.detail:
+            r.status = "killed"
+    return score_lines(results)
+
+
 def main(files, args, log=lambda s: print(s, file=sys.stderr, flush=True)):
+    if args.score:
+        print("\n".join(rescore(files, args.score)))
+        return 0
     targets = load_targets()
     equivalent = load_equivalent()
     by_target = {}

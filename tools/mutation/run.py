@@ -205,6 +205,8 @@ def main(argv=None):
     parser.add_argument("--rev", default="HEAD", help="--mechanical: the commit to mutate (default: %(default)s)")
     parser.add_argument("--max-minutes", type=float, help="--mechanical: start no mutant after this many minutes")
     parser.add_argument("--rerun", type=Path, help="--mechanical: run again only the survivors of this earlier --report")
+    parser.add_argument("--score", type=Path, help="--mechanical: the score of this earlier --report, with today's "
+                        "equivalent.toml, and exit")
     args = parser.parse_args(argv)
     if args.mechanical:
         return _mechanical(args)
