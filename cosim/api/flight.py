@@ -135,8 +135,9 @@ def report(controller, result):
 
 def _last_sample(result):
     """A stop time that is no multiple of Ts ends the record at the sample before it: said so."""
+    from ..time_grid import tolerance
     asked = getattr(result, "asked_stop_time", 0.0)
-    if asked - result.stop_time <= 1e-9 * max(1.0, asked):
+    if asked - result.stop_time <= tolerance(asked):
         return ""
     return (f"; its last sample is at {result.stop_time:g} s, the last multiple of Ts before the stop time "
             f"{asked:g} s")
