@@ -90,10 +90,11 @@
       `${r.label}: ${r.status.toUpperCase()} at ${r.until.toFixed(3)} s (${r.reason})`;
     const span = [0, 1, 2].map(c => hi[c] - lo[c]), big = Math.max(...span);
     const layout = {
-      // below the strip plotly's tool bar takes in the top right corner (about 30 px)
+      // below the strip plotly's tool bar takes in the top right corner (about 30 px), over the
+      // scene's top: a taller margin changes the view's proportions, and the x-y scale with them
       title: {text: title, font: {size: 14, color: r.status === "completed" ? "#222" : "#b00"},
               yref: "container", y: 1, yanchor: "top", pad: {t: 36}, x: 0.01, xanchor: "left"},
-      margin: {l: 0, r: 0, t: 60, b: 0}, showlegend: false, uirevision: "replay",
+      margin: {l: 0, r: 0, t: 36, b: 0}, showlegend: false, uirevision: "replay",
       scene: {xaxis: {range: [lo[0], hi[0]], title: "x (m)"}, yaxis: {range: [lo[1], hi[1]], title: "y (m)"},
               zaxis: {range: [lo[2], hi[2]], title: "z (m)"}, aspectmode: "manual",
               aspectratio: {x: span[0] / big * 1.5, y: span[1] / big * 1.5, z: span[2] / big * 1.5},
