@@ -346,13 +346,18 @@ def ground_contact_branch(x, free_zdd, env):
     (ground_event_indicators: the first <= 0, the second > 0). On the boundary where its force
     is zero, both branches give the same force now, and the one the motion enters is taken: on
     where the push starts to grow, -k z' - c z'' > 0, with free_zdd the z'' of no floor force
-    (both branches' there). The vehicle at rest on the floor, the plant's default start, is such
-    a point: both indicators are 0, and an importer that takes only a sign change from a nonzero
-    value for an event (FMPy's Euler) would never see it sink into the floor."""
+    (both branches' there), or, where that rate is zero too on an undamped floor (c = 0), where
+    its rate grows, -k z'' > 0. The vehicle at rest on the floor, the plant's default start, is
+    such a point: both indicators are 0, and an importer that takes only a sign change from a
+    nonzero value for an event (FMPy's Euler; CVODE from an exact zero) would never see it sink
+    into the floor. (A damped floor with z' = z'' = 0 stays at zero force on either branch.)"""
     z, zd = x[5], x[N_DOF + 5]
-    push = -env[1] * z - env[2] * zd
-    growing = -env[1] * zd - env[2] * free_zdd
-    on = ca.logic_and(z <= 0, ca.logic_or(push > 0, ca.logic_and(push == 0, growing > 0)))
+    k, c = env[1], env[2]
+    push = -k * z - c * zd
+    growing = -k * zd - c * free_zdd
+    undamped_growing = ca.logic_and(c == 0, -k * free_zdd > 0)
+    enters = ca.logic_or(growing > 0, ca.logic_and(growing == 0, undamped_growing))
+    on = ca.logic_and(z <= 0, ca.logic_or(push > 0, ca.logic_and(push == 0, enters)))
     return ca.if_else(env[0] != 0, on, 0)
 
 
