@@ -148,7 +148,7 @@ def test_a_step_whose_end_would_pass_the_bound_from_a_late_start_is_refused(fmus
     from fmu_errors import expect_refusal
     with FmuInstance(fmus["mission"]) as m:
         m.initialize(start_time=9e9)
-        expect_refusal(m, lambda: m.do_step(9e9, 2e9), "fmi2DoStep", "ends at t = 1.1e+10", "beyond the 1e+10 s")
+        expect_refusal(m, lambda: m.do_step(9e9, 2e9), "fmi2DoStep", "ends at t = 11000000000,", "beyond the 1e+10 s")
 
 
 def test_a_step_to_the_bound_is_taken_and_the_mission_holds_its_end(fmus):

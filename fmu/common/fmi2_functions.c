@@ -624,7 +624,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     (void)noSetFMUStatePriorToCurrentPoint;
     double t = currentCommunicationPoint, h = communicationStepSize;
     if (!isfinite(h) || h <= 0) {
-        log_error(inst, "fmi2DoStep: communicationStepSize = %g must be positive", h);
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g must be finite and positive", h);
         return finish(inst, fmi2Error);
     }
     /* Within round-off, never within a fraction of this step or the last: the point the last

@@ -200,7 +200,7 @@ static fmi2Status do_step(ModelInstance *inst, double h)
 {
     double end = inst->time + h;
     if (!(fabs(end) <= MAX_TIME)) {
-        log_error(inst, "fmi2DoStep: communicationStepSize = %g from t = %.17g ends at t = %g, "
+        log_error(inst, "fmi2DoStep: communicationStepSize = %g from t = %.17g ends at t = %.17g, "
                         "beyond the %g s this FMU steps to", h, inst->time, end, MAX_TIME);
         return fmi2Error;
     }
