@@ -107,3 +107,9 @@ def test_no_fmu_has_two_booleans():
     from cosim.fmubuild.variables import expand
     counts = {fmu: sum(s.var.type == "Boolean" for s in expand(load_definition(fmu).VARIABLES)) for fmu in FMU_NAMES}
     assert max(counts.values()) <= 1, f"{counts}: the Boolean offset entries of fmu_state.c in equivalent.toml must go"
+
+
+def test_the_fmu_patch_tool_imports_and_knows_both_interfaces_binary_folders():
+    import fmu_patch
+    from cosim.fmubuild.platforms import HOST
+    assert fmu_patch.FOLDER_OF["linux64"] is HOST and fmu_patch.FOLDER_OF["x86_64-linux"] is HOST
