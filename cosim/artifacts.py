@@ -24,7 +24,7 @@ def build_all(out_dir=None, force=False, names=FMU_NAMES, log=print, solve=DEFAU
             if why:
                 raise _build_error(why)
             found = build_fmu(name, out_dir, force, scenario=_default_scenario() if name == "mission" else None,
-                              **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
+                              started=log, **({} if solve == DEFAULT_SOLVE else {"solve": solve}))
         log(f"{name}: {_state(found)} {found.path}{_missing_note(found.missing)}")
         results.append(found)
     return results

@@ -489,10 +489,15 @@ def test_export_does_not_overwrite_a_users_file(tmp_path, capsys):
 
 def test_build_out_writes_the_named_fmus_there_and_nothing_else(tmp_path, capsys):
     out = tmp_path / "fmus"
-    code, stdout, _ = run_cli(["build", "--out", str(out), "--quiet", "mission"], capsys)
+    code, stdout, err = run_cli(["build", "--out", str(out), "mission"], capsys)
     assert code == 0
     assert stdout.split() == [str(out / "mission.fmu")]
     assert sorted(p.name for p in out.iterdir()) == ["mission.fmu"]
+    # a build says it has begun (it takes a while), and only a build does
+    lines = err.splitlines()
+    assert lines[0].startswith("mission: building (CasADi's C, compiled for linux64") and "built" in lines[1], err
+    code, stdout, err = run_cli(["build", "--out", str(out), "mission"], capsys)
+    assert code == 0 and "building" not in err and "up to date" in err, err
     assert run_cli(["build", "--out", str(out), "plnat"], capsys)[0] == 2
     (tmp_path / "a-file").write_text("mine")
     assert run_cli(["build", "--out", str(tmp_path / "a-file"), "mission"], capsys)[0] == 2

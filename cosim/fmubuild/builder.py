@@ -270,11 +270,12 @@ def _choose_solve(definition, solve):
     definition.DESCRIPTION += f" Computed torque solved by {solve}."
 
 
-def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, solve=DEFAULT_SOLVE):
+def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, solve=DEFAULT_SOLVE, started=None):
     """Build fmu/<name> into <out_dir>/<fmu_name or name>.fmu (default: the build home, or for
     a solve other than the default its subfolder, cosim/laws/solves.py) unless the FMU there was
     built from the same inputs. `scenario` is the one the mission FMU plays (required for it).
-    Replaces only an FMU this build made; writes nothing else into out_dir."""
+    Replaces only an FMU this build made; writes nothing else into out_dir. started(line), if
+    given, is told when a build begins (it takes up to a minute or two), not for an FMU up to date."""
     definition = load_definition(name)
     if solve != DEFAULT_SOLVE:
         _choose_solve(definition, solve)
@@ -301,6 +302,8 @@ def build_fmu(name, out_dir=None, force=False, scenario=None, fmu_name=None, sol
             digest = inputs_digest(definition, work / "resources", platforms)
             if not force and recorded_digest(fmu_path) == digest:
                 return BuildResult(name, fmu_path, False, missing)
+            if started is not None:
+                started(f"{name}: building (CasADi's C, compiled for {', '.join(p.folder for p in platforms)}) ...")
             _build_tree(definition, work, scratch / "obj", platforms)
             _archive(work, fmu_path, digest)
         finally:
