@@ -22,19 +22,26 @@ def test_missing_cross_compiler_is_noted_and_its_arrival_rebuilds(tmp_path, monk
     monkeypatch.setenv("UAM_COSIM_BUILD_DIR", str(tmp_path / "home"))
     real = builder.available
     monkeypatch.setattr(builder, "available", lambda p: p.folder != "win64" and real(p))
-    lines = []
-    [first] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    first, lines = _build_mission(tmp_path)
     assert first.rebuilt and "binaries/win64/mission.dll" not in _binaries(first.path)
     assert "binaries/linux64/mission.so" in _binaries(first.path)
-    assert len(lines) == 1 and "without win64 (x86_64-w64-mingw32-gcc not found: apt-get install " \
-        "gcc-mingw-w64-x86-64)" in lines[0]
+    assert lines[0] == "mission: building (CasADi's C, compiled for linux64, aarch64-linux) ..."
+    assert len(lines) == 2 and "without win64 (x86_64-w64-mingw32-gcc not found: apt-get install " \
+        "gcc-mingw-w64-x86-64)" in lines[1]
 
     monkeypatch.setattr(builder, "available", real)
-    [second] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    second, lines = _build_mission(tmp_path)
     assert second.rebuilt and "binaries/win64/mission.dll" in _binaries(second.path)
-    assert "without win64" not in lines[1]
-    [third] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
-    assert not third.rebuilt and "up to date" in lines[2]
+    assert "compiled for linux64, win64, aarch64-linux" in lines[0] and "without win64" not in lines[-1]
+    third, lines = _build_mission(tmp_path)
+    assert not third.rebuilt and len(lines) == 1 and "up to date" in lines[0]   # no "building" line
+
+
+def _build_mission(tmp_path):
+    """The mission FMU built into tmp_path/out, and the lines that build logged."""
+    lines = []
+    [built] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    return built, lines
 
 
 def _tool_folder(tmp_path, **scripts):
@@ -64,20 +71,19 @@ def test_a_broken_cross_compiler_leaves_its_platform_out_with_its_error(tmp_path
     real = shutil.which("x86_64-w64-mingw32-gcc")
     tools = _tool_folder(tmp_path, **{"x86_64-w64-mingw32-gcc": BROKEN[how]})
     monkeypatch.setenv("PATH", str(tools))
-    lines = []
-    [first] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    first, lines = _build_mission(tmp_path)
     assert first.rebuilt and _binaries(first.path) == ["binaries/linux64/mission.so"]
-    assert "without win64 (x86_64-w64-mingw32-gcc " in lines[0] and "cc1: cannot execute" in lines[0], lines[0]
-    assert "aarch64-linux (aarch64-linux-gnu-gcc not found" in lines[0]
-    [second] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
-    assert not second.rebuilt and "up to date" in lines[1]
+    assert "without win64 (x86_64-w64-mingw32-gcc " in lines[-1] and "cc1: cannot execute" in lines[-1], lines
+    assert "aarch64-linux (aarch64-linux-gnu-gcc not found" in lines[-1]
+    second, lines = _build_mission(tmp_path)
+    assert not second.rebuilt and len(lines) == 1 and "up to date" in lines[0]
     if real is None:
         pytest.skip("mingw-w64 is not installed: the mended compiler cannot be tried")
     (tools / "x86_64-w64-mingw32-gcc").unlink()
     (tools / "x86_64-w64-mingw32-gcc").symlink_to(real)
-    [third] = build_all(tmp_path / "out", names=["mission"], log=lines.append)
+    third, lines = _build_mission(tmp_path)
     assert third.rebuilt and "binaries/win64/mission.dll" in _binaries(third.path)
-    assert "without win64" not in lines[2]
+    assert "without win64" not in lines[-1]
 
 
 def test_another_compiler_version_or_flags_make_the_fmu_out_of_date(tmp_path, monkeypatch):
