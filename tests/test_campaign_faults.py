@@ -122,6 +122,24 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, eng
     assert not group_alive(proc.pid, within=10), "a worker outlived the driver"
 
 
+def test_a_worker_of_our_own_cluster_drops_only_the_lost_heartbeat(caplog):
+    """Ctrl-C as the test above, on a loaded machine: the driver closes the scheduler while a
+    worker's heartbeat is on its way, and the worker would print its traceback (some 40 lines)
+    before the driver's one line. That message alone is dropped; a worker's other errors are not."""
+    import logging
+    log = logging.getLogger("distributed.worker")
+    worker.dask_setup(None)
+    try:
+        with caplog.at_level(logging.ERROR, logger="distributed.worker"):
+            log.error("Failed to communicate with scheduler during heartbeat.")
+            log.error("Failed to communicate with scheduler during its first contact")
+        assert [r.getMessage() for r in caplog.records] == [
+            "Failed to communicate with scheduler during its first contact"]
+    finally:
+        log.removeFilter(worker._no_lost_heartbeat)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def group_alive(pgid, within):
     """Is a process of the group still there after `within` seconds? (An exited worker is a
     zombie until init, its new parent, reaps it: 2 s measured.)"""

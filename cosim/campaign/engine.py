@@ -7,6 +7,7 @@ distributed's allowed-failures; each result is written here as it arrives, keyed
 controller), so a retried run is neither lost nor written twice. The FMUs reach a worker as
 paths on this machine's cluster, or as bytes broadcast once to every worker of a remote one."""
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+import contextlib
 from dataclasses import dataclass, field
 import hashlib
 import itertools
@@ -22,6 +23,8 @@ from . import worker
 from .batches import DONE, FAILED, Batches, fly_batch, index_of
 from .definition import CampaignError
 from .interrupts import interrupts_held
+
+DASK_LOGGERS = ("distributed", "tornado", "bokeh")
 
 class SchedulerError(ValueError):
     """--scheduler (or Dask's configuration) names no Dask scheduler that answers (exit 2)."""
@@ -171,11 +174,11 @@ class Flight:
 def _run_dask(flight, fmus, workers, client, scheduler):
     from distributed import Client, as_completed
     own = client is None
-    cluster = None
+    cluster, interrupted = None, False
     try:
         if own:
             scheduler, named_by = scheduler_address(scheduler)
-            for name in ("distributed", "tornado", "bokeh"):   # worker restarts are reported here, as failures
+            for name in DASK_LOGGERS:   # worker restarts are reported here, as failures
                 logging.getLogger(name).setLevel(logging.ERROR)
             if scheduler:
                 client = connect(scheduler, named_by)
@@ -203,12 +206,34 @@ def _run_dask(flight, fmus, workers, client, scheduler):
             _hand_back(flight, in_flight.pop(f.key), f)
             f.release()
             submit(1)
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
     finally:
         if own:
-            if client is not None:
-                client.close()
-            if cluster is not None:
-                cluster.close()
+            # What Dask says of the tasks it drops as it closes is no news; after Ctrl-C its event
+            # loop may still speak (of the wait the interrupt cut) until the process ends with
+            # its own line, so then its loggers stay silent.
+            with _quiet(DASK_LOGGERS, restore=not interrupted):
+                if client is not None:
+                    client.close()
+                if cluster is not None:
+                    cluster.close()
+
+
+@contextlib.contextmanager
+def _quiet(names, restore=True):
+    """The named loggers silent for the block, then (restore) as they were."""
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            if restore:
+                lg.setLevel(level)
 
 
 def _hand_back(flight, runs, future):

@@ -2,6 +2,7 @@
 process and reset between runs (fmi2Reset, then the run's parameters), as a parameter sweep on
 FMPy does, and missions already planned are reused (docs/campaigns.md#the-engine)."""
 from collections import OrderedDict
+import logging
 import multiprocessing.util
 import os
 from pathlib import Path
@@ -74,6 +75,13 @@ def leave_interrupt_to_the_driver():
 def dask_setup(worker):
     """Dask's preload hook, run as a worker of the campaign's own cluster starts."""
     leave_interrupt_to_the_driver()
+    logging.getLogger("distributed.worker").addFilter(_no_lost_heartbeat)
+
+
+def _no_lost_heartbeat(record):
+    """Our own cluster's scheduler lives in the driver: when it is gone the driver has ended or is
+    closing the campaign (Ctrl-C) and says so itself; a worker's traceback would only repeat it."""
+    return not record.getMessage().startswith("Failed to communicate with scheduler during heartbeat")
 
 
 def fmu_file(digest, payload):
