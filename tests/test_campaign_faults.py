@@ -93,6 +93,9 @@ def test_resume_of_a_damaged_runs_parquet_exits_2_naming_it_and_leaves_it(tmp_pa
 
 
 MANY = TINY.replace("runs = 2", "runs = 12").replace("stop_time = 0.2", "stop_time = 1.0")
+# Long enough that it cannot end between its first part on disk and the interrupt, however
+# loaded the machine: its 24 runs sometimes did (exit 0, all kept).
+LONG = TINY.replace("runs = 2", "runs = 100").replace("stop_time = 0.2", "stop_time = 1.0")
 
 
 @pytest.mark.parametrize("engine_name", ["dask", "local"])
@@ -100,7 +103,7 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, eng
     """Ctrl-C reaches the whole process group (the driver and every worker), as a terminal sends
     it: one line, exit 130, runs.parquet readable with the runs finished, no process left."""
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(tiny(tmp_path, MANY)), "--out", str(out),
+    cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(tiny(tmp_path, LONG)), "--out", str(out),
            "--engine", engine_name, "--workers", "2", "--quiet", "--no-figures"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
@@ -118,7 +121,7 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, eng
     assert err.strip().splitlines() == ["interrupted; runs already written are kept, the one in progress is not"]
     (folder,) = out.iterdir()
     kept = pq.read_table(folder / RUN_FILE).num_rows
-    assert 1 <= kept < 24, f"{kept} runs kept: the campaign ended before the interrupt"
+    assert 1 <= kept < 200, f"{kept} runs kept: the campaign ended before the interrupt"
     assert not group_alive(proc.pid, within=10), "a worker outlived the driver"
 
 

@@ -237,7 +237,8 @@ def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
         assert kids, proc.stderr.read().decode() if proc.poll() is not None else "QEMU never started"
         time.sleep(1.0)                            # flying
         proc.send_signal(how)
-        assert proc.wait(timeout=30) == code
+        _, err = proc.communicate(timeout=30)      # read as it ends: a full pipe must not hold it
+        assert proc.returncode == code, err.decode(errors="replace")[-2000:]
         deadline = time.monotonic() + 5
         while not all(_gone(k) for k in kids) and time.monotonic() < deadline:
             time.sleep(0.05)
