@@ -93,3 +93,37 @@ def test_free_running_refuses_a_link_too_slow_for_the_period():
         link.check_period(0.004)
     link.check_period(0.012)                     # one frame per 12 ms fits
     SerialLink(LinkSettings(mode="lock-step")).check_period(0.004)   # lock-step: wire time costs no sim time
+
+
+def test_the_statistics_equal_a_recount_from_the_bytes_as_they_arrived():
+    """What run.json reports per direction (frames, bytes, longest frame, rejected, dropped, the
+    reasons, first good frame, longest gap), against a recount of our own: each frame the
+    channel carried decoded again from the bytes as they reached the receiver (None: dropped)."""
+    settings = LinkSettings(bit_error_rate=0.002, drop_rate=0.2, seed=5)
+    link = SerialLink(settings)
+    Ts = 0.004
+    link.begin(Ts, np.zeros(18), np.zeros(7))
+    channel = link.uplink
+    tally, n_bytes, longest, good, gap, longest_gap = {}, 0, 0, [], 0, 0
+    for k in range(300):
+        frame = encode_frame(STATE_FRAME, np.linspace(-3.0, 3.0, 18) * k)   # escapes vary the length
+        arrived = channel.carry(frame)
+        n_bytes, longest = n_bytes + len(frame), max(longest, len(frame))
+        try:
+            if arrived is None:
+                raise FrameError("dropped")
+            decode_frame(arrived, STATE_FRAME, 18)
+            good.append(k)
+            gap = 0
+        except FrameError as e:
+            tally[str(e)] = tally.get(str(e), 0) + 1
+            gap += 1
+            longest_gap = max(longest_gap, gap)
+    stats = channel.stats
+    assert len(tally) >= 3, tally                 # dropped and at least two decoder reasons seen
+    assert stats.reasons == tally
+    assert stats.rejected == sum(tally.values()) == 300 - len(good) and stats.dropped == tally["dropped"]
+    assert (stats.frames, stats.bytes) == (300, n_bytes) and len({n_bytes / 300, longest}) == 2
+    assert stats.max_wire_time == settings.wire_time(longest)
+    assert stats.first_good_time == good[0] * Ts and good[0] > 0
+    assert stats.longest_without_good == longest_gap * Ts and longest_gap >= 2
