@@ -1,5 +1,6 @@
 """One tolerance for "on the time grid": cosim/time_grid.py, written into each FMU's C as
 time_grid.h, and no copy of its value anywhere else."""
+import math
 from pathlib import Path
 import re
 import zipfile
@@ -56,3 +57,16 @@ def test_ticks_accepts_round_off_and_refuses_a_real_offset():
     with pytest.raises(ValueError):
         time_grid.ticks(1000 * h * (1 + 2 * time_grid.TIME_TOLERANCE), h)
     assert time_grid.is_whole(0.004 / 0.001) and not time_grid.is_whole(0.0045 / 0.001)
+
+
+def test_a_time_exactly_at_the_tolerance_is_on_the_grid_as_in_the_fmus_c():
+    """The bound is inclusive, as the FMUs' C compares (sampled_controller.c's sample_due, <=):
+    Python and C must call the same instants the same. At 1e10 s with 100-s steps the bound is
+    1 % of the step (1.0 s), so t = 1e10 + 1 s is exactly on its edge; near 0 it is 1e-9 itself."""
+    assert time_grid.tolerance(1e10 + 1.0, 100.0) == 1.0
+    assert time_grid.ticks(1e10 + 1.0, 100.0) == 100_000_000
+    assert time_grid.ticks(1e-9, 1.0) == 0 and time_grid.ticks(-1e-9, 1.0) == 0
+    assert time_grid.is_whole(1e-9) and time_grid.is_whole(-1e-9)
+    assert not time_grid.is_whole(math.nextafter(1e-9, 1.0))
+    with pytest.raises(ValueError, match=r"^time 10000000001\.5 s is not on the communication grid h = 100\.0 s$"):
+        time_grid.ticks(1e10 + 1.5, 100.0)
