@@ -75,3 +75,17 @@ def test_a_flight_whose_index_overflows_writes_strict_json_and_no_inf_ratio(tmp_
     cells = re.findall(r'<td data-index="IADU" data-controller="[^"]*" data-kind="(?:value|ratio)">([^<]*)</td>', page)
     assert cells and "None" not in page.split('id="table2"')[1].split("</table>")[0], cells
     assert "n/a" in cells, cells
+
+
+def test_dumps_passes_its_options_on_and_refuses_what_its_walk_does_not_reach():
+    """dumps is json.dumps of the walked value: its options (indent, sort_keys, ...) reach the
+    encoder, and a non-finite value the walk cannot see (one a `default` hook makes) is an error,
+    never a bare NaN in a file."""
+    from cosim.results.strict_json import dumps
+    assert dumps({"b": [1.0, math.nan], "a": np.float32(2.5)}, indent=1, sort_keys=True) == \
+        json.dumps({"a": 2.5, "b": [1.0, None]}, indent=1, sort_keys=True)
+
+    class Reading:
+        pass
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        dumps({"r": Reading()}, default=lambda o: math.nan)
