@@ -92,3 +92,83 @@ def test_separated_outcomes_that_diverge_below_a_value_and_complete_above_it_are
     # one run against the direction: no longer separated, the estimate still between the outcomes
     mixed = logistic_threshold(x, (x < 6.0) | (x == 9.0))
     assert not mixed.separated and 5.0 < mixed.estimate < 9.0
+
+
+def _log_likelihood(z, y):
+    return float(np.sum(np.where(y, -np.logaddexp(0, -z), -np.logaddexp(0, z))))
+
+
+@pytest.mark.parametrize("log_scale", [False, True])
+def test_the_record_equals_an_independent_likelihood_ratio_test_and_profile(log_scale):
+    """Every field of the record against a computation of our own: the likelihood-ratio statistic
+    and its p-value from the Newton fit and one rate for all (chi-square, 1 degree of freedom),
+    the interval's ends as the 50 % points whose best slope loses exactly chi2_95 / 2 of
+    log-likelihood, the counts and the data's boundary; for a log-uniform factor all of it on
+    log10 of the values and given back in the factor's own units."""
+    from scipy.optimize import minimize_scalar
+    from scipy.stats import chi2
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, 10, 250)
+    y = rng.random(250) < 1 / (1 + np.exp(-1.2 * (x - 5.5)))
+    a, b = newton_logistic(x, y.astype(float))
+    fitted = _log_likelihood(a + b * x, y)
+    rate = y.mean()
+    statistic = 2 * (fitted - (y.sum() * np.log(rate) + (~y).sum() * np.log(1 - rate)))
+
+    def profile(centre):       # the best log-likelihood with the 50 % point held at centre
+        return -minimize_scalar(lambda s: -_log_likelihood(s * (x - centre), y), bounds=(0, 50),
+                                method="bounded", options={"xatol": 1e-10}).fun
+    values = 10.0 ** (x - 8) if log_scale else x        # log10 of these is x - 8
+    fit = logistic_threshold(values, y, "f", log_scale=log_scale)
+    assert (fit.factor, fit.log_scale, fit.runs, fit.diverged, fit.separated) == ("f", log_scale, 250, int(y.sum()), False)
+    assert (fit.highest_completed, fit.lowest_diverged) == (values[~y].max(), values[y].min())
+    # the fit's best is the profile's maximum on an 801-point grid: within its step's curvature
+    assert fit.lr_statistic == pytest.approx(statistic, rel=1e-3)
+    assert fit.p_value == pytest.approx(chi2.sf(statistic, 1), rel=0.05, abs=0)   # p is about 1e-30
+    half_step = 1.5 * np.ptp(x) / 800          # the estimate is a point of the grid
+    assert abs((np.log10(fit.estimate) + 8 if log_scale else fit.estimate) + a / b) <= half_step
+    for end in (fit.low, fit.high):
+        centre = np.log10(end) + 8 if log_scale else end
+        assert 2 * (fitted - profile(centre)) == pytest.approx(3.841458820694124, abs=0.01)
+    assert fit.low < fit.estimate < fit.high
+
+
+def test_a_campaign_fits_numbers_on_their_own_scale_and_an_oat_campaign_not_at_all():
+    """A log-uniform factor is fitted on log10 (the record says so); a uniform one on its values;
+    a factor whose values are not all numbers (a boolean among them) is left out; and a
+    one-at-a-time campaign, whose runs vary one factor each, gets no fit."""
+    rng = np.random.default_rng(2)
+    rows = []
+    for sample in range(80):
+        ber, mass = 10 ** rng.uniform(-6, -3), rng.uniform(1.9, 2.6)
+        rows.append({"controller": "winf", "link.bit_error_rate": ber, "m": mass, "flag": sample % 2 == 0,
+                     "diverged": bool(ber > 1e-4 * (1 + rng.random()))})
+    factors = [SimpleNamespace(target=t, distribution=d, categorical=False)
+               for t, d in (("flag", "uniform"), ("link.bit_error_rate", "loguniform"), ("m", "uniform"))]
+    campaign = SimpleNamespace(design="random", controllers=["hinf", "winf"], factors=factors)
+    fits = {t.factor: t for t in divergence_thresholds(rows, campaign)["winf"]}
+    assert set(fits) == {"link.bit_error_rate", "m"}
+    ber = fits["link.bit_error_rate"]
+    assert ber.log_scale and not fits["m"].log_scale
+    direct = logistic_threshold([r["link.bit_error_rate"] for r in rows], [r["diverged"] for r in rows],
+                                "link.bit_error_rate", log_scale=True)
+    assert ber == direct
+    assert divergence_thresholds(rows, SimpleNamespace(**{**vars(campaign), "design": "oat"})) == {}
+
+
+def test_a_factor_that_explains_little_gives_its_small_statistic_and_a_large_p():
+    """A weak relation whose 50 % point lies within the fit's candidates (the data's span and as
+    much again each side): the statistic is what the data give, below 1 here and never raised to a
+    floor, and the p-value is large. (Outside those candidates the fit's best is the best among
+    them, and its statistic is smaller than the unrestricted one: a conservative p.)"""
+    from scipy.stats import chi2
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, 10, 80)
+    y = rng.random(80) < 1 / (1 + np.exp(-0.1 * (x - 5)))
+    a, b = newton_logistic(x, y.astype(float))
+    rate = y.mean()
+    statistic = 2 * (_log_likelihood(a + b * x, y) - (y.sum() * np.log(rate) + (~y).sum() * np.log(1 - rate)))
+    assert statistic < 1 and x.min() < -a / b < x.max()
+    fit = logistic_threshold(x, y)
+    assert fit.lr_statistic == pytest.approx(statistic, abs=1e-4)
+    assert fit.p_value == pytest.approx(chi2.sf(statistic, 1), abs=1e-4) and fit.p_value > 0.3
