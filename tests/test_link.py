@@ -127,3 +127,23 @@ def test_the_statistics_equal_a_recount_from_the_bytes_as_they_arrived():
     assert stats.max_wire_time == settings.wire_time(longest)
     assert stats.first_good_time == good[0] * Ts and good[0] > 0
     assert stats.longest_without_good == longest_gap * Ts and longest_gap >= 2
+
+
+def test_a_fault_free_frame_takes_the_one_call_transfer_and_its_wire_time_is_its_bytes():
+    """Without faults each frame is one codec call (encode, check and decode at once), never the
+    byte-by-byte path through carry(); send() gives the frame's wire time, its bytes at the
+    byte time; integer values are sent as the floats they are."""
+    link = SerialLink(LinkSettings())
+    link.begin(0.004, np.zeros(18), np.zeros(7))
+    channel = link.uplink
+
+    def no_slow_path(frame):
+        raise AssertionError("a fault-free frame went through carry()")
+    channel.carry = no_slow_path
+    values = np.arange(18)                                   # integers
+    got, wire = channel.send(values)
+    frame = encode_frame(STATE_FRAME, values.astype(float))
+    assert np.array_equal(got, values) and wire == len(frame) * channel.byte_time
+    assert encode_frame(STATE_FRAME, list(range(18))) == frame
+    stats = channel.stats
+    assert (stats.frames, stats.bytes, stats.rejected, stats.first_good_time) == (1, len(frame), 0, 0.0)
