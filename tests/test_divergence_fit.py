@@ -172,3 +172,33 @@ def test_a_factor_that_explains_little_gives_its_small_statistic_and_a_large_p()
     fit = logistic_threshold(x, y)
     assert fit.lr_statistic == pytest.approx(statistic, abs=1e-4)
     assert fit.p_value == pytest.approx(chi2.sf(statistic, 1), abs=1e-4) and fit.p_value > 0.3
+
+
+def test_an_interval_unbounded_below_is_minus_infinity_or_zero_and_null_and_a_dash_in_the_summary():
+    """Three runs cannot bound the 50 % point below: the record says -inf (0 for a log-uniform
+    factor, its own lower limit), summary.json null (0.0 stays), and summary.md gives the interval
+    with a dash and no point, per the table's own header."""
+    linear = logistic_threshold([0.0, 5.0, 10.0], [False, True, True], "m")
+    log = logistic_threshold([1e-6, 1e-5, 1e-4], [False, True, True], "link.bit_error_rate", log_scale=True)
+    assert linear.low == -np.inf and log.low == 0.0 and 0 < linear.high < np.inf and 0 < log.high < np.inf
+    record = as_json({"winf": [linear, log]})
+    assert [(f["low"], f["high"]) for f in record["winf"]] == [(None, linear.high), (0.0, log.high)]
+    lines = markdown(record)
+    assert lines[:3] == ["", "## Where runs diverge", ""] and lines[3].startswith("Per controller that diverged")
+    assert lines[5:] == [
+        "| controller | factor | 50 % at | 95 % interval | LR chi2 | p | highest completed | lowest diverged | separated |",
+        "|---|---|---|---|---|---|---|---|---|",
+        f"| winf | m | - | - - {linear.high:.3g} | 3.8 | 0.051 | 0 | 5 | yes |",
+        f"| winf | link.bit_error_rate | - | 0 - {log.high:.3g} | 3.8 | 0.051 | 1e-06 | 1e-05 | yes |"]
+    assert markdown({}) == []
+    with pytest.raises(ValueError, match="^one outcome per value is needed$"):
+        logistic_threshold([1.0, 2.0], [True])
+
+
+def test_a_bounded_interval_shows_its_point_and_a_not_separated_fit_says_no():
+    rng = np.random.default_rng(4)
+    x = rng.uniform(0, 10, 300)
+    fit = logistic_threshold(x, rng.random(300) < 1 / (1 + np.exp(-1.5 * (x - 6))), "m")
+    row = markdown(as_json({"hinf": [fit]}))[-1]
+    assert row == (f"| hinf | m | {fit.estimate:.3g} | {fit.low:.3g} - {fit.high:.3g} | {fit.lr_statistic:.1f} | "
+                   f"{fit.p_value:.2g} | {fit.highest_completed:.3g} | {fit.lowest_diverged:.3g} | no |")
