@@ -1,4 +1,5 @@
 """The serial-link model: frames, checksum, wire times, and the delays each mode applies."""
+import math
 import struct
 
 import numpy as np
@@ -147,3 +148,55 @@ def test_a_fault_free_frame_takes_the_one_call_transfer_and_its_wire_time_is_its
     assert encode_frame(STATE_FRAME, list(range(18))) == frame
     stats = channel.stats
     assert (stats.frames, stats.bytes, stats.rejected, stats.first_good_time) == (1, len(frame), 0, 0.0)
+
+
+def test_a_fault_free_channel_decodes_a_ready_made_frame_as_the_board_sends_it():
+    """The PIL board's frames come whole, through carry() on a link without faults too."""
+    link = SerialLink(LinkSettings())
+    values = np.linspace(-1.0, 1.0, 7)
+    arrived = link.downlink.carry(encode_frame(COMMAND_FRAME, values))
+    assert arrived == encode_frame(COMMAND_FRAME, values)
+    assert np.array_equal(link.downlink.received, values.astype(np.float32)) and link.downlink.stats.rejected == 0
+
+
+def test_bit_errors_flip_single_bits_anywhere_in_the_frame_at_the_set_rate_and_the_seed_repeats_them():
+    """Compared byte for byte with the frame sent: the bits that differ are as many as the rate
+    gives (binomial: within 5 standard deviations), every byte of the frame is hit, and the same
+    seed gives the same corruption, another seed another."""
+    def corrupted(seed):
+        link = SerialLink(LinkSettings(bit_error_rate=1e-3, seed=seed))
+        frame = encode_frame(STATE_FRAME, np.linspace(-3.0, 3.0, 18))
+        hits, flipped = np.zeros(len(frame), int), 0
+        for _ in range(2000):
+            arrived = link.uplink.carry(frame)
+            for i, (a, b) in enumerate(zip(frame, arrived)):
+                hits[i] += bin(a ^ b).count("1")
+        return frame, hits
+    frame, hits = corrupted(7)
+    n_bits = 2000 * 8 * len(frame)
+    expected = n_bits * 1e-3
+    assert abs(hits.sum() - expected) < 5 * math.sqrt(expected), (hits.sum(), expected)
+    assert (hits > 0).all(), hits
+    assert np.array_equal(corrupted(7)[1], hits) and not np.array_equal(corrupted(8)[1], hits)
+
+
+def test_a_link_dead_from_the_start_says_so_and_a_wrong_mode_names_the_modes():
+    link = SerialLink(LinkSettings(drop_rate=1.0))
+    link.begin(0.004, np.zeros(18), np.zeros(7))
+    for _ in range(200):
+        link.uplink.send(np.zeros(18))
+        link.downlink.send(np.zeros(7))
+    assert link.lost(0.004).endswith("(since the start)")
+    with pytest.raises(ValueError, match=r"^link mode 'x': expected one of lock-step, free-running$"):
+        SerialLink(LinkSettings(mode="x"))
+
+
+def test_free_running_at_the_baud_rate_it_asks_for_is_accepted():
+    """The refusal names the least baud rate that carries a state frame per period (the same
+    figure `uam-cosim stability` prints): at that rate the link is accepted, just below it not."""
+    slow = SerialLink(LinkSettings(mode="free-running"))
+    with pytest.raises(LinkTooSlow, match=r"needs at least 192500 baud, or Ts >= 6\.68 ms$"):
+        slow.check_period(0.004)
+    SerialLink(LinkSettings(mode="free-running", baud=192500)).check_period(0.004)
+    with pytest.raises(LinkTooSlow):
+        SerialLink(LinkSettings(mode="free-running", baud=192499)).check_period(0.004)
