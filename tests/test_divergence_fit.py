@@ -184,7 +184,12 @@ def test_an_interval_unbounded_below_is_minus_infinity_or_zero_and_null_and_a_da
     record = as_json({"winf": [linear, log]})
     assert [(f["low"], f["high"]) for f in record["winf"]] == [(None, linear.high), (0.0, log.high)]
     lines = markdown(record)
-    assert lines[:3] == ["", "## Where runs diverge", ""] and lines[3].startswith("Per controller that diverged")
+    assert lines[:3] == ["", "## Where runs diverge", ""] and lines[4] == ""
+    assert lines[3] == (
+        "Per controller that diverged in some runs, a logistic fit of its divergence against each factor (log10 of "
+        "a log-uniform one), most telling first: the factor's value at a 50 % divergence rate with its 95 % "
+        "profile-likelihood interval (- where unbounded, and then no point), the likelihood-ratio test against one "
+        "rate for all runs, and the data's boundary (separated: no run diverged on the completing side).")
     assert lines[5:] == [
         "| controller | factor | 50 % at | 95 % interval | LR chi2 | p | highest completed | lowest diverged | separated |",
         "|---|---|---|---|---|---|---|---|---|",
@@ -199,6 +204,9 @@ def test_a_bounded_interval_shows_its_point_and_a_not_separated_fit_says_no():
     rng = np.random.default_rng(4)
     x = rng.uniform(0, 10, 300)
     fit = logistic_threshold(x, rng.random(300) < 1 / (1 + np.exp(-1.5 * (x - 6))), "m")
-    row = markdown(as_json({"hinf": [fit]}))[-1]
-    assert row == (f"| hinf | m | {fit.estimate:.3g} | {fit.low:.3g} - {fit.high:.3g} | {fit.lr_statistic:.1f} | "
-                   f"{fit.p_value:.2g} | {fit.highest_completed:.3g} | {fit.lowest_diverged:.3g} | no |")
+    log = logistic_threshold(10.0 ** (x - 8), fit_outcomes := rng.random(300) < 1 / (1 + np.exp(-1.5 * (x - 6))),
+                             "link.bit_error_rate", log_scale=True)
+    assert fit_outcomes.any() and 0 < log.low < log.estimate < log.high < 1   # bounded, on the factor's scale
+    rows = markdown(as_json({"hinf": [fit, log]}))[-2:]
+    assert rows == [f"| hinf | {t.factor} | {t.estimate:.3g} | {t.low:.3g} - {t.high:.3g} | {t.lr_statistic:.1f} | "
+                    f"{t.p_value:.2g} | {t.highest_completed:.3g} | {t.lowest_diverged:.3g} | no |" for t in (fit, log)]
