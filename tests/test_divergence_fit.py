@@ -170,6 +170,7 @@ def test_a_factor_that_explains_little_gives_its_small_statistic_and_a_large_p()
     statistic = 2 * (_log_likelihood(a + b * x, y) - (y.sum() * np.log(rate) + (~y).sum() * np.log(1 - rate)))
     assert statistic < 1 and x.min() < -a / b < x.max()
     fit = logistic_threshold(x, y)
+    assert fit.factor == ""                         # no factor named: none recorded
     assert fit.lr_statistic == pytest.approx(statistic, abs=1e-4)
     assert fit.p_value == pytest.approx(chi2.sf(statistic, 1), abs=1e-4) and fit.p_value > 0.3
 
