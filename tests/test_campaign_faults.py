@@ -20,6 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
+from terminal_signals import sigint_as_in_a_terminal
 from cosim.results import folders as results
 from cosim import scenario
 from cosim.campaign import definition, engine, runner, worker
@@ -106,7 +107,7 @@ def test_ctrl_c_prints_one_line_exits_130_and_keeps_the_runs(tmp_path, fmus, eng
     cmd = [sys.executable, "-m", "cosim.cli", "campaign", str(tiny(tmp_path, LONG)), "--out", str(out),
            "--engine", engine_name, "--workers", "2", "--quiet", "--no-figures"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=sigint_as_in_a_terminal)
     try:
         deadline = time.monotonic() + 120
         while not any(finished(f) for f in out.glob("*/")) and time.monotonic() < deadline:

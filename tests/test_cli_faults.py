@@ -21,6 +21,7 @@ from cosim.cli import main
 from cosim.columns import COLUMNS
 from cosim.laws.registry import NAMES
 from cosim.results.folders import read_timeseries
+from terminal_signals import sigint_as_in_a_terminal
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--stop-time", "0.5", "--quiet", "--no-figures"]
@@ -300,7 +301,7 @@ def test_sigterm_while_writing_leaves_no_temporary_folder(tmp_path):
     out = tmp_path / "results"
     p = subprocess.Popen([sys.executable, "-c", SLOW_WRITE.format(root=str(ROOT)), "compare", "paper",
                           "--out", str(out), *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         preexec_fn=_interruptible)
+                         preexec_fn=sigint_as_in_a_terminal)
     try:
         assert p.stdout.readline().strip() == "writing winf"
         assert len(hidden_entries(out)) == 1          # winf's temporary folder, mid-write
@@ -315,11 +316,6 @@ def test_sigterm_while_writing_leaves_no_temporary_folder(tmp_path):
     assert sorted(x.name for x in folder.iterdir()) == ["hinf"]
     assert read_timeseries(folder / "hinf" / "timeseries.csv")[0].shape[0] == SAMPLES_05
 
-
-def _interruptible():
-    """A child that gets SIGINT as a terminal would deliver it, even when this suite runs in
-    the background (where the shell starts it with SIGINT ignored, and so its children)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 SLOW_FLIGHT = """
@@ -340,7 +336,7 @@ def test_a_signal_during_the_flight_leaves_nothing(tmp_path, sig, code):
     out = tmp_path / "results"
     p = subprocess.Popen([sys.executable, "-c", SLOW_FLIGHT.format(root=str(ROOT)), "run", "paper",
                           "--out", str(out), *FAST], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         preexec_fn=_interruptible)
+                         preexec_fn=sigint_as_in_a_terminal)
     try:
         assert p.stdout.readline().strip() == "flying"
         # the run's folder, made before the flight, and the hidden one its series streams into

@@ -12,6 +12,7 @@ import time
 import pytest
 
 from cosim.cli import main
+from terminal_signals import sigint_as_in_a_terminal
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--stop-time", "0.2", "--quiet", "--no-figures", "--no-report"]
@@ -30,7 +31,7 @@ def interrupt_when(argv, ready, extra=None):
     for the line `ready` on its stdout (and extra(pid), if given, to hold), then SIGINT its
     process group. (returncode, stderr)."""
     p = subprocess.Popen([sys.executable, "-c", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         cwd=ROOT, start_new_session=True, preexec_fn=_terminal_like)
+                         cwd=ROOT, start_new_session=True, preexec_fn=sigint_as_in_a_terminal)
     try:
         assert p.stdout.readline().strip() == ready
         deadline = time.monotonic() + 30
@@ -59,11 +60,6 @@ from cosim.cli import main
 sys.exit(main(sys.argv[1:]))
 """
 
-
-def _terminal_like():
-    """SIGINT as a terminal delivers it, even when the suite runs in the background (where
-    the shell starts it, and so its children, with SIGINT ignored)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _children(pid):
@@ -184,7 +180,7 @@ def test_ctrl_c_while_the_workers_start_is_one_line_and_leaves_no_process(tmp_pa
         p = subprocess.Popen([sys.executable, "-c", STARTING, "campaign", str(campaign), "--out", str(out),
                               "--engine", engine, "--workers", "2", "--quiet", "--no-figures", "--no-report"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                             start_new_session=True, preexec_fn=_terminal_like)
+                             start_new_session=True, preexec_fn=sigint_as_in_a_terminal)
         try:
             assert p.stdout.readline().strip() == "starting"
             time.sleep(offset)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from pil_harness import short_scenario, tools_or_skip
+from terminal_signals import sigint_as_in_a_terminal
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -228,7 +229,8 @@ def test_no_qemu_outlives_the_master(tmp_path, elf, how, code):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TMPDIR": str(temp)}
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", "paper", "--controller", "hinf",
                              "--target", "qemu", "--out", str(tmp_path), "--quiet", "--no-figures"],
-                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=sigint_as_in_a_terminal)
     try:
         deadline, kids = time.monotonic() + 120, []
         while time.monotonic() < deadline and not kids and proc.poll() is None:
