@@ -210,3 +210,20 @@ def _group_alive(pgid, within):
             return False
         time.sleep(0.1)
     return True
+
+
+def test_an_ffmpeg_ended_by_a_signal_is_told_from_one_that_failed():
+    """255 is ffmpeg's exit on SIGINT or SIGTERM, a negative status a kill: then the video waits a
+    moment for the interrupt the same Ctrl-C brings this process (ffmpeg may end before its
+    handler runs); any other status is ffmpeg's own failure, reported at once."""
+    from cosim.report.video import stopped_by_a_signal
+    assert stopped_by_a_signal(subprocess.CalledProcessError(255, ["ffmpeg"]))
+    assert not stopped_by_a_signal(subprocess.CalledProcessError(1, ["ffmpeg"]))
+    assert not stopped_by_a_signal(ValueError("no ffmpeg in the chain"))
+    try:
+        try:
+            raise subprocess.CalledProcessError(-2, ["ffmpeg"])
+        except subprocess.CalledProcessError:
+            raise RuntimeError("matplotlib's writer, closing")
+    except RuntimeError as e:
+        assert stopped_by_a_signal(e)

@@ -2,6 +2,7 @@
 page shows (one 3D view per run), written as MP4 with ffmpeg or as GIF with Pillow."""
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +84,10 @@ def write_video(root, path, log=None):
             animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
         except Exception as e:
             interrupt = interruption(e)
+            if interrupt is None and stopped_by_a_signal(e):
+                # The group's Ctrl-C may end ffmpeg before this process's own handler has run:
+                # a moment for it, so the interrupt is raised here and not taken for ffmpeg's fault.
+                time.sleep(SIGNAL_GRACE)
             if interrupt is not None:    # a terminal's Ctrl-C stopped ffmpeg too: its exit status is not the fault
                 raise interrupt from None
             raise
@@ -95,6 +100,21 @@ def write_video(root, path, log=None):
     if log:
         log(f"video: {len(times)} frames at {FPS} fps, {SPEED:g}x real time")
     return path
+
+
+SIGNAL_GRACE = 0.5   # s: far longer than a pending signal's handler takes to run
+
+
+def stopped_by_a_signal(e):
+    """Did ffmpeg end as a signal ends it (255: its exit on SIGINT or SIGTERM; < 0: killed)?"""
+    import subprocess
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, subprocess.CalledProcessError):
+            return e.returncode == 255 or e.returncode < 0
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
 
 
 def interruption(e):
