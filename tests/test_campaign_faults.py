@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from campaign_files import LOCAL, TINY, run_cli, started, tiny
-from terminal_signals import sigint_as_in_a_terminal
+from terminal_signals import group_alive, sigint_as_in_a_terminal
 from cosim.results import folders as results
 from cosim import scenario
 from cosim.campaign import definition, engine, runner, worker
@@ -143,18 +143,6 @@ def test_a_worker_of_our_own_cluster_drops_only_the_lost_heartbeat(caplog):
         log.removeFilter(worker._no_lost_heartbeat)
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
-
-def group_alive(pgid, within):
-    """Is a process of the group still there after `within` seconds? (An exited worker is a
-    zombie until init, its new parent, reaps it: 2 s measured.)"""
-    deadline = time.monotonic() + within
-    while time.monotonic() < deadline:
-        try:
-            os.killpg(pgid, 0)
-        except ProcessLookupError:
-            return False
-        time.sleep(0.1)
-    return True
 
 
 def free_bytes(monkeypatch, free):

@@ -12,7 +12,7 @@ import time
 import pytest
 
 from cosim.cli import main
-from terminal_signals import sigint_as_in_a_terminal
+from terminal_signals import group_alive, sigint_as_in_a_terminal
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--stop-time", "0.2", "--quiet", "--no-figures", "--no-report"]
@@ -193,23 +193,10 @@ def test_ctrl_c_while_the_workers_start_is_one_line_and_leaves_no_process(tmp_pa
         assert p.returncode == 130, (offset, err)
         assert err.strip().splitlines() == ["interrupted; runs already written are kept, the one in progress is not"], \
             (offset, err)
-        assert not _group_alive(p.pid, within=10), f"a worker outlived the driver (SIGINT {offset} s into the start)"
+        assert not group_alive(p.pid, within=10), f"a worker outlived the driver (SIGINT {offset} s into the start)"
         assert [f for f in out.rglob(".*")] == []
         for folder in out.iterdir():      # a run finished before the interrupt: kept, readable
             assert (folder / "runs.parquet").exists()
-
-
-def _group_alive(pgid, within):
-    """Is a process of the group still there after `within` seconds? (An exited worker is a
-    zombie until init, its new parent, reaps it.)"""
-    deadline = time.monotonic() + within
-    while time.monotonic() < deadline:
-        try:
-            os.killpg(pgid, 0)
-        except ProcessLookupError:
-            return False
-        time.sleep(0.1)
-    return True
 
 
 def test_an_ffmpeg_ended_by_a_signal_is_told_from_one_that_failed():
