@@ -2,7 +2,7 @@
 entered only when a function here is called, never at import time. The scenario a mission
 FMU plays is handed to the builder from here. (The codec's door is codec_library.py.)"""
 from .laws.registry import NAMES as CONTROLLERS
-from .laws.solves import DEFAULT_SOLVE
+from .laws.solves import DEFAULT_SOLVE, variant_name
 
 FMU_NAMES = ("plant", *CONTROLLERS, "mission")
 DEFAULT_SCENARIO = "paper"   # the mission the build home's mission.fmu plays
@@ -76,6 +76,18 @@ def solve_variant_fmus(solve, log=None):
     if solve == DEFAULT_SOLVE:
         return {}
     return fmu_paths(names=[n for n in CONTROLLERS if law(n).computed_torque], log=log, solve=solve)
+
+
+def with_variants(fmus, solves, log=None):
+    """fmus and, for each of `solves` other than the default, the laws' FMUs built with it
+    under their variant names (cosim/laws/solves.py variant_name), built if needed: what a
+    flight of those solves is given, so it picks its FMU by name alone (cosim/run.py fmu_name)."""
+    from .laws.registry import law
+    out = dict(fmus)
+    for solve in sorted(set(solves) - {DEFAULT_SOLVE}):
+        if any(law(n).computed_torque and variant_name(n, solve) not in out for n in CONTROLLERS):
+            out.update({variant_name(n, solve): p for n, p in solve_variant_fmus(solve, log=log).items()})
+    return out
 
 
 def _missing_note(missing):

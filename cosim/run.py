@@ -4,7 +4,7 @@ from contextlib import contextmanager
 
 from .laws.external import ControllerInterfaceError, ExternalController, external
 from .laws.registry import law as registered
-from .laws.solves import DEFAULT_SOLVE
+from .laws.solves import DEFAULT_SOLVE, variant_name
 from .loop.fmu_instance import FmuInstance
 from .loop.link import SerialLink
 from .loop.master import run_loop
@@ -47,60 +47,90 @@ def initialize(plant, ctrl, scenario, controller):
     ctrl.initialize(**controller_start_values(scenario, controller))
 
 
+def fmu_name(controller, solve=DEFAULT_SOLVE):
+    """The name of the controller's FMU among a flight's FMUs (cosim/artifacts.py with_variants):
+    a law with a computed-torque map goes by its variant's name for a solve other than the
+    default; a user's FMU and every other law by its own."""
+    if isinstance(controller, ExternalController) or not registered(controller).computed_torque:
+        return controller
+    return variant_name(controller, solve)
+
+
+def flown_fmus(scenario, controller, fmus):
+    """{'plant': FMU, 'controller': FMU} the scenario flies with `controller`, from a flight's FMUs
+    (a user's FMU is its own file)."""
+    if isinstance(controller, ExternalController):
+        return {"plant": fmus["plant"], "controller": controller.path}
+    return {"plant": fmus["plant"], "controller": fmus[fmu_name(controller, scenario.solve)]}
+
+
 @contextmanager
-def initialized_instances(scenario, controller, fmus):
-    """(plant, controller) FMU instances initialized with the scenario's parameters; freed
-    on leaving the block. controller: a registered law's name, or a user's .fmu (path or checked)."""
+def instances(scenario, controller, fmus):
+    """(plant, controller) FMU instances of the scenario's FMUs (flown_fmus), not yet
+    initialized; freed on leaving the block. controller: a registered law's name, or a user's
+    .fmu (path or checked)."""
     controller = external(controller) or controller
     if not isinstance(controller, ExternalController):
         registered(controller)   # UnknownLaw names the known ones
     from .loop.external_instance import ExternalControllerInstance
-    with FmuInstance(fmus["plant"], "plant") as plant, \
+    files = flown_fmus(scenario, controller, fmus)
+    with FmuInstance(files["plant"], "plant") as plant, \
             (ExternalControllerInstance(controller) if isinstance(controller, ExternalController)
-             else FmuInstance(fmus[controller], controller)) as ctrl:
-        initialize(plant, ctrl, scenario, controller)
+             else FmuInstance(files["controller"], controller)) as ctrl:
         yield plant, ctrl
 
 
-def solve_variant(scenario, fmus, target):
-    """(fmus, the firmware ELF or None for the default's) for the scenario's computed-torque
-    solve: another than the default flies the laws' variants built with it (cosim/laws/solves.py)."""
-    if scenario.solve == DEFAULT_SOLVE:
-        return fmus, None
-    from .artifacts import firmware, solve_variant_fmus
-    elf = firmware(solve=scenario.solve) if target == "qemu" else None   # a serial board is flashed already
-    return {**fmus, **solve_variant_fmus(scenario.solve)}, elf
+@contextmanager
+def initialized_instances(scenario, controller, fmus):
+    """instances(), initialized with the scenario's parameters."""
+    with instances(scenario, controller, fmus) as (plant, ctrl):
+        initialize(plant, ctrl, scenario, external(controller) or controller)
+        yield plant, ctrl
+
+
+def fly_instances(plant, ctrl, scenario, controller, mission, *, board=None, progress=None, profile=False,
+                  series=None, keep_rows=True, master="auto", observers=()):
+    """The one place a flight's loop is put together, for every command (run, compare, regress,
+    a campaign's worker, the calibration's): the instances initialized with the scenario's
+    parameters, then flown over its link (or the board's own: a PilTarget) with its Ts, stop
+    time and sensors. observers: the user's, each told the run's controller first (its start(),
+    if it has one: docs/api.md#watch-a-flight). Returns the LoopResult with the GUIDs of the FMUs flown."""
+    for observer in observers:
+        if hasattr(observer, "start"):
+            observer.start(str(controller))
+    initialize(plant, ctrl, scenario, controller)
+    result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
+                      link=SerialLink(scenario.link) if board is None else None, progress=progress,
+                      profile=profile, series=series, target=board, master=master, keep_rows=keep_rows,
+                      sensor=scenario.sensor, observers=observers)
+    result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+    return result
 
 
 def run_scenario(scenario, controller, fmus, progress=None, profile=False, mission=None, series_path=None,
-                 target="host", board_timeout=None, master="auto"):
-    """fmus: {'plant': path, <law>: path for each law}. Returns (LoopResult, Mission).
+                 target="host", board_timeout=None, master="auto", observers=()):
+    """fmus: {'plant': path, <law>: path for each law}, and the variants of the scenario's solve
+    (built here if missing). Returns (LoopResult, Mission).
     series_path: the time series is streamed to that CSV file as the run goes, and the
     result keeps a decimated copy (LoopResult.keep_every); without it, all of it in memory.
     target: 'host' (the controller FMU), or a board the law flies on as firmware ('qemu',
     'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow; board_timeout: s to
     wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT). master: the loop's
-    master, 'auto', 'native' or 'fmpy' (cosim/loop/master.py run_loop)."""
+    master, 'auto', 'native' or 'fmpy' (cosim/loop/master.py run_loop); observers: fly_instances'."""
     controller = external(controller) or controller
     if isinstance(controller, ExternalController) and target not in (None, "host"):
         raise ControllerInterfaceError(f"{controller.label}: flies on the host only (--target runs our laws' firmware)")
-    fmus, elf = solve_variant(scenario, fmus, target)
+    from .artifacts import with_variants
+    fmus = with_variants(fmus, [scenario.solve])
     mission = mission or Mission(scenario)
     series = TimeseriesWriter(series_path) if series_path is not None else None
     try:
-        with initialized_instances(scenario, controller, fmus) as (plant, ctrl):
-            if target in (None, "host"):
-                result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time,
-                                  link=SerialLink(scenario.link), progress=progress, profile=profile, series=series,
-                                  master=master, sensor=scenario.sensor)
-            else:
-                from .pil.session import pil_target
-                with pil_target(target, controller, mission, scenario.link, elf=elf, timeout=board_timeout) as board:
-                    result = run_loop(plant, ctrl, mission, scenario.Ts, scenario.stop_time, progress=progress,
-                                      profile=profile, series=series, target=board, master=master,
-                                      sensor=scenario.sensor)
-                    result.target = {"target": target, **board.summary()}
-            result.guids = {"plant": plant.model_description.guid, controller: ctrl.model_description.guid}
+        with instances(scenario, controller, fmus) as (plant, ctrl), \
+                _board(target, controller, mission, scenario, board_timeout) as board:
+            result = fly_instances(plant, ctrl, scenario, controller, mission, board=board, progress=progress,
+                                   profile=profile, series=series, master=master, observers=observers)
+            if board is not None:
+                result.target = {"target": target, **board.summary()}
     except BaseException:
         if series is not None:
             series.discard()
@@ -109,3 +139,18 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
         series.finish(result.divergence if result.diverged else "", result.failure)
     return result, mission
 
+
+@contextmanager
+def _board(target, controller, mission, scenario, timeout):
+    """The board a law flies on (None on the host), with the firmware of the scenario's solve
+    (a serial board is flashed already)."""
+    if target in (None, "host"):
+        yield None
+        return
+    from .pil.session import pil_target
+    elf = None
+    if target == "qemu" and scenario.solve != DEFAULT_SOLVE:
+        from .artifacts import firmware
+        elf = firmware(solve=scenario.solve)
+    with pil_target(target, controller, mission, scenario.link, elf=elf, timeout=timeout) as board:
+        yield board

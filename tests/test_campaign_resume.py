@@ -145,15 +145,16 @@ def test_a_campaign_whose_runs_diverge_exits_0_with_the_divergences_as_rows(tmp_
 def test_a_run_whose_series_is_not_kept_holds_none_of_it(fmus, monkeypatch):
     """Without --keep-series a worker's run keeps no rows (of the 251 a 1-s run has), and its
     indexes are those of the whole series, exactly (the same running sums)."""
+    from cosim import run
     from cosim.campaign import worker
     from cosim.campaign.engine import fmu_payloads
-    real, held = worker.run_loop, []
+    real, held = run.run_loop, []
 
     def recording(*a, **k):
         result = real(*a, **k)
         held.append(len(result.data))
         return result
-    monkeypatch.setattr(worker, "run_loop", recording)
+    monkeypatch.setattr(run, "run_loop", recording)     # the one assembly's (cosim/run.py fly_instances)
     s = scenario.load("paper")
     s.stop_time = 1.0
     for law in ("hinf", "winf"):

@@ -35,7 +35,7 @@ def calibrate(name_or_path, out="results", *, engine="dask", workers=None, figur
     folder = None
     try:
         with results.results_folder(out, f"{name}-calibrate") as folder:
-            fmus = built_fmus(progress, log)
+            fmus = built_fmus(progress, log, plan.campaign.solves)
             with Evaluator(plan, fmus, engine=engine, workers=workers) as evaluator:
                 fit = run_fit(plan, evaluator, progress=log if progress else (lambda line: None))
             report.write_report(folder, plan, fit, name)

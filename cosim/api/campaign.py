@@ -54,7 +54,7 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     else:
         where = results.results_folder(out, f"{c.name}-campaign")
     with where as folder:
-        fmus = {**built_fmus(progress, log), **external_fmus(c.controllers)}
+        fmus = {**built_fmus(progress, log, c.solves), **external_fmus(c.controllers)}
         try:
             outcome, store = run_campaign(c, folder, fmus, resume=bool(resume), engine=engine,
                                           workers=workers, scheduler=scheduler, keep_series=keep_series,

@@ -55,13 +55,14 @@ def _flown_as(baseline, controllers):
 
 
 def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
-            figures=True, report=True, progress=False, debug=False, master="auto", log=stderr_log):
+            figures=True, report=True, progress=False, debug=False, master="auto", observers=(), log=stderr_log):
     """Fly `scenario` with each of `controllers` (names or controller FMU paths, in Table 2's
     column order) into OUT/<scenario>-compare-<time>/: a folder per controller, table2.md/json
     (ratios to `baseline`), the runs overlaid in figures/ and report.html (unless report is False;
     one report for the whole comparison, its runs side by side). No run's failure stops the others;
     it is in the Comparison's statuses (and problems, where something was not written). Other
-    arguments as fly()'s; debug: log the traceback of a run's internal error."""
+    arguments as fly()'s (each of `observers` sees the runs one after the other, told each
+    controller by its start()); debug: log the traceback of a run's internal error."""
     from ..results import figures as fig
     from ..results import folders as results
     from ..laws.external_settings import refuse_off_host, refuse_unseen
@@ -77,10 +78,11 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     mission = Mission(s)
     prepare_target(target)
     with results.results_folder(out, f"{s.name}-compare") as folder:
-        fmus = built_fmus(progress, log)
+        fmus = built_fmus(progress, log, [s.solve])
         c = Comparison(folder=folder, baseline=baseline)
         for name in controllers:   # each run is written as soon as it is flown
-            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master)
+            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master,
+                                        observers)
             c.problems += c.runs[name].problems
         c.statuses = {name: f.status for name, f in c.runs.items()}
         c.lost = [name for name, f in c.runs.items() if f.lost]
@@ -110,12 +112,12 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     return c
 
 
-def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master):
+def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master, observers):
     """Fly and write one controller's run; no failure of this run stops the others."""
     from ..results import folders as results
     try:
         return fly_into(folder / name, s, name, fmus, mission, target=target, figures=figures, progress=progress,
-                        master=master, log=log)
+                        master=master, observers=observers, log=log)
     except bad_input_errors():
         raise
     except OSError as e:     # the streamed series or run.json could not be written

@@ -23,12 +23,12 @@ def export_path(command, out, default, suffix):
 
 def export_ssp(scenario, controller=None, out=None):
     """The closed loop as an SSP 1.0 archive (default SCENARIO-CONTROLLER.ssp); its path."""
-    from ..artifacts import fmu_paths
+    from ..artifacts import fmu_paths, with_variants
     from ..exports.ssp import export_ssp as write_ssp
     s = load_scenario(scenario)
     controller = controller or s.controller
     out = export_path("export-ssp", out, f"{s.name}-{controller}.ssp", ".ssp")
-    return write_ssp(s, controller, out, fmu_paths())
+    return write_ssp(s, controller, out, with_variants(fmu_paths(), [s.solve]))
 
 
 def export_mission(scenario, out=None):

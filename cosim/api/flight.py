@@ -18,14 +18,14 @@ class Flight:
 
 
 def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, target="host", figures=True,
-        report=True, progress=False, board_timeout=None, master="auto", log=stderr_log):
+        report=True, progress=False, board_timeout=None, master="auto", observers=(), log=stderr_log):
     """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
     with `controller` (a registered law's name or a controller FMU's path; default the
     scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
     figures/ and report.html (unless report is False). stop_time (s) stops earlier, link
     overrides the link mode, target is host, qemu or serial:PORT, board_timeout the s to wait
     for each board reply, master the loop's master (auto, native or fmpy: cosim/loop/master.py
-    run_loop). log(line) gets the run's
+    run_loop), observers more consumers of its samples as they fly (docs/api.md#watch-a-flight). log(line) gets the run's
     report (default: stderr). Bad input raises before anything is written (the classes
     cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
     from ..results import folders as results
@@ -42,10 +42,11 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     mission = Mission(s)
     prepare_target(target)
     with results.results_folder(out, f"{s.name}-{controller}") as folder:
-        fmus = built_fmus(progress, log)
+        fmus = built_fmus(progress, log, [s.solve])
         try:
             flight = fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
-                              progress=progress, board_timeout=board_timeout, master=master, log=log)
+                              progress=progress, board_timeout=board_timeout, master=master, observers=observers,
+                              log=log)
         except OSError as e:
             return Flight(problems=[results.write_problem(str(folder), e)], lost=True)
         except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
@@ -69,14 +70,16 @@ def write_report(folder, s):
         return [report_problem(folder, e)]
 
 
-def built_fmus(progress=False, log=stderr_log):
-    """{name: path} of the project's FMUs, built if needed; with progress a line for each."""
-    from ..artifacts import fmu_paths
-    return fmu_paths(log=log if progress else None)
+def built_fmus(progress=False, log=stderr_log, solves=()):
+    """{name: path} of the project's FMUs and the laws' variants of `solves` (cosim/artifacts.py
+    with_variants), built if needed; with progress a line for each."""
+    from ..artifacts import fmu_paths, with_variants
+    lines = log if progress else None
+    return with_variants(fmu_paths(log=lines), solves, log=lines)
 
 
 def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=True, progress=False,
-             board_timeout=None, master="auto", log=stderr_log):
+             board_timeout=None, master="auto", observers=(), log=stderr_log):
     """Fly one run into `folder` (atomically: the folder is whole or absent), its time series
     streamed to timeseries.csv while it flies. A Flight: figures that could not be made are a
     problem, the run is still kept. OSError (the series or run.json) and the run's own errors
@@ -91,7 +94,7 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
         with results.atomic_folder(folder) as tmp:
             result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
                                          series_path=tmp / "timeseries.csv", target=target or "host",
-                                         board_timeout=board_timeout, master=master)
+                                         board_timeout=board_timeout, master=master, observers=observers)
             # a failed run (its board lost) keeps its series but has no control result: no indexes
             indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
             results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))

@@ -26,6 +26,7 @@ class Evaluation:
     per_seed: dict = field(default_factory=dict)     # row -> [ratio at each seed]
     objective: float = FAILED_OBJECTIVE
     failure: str = ""                  # why it has no ratios ('' when it has)
+    fmu_guids: dict = field(default_factory=dict)    # {plant, each law: the GUID of the FMU its runs flew}
 
     def residuals(self, rows):
         return np.array([math.log(self.ratios[r] / PAPER[r]) for r in rows])
@@ -48,7 +49,7 @@ class Evaluator:
 
     def __init__(self, plan, fmus, engine="dask", workers=None):
         self.plan, self.engine, self.workers = plan, engine, workers or cores()
-        self.payloads = engines.fmu_payloads({n: fmus[n] for n in ("plant", *plan.pair)}, remote=False)
+        self.payloads = engines.fmu_payloads({n: fmus[n] for n in plan.campaign.fmu_names()}, remote=False)
         self.flown = 0
 
     def __enter__(self):
@@ -75,10 +76,9 @@ class Evaluator:
             self._pool.shutdown(cancel_futures=True)
 
     def _submit(self, s, controller):
-        mine = {n: self.payloads[n] for n in ("plant", controller)}
         if self.engine == "dask":
-            return self._client.submit(worker.fly, s, controller, mine, False, pure=False)
-        return self._pool.submit(worker.fly, s, controller, mine, False)
+            return self._client.submit(worker.fly, s, controller, self.payloads, False, pure=False)
+        return self._pool.submit(worker.fly, s, controller, self.payloads, False)
 
     def evaluate(self, points):
         """An Evaluation of each point (a list of factor values), flown all at once."""
@@ -101,6 +101,7 @@ class Evaluator:
             for seed, c, f in runs:
                 try:
                     results[(seed, c)] = f.result()
+                    e.fmu_guids.update({str(k): v for k, v in results[(seed, c)]["fmu_guids"].items()})
                 except Exception as error:   # a run that raised (e.g. a link too slow): the candidate failed
                     e.failure = e.failure or f"failed: {c} (seed {seed}): {type(error).__name__}: {error}"
             self.flown += len(runs)

@@ -22,7 +22,7 @@ def fit_json(plan, fit):
     factors = [f.target for f in plan.factors]
     return {"factors": factors, "rows": [_name(r) for r in plan.rows], "seeds": plan.seeds,
             "ratio": list(plan.pair), "paper": {_name(k): v for k, v in PAPER.items()},
-            "at_base": _evaluation(fit.at_base), "best": _evaluation(fit.best),
+            "fmu_guids": fit.at_base.fmu_guids, "at_base": _evaluation(fit.at_base), "best": _evaluation(fit.best),
             "generations": fit.generations, "evaluations": len(fit.history), "converged": fit.converged,
             "profiles": {k: [_evaluation(e) for e in v] for k, v in fit.profiles.items()},
             "jacobian_rank": fit.rank, "jacobian_condition": fit.condition, "jacobian": fit.jacobian, "correlation": fit.correlation,

@@ -71,7 +71,7 @@ def fly_batch(campaign, token, runs, fmus, keep_series):
             out.append((index, controller, BAD_SAMPLE, str(e)))
             continue
         try:
-            result = worker.fly(sample.scenario, controller, {n: fmus[n] for n in ("plant", controller)}, keep_series)
+            result = worker.fly(sample.scenario, controller, fmus, keep_series)
         except Exception as e:
             # the loop's own failure says what failed; anything else is named by its class
             out.append((index, controller, FAILED, str(e) if isinstance(e, worker.RunFailed) else f"{type(e).__name__}: {e}"))

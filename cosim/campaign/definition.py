@@ -24,6 +24,7 @@ LEVELED = ("grid", "oat")         # designs that fly levels, not distributions
 MAX_RUNS = 1_000_000      # samples x controllers: a campaign file is read in well under a second
 MAX_FACTORS = 64
 MAX_FILE_BYTES = 1_000_000
+SOLVE = "controller.solve"     # the factor target that picks the FMUs flown
 _STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?")
 
 
@@ -67,6 +68,18 @@ class Campaign:
     table: dict                       # the file's own table (what a resume must match)
     maps: list = field(default_factory=list)   # [{"x": axis, "y": axis}] (stability_map.parse_axis)
     baseline: str = None              # the controller the others are paired with (None: summary's default)
+
+    @property
+    def solves(self):
+        """The computed-torque solves its runs fly (cosim/laws/solves.py): the base scenario's,
+        and each value a factor gives controller.solve."""
+        given = [v for f in self.factors if SOLVE in f.paths for v in f.values]
+        return sorted({self.base["controller"]["solve"], *given})
+
+    def fmu_names(self):
+        """The names of the FMUs its runs fly among a flight's FMUs (cosim/run.py fmu_name)."""
+        from ..run import fmu_name
+        return ["plant", *dict.fromkeys(fmu_name(c, s) for s in self.solves for c in self.controllers)]
 
 
 def resolve(name_or_path):

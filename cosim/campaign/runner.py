@@ -19,6 +19,12 @@ def fmu_digests(fmus):
             for name, path in sorted(fmus.items())}
 
 
+def fmu_guids(fmus):
+    """{name: the GUID of each FMU}, as a run's run.json names the FMUs it flew."""
+    from fmpy import read_model_description
+    return {str(name): read_model_description(str(path)).guid for name, path in sorted(fmus.items())}
+
+
 def tasks_left(samples, controllers, done, runs=0):
     """Yield the runs not in `done`, the controllers of one sample together (so paired
     comparisons fill in as the campaign goes): (Sample, controller) of the given samples, or
@@ -53,7 +59,8 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
     folder): its samples, or without them (None) every sample, made as it flies. A resume keeps the series if the folder was started with them, or keep_series asks
     for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
     folder = Path(folder)
-    digests = fmu_digests({n: fmus[n] for n in ("plant", *campaign.controllers)})
+    flown = {n: fmus[n] for n in campaign.fmu_names()}
+    digests = fmu_digests(flown)
     if resume:
         manifest = check_resume(folder, campaign, digests)
         try:
@@ -61,7 +68,7 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
         except OSError as e:
             raise OutputError(f"--resume {folder}: cannot write there ({e.strerror or e}); nothing was flown") from None
     else:
-        write_manifest(folder, campaign, digests, keep_series)
+        write_manifest(folder, campaign, digests, keep_series, fmu_guids(flown))
     store = RunStore(folder, schema(campaign))
     if resume and not manifest["keep_series"]:
         if keep_series:     # asked for now: the folder keeps series from here on

@@ -228,12 +228,14 @@ def write_series(folder, sample, controller, data):
         tmp.unlink(missing_ok=True)
 
 
-def write_manifest(folder, campaign, fmu_digests, keep_series):
+def write_manifest(folder, campaign, fmu_digests, keep_series, fmu_guids=None):
+    """campaign.json: the campaign, its base scenario and the FMUs its runs fly (by the names a
+    flight's FMUs go by: cosim/run.py fmu_name), by digest and by GUID."""
     write_json(Path(folder) / MANIFEST, {
         "name": campaign.name, "source": campaign.source, "fingerprint": fingerprint(campaign, fmu_digests),
         "design": campaign.design, "samples": campaign.runs, "controllers": campaign.controllers,
         "keep_series": keep_series, "campaign": campaign.table, "base_scenario": campaign.base,
-        "fmus": fmu_digests, "versions": versions()})
+        "fmus": fmu_digests, **({"fmu_guids": fmu_guids} if fmu_guids else {}), "versions": versions()})
 
 
 def mark_keep_series(folder, manifest):

@@ -16,10 +16,8 @@ from fmpy import extract
 from ..laws.external import ExternalController
 from ..loop.external_instance import ExternalControllerInstance
 from ..loop.fmu_instance import FmuError, FmuInstance
-from ..loop.link import SerialLink
-from ..loop.master import run_loop
 from ..mission import Mission
-from ..run import initialize
+from ..run import fly_instances, fmu_name
 
 _FILES = {}                 # FMU digest -> its file in this process
 _UNPACKED = {}              # FMU digest -> the folder it is unpacked in
@@ -140,17 +138,18 @@ def mission(scenario):
 
 
 def fly(scenario, controller, fmus, keep_series=False):
-    """Fly one run. fmus: {name: (digest, path or bytes)}. Returns a dict: indexes, diverged,
-    divergence, simulated_until, wall_time, worker, link counters, and the time series when
-    asked. A divergence is a result; any other failure raises (RunFailed where the loop ended the
-    run as failed: an FMU that failed, docs/faults.md#divergence)."""
+    """Fly one run. fmus: {name: (digest, path or bytes)}, the names a flight's FMUs go by
+    (cosim/run.py fmu_name: the scenario's solve picks the variant). Returns a dict: indexes,
+    diverged, divergence, simulated_until, wall_time, worker, link counters, the GUIDs of the
+    FMUs flown, and the time series when asked. A divergence is a result; any other failure
+    raises (RunFailed where the loop ended the run as failed: an FMU that failed,
+    docs/faults.md#divergence)."""
     plant = instance(*fmus["plant"], "plant")
-    ctrl = instance(*fmus[controller], controller, external=isinstance(controller, ExternalController))
-    initialize(plant, ctrl, scenario, controller)
+    ctrl = instance(*fmus[fmu_name(controller, scenario.solve)], controller,
+                    external=isinstance(controller, ExternalController))
     # A run whose series is not kept holds no rows: run_loop computes the indexes as they go by,
     # so a worker's memory does not grow with the stop time (a whole 1e5-s series is 18 GB).
-    result = run_loop(plant, ctrl, mission(scenario), scenario.Ts, scenario.stop_time,
-                      link=SerialLink(scenario.link), keep_rows=keep_series, sensor=scenario.sensor)
+    result = fly_instances(plant, ctrl, scenario, controller, mission(scenario), keep_rows=keep_series)
     if result.failure:
         raise RunFailed(result.failure)
     return {"indexes": result.indexes, "diverged": result.diverged, "divergence": result.divergence,
@@ -158,5 +157,5 @@ def fly(scenario, controller, fmus, keep_series=False):
             "worker": f"{socket.gethostname()}:{os.getpid()}",
             "frames_rejected": sum(ch["rejected"] for ch in result.link.values() if isinstance(ch, dict)
                                    and "rejected" in ch),
+            "fmu_guids": result.guids,
             "series": result.data if keep_series else None}
-

@@ -15,7 +15,7 @@ from xml.sax.saxutils import quoteattr
 
 from ..artifacts import mission_fmu
 from ..loop.connections import element_connections
-from ..run import controller_start_values, plant_start_values
+from ..run import controller_start_values, flown_fmus, plant_start_values
 from ..time_grid import is_whole
 from ..laws.registry import NAMES as CONTROLLERS
 from .ssv import SSV_NAMESPACE, parameter_set, ssv_document
@@ -160,7 +160,9 @@ def export_ssp(scenario, controller, path, fmus, h=1e-3):
     if path.is_dir():
         raise SspExportError(f"export-ssp: {path} is a folder; give the name of the .ssp file to write")
     with tempfile.TemporaryDirectory() as tmp:
-        fmus = {**fmus, "mission": mission_fmu(scenario, tmp)}
+        # the controller's FMU is the variant of the scenario's solve, under the law's own name
+        fmus = {**fmus, controller: flown_fmus(scenario, controller, fmus)["controller"],
+                "mission": mission_fmu(scenario, tmp)}
         # A hidden file of our own beside the target, so the rename is atomic and no file of
         # the user's (say paper.ssp.tmp) is ever overwritten; removed on any failure.
         handle, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)

@@ -16,3 +16,9 @@ def solve_folder(solve):
     if solve not in SOLVES:
         raise ValueError(f"solve {solve!r}: expected one of {', '.join(SOLVES)}")
     return "" if solve == DEFAULT_SOLVE else f"solve-{solve}"
+
+
+def variant_name(law, solve):
+    """The name a law's FMU built with `solve` goes by among a flight's FMUs: the law's own for
+    the default's solve, LAW@SOLVE for a variant's (campaign.json lists the FMUs by these names)."""
+    return law if solve == DEFAULT_SOLVE else f"{law}@{solve}"

@@ -130,7 +130,7 @@ class _Cursor:
 
 
 def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
-             series=None, target=None, master="auto", keep_rows=True, sensor=None):
+             series=None, target=None, master="auto", keep_rows=True, sensor=None, observers=()):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
     mission: sample(times) -> (q_r, qd_r, qdd_r), disturbance(t), disturbance_table(times),
@@ -139,8 +139,10 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     every result.keep_every-th sample; keep_rows=False keeps none (result.data is empty). target: where the controller runs (cosim/loop/targets.py;
     default the controller FMU over `link`); a board's target brings its own link and uses
     `controller` as its float64 shadow. sensor: a SensorSettings (cosim/loop/sensor.py), what
-    the sensors add to q and qd before the uplink (none by default). master: 'native' (the loop in C, cosim/loop/native.py),
-    'fmpy' (the loop here, the reference) or 'auto' (native wherever it flies the run)."""
+    the sensors add to q and qd before the uplink (none by default). observers: more consumers of
+    the record after the built-in ones (cosim/loop/observers.py), each given every block, read-only.
+    master: 'native' (the loop in C, cosim/loop/native.py), 'fmpy' (the loop here, the reference)
+    or 'auto' (native wherever it flies the run)."""
     target = target or FmuTarget(link, profile)
     link = target.link
     n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
@@ -159,7 +161,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     sensor = Sensor(sensor, Ts) if sensor is not None and sensor.active() else None
     _next_block(rec, first, n_samples, period, mission, sensor)
     series_out = SeriesObserver(series, n_samples, keep_rows)
-    observers, result.keep_every = (IndexesObserver(), series_out), series_out.keep_every
+    observers, result.keep_every = (IndexesObserver(), series_out, *observers), series_out.keep_every
     events = _Events(p, mission, stop_time, n_stop, h, free_running)
     bar = progress or Progress(n_stop, "", enabled=False)
     cursor = _Cursor()
@@ -333,6 +335,7 @@ def _hand_on(observers, rec, n, first, Ts, mission, free_running):
     if not free_running:   # lock-step: what the plant received is what it applied
         rec[:n, REC_APPLIED] = rec[:n, REC_RECEIVED]
     rows = record.assemble(rec[:n], first, Ts, mission)
+    rows.flags.writeable = False     # the series keeps these rows: an observer of the user's only reads them
     for observer in observers:
         observer.add(rows, first)
 
@@ -341,7 +344,7 @@ def _finish(result, observers, link, bar, n_stop, tick, completed, Ts, wall0, fm
     if not (result.diverged or result.failure):
         bar.update(n_stop)
     bar.close(tick)
-    indexes, series = observers
+    indexes, series = observers[:2]
     result.wall_time, result.fmu_time = time.perf_counter() - wall0, fmu_time
     result.data, result.indexes = series.data(), indexes.result()
     result.stop_time = (completed - 1) * Ts if completed else 0.0

@@ -154,7 +154,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         outcome.folder = target
         if data is None:
             # regress keeps the run's series and run.json; its figures are the failing signals' tubes
-            flight = fly_into(target, s, controller, built_fmus(progress, log), mission, figures=False,
+            flight = fly_into(target, s, controller, built_fmus(progress, log, [s.solve]), mission, figures=False,
                               progress=progress, master=master, log=log)
             if flight.status == "failed":      # no result to check or make a reference of; its run is kept
                 outcome.passed, outcome.failed = False, flight.error
