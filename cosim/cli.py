@@ -87,7 +87,7 @@ def cmd_compare(args):
 
 
 def cmd_regress(args):
-    from .regression.regress import regress
+    from .api.regress import regress
     try:
         outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
                           every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,

@@ -61,8 +61,19 @@ def import_graph(in_functions=False):
                 anchor = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
                 base = f"{anchor}.{base}" if base else anchor
             deps |= {_resolve(f"{base}.{a.name}", files) for a in node.names} | {_resolve(base, files)}
-        graph[name] = deps - {None, name}
+        graph[name] = _with_parents(name, deps - {None, name}, files)
     return graph
+
+
+def _with_parents(name, deps, modules):
+    """deps and the packages above each: importing cosim.api.flight first runs
+    cosim/api/__init__.py, and whatever that imports (a package of the importer's own is
+    already running, so it adds nothing)."""
+    own = {name.rsplit(".", k)[0] for k in range(1, name.count(".") + 1)} | {name}
+    out = set(deps)
+    for d in deps:
+        out |= {p for p in (d.rsplit(".", k)[0] for k in range(1, d.count(".") + 1)) if p in modules} - own
+    return out
 
 
 def find_cycle(graph):
@@ -98,6 +109,12 @@ def test_the_graph_sees_relative_and_function_level_imports():
     assert "cosim.model" in graph["cosim.laws.hinf"]                  # from .. import model
     assert "cosim.fmubuild.builder" not in graph["cosim.artifacts"]
     assert "cosim.fmubuild.builder" in import_graph(in_functions=True)["cosim.artifacts"]
+
+
+def test_the_graph_counts_the_package_an_import_runs_first():
+    """An import of cosim.api.regress from outside cosim.api runs cosim/api/__init__.py too."""
+    assert "cosim.api" in import_graph(in_functions=True)["cosim.cli"]
+    assert "cosim.api" not in import_graph()["cosim.api.regress"]       # its own package
 
 
 def test_no_import_cycle_among_the_package_modules():

@@ -8,11 +8,11 @@ them, prints their results and chooses the exit code.
     flight.folder, flight.status, flight.indexes
 
 Bad input raises one of api.bad_input_errors() before anything is written."""
-from ..regression.regress import Outcome as RegressOutcome, regress
 from .campaign import CampaignResult, campaign
 from .compare import Comparison, compare
 from .errors import UsageError, bad_input_errors
 from .flight import Flight, fly
+from .regress import Outcome as RegressOutcome, regress
 
 __all__ = ["fly", "Flight", "compare", "Comparison", "campaign", "CampaignResult", "regress", "RegressOutcome",
            "UsageError", "bad_input_errors"]

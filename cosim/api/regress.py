@@ -8,11 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import made_by, reference as refs
 from ..columns import COLUMNS
-from .tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
-from .reference import ReferenceError
+from ..regression import made_by, reference as refs
+from ..regression.reference import ReferenceError
+from ..regression.tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
 from ..time_grid import tolerance
+from .flight import built_fmus, fly_into, write_report
+from .inputs import check_master, controller_of, flight_scenario, stderr_log
 
 WORST_SHOWN = 10
 
@@ -91,8 +93,6 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     it could not be written). log(line): the flight's report (default: stderr). Returns an
     Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
     from ..results import folders as results
-    from ..api.flight import built_fmus, fly_into
-    from ..api.inputs import check_master, flight_scenario, stderr_log
     from ..scenario import Scenario
     log = log or stderr_log
     source = None if isinstance(scenario_or_folder, Scenario) else Path(scenario_or_folder)
@@ -120,7 +120,6 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         made_from = f"results folder {source.name}"
         target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
-        from ..api.inputs import controller_of
         from ..laws.external_settings import refuse_unseen
         from ..mission import Mission
         s = flight_scenario(scenario_or_folder, stop_time, link)
@@ -159,7 +158,6 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
             if flight.status == "failed":      # no result to check or make a reference of; its run is kept
                 outcome.passed, outcome.failed = False, flight.error
                 if report:
-                    from ..api.flight import write_report
                     outcome.problems += write_report(target, s)
                 return outcome
             data, outcome.diverged = read_series(target)
@@ -167,7 +165,6 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
             return _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded)
         _check(outcome, target, data, ref, ref_path, not figures)
         if report:
-            from ..api.flight import write_report
             outcome.problems += write_report(target, None if data_from_folder else s)
     return outcome
 
@@ -199,7 +196,7 @@ def _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded
 
 
 def _check(outcome, target, data, reference, ref_path, no_figures):
-    from .figures import save_tube_figures
+    from ..regression.figures import save_tube_figures
     from ..results.folders import write_json
     names, times, values, tubes, header = reference
     index = [COLUMNS.index(n) for n in names]
