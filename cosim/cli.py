@@ -47,6 +47,23 @@ def _controller_list(text):
     return [_controller(n) for n in names]
 
 
+def _law_list(text):
+    """--controllers of the commands that analyse our laws (no FMU flies there): their names,
+    separated by commas as compare's are (a,b), or by spaces."""
+    names = [n.strip() for n in text.split(",")]
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"{unknown[0]!r}: expected the laws' names ({', '.join(CONTROLLERS)}) "
+                                         "separated by commas; this command analyses our laws, no controller FMU")
+    return names
+
+
+def _laws(args):
+    """The laws --controllers named (each group a _law_list), default all, each once."""
+    named = [n for group in args.controllers or [list(CONTROLLERS)] for n in group]
+    return list(dict.fromkeys(named))
+
+
 STATUS_CODES = {"failed": EXIT_INTERNAL, "diverged": EXIT_DIVERGED, "completed": EXIT_OK}
 
 
@@ -148,7 +165,7 @@ def cmd_calibrate(args):
 
 def cmd_stability_map(args):
     from .api.stability import stability_map
-    m = stability_map(args.scenario, args.x, args.y, args.controllers, args.out, progress=not args.quiet)
+    m = stability_map(args.scenario, args.x, args.y, _laws(args), args.out, progress=not args.quiet)
     print("\n".join(map(str, [*m.written, *m.lines])))
     for n in m.notes:
         print(f"note: {n}", file=sys.stderr)
@@ -242,7 +259,7 @@ def cmd_export_fmus(args):
 
 def cmd_stability(args):
     from .api.stability import hover_stability
-    print("\n".join(hover_stability(args.controllers, pose=args.pose, Ts=args.Ts, parameter_set=args.parameter_set)))
+    print("\n".join(hover_stability(_laws(args), pose=args.pose, Ts=args.Ts, parameter_set=args.parameter_set)))
     return EXIT_OK
 
 
@@ -386,7 +403,8 @@ def parser():
     sm.add_argument("--y", required=True, metavar="TARGET=LOW:HIGH:N[:log]",
                     help="the second axis, e.g. controller.hinf.gamma=9:60:20, start.q[6]=-1:1:11 (arm pose b1), "
                          "link.baud=57600:921600:12:log (with [link] mode = free-running)")
-    sm.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))
+    sm.add_argument("--controllers", type=_law_list, nargs="+", action="extend", metavar="A,B",
+                    help=f"the laws, separated by commas as compare's (default: {','.join(CONTROLLERS)})")
     sm.add_argument("--out", default="results", help="folder for the results (default: results/)")
     sm.add_argument("--quiet", action="store_true", help="no progress bar")
     sm.set_defaults(func=cmd_stability_map)
@@ -494,7 +512,8 @@ def parser():
     st = sub.add_parser("stability", help="hover stability of each law: eigenvalues, sampled-data radius, delay margin",
                         description="Linearize plant and law at hover; print the slowest eigenvalue, the "
                                     "spectral radius at Ts and how many samples of command delay each law tolerates.")
-    st.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))
+    st.add_argument("--controllers", type=_law_list, nargs="+", action="extend", metavar="A,B",
+                    help=f"the laws, separated by commas as compare's (default: {','.join(CONTROLLERS)})")
     st.add_argument("--pose", nargs=3, type=_finite, default=[0.0, 0.0, 0.0], metavar=("B1", "B2", "B3"),
                     help="arm pose (rad), default folded")
     st.add_argument("--Ts", type=_seconds, default=0.004, help="sampling period (s), default 0.004")

@@ -140,3 +140,20 @@ def test_the_baud_rate_stability_asks_for_makes_the_delay_the_law_tolerates(caps
     delay = SerialLink(LinkSettings(mode="free-running", baud=baud)).nominal_delay()
     # the master rounds the delay up to whole 1-ms steps: the largest on that grid below the margin
     assert delay == pytest.approx(math.floor(margin_ms) * 1e-3, abs=1e-6)      # the printed baud is rounded to 1
+
+
+def test_controllers_is_spelled_as_compares_in_the_commands_that_analyse_the_laws(capsys, tmp_path):
+    """stability and stability-map take --controllers a,b as compare does (spaces and a
+    repeated option too); a name that is no law is exit 2 naming it."""
+    outputs = []
+    for spelling in (["hinf,lqr"], ["hinf", "lqr"], ["hinf", "--controllers", "lqr,hinf"]):
+        assert main(["stability", "--controllers", *spelling]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert outputs[0] == outputs[1] == outputs[2]
+    assert [line.split(":")[0] for line in outputs[0].splitlines() if not line.startswith(" ")] == ["hinf", "lqr"]
+    for command in (["stability"], ["stability-map", "paper", "--x", "controller.Ts=0.002:0.004:2", "--y",
+                                    "plant.m_q=2:3:2", "--out", str(tmp_path)]):
+        with pytest.raises(SystemExit) as e:
+            main([*command, "--controllers", "hinf,pid"])
+        assert e.value.code == 2 and "'pid'" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

@@ -129,7 +129,8 @@ def test_the_command_line_offers_the_sources_names():
     run = _option("run", "--controller")     # a type: a registered name, or the user's own FMU
     assert [run.type(c) for c in registry.NAMES] == list(registry.NAMES)
     assert run.metavar == "{%s,PATH.fmu}" % ",".join(registry.NAMES)
-    assert tuple(_choices("stability", "--controllers")) == registry.NAMES
+    stability = _option("stability", "--controllers")     # the laws by name, comma-separated as compare's
+    assert stability.type(",".join(registry.NAMES)) == list(registry.NAMES)
     assert tuple(_choices("stability", "--parameter-set")) == tuple(parameters.PARAMETER_SETS)
 
 
