@@ -117,8 +117,9 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
     'serial:PORT'; cosim/pil/session.py), the FMU then its float64 shadow; board_timeout: s to
     wait for each of its replies (default cosim.pil.board.DEFAULT_TIMEOUT). master: the loop's
     master, 'auto', 'native' or 'fmpy' (cosim/loop/master.py run_loop); observers: fly_instances'."""
-    controller = external(controller) or controller
-    if isinstance(controller, ExternalController) and target not in (None, "host"):
+    from .pil.session import parse_target
+    controller, target = external(controller) or controller, parse_target(target)
+    if isinstance(controller, ExternalController) and target.board:
         raise ControllerInterfaceError(f"{controller.label}: flies on the host only (--target runs our laws' firmware)")
     from .artifacts import with_variants
     fmus = with_variants(fmus, [scenario.solve])
@@ -130,7 +131,7 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
             result = fly_instances(plant, ctrl, scenario, controller, mission, board=board, progress=progress,
                                    profile=profile, series=series, master=master, observers=observers)
             if board is not None:
-                result.target = {"target": target, **board.summary()}
+                result.target = {"target": str(target), **board.summary()}
     except BaseException:
         if series is not None:
             series.discard()
@@ -143,13 +144,13 @@ def run_scenario(scenario, controller, fmus, progress=None, profile=False, missi
 @contextmanager
 def _board(target, controller, mission, scenario, timeout):
     """The board a law flies on (None on the host), with the firmware of the scenario's solve
-    (a serial board is flashed already)."""
-    if target in (None, "host"):
+    where the board loads ours (a serial board is flashed already)."""
+    if not target.board:
         yield None
         return
     from .pil.session import pil_target
     elf = None
-    if target == "qemu" and scenario.solve != DEFAULT_SOLVE:
+    if target.kind.loads_firmware and scenario.solve != DEFAULT_SOLVE:
         from .artifacts import firmware
         elf = firmware(solve=scenario.solve)
     with pil_target(target, controller, mission, scenario.link, elf=elf, timeout=timeout) as board:

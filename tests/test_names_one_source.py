@@ -129,6 +129,8 @@ def test_the_command_line_offers_the_sources_names():
     run = _option("run", "--controller")     # a type: a registered name, or the user's own FMU
     assert [run.type(c) for c in registry.NAMES] == list(registry.NAMES)
     assert run.metavar == "{%s,PATH.fmu}" % ",".join(registry.NAMES)
+    from cosim.pil.session import TARGETS
+    assert _option("run", "--target").metavar == "|".join(TARGETS) == _option("compare", "--target").metavar
     stability = _option("stability", "--controllers")     # the laws by name, comma-separated as compare's
     assert stability.type(",".join(registry.NAMES)) == list(registry.NAMES)
     assert tuple(_choices("stability", "--parameter-set")) == tuple(parameters.PARAMETER_SETS)
@@ -157,3 +159,19 @@ def test_the_frame_flag_is_written_only_in_the_codec_header():
     assert not found, found
     from cosim.loop import link
     assert link.FLAG == 0x7E and link.encode_frame(1, [0.0])[0] == link.FLAG == link.encode_frame(1, [0.0])[-1]
+
+
+def test_the_target_kinds_are_spelled_in_their_table_alone():
+    """host, qemu and serial:PORT are TARGET_KINDS' entries (cosim/pil/session.py): no other
+    module compares a --target's text with a kind's name; they ask the parsed Target."""
+    import re
+    from cosim.pil.session import TARGET_KINDS, parse_target
+    root = Path(__file__).resolve().parents[1] / "cosim"
+    kinds = "|".join(TARGET_KINDS)
+    branch = re.compile(rf"""target\S*\s*(==|!=|\bin\b|\bnot in\b)\s*[(\[]?[^)\n]*["']({kinds})""")
+    found = [f"{p.relative_to(root)}:{n}" for p in sorted(root.rglob("*.py")) if p.name != "session.py"
+             for n, line in enumerate(p.read_text().splitlines(), 1) if branch.search(line)]
+    assert found == []
+    assert [str(parse_target(t)) for t in ("host", None, "qemu", "serial:/dev/ttyS0")] == \
+        ["host", "host", "qemu", "serial:/dev/ttyS0"]
+    assert [parse_target(t).board for t in ("host", "qemu", "serial:COM3")] == [False, True, True]

@@ -69,7 +69,7 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
     from ..mission import Mission
     from ..results.table2 import status_notes, table2
     controllers, baseline = controllers_and_baseline(controllers, baseline)
-    check_target(target)
+    target = check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     refuse_unseen(s, controllers)
     refuse_off_host(controllers, target)

@@ -32,7 +32,7 @@ def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, 
     from ..laws.external_settings import refuse_off_host, refuse_unseen
     from ..loop.master import TargetFailure
     from ..mission import Mission
-    check_target(target)
+    target = check_target(target)
     s = flight_scenario(scenario, stop_time, link, target)
     controller = controller_of(controller, s)
     refuse_unseen(s, [controller])
@@ -93,7 +93,7 @@ def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=Tru
     try:
         with results.atomic_folder(folder) as tmp:
             result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
-                                         series_path=tmp / "timeseries.csv", target=target or "host",
+                                         series_path=tmp / "timeseries.csv", target=target,
                                          board_timeout=board_timeout, master=master, observers=observers)
             # a failed run (its board lost) keeps its series but has no control result: no indexes
             indexes = result.indexes if len(result.data) > 1 and not result.failure else {}

@@ -28,8 +28,9 @@ def flight_scenario(scenario, stop_time=None, link=None, target="host"):
     """The scenario of a run or compare: a link too slow for Ts is bad input, before flying
     (with a board, for the PIL frames, which are longer: cosim/pil/target.py)."""
     from ..loop.link import SerialLink
+    from ..pil.session import parse_target
     s = load_scenario(scenario, stop_time, link)
-    if target in (None, "host"):
+    if not parse_target(target).board:
         SerialLink(s.link).check_period(s.Ts)
     else:
         from ..pil.target import PilLink
@@ -38,50 +39,16 @@ def flight_scenario(scenario, stop_time=None, link=None, target="host"):
 
 
 def check_target(target):
-    """Bad input unless `target` names where a law can run: host, qemu or serial:PORT."""
+    """The Target that `target` names (cosim/pil/session.py: host, qemu or serial:PORT); bad
+    input for anything else."""
     from ..pil.session import parse_target
-    parse_target(target or "host")
+    return parse_target(target)
 
 
 def prepare_target(target):
-    """A board target's tools and firmware, checked and built before anything flies or is written."""
-    from ..pil.session import parse_target
-    kind, port = parse_target(target or "host")
-    if kind == "serial":
-        check_serial_port(port)
-    if kind == "qemu":
-        from ..pil import qemu
-        if not qemu.available():
-            raise UsageError(f"--target qemu: qemu-system-arm not found (apt-get install {qemu.PACKAGE})")
-        from ..artifacts import firmware
-        firmware()
-
-
-def check_serial_port(port):
-    """--target serial:PORT names a terminal device this process may open (on POSIX; elsewhere
-    pyserial's names, e.g. COM3). A character device is not enough: /dev/null is one."""
-    import os
-    import stat
-    if os.name != "posix":
-        return
-    try:
-        mode = os.stat(port).st_mode
-    except OSError as e:
-        raise UsageError(f"--target serial:{port}: {e.strerror}") from None
-    if not stat.S_ISCHR(mode):
-        what = "a folder" if stat.S_ISDIR(mode) else "a regular file" if stat.S_ISREG(mode) else "not a device"
-        raise UsageError(f"--target serial:{port}: {what}, not a serial port (e.g. /dev/ttyUSB0)")
-    try:   # non-blocking, no controlling terminal: only to ask what it is
-        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    except OSError as e:
-        raise UsageError(f"--target serial:{port}: cannot be opened ({e.strerror})") from None
-    try:
-        terminal = os.isatty(fd)
-    finally:
-        os.close(fd)
-    if not terminal:
-        raise UsageError(f"--target serial:{port}: a character device but not a terminal, not a serial port "
-                         "(e.g. /dev/ttyUSB0)")
+    """A board target's tools, firmware and port, checked and built before anything flies or is written."""
+    from ..pil.session import check_target as check
+    check(target)
 
 
 def controller_of(controller, scenario):
@@ -109,7 +76,8 @@ def check_master(master, target="host", scenario=None):
     if master != "native":
         return
     from ..loop.native import known_not_covered, library
-    why = known_not_covered(target, scenario)
+    from ..pil.session import parse_target
+    why = known_not_covered(parse_target(target).board, scenario)
     if why:
         raise UsageError(f"--master native: {why}; --master auto or fmpy flies the run")
     try:

@@ -76,9 +76,10 @@ def refuse_unseen(scenario, controllers):
 
 def refuse_off_host(controllers, target):
     """Bad input (ControllerInterfaceError, exit 2) before anything is built or written: a board
-    (--target) runs our laws' firmware, so a user's FMU flies on the host only."""
+    (target, a parsed --target: cosim/pil/session.py) runs our laws' firmware, so a user's FMU
+    flies on the host only."""
     from .external import ControllerInterfaceError
     fmus = [c for c in controllers if isinstance(c, ExternalController)]
-    if fmus and target not in (None, "host"):
+    if fmus and target.board:
         raise ControllerInterfaceError(f"{fmus[0].label}: flies on the host only (--target {target} runs our "
                                        "laws' firmware)")

@@ -120,10 +120,11 @@ def _check_layout(lib):
                            f"kind): first difference {differ}")
 
 
-def known_not_covered(target="host", scenario=None):
-    """Why the native loop will not fly a run of this scenario on this target, as far as can be
-    known before any FMU is loaded ('' when nothing yet says so; not_covered has the last word)."""
-    if target not in (None, "host"):
+def known_not_covered(on_board=False, scenario=None):
+    """Why the native loop will not fly a run of this scenario, on a board (--target) or not, as
+    far as can be known before any FMU is loaded ('' when nothing yet says so; not_covered has
+    the last word)."""
+    if on_board:
         return "a board's exchange (--target) is a conversation with the board in Python"
     if scenario is not None:
         from ..scenario import communication_step
