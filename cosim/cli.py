@@ -72,15 +72,20 @@ def _flight_code(status, lost=False, problems=()):
     return EXIT_WRITE_FAILED if lost else _worst({EXIT_WRITE_FAILED if problems else EXIT_OK, STATUS_CODES[status]})
 
 
-def _flight_args(args):
-    """The arguments run and compare share, as the library names them."""
-    return dict(stop_time=args.stop_time, link=args.link, target=args.target, figures=not args.no_figures,
-                report=not args.no_report, progress=not args.quiet, master=args.master)
+def _request(args):
+    """The FlightRequest (cosim/api/request.py) of the options the command was given: each of
+    its fields the command has an option for (a command without --target flies on the host)."""
+    from .api.request import FlightRequest
+    given = {"stop_time": getattr(args, "stop_time", None), "link": getattr(args, "link", None),
+             "target": getattr(args, "target", "host"), "master": getattr(args, "master", "auto"),
+             "figures": not args.no_figures, "report": not getattr(args, "no_report", False),
+             "progress": not args.quiet}
+    return FlightRequest(**given)
 
 
 def cmd_run(args):
     from .api import fly
-    flight = fly(args.scenario, args.controller, args.out, **_flight_args(args))
+    flight = fly(args.scenario, args.controller, args.out, _request(args))
     if flight.lost:
         print(f"error: {flight.problems[0]}; the run is lost", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -94,7 +99,7 @@ def cmd_run(args):
 
 def cmd_compare(args):
     from .api import compare
-    c = compare(args.scenario, args.controllers, args.baseline, args.out, debug=args.debug, **_flight_args(args))
+    c = compare(args.scenario, args.controllers, args.baseline, args.out, _request(args), debug=args.debug)
     codes = {_flight_code(status, name in c.lost, c.problems) for name, status in c.statuses.items()}
     for p in c.problems:
         print(f"error: {p}", file=sys.stderr)
@@ -106,11 +111,9 @@ def cmd_compare(args):
 def cmd_regress(args):
     from .api.regress import regress
     try:
-        outcome = regress(args.scenario, args.reference, controller=args.controller, update=args.update,
-                          every=args.every, absolute=args.absolute, of_range=args.of_range, of_value=args.of_value,
-                          rationale=args.rationale, out=args.out, stop_time=args.stop_time, link=args.link,
-                          master=args.master, figures=not args.no_figures, report=not args.no_report,
-                          progress=not args.quiet)
+        outcome = regress(args.scenario, args.reference, _request(args), controller=args.controller,
+                          update=args.update, every=args.every, absolute=args.absolute, of_range=args.of_range,
+                          of_value=args.of_value, rationale=args.rationale, out=args.out)
     except OSError as e:
         print(f"error: {_write_problem(args.reference if args.update else 'regress', e)}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -133,9 +136,8 @@ def cmd_regress(args):
 
 def cmd_campaign(args):
     from .api import campaign
-    r = campaign(args.campaign, args.out, resume=args.resume, engine=args.engine, workers=args.workers,
-                 scheduler=args.scheduler, keep_series=args.keep_series, figures=not args.no_figures,
-                 report=not args.no_report, progress=not args.quiet)
+    r = campaign(args.campaign, args.out, _request(args), resume=args.resume, engine=args.engine,
+                 workers=args.workers, scheduler=args.scheduler, keep_series=args.keep_series)
     if r.summary is None:     # a write fault stopped it; the problem says what is kept
         print(f"error: {r.problems[0]}", file=sys.stderr)
         return EXIT_WRITE_FAILED
@@ -154,8 +156,7 @@ def cmd_campaign(args):
 
 def cmd_calibrate(args):
     from .api.calibrate import calibrate
-    r = calibrate(args.calibration, args.out, engine=args.engine, workers=args.workers, figures=not args.no_figures,
-                  progress=not args.quiet)
+    r = calibrate(args.calibration, args.out, _request(args), engine=args.engine, workers=args.workers)
     print(r.text)
     print(r.folder)
     for p in r.problems:

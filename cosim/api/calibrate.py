@@ -3,8 +3,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import UsageError, keeping
-from .flight import built_fmus
-from .inputs import stderr_log
+from .request import FlightRequest, built_fmus
 
 BUILT_IN = Path(__file__).resolve().parents[1] / "calibrations"
 
@@ -17,17 +16,20 @@ class Calibration:
     problems: list = field(default_factory=list)
 
 
-def calibrate(name_or_path, out="results", *, engine="dask", workers=None, figures=True, progress=False,
-              log=stderr_log):
+def calibrate(name_or_path, out="results", request=None, *, engine="dask", workers=None, **options):
     """Fit a calibration file's factors (a built-in name or a TOML path) into
-    OUT/<name>-calibrate-<time>/: fit.json, fit.md, evaluations.csv, figures/. Bad input raises
-    before anything is written."""
+    OUT/<name>-calibrate-<time>/: fit.json, fit.md, evaluations.csv, figures/. The options of
+    a flight that apply to many runs, as campaign()'s (a calibration writes no report.html).
+    Bad input raises before anything is written."""
     from ..calibration import fit_file, report
     from ..calibration.evaluator import Evaluator
     from ..calibration.fit import run_fit
     from ..results import folders as results
     from ..scenario import find_file
     from ..campaign.definition import CampaignError
+    request = FlightRequest.of("calibrate", request, **options)
+    request.refuse_for_many_runs("calibrate")
+    figures, progress, log = request.figures, request.progress, request.log
     if engine not in ("dask", "local"):
         raise UsageError(f"calibrate: engine {engine!r}: expected dask or local")
     plan = fit_file.load(find_file(str(name_or_path), BUILT_IN, "calibration", CampaignError))

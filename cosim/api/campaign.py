@@ -3,8 +3,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import UsageError
-from .flight import built_fmus
-from .inputs import stderr_log
+from .request import FlightRequest, built_fmus
 
 
 @dataclass
@@ -18,15 +17,17 @@ class CampaignResult:
     text: str = ""           # summary.md
 
 
-def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers=None, scheduler=None,
-             keep_series=False, figures=True, report=True, progress=False, log=stderr_log):
+def campaign(name_or_path, out="results", request=None, *, resume=None, engine="dask", workers=None, scheduler=None,
+             keep_series=False, **options):
     """Fly a campaign (a built-in name or a TOML path) into OUT/<name>-campaign-<time>/, or
     with resume=FOLDER only the runs missing from that earlier folder of the same campaign:
     runs.parquet, summary.md/json, figures/, maps/ and report.html (unless report is False).
     engine: 'dask' (a LocalCluster of `workers`, or the scheduler at `scheduler`) or 'local' (a
     process pool). keep_series also
     keeps every run's time series. A divergence is a result; a failed run is in outcome.failed.
-    log(line) gets the notes (default: stderr). Bad input raises before anything is written."""
+    The options of a flight that apply to many runs (a FlightRequest, or as keywords): figures,
+    report, progress, log(line) for the notes (default: stderr); the file sets the rest. Bad
+    input raises before anything is written."""
     from contextlib import nullcontext
     from ..extras import require
     require("campaign", "a campaign")    # runs.parquet and the engine: before anything is read or written
@@ -35,6 +36,9 @@ def campaign(name_or_path, out="results", *, resume=None, engine="dask", workers
     from ..campaign.outputs import campaign_outputs, forget_unflown
     from ..campaign.runner import run_campaign
     from ..campaign.summary import markdown
+    request = FlightRequest.of("campaign", request, **options)
+    request.refuse_for_many_runs("campaign")
+    figures, report, progress, log = request.figures, request.report, request.progress, request.log
     if engine not in ("dask", "local"):
         raise UsageError(f"campaign: engine {engine!r}: expected dask or local")
     if scheduler and engine == "local":

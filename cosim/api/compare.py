@@ -3,9 +3,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 import traceback
 
-from .flight import Flight, built_fmus, fly_into, write_failed_run, write_report
 from .errors import UsageError, bad_input_errors
-from .inputs import check_master, check_target, flight_scenario, prepare_target, stderr_log
+from .flight import Flight, fly_into, write_failed_run, write_report
+from .request import FlightRequest, prepare
 
 
 @dataclass
@@ -54,35 +54,26 @@ def _flown_as(baseline, controllers):
     return baseline
 
 
-def compare(scenario, controllers=None, baseline=None, out="results", *, stop_time=None, link=None, target="host",
-            figures=True, report=True, progress=False, debug=False, master="auto", observers=(), log=stderr_log):
+def compare(scenario, controllers=None, baseline=None, out="results", request=None, *, debug=False, **options):
     """Fly `scenario` with each of `controllers` (names or controller FMU paths, in Table 2's
     column order) into OUT/<scenario>-compare-<time>/: a folder per controller, table2.md/json
     (ratios to `baseline`), the runs overlaid in figures/ and report.html (unless report is False;
     one report for the whole comparison, its runs side by side). No run's failure stops the others;
-    it is in the Comparison's statuses (and problems, where something was not written). Other
-    arguments as fly()'s (each of `observers` sees the runs one after the other, told each
+    it is in the Comparison's statuses (and problems, where something was not written). The
+    options as fly()'s (each of the observers sees the runs one after the other, told each
     controller by its start()); debug: log the traceback of a run's internal error."""
     from ..results import figures as fig
     from ..results import folders as results
-    from ..laws.external_settings import refuse_off_host, refuse_unseen
-    from ..mission import Mission
     from ..results.table2 import status_notes, table2
+    request = FlightRequest.of("compare", request, **options)
     controllers, baseline = controllers_and_baseline(controllers, baseline)
-    target = check_target(target)
-    s = flight_scenario(scenario, stop_time, link, target)
-    refuse_unseen(s, controllers)
-    refuse_off_host(controllers, target)
-    check_master(master, target, s)
-    results.check_room(out, s, len(controllers))
-    mission = Mission(s)
-    prepare_target(target)
+    flight = prepare(scenario, request, out, lambda s: controllers)
+    s, mission, figures = flight.scenario, flight.mission, request.figures
     with results.results_folder(out, f"{s.name}-compare") as folder:
-        fmus = built_fmus(progress, log, [s.solve])
+        fmus = flight.fmus(request)
         c = Comparison(folder=folder, baseline=baseline)
         for name in controllers:   # each run is written as soon as it is flown
-            c.runs[name] = _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master,
-                                        observers)
+            c.runs[name] = _compare_one(name, s, fmus, mission, folder, flight.target, request, debug)
             c.problems += c.runs[name].problems
         c.statuses = {name: f.status for name, f in c.runs.items()}
         c.lost = [name for name, f in c.runs.items() if f.lost]
@@ -107,17 +98,17 @@ def compare(scenario, controllers=None, baseline=None, out="results", *, stop_ti
                     fig.save_figures(tmp, flown, mission.paths, c.table, obstacles=s.planner.obstacles)
             except Exception as e:
                 c.problems.append(results.write_problem(str(folder / "figures"), e))
-        if report and (folder / "table2.json").exists():
+        if request.report and (folder / "table2.json").exists():
             c.problems += write_report(folder, s)
     return c
 
 
-def _compare_one(name, s, fmus, mission, folder, target, figures, progress, debug, log, master, observers):
+def _compare_one(name, s, fmus, mission, folder, target, request, debug):
     """Fly and write one controller's run; no failure of this run stops the others."""
     from ..results import folders as results
+    log = request.log
     try:
-        return fly_into(folder / name, s, name, fmus, mission, target=target, figures=figures, progress=progress,
-                        master=master, observers=observers, log=log)
+        return fly_into(folder / name, s, name, fmus, mission, request, target)
     except bad_input_errors():
         raise
     except OSError as e:     # the streamed series or run.json could not be written

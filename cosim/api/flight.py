@@ -2,7 +2,8 @@
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .inputs import check_master, check_target, controller_of, flight_scenario, prepare_target, stderr_log
+from .inputs import controller_of
+from .request import FlightRequest, prepare
 
 
 @dataclass
@@ -17,46 +18,34 @@ class Flight:
     lost: bool = False        # its series or run.json could not be written: the run is not kept
 
 
-def fly(scenario, controller=None, out="results", *, stop_time=None, link=None, target="host", figures=True,
-        report=True, progress=False, board_timeout=None, master="auto", observers=(), log=stderr_log):
+def fly(scenario, controller=None, out="results", request=None, **options):
     """Fly `scenario` (a built-in name such as 'paper', a TOML path or a cosim.scenario.Scenario)
     with `controller` (a registered law's name or a controller FMU's path; default the
     scenario's) into a new folder OUT/<scenario>-<controller>-<time>: timeseries.csv, run.json,
-    figures/ and report.html (unless report is False). stop_time (s) stops earlier, link
-    overrides the link mode, target is host, qemu or serial:PORT, board_timeout the s to wait
-    for each board reply, master the loop's master (auto, native or fmpy: cosim/loop/master.py
-    run_loop), observers more consumers of its samples as they fly (docs/api.md#watch-a-flight). log(line) gets the run's
-    report (default: stderr). Bad input raises before anything is written (the classes
-    cosim/cli.py maps to exit 2); a run that could not be written comes back with lost set."""
+    figures/ and report.html. The options (a FlightRequest, cosim/api/request.py, or any of
+    its fields as keywords: stop_time, link, target, master, board_timeout, figures, report,
+    progress, log, observers) are those of every flight (docs/api.md#flight-options). Bad input
+    raises before anything is written (the classes cosim/cli.py maps to exit 2); a run that
+    could not be written comes back with lost set."""
     from ..results import folders as results
-    from ..laws.external_settings import refuse_off_host, refuse_unseen
     from ..loop.master import TargetFailure
-    from ..mission import Mission
-    target = check_target(target)
-    s = flight_scenario(scenario, stop_time, link, target)
-    controller = controller_of(controller, s)
-    refuse_unseen(s, [controller])
-    refuse_off_host([controller], target)
-    check_master(master, target, s)
-    results.check_room(out, s, 1)
-    mission = Mission(s)
-    prepare_target(target)
+    request = FlightRequest.of("fly", request, **options)
+    flight = prepare(scenario, request, out, lambda s: [controller_of(controller, s)])
+    s, (controller,), log = flight.scenario, flight.controllers, request.log
     with results.results_folder(out, f"{s.name}-{controller}") as folder:
-        fmus = built_fmus(progress, log, [s.solve])
+        fmus = flight.fmus(request)
         try:
-            flight = fly_into(folder, s, controller, fmus, mission, target=target, figures=figures,
-                              progress=progress, board_timeout=board_timeout, master=master, observers=observers,
-                              log=log)
+            done = fly_into(folder, s, controller, fmus, flight.mission, request, flight.target)
         except OSError as e:
             return Flight(problems=[results.write_problem(str(folder), e)], lost=True)
         except TargetFailure as e:   # the board failed before flying (no answer, QEMU did not start)
             message = results.one_line(e)
             log(f"{controller}: FAILED, {message}")
             write_failed_run(folder, s, controller, message)
-            flight = Flight(folder=folder, error=message)
-        if report:
-            flight.problems += write_report(folder, s)
-        return flight
+            done = Flight(folder=folder, error=message)
+        if request.report:
+            done.problems += write_report(folder, s)
+        return done
 
 
 def write_report(folder, s):
@@ -70,35 +59,29 @@ def write_report(folder, s):
         return [report_problem(folder, e)]
 
 
-def built_fmus(progress=False, log=stderr_log, solves=()):
-    """{name: path} of the project's FMUs and the laws' variants of `solves` (cosim/artifacts.py
-    with_variants), built if needed; with progress a line for each."""
-    from ..artifacts import fmu_paths, with_variants
-    lines = log if progress else None
-    return with_variants(fmu_paths(log=lines), solves, log=lines)
-
-
-def fly_into(folder, s, controller, fmus, mission, *, target="host", figures=True, progress=False,
-             board_timeout=None, master="auto", observers=(), log=stderr_log):
+def fly_into(folder, s, controller, fmus, mission, request, target="host"):
     """Fly one run into `folder` (atomically: the folder is whole or absent), its time series
-    streamed to timeseries.csv while it flies. A Flight: figures that could not be made are a
-    problem, the run is still kept. OSError (the series or run.json) and the run's own errors
+    streamed to timeseries.csv while it flies, with the request's options (a FlightRequest)
+    on `target` (parsed: PreparedFlight.target). A Flight: figures that could not be made are
+    a problem, the run is still kept. OSError (the series or run.json) and the run's own errors
     propagate."""
     from ..results import figures as fig
     from ..results import folders as results
     from .. import run
     from ..loop.observers import Progress
-    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=progress)
+    log = request.log
+    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=request.progress)
     problems, result = [], None
     try:
         with results.atomic_folder(folder) as tmp:
             result, _ = run.run_scenario(s, controller, fmus, progress=bar, mission=mission,
                                          series_path=tmp / "timeseries.csv", target=target,
-                                         board_timeout=board_timeout, master=master, observers=observers)
+                                         board_timeout=request.board_timeout, master=request.master,
+                                         observers=request.observers)
             # a failed run (its board lost) keeps its series but has no control result: no indexes
             indexes = result.indexes if len(result.data) > 1 and not result.failure else {}
             results.write_json(tmp / "run.json", results.run_metadata(s, controller, result, indexes))
-            if figures and indexes:
+            if request.figures and indexes:
                 try:
                     fig.save_figures(tmp / "figures", [(controller, result.data)], mission.paths,
                                      obstacles=s.planner.obstacles)

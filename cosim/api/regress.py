@@ -3,7 +3,7 @@ regression reference, in the tube of cosim/regression/tube.py; or, with --update
 
 Every input is checked before anything is flown or written: a bad one raises ReferenceError
 (exit 2, nothing written)."""
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +13,9 @@ from ..regression import made_by, reference as refs
 from ..regression.reference import ReferenceError
 from ..regression.tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
 from ..time_grid import tolerance
-from .flight import built_fmus, fly_into, write_report
-from .inputs import check_master, controller_of, flight_scenario, stderr_log
+from .flight import fly_into, write_report
+from .inputs import controller_of
+from .request import SINGLE_FLIGHT, FlightRequest, prepare
 
 WORST_SHOWN = 10
 
@@ -81,20 +82,20 @@ def read_series(folder):
     return data, diverged
 
 
-def regress(scenario_or_folder, reference, *, controller=None, update=False, every=10, absolute=None,
-            of_range=None, of_value=None, rationale=None, out="results", stop_time=None, link=None, master="auto",
-            figures=True, report=True, progress=False, log=None):
+def regress(scenario_or_folder, reference, request=None, *, controller=None, update=False, every=10, absolute=None,
+            of_range=None, of_value=None, rationale=None, out="results", **options):
     """Check a flight against the reference REF.csv `reference`: the flight is flown here from
     `scenario_or_folder` (a built-in name, a TOML path or a Scenario; as long as the reference
     runs) into OUT/<scenario>-<controller>-regress-<time>/, or read from a run's results folder
     (into OUT/<folder>-regress-<time>/). With update, REF.csv is written instead (every
-    `every`-th sample, the tube absolute/of_range/of_value with its rationale). figures: a tube
-    figure per failing signal; report: the folder's report.html (outcome.problems says where
-    it could not be written). log(line): the flight's report (default: stderr). Returns an
-    Outcome; bad input raises ReferenceError (or another bad-input class) with nothing written."""
+    `every`-th sample, the tube absolute/of_range/of_value with its rationale). The flight's
+    options as fly()'s (a FlightRequest or its fields as keywords); figures: a tube figure per
+    failing signal (the run itself has none); report: the folder's report.html (outcome.problems
+    says where it could not be written). Returns an Outcome; bad input raises ReferenceError
+    (or another bad-input class) with nothing written."""
     from ..results import folders as results
     from ..scenario import Scenario
-    log = log or stderr_log
+    request = FlightRequest.of("regress", request, **options)
     source = None if isinstance(scenario_or_folder, Scenario) else Path(scenario_or_folder)
     ref_path = Path(reference)
     if update:
@@ -109,7 +110,7 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
     outcome = Outcome()
     data_from_folder = source is not None and source.is_dir()
     if data_from_folder:
-        if controller or stop_time is not None or link or master != "auto":
+        if controller or _flight_options_asked(request):
             raise ReferenceError("regress: --controller, --stop-time, --link and --master apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
@@ -120,29 +121,9 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         made_from = f"results folder {source.name}"
         target_cm = None if update else results.results_folder(out, f"{source.name}-regress")
     else:
-        from ..laws.external_settings import refuse_unseen
-        from ..mission import Mission
-        s = flight_scenario(scenario_or_folder, stop_time, link)
-        asked = controller_of(controller, s) if controller is not None else None
-        made = _same_controller(ref, made_by.of(asked) if asked is not None else None, "--controller")
-        # without --controller, the reference's own: a law by name, a user's FMU from its file
-        controller = asked if asked is not None else made_by.flyable(made, ref_path) if made else s.controller
-        refuse_unseen(s, [controller])
-        if controller != (asked or s.controller):
-            outcome.lines.append(f"flying {controller}, the controller that made the reference")
-        changed = made_by.changed(made_by.of_reference(ref[4]) if ref is not None else None, controller)
-        outcome.lines += [changed] if changed else []
-        if ref is not None:
-            end = float(ref[1][-1])
-            if end < s.Ts - tolerance(s.Ts):
-                raise ReferenceError(f"regress: the reference ends at {end:g} s, before the first controller "
-                                     f"period of {s.source} (Ts = {s.Ts:g} s) is over")
-            if s.stop_time < end - tolerance(end):
-                raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
-                                     f"stops at {s.stop_time:g} s")
-            s.stop_time = end        # fly only as long as the reference
-        check_master(master, scenario=s)
-        mission = Mission(s)
+        flight = prepare(scenario_or_folder, request, out, lambda s: [_reference_controller(s, controller, ref,
+                                                                                            ref_path, outcome)])
+        s, (controller,) = flight.scenario, flight.controllers
         made_from = f"{s.name} {controller}, 0 .. {s.stop_time:g} s"
         target_cm = results.results_folder(out, f"{s.name}-{controller}-regress")
         data = None
@@ -153,20 +134,48 @@ def regress(scenario_or_folder, reference, *, controller=None, update=False, eve
         outcome.folder = target
         if data is None:
             # regress keeps the run's series and run.json; its figures are the failing signals' tubes
-            flight = fly_into(target, s, controller, built_fmus(progress, log, [s.solve]), mission, figures=False,
-                              progress=progress, master=master, log=log)
-            if flight.status == "failed":      # no result to check or make a reference of; its run is kept
-                outcome.passed, outcome.failed = False, flight.error
-                if report:
+            done = fly_into(target, s, controller, flight.fmus(request), flight.mission,
+                            replace(request, figures=False), flight.target)
+            if done.status == "failed":      # no result to check or make a reference of; its run is kept
+                outcome.passed, outcome.failed = False, done.error
+                if request.report:
                     outcome.problems += write_report(target, s)
                 return outcome
             data, outcome.diverged = read_series(target)
         if update:
             return _update(outcome, ref_path, data, every, tube, rationale, made_from, recorded)
-        _check(outcome, target, data, ref, ref_path, not figures)
-        if report:
+        _check(outcome, target, data, ref, ref_path, not request.figures)
+        if request.report:
             outcome.problems += write_report(target, None if data_from_folder else s)
     return outcome
+
+
+def _flight_options_asked(request):
+    """Whether the request asks anything of a flight (none flies from a results folder)."""
+    return any(getattr(request, f.name) != f.default for f in fields(request) if f.name in SINGLE_FLIGHT)
+
+
+def _reference_controller(s, controller, ref, ref_path, outcome):
+    """The controller to fly (--controller, else the one that made the reference: a law by
+    name, a user's FMU from its file, else the scenario's), its notes in outcome.lines; the
+    scenario flies only as long as the reference (bad input where it cannot)."""
+    asked = controller_of(controller, s) if controller is not None else None
+    made = _same_controller(ref, made_by.of(asked) if asked is not None else None, "--controller")
+    controller = asked if asked is not None else made_by.flyable(made, ref_path) if made else s.controller
+    if controller != (asked or s.controller):
+        outcome.lines.append(f"flying {controller}, the controller that made the reference")
+    changed = made_by.changed(made_by.of_reference(ref[4]) if ref is not None else None, controller)
+    outcome.lines += [changed] if changed else []
+    if ref is not None:
+        end = float(ref[1][-1])
+        if end < s.Ts - tolerance(s.Ts):
+            raise ReferenceError(f"regress: the reference ends at {end:g} s, before the first controller "
+                                 f"period of {s.source} (Ts = {s.Ts:g} s) is over")
+        if s.stop_time < end - tolerance(end):
+            raise ReferenceError(f"regress: the reference runs to {end:g} s, {s.source} (or --stop-time) "
+                                 f"stops at {s.stop_time:g} s")
+        s.stop_time = end        # fly only as long as the reference
+    return controller
 
 
 def _same_controller(reference, controller, what):
