@@ -7,7 +7,6 @@
 
 #define USART1_IRQ 37
 #define CORE_CLOCK_HZ 168000000u
-#define BAUD 115200u
 
 /* The core at CORE_CLOCK_HZ on a real board (clock.c). */
 void clock_init(void);

@@ -1,8 +1,10 @@
-/* USART1 at 115200 8N1 on PA9 (TX) / PA10 (RX). Reception is interrupt-driven into a ring
+/* USART1 at PIL_BAUD 8N1 (the paper's link, pil_protocol.h) on PA9 (TX) / PA10 (RX).
+ * Reception is interrupt-driven into a ring
  * buffer and the core sleeps (WFI) while it waits: under QEMU that costs a third less host
  * time per received byte than polling the status register (docs/pil.md#speed). Transmission
  * is polled: the replies are short and the host waits for them anyway. */
 #include "board.h"
+#include "pil_protocol.h"
 
 #define REG(address) (*(volatile uint32_t *)(address))
 #define RCC 0x40023800u
@@ -36,7 +38,7 @@ void usart_init(void)
     RCC_APB2ENR |= 1u << 4;    /* USART1 */
     GPIOA_MODER = (GPIOA_MODER & ~(0xFu << 18)) | (0xAu << 18);          /* PA9, PA10: alternate */
     GPIOA_AFRH = (GPIOA_AFRH & ~(0xFFu << 4)) | (0x77u << 4);            /* AF7: USART1 */
-    USART_BRR = (APB2_CLOCK_HZ + BAUD / 2u) / BAUD;
+    USART_BRR = (APB2_CLOCK_HZ + PIL_BAUD / 2u) / PIL_BAUD;
     USART_CR1 = CR1_UE | CR1_TE | CR1_RE | CR1_RXNEIE;
     NVIC_ISER(USART1_IRQ / 32u) = 1u << (USART1_IRQ % 32u);
 }

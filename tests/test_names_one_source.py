@@ -175,3 +175,22 @@ def test_the_target_kinds_are_spelled_in_their_table_alone():
     assert [str(parse_target(t)) for t in ("host", None, "qemu", "serial:/dev/ttyS0")] == \
         ["host", "host", "qemu", "serial:/dev/ttyS0"]
     assert [parse_target(t).board for t in ("host", "qemu", "serial:COM3")] == [False, True, True]
+
+
+def test_the_papers_baud_rate_is_written_once():
+    """115200 baud is PAPER_BAUD (cosim/loop/link.py): the links' default, the firmware's USART
+    (PIL_BAUD in the pil_protocol.h the build writes), the serial board's port and the
+    messages read it; no other source file of ours writes the number."""
+    from cosim.loop.link import PAPER_BAUD, LinkSettings
+    from cosim.pil import protocol
+    from cosim.pil.transport import SerialTransport
+    import inspect
+    root = Path(__file__).resolve().parents[1]
+    files = [p for d in ("cosim", "firmware", "fmu") for p in (root / d).rglob("*")
+             if p.suffix in (".py", ".c", ".h") and "__pycache__" not in p.parts]
+    written = [str(p.relative_to(root)) for p in files if str(PAPER_BAUD) in p.read_text()]
+    assert written == ["cosim/loop/link.py"]
+    assert f"#define PIL_BAUD {PAPER_BAUD}u" in protocol.c_header()
+    assert "PIL_BAUD" in (root / "firmware" / "usart.c").read_text()
+    assert LinkSettings().baud == PAPER_BAUD
+    assert inspect.signature(SerialTransport).parameters["baud"].default == PAPER_BAUD

@@ -39,7 +39,6 @@ MASTER_STEP = 1e-3
 def baud_needed(tolerated, step=MASTER_STEP):
     """The baud rate at which state frame + computation + command frame, rounded up to whole
     steps as the master applies them, stay below the tolerated delay (s)."""
-    import math
     from ..loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(mode="free-running"))
     up, down = link.nominal_frame_bytes()
@@ -51,7 +50,8 @@ def baud_needed(tolerated, step=MASTER_STEP):
                 f"{tolerated * 1e3:.2f} ms the law tolerates (lock-step only)")
     baud = link.settings.bits_per_byte * (up + down) / budget
     return (f"needs at least {baud:,.0f} baud ({up} + {down} bytes, {link.settings.compute_time * 1e3:g} ms "
-            f"computation, within {max_delay * 1e3:g} ms); 115200 baud gives {link.nominal_delay() * 1e3:.1f} ms")
+            f"computation, within {max_delay * 1e3:g} ms); {link.settings.baud:g} baud gives "
+            f"{link.nominal_delay() * 1e3:.1f} ms")
 
 
 @dataclass

@@ -93,10 +93,15 @@ def decode_frame(frame, frame_type, n_values):
     return values
 
 
+# The paper's serial link, 8N1: the default of every scenario's link, the rate the PIL firmware
+# sets its USART to (pil_protocol.h's PIL_BAUD) and the host opens a serial board at.
+PAPER_BAUD = 115200
+
+
 @dataclass
 class LinkSettings:
     mode: str = "lock-step"
-    baud: float = 115200.0
+    baud: float = float(PAPER_BAUD)
     bits_per_byte: int = 10          # 8N1: start + 8 data + stop
     compute_time: float = 1e-3       # the controller's computation on the MCU
     bit_error_rate: float = 0.0

@@ -105,7 +105,7 @@ class Board:
                 except FrameError:
                     frame = self._next_frame(READY_POLL)
         raise BoardError(f"the board did not answer a status request within {within:g} s (is the PIL "
-                         "firmware running on it, at 115200 8N1?)")
+                         f"firmware running on it, at {P.PAPER_BAUD} 8N1?)")
 
     def _drain(self):
         while self._next_frame(READY_POLL) is not None:

@@ -8,6 +8,7 @@ float32, exact below 2**24."""
 from ..columns import N_GAMMA as _N_GAMMA, Q_NAMES, QC_NAMES
 from ..laws.registry import LAWS as REGISTERED
 from ..laws.signature import SAMPLE_INPUTS
+from ..loop.link import PAPER_BAUD
 from ..parameters import N_MODEL_PARAMETERS
 
 # host -> board
@@ -84,5 +85,6 @@ def c_header():
     for code, (name, _) in ACK_ERRORS.items():
         lines.append(f"#define PIL_ERROR_{name} {code}")
     lines.append(f"#define PIL_SAMPLE_N_IN {len(SAMPLE_INPUTS)}")
+    lines.append(f"#define PIL_BAUD {PAPER_BAUD}u")
     lines += ["#endif", ""]
     return "\n".join(lines)

@@ -4,6 +4,7 @@ import select
 import socket
 import time
 
+from ..loop.link import PAPER_BAUD
 from ..loop.master import TargetFailure
 
 
@@ -43,10 +44,10 @@ class SocketTransport:
 
 
 class SerialTransport:
-    """A serial port at 115200 8N1, as a real STM32F407 board's USART1 is wired (a USB-serial
-    adapter on PA9/PA10), or a pseudo-terminal."""
+    """A serial port at the paper's baud rate, 8N1, as a real STM32F407 board's USART1 is wired
+    (a USB-serial adapter on PA9/PA10), or a pseudo-terminal."""
 
-    def __init__(self, port, baud=115200):
+    def __init__(self, port, baud=PAPER_BAUD):
         import serial   # pyserial: only this transport needs it
         try:
             self.port = serial.Serial(port, baudrate=baud, bytesize=8, parity="N", stopbits=1, timeout=0,

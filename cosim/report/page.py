@@ -48,7 +48,7 @@ def number(v, digits=4):
 
 
 def plain(v):
-    """A setting as text: a whole float as an integer (run.json's baud 115200.0 reads 115200)."""
+    """A setting as text: a whole float as an integer (run.json's baud 9600.0 reads 9600)."""
     return str(int(v)) if isinstance(v, float) and v.is_integer() else str(v)
 
 
