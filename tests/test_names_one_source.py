@@ -194,3 +194,21 @@ def test_the_papers_baud_rate_is_written_once():
     assert "PIL_BAUD" in (root / "firmware" / "usart.c").read_text()
     assert LinkSettings().baud == PAPER_BAUD
     assert inspect.signature(SerialTransport).parameters["baud"].default == PAPER_BAUD
+
+
+def test_the_communication_step_is_the_plants_own():
+    """The master's step is the plant FMU's h_int (run_loop reads it from the instance; the
+    analyses, the SSP export and the progress bar from the plant's definition): no module of
+    ours writes the millisecond as a step, and both readings agree."""
+    import re
+    from fmpy import read_model_description
+    from cosim.artifacts import fmu_paths
+    from cosim.scenario import communication_step
+    root = Path(__file__).resolve().parents[1] / "cosim"
+    step = re.compile(r"(\bh\s*=\s*|\bTICK\s*=\s*|STEP\s*=\s*|/\s*)(1e-3|0\.001)\b")
+    found = [f"{p.relative_to(root)}:{n}" for p in sorted(root.rglob("*.py"))
+             for n, line in enumerate(p.read_text().splitlines(), 1) if step.search(line)]
+    assert found == []
+    md = read_model_description(str(fmu_paths(names=["plant"])["plant"]))
+    (h_int,) = [float(v.start) for v in md.modelVariables if v.name == "h_int"]
+    assert h_int == communication_step() == 1e-3

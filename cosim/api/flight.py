@@ -69,8 +69,9 @@ def fly_into(folder, s, controller, fmus, mission, request, target="host"):
     from ..results import folders as results
     from .. import run
     from ..loop.observers import Progress
+    from ..scenario import communication_step
     log = request.log
-    bar = Progress(int(round(s.stop_time / 1e-3)), f"{s.name} {controller}", enabled=request.progress)
+    bar = Progress(int(round(s.stop_time / communication_step())), f"{s.name} {controller}", enabled=request.progress)
     problems, result = [], None
     try:
         with results.atomic_folder(folder) as tmp:

@@ -32,13 +32,12 @@ def hover_stability(controllers, *, pose=(0.0, 0.0, 0.0), Ts=0.004, parameter_se
     return lines
 
 
-# The master's communication step (run_loop's h): it applies the link's delay rounded up to it.
-MASTER_STEP = 1e-3
-
-
-def baud_needed(tolerated, step=MASTER_STEP):
+def baud_needed(tolerated, step=None):
     """The baud rate at which state frame + computation + command frame, rounded up to whole
-    steps as the master applies them, stay below the tolerated delay (s)."""
+    steps as the master applies them (its communication step, the plant's own by default),
+    stay below the tolerated delay (s)."""
+    from ..scenario import communication_step
+    step = step or communication_step()
     from ..loop.link import LinkSettings, SerialLink
     link = SerialLink(LinkSettings(mode="free-running"))
     up, down = link.nominal_frame_bytes()

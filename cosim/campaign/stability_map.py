@@ -18,10 +18,9 @@ from .. import scenario as scenario_module
 from ..loop.link import SerialLink
 from ..parameters import parameter_vector
 from ..run import controller_tuning
-from ..scenario import ScenarioError
+from ..scenario import ScenarioError, communication_step
 from .definition import CampaignError, Factor, _walk, apply
 
-TICK = 1e-3     # the master's communication step: the free-running delay is applied in whole ticks
 
 
 @dataclass
@@ -66,8 +65,9 @@ def link_delay_samples(scenario):
     link = SerialLink(scenario.link)
     if scenario.link.mode != "free-running":
         return 0.0
-    ticks = math.ceil(round(link.nominal_delay() / TICK, 9))
-    return ticks * TICK / scenario.Ts
+    tick = communication_step()     # the master applies the free-running delay in whole ticks
+    ticks = math.ceil(round(link.nominal_delay() / tick, 9))
+    return ticks * tick / scenario.Ts
 
 
 def point_scenario(base, x_target, x, y_target, y):

@@ -151,8 +151,11 @@ def system_structure(scenario, controller, h, params):
 """
 
 
-def export_ssp(scenario, controller, path, fmus, h=1e-3):
-    """Write the .ssp archive; the mission FMU is built for this scenario."""
+def export_ssp(scenario, controller, path, fmus, h=None):
+    """Write the .ssp archive; the mission FMU is built for this scenario. h: the system's
+    communication step (default the plant's own, as our master's)."""
+    from ..scenario import communication_step
+    h = h or communication_step()
     if controller not in CONTROLLERS:
         raise SspExportError(f"export-ssp: unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
     check_expressible(scenario, h)

@@ -129,7 +129,7 @@ class _Cursor:
     link_lost: object = None
 
 
-def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progress=None, profile=False,
+def run_loop(plant, controller, mission, Ts, stop_time, h=None, link=None, progress=None, profile=False,
              series=None, target=None, master="auto", keep_rows=True, sensor=None, observers=()):
     """Fly `mission` with initialized plant and controller instances; returns a LoopResult.
 
@@ -145,6 +145,7 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     or 'auto' (native wherever it flies the run)."""
     target = target or FmuTarget(link, profile)
     link = target.link
+    h = h or plant_step(plant)
     n_ts, n_stop = ticks(Ts, h), ticks(stop_time, h)
     if n_ts < 1:
         raise ValueError(f"Ts = {Ts} s is shorter than the communication step h = {h} s")
@@ -209,11 +210,17 @@ def run_loop(plant, controller, mission, Ts, stop_time, h=1e-3, link=None, progr
     return _finish(result, observers, link, bar, n_stop, cursor.tick, cursor.completed, period, wall0, fmu_time)
 
 
+def plant_step(plant):
+    """The plant FMU's own internal step (its h_int), the master's communication step: every
+    exchange falls on its grid."""
+    return float(plant.variable("h_int").start)
+
+
 class MasterUnavailable(ValueError):
     """--master native asked for a run that only the fmpy master flies (exit 2)."""
 
 
-def choose_master(master, plant, controller, target, profile, n_ts=1, h=1e-3):
+def choose_master(master, plant, controller, target, profile, n_ts, h):
     """(the master that flies the run, why it is not the native one: '' when it is)."""
     if master not in MASTERS:
         raise MasterUnavailable(f"master {master!r}: expected one of {', '.join(MASTERS)}")

@@ -152,7 +152,7 @@ def most_in_flight(link, n_ts, h):
     return int(delay_ticks(link, h).max()) // n_ts + 2
 
 
-def not_covered(plant, controller, target, profile, link=None, n_ts=1, h=1e-3):
+def not_covered(plant, controller, target, profile, link, n_ts, h):
     """Why the native loop does not fly this run ('' when it does)."""
     if not all(isinstance(instance, FmuInstance) for instance in (plant, controller)):
         return "an FMU instance wrapped in Python (e.g. a test's spy) is driven from Python"
