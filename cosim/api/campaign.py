@@ -11,7 +11,7 @@ class CampaignResult:
     """A campaign's folder and what became of it."""
     folder: Path = None      # None when a write fault left no run, so no folder
     summary: dict = None     # summary.json's content; None when a write fault stopped the campaign
-    outcome: object = None   # the engine's Outcome: .failed lists (sample, controller, message) of failed runs
+    outcome: object = None   # the engine's CampaignOutcome: .failed lists (sample, controller, message) of failed runs
     problems: list = field(default_factory=list)   # what could not be written, one line each
     campaign: object = None  # the Campaign flown
     text: str = ""           # summary.md

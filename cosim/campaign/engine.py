@@ -66,7 +66,7 @@ def connect(address, named_by="--scheduler"):
 
 
 @dataclass
-class Outcome:
+class CampaignOutcome:
     done: int = 0            # runs finished in this call
     diverged: int = 0
     failed: list = field(default_factory=list)   # (sample, controller, message)
@@ -112,18 +112,18 @@ def run_tasks(tasks, store, fmus, engine="dask", workers=None, client=None, sche
     add each finished run to store. They go in batches (batches.py), at most a window of them in
     flight (window_size): the driver holds those, never the whole campaign. client: an existing
     distributed.Client; scheduler: the address of one to connect to; neither: a LocalCluster of
-    `workers` processes (default: as many as cores). Returns an Outcome; CampaignError if a
+    `workers` processes (default: as many as cores). Returns a CampaignOutcome; CampaignError if a
     sample made in a worker is not a valid scenario (the runs finished before it are in store)."""
-    outcome = Outcome()
+    outcome = CampaignOutcome()
     progress = progress or CampaignProgress("", 0, enabled=False)
     tasks = iter(tasks)
     first = next(tasks, None)
     if first is None:
         return outcome
     run = _run_local if engine == "local" else _run_dask
-    flight = Flight(Batches(itertools.chain([first], tasks)), store, outcome, progress,
+    dispatch = Dispatch(Batches(itertools.chain([first], tasks)), store, outcome, progress,
                     (campaign, f"{os.getpid()}-{time.time_ns()}", keep_series))
-    run(flight, fmus, workers, client, scheduler)
+    run(dispatch, fmus, workers, client, scheduler)
     progress.update(outcome, final=True)
     return outcome
 
@@ -138,12 +138,12 @@ def window_size(processes):
 
 
 @dataclass
-class Flight:
+class Dispatch:
     """What both engines share: the batches still to send, where results go, and what every
     task is given beside its runs (the campaign, its token and keep_series)."""
     batches: Batches
     store: object
-    outcome: Outcome
+    outcome: CampaignOutcome
     progress: CampaignProgress
     common: tuple
 
@@ -171,7 +171,7 @@ class Flight:
         self.progress.update(self.outcome)
 
 
-def _run_dask(flight, fmus, workers, client, scheduler):
+def _run_dask(dispatch, fmus, workers, client, scheduler):
     from distributed import Client, as_completed
     own = client is None
     cluster, interrupted = None, False
@@ -193,17 +193,17 @@ def _run_dask(flight, fmus, workers, client, scheduler):
 
         def submit(n):
             for _ in range(n):
-                runs = flight.batches.take()
+                runs = dispatch.batches.take()
                 if not runs:
                     return
                 index, controller = index_of(runs[0][0]), runs[0][1]
-                f = client.submit(fly_batch, flight.common[0], flight.common[1], runs, payloads, flight.common[2],
+                f = client.submit(fly_batch, dispatch.common[0], dispatch.common[1], runs, payloads, dispatch.common[2],
                                   pure=False, key=f"uam-runs-{os.getpid()}-{index}-{controller}-{time.monotonic_ns()}")
                 in_flight[f.key] = runs
                 done.add(f)
         submit(window_size(sum(client.nthreads().values()) or workers or cores()))
         for f in done:
-            _hand_back(flight, in_flight.pop(f.key), f)
+            _hand_back(dispatch, in_flight.pop(f.key), f)
             f.release()
             submit(1)
     except KeyboardInterrupt:
@@ -236,14 +236,14 @@ def _quiet(names, restore=True):
                 lg.setLevel(level)
 
 
-def _hand_back(flight, runs, future):
-    """A finished task's runs to the flight: their results, or the error the task raised."""
+def _hand_back(dispatch, runs, future):
+    """A finished task's runs to the dispatch: their results, or the error the task raised."""
     try:
         result = future.result()
     except Exception as e:     # the runs raised, or killed their workers allowed-failures times
-        flight.finished(runs, error=e)
+        dispatch.finished(runs, error=e)
     else:
-        flight.finished(runs, result)
+        dispatch.finished(runs, result)
 
 
 def local_cluster(workers):
@@ -272,7 +272,7 @@ def _same_machine(client):
     return hosts <= {socket.gethostname()}
 
 
-def _run_local(flight, fmus, workers, client, scheduler):
+def _run_local(dispatch, fmus, workers, client, scheduler):
     payloads = fmu_payloads(fmus, remote=False)
     context = multiprocessing.get_context("spawn")   # a clean interpreter: no state of ours copied
     processes = workers or cores()
@@ -282,11 +282,11 @@ def _run_local(flight, fmus, workers, client, scheduler):
 
         def submit(n):
             for _ in range(n):
-                runs = flight.batches.take()
+                runs = dispatch.batches.take()
                 if not runs:
                     return
-                in_flight[pool.submit(fly_batch, flight.common[0], flight.common[1], runs, payloads,
-                                      flight.common[2])] = runs
+                in_flight[pool.submit(fly_batch, dispatch.common[0], dispatch.common[1], runs, payloads,
+                                      dispatch.common[2])] = runs
         try:
             with interrupts_held() as held:      # the pool starts its processes as the first work comes
                 submit(window_size(processes))
@@ -295,7 +295,7 @@ def _run_local(flight, fmus, workers, client, scheduler):
             while in_flight:
                 finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
                 for f in finished:
-                    _hand_back(flight, in_flight.pop(f), f)
+                    _hand_back(dispatch, in_flight.pop(f), f)
                 submit(len(finished))
         except BaseException:
             for f in in_flight:

@@ -57,7 +57,7 @@ def run_campaign(campaign, folder, fmus, samples=None, resume=False, engine="das
                  scheduler=None, keep_series=False, show_progress=True, log=lambda message: None):
     """Fly what is missing of `campaign` into `folder` (new, or with resume its own earlier
     folder): its samples, or without them (None) every sample, made as it flies. A resume keeps the series if the folder was started with them, or keep_series asks
-    for them from now on. log: where notes go. Returns (Outcome, RunStore)."""
+    for them from now on. log: where notes go. Returns (CampaignOutcome, RunStore)."""
     folder = Path(folder)
     flown = {n: fmus[n] for n in campaign.fmu_names()}
     digests = fmu_digests(flown)
