@@ -214,3 +214,27 @@ def test_an_ffmpeg_ended_by_a_signal_is_told_from_one_that_failed():
             raise RuntimeError("matplotlib's writer, closing")
     except RuntimeError as e:
         assert stopped_by_a_signal(e)
+
+
+def test_an_interrupt_that_matplotlib_turns_into_its_own_error_is_still_an_interrupt(flown, tmp_path, monkeypatch):
+    """SIGINT landing inside matplotlib's C++ (a transform being converted) comes out as its own
+    ValueError, the KeyboardInterrupt lost; the video writer knows from the signal it noted that
+    it was an interrupt, and leaves no half-written file."""
+    from matplotlib import animation
+    from cosim.report.video import write_video
+
+    def interrupted_inside_cxx(self, *args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)
+        except KeyboardInterrupt:
+            pass       # C++ clears the pending error and sets its own: no context is chained
+        raise ValueError("Invalid affine transformation matrix")
+    monkeypatch.setattr(animation.FuncAnimation, "save", interrupted_inside_cxx)
+    monkeypatch.setattr(signal, "getsignal", signal.getsignal)    # the real handlers: Python's own for SIGINT
+    folder = shutil.copytree(flown, tmp_path / "run")
+    before = sorted(p.name for p in folder.iterdir())
+    with pytest.raises(KeyboardInterrupt):
+        write_video(folder, folder / "replay.gif")
+    assert sorted(p.name for p in folder.iterdir()) == before
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler     # put back as it was

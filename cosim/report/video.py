@@ -1,7 +1,9 @@
 """The replay as a video for papers and slides: matplotlib's animation of the same poses the
 page shows (one 3D view per run), written as MP4 with ffmpeg or as GIF with Pillow."""
+from contextlib import contextmanager
 import os
 import shutil
+import signal
 import time
 from pathlib import Path
 
@@ -81,9 +83,13 @@ def write_video(root, path, log=None):
     tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     try:
         try:
-            animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
+            with signals_noted() as noted:
+                animation.FuncAnimation(fig, draw, frames=len(times), blit=False).save(tmp, writer=writer, dpi=90)
         except Exception as e:
-            interrupt = interruption(e)
+            # An interrupt raised inside matplotlib's C++ comes out as its own error (e.g.
+            # "Invalid affine transformation matrix"), the KeyboardInterrupt lost: the noted
+            # signal says it was one.
+            interrupt = interruption(e) or (KeyboardInterrupt() if noted else None)
             if interrupt is None and stopped_by_a_signal(e):
                 # The group's Ctrl-C may end ffmpeg before this process's own handler has run:
                 # a moment for it, so the interrupt is raised here and not taken for ffmpeg's fault.
@@ -103,6 +109,29 @@ def write_video(root, path, log=None):
 
 
 SIGNAL_GRACE = 0.5   # s: far longer than a pending signal's handler takes to run
+
+
+@contextmanager
+def signals_noted():
+    """A list that gets SIGINT and SIGTERM as they arrive, each still handled by the handler
+    it had (Python's, or the CLI's that raises KeyboardInterrupt). Only where Python handles
+    the signal and only in the main thread (elsewhere no handler can be set): nothing noted."""
+    noted, previous = [], {}
+
+    def note(signum, frame):
+        noted.append(signum)
+        previous[signum](signum, frame)
+    try:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if callable(signal.getsignal(signum)):
+                previous[signum] = signal.signal(signum, note)
+    except ValueError:      # not the main thread
+        pass
+    try:
+        yield noted
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def stopped_by_a_signal(e):
