@@ -1,5 +1,5 @@
 """What a flight is asked to do, checked before anything flies or is written: the scenario
-with its overrides, the link against Ts, the board's tools. Bad input raises one of the
+with its overrides, the link against Ts, the master. Bad input raises one of the
 classes cosim/cli.py maps to exit 2."""
 import copy
 from pathlib import Path
@@ -36,19 +36,6 @@ def flight_scenario(scenario, stop_time=None, link=None, target="host"):
         from ..pil.target import PilLink
         PilLink(s.link).check_period(s.Ts)
     return s
-
-
-def check_target(target):
-    """The Target that `target` names (cosim/pil/session.py: host, qemu or serial:PORT); bad
-    input for anything else."""
-    from ..pil.session import parse_target
-    return parse_target(target)
-
-
-def prepare_target(target):
-    """A board target's tools, firmware and port, checked and built before anything flies or is written."""
-    from ..pil.session import check_target as check
-    check(target)
 
 
 def controller_of(controller, scenario):

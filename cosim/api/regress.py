@@ -3,7 +3,7 @@ regression reference, in the tube of cosim/regression/tube.py; or, with --update
 
 Every input is checked before anything is flown or written: a bad one raises ReferenceError
 (exit 2, nothing written)."""
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +15,7 @@ from ..regression.tube import MISSION_RATIONALE, MISSION_TUBE, Tube, compare
 from ..time_grid import tolerance
 from .flight import fly_into, write_report
 from .inputs import controller_of
-from .request import SINGLE_FLIGHT, FlightRequest, prepare
+from .request import FlightRequest, prepare
 
 WORST_SHOWN = 10
 
@@ -110,7 +110,7 @@ def regress(scenario_or_folder, reference, request=None, *, controller=None, upd
     outcome = Outcome()
     data_from_folder = source is not None and source.is_dir()
     if data_from_folder:
-        if controller or _flight_options_asked(request):
+        if controller or request.single_flight_options():
             raise ReferenceError("regress: --controller, --stop-time, --link and --master apply to a scenario, "
                                  f"not to the results folder {source}")
         data, outcome.diverged = read_series(source)
@@ -148,11 +148,6 @@ def regress(scenario_or_folder, reference, request=None, *, controller=None, upd
         if request.report:
             outcome.problems += write_report(target, None if data_from_folder else s)
     return outcome
-
-
-def _flight_options_asked(request):
-    """Whether the request asks anything of a flight (none flies from a results folder)."""
-    return any(getattr(request, f.name) != f.default for f in fields(request) if f.name in SINGLE_FLIGHT)
 
 
 def _reference_controller(s, controller, ref, ref_path, outcome):

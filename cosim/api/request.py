@@ -37,11 +37,15 @@ class FlightRequest:
             options["observers"] = tuple(options["observers"])
         return replace(request or cls(), **options)
 
+    def single_flight_options(self):
+        """The options asked (not at their default) that only a flight of a scenario has."""
+        return [f.name for f in fields(self) if f.name in SINGLE_FLIGHT and getattr(self, f.name) != f.default]
+
     def refuse_for_many_runs(self, command):
         """Bad input where a command of many runs (campaign, calibrate) is asked what only a
         single flight does: its file sets the stop time and the link, its runs fly on the host
         with the default master, and its workers are other processes than the observers'."""
-        asked = [f.name for f in fields(self) if f.name in SINGLE_FLIGHT and getattr(self, f.name) != f.default]
+        asked = self.single_flight_options()
         if asked:
             raise UsageError(f"{command}: {', '.join(asked)}: a flight's option, not a campaign's (its file sets "
                              "the stop time and the link; its runs fly on the host in worker processes)")
@@ -82,8 +86,9 @@ def prepare(scenario, request, out, controllers_of):
     from ..laws.external_settings import refuse_off_host, refuse_unseen
     from ..mission import Mission
     from ..results.folders import check_room
-    from .inputs import check_master, check_target, flight_scenario, prepare_target
-    target = check_target(request.target)
+    from ..pil.session import parse_target
+    from .inputs import check_master, flight_scenario
+    target = parse_target(request.target)
     s = flight_scenario(scenario, request.stop_time, request.link, target)
     controllers = list(controllers_of(s))
     refuse_unseen(s, controllers)
@@ -91,5 +96,5 @@ def prepare(scenario, request, out, controllers_of):
     check_master(request.master, target, s)
     check_room(out, s, len(controllers))
     mission = Mission(s)
-    prepare_target(target)
+    target.kind.check(target.port)     # the board's tools, firmware and port
     return PreparedFlight(s, mission, target, controllers)

@@ -51,13 +51,6 @@ def parse_target(text):
                       "(e.g. serial:/dev/ttyUSB0)")
 
 
-def check_target(text):
-    """The Target, its tools, firmware and port checked (before anything is written)."""
-    target = parse_target(text)
-    target.kind.check(target.port)
-    return target
-
-
 @contextmanager
 def pil_target(target, law, mission, settings, elf=None, timeout=None):
     """A PilTarget for `law` on the board `target` names; the board (QEMU) stopped on leaving."""
